@@ -1,0 +1,162 @@
+"""The δ-grid of the paper (Section 2): cell indices, metres, neighbourhoods, inflation.
+
+Conventions used everywhere in rna_bullet:
+
+* A grid array is indexed ``a[i, j]`` with ``i`` the column (x) and ``j`` the
+  row (y), shape ``(nx, ny)``; cell ``(0, 0)`` is the lower-left one, at the
+  world's origin (ALGORITHM.md Section 1).
+* The centre of cell ``(i, j)`` is ``((i + 0.5)·δ, (j + 0.5)·δ)``.
+* A straight move costs 1 and a diagonal move √2, in units of δ; a diagonal
+  move is admissible only when both cells it passes between are free
+  (no corner cutting).
+
+numpy only: the planner core and the perception maps build on this module.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+SQRT2 = math.sqrt(2.0)
+
+#: The straight moves (E = 1 in the paper's Definition 3).
+MOVES_4: tuple[tuple[int, int], ...] = ((1, 0), (-1, 0), (0, 1), (0, -1))
+#: The straight and diagonal moves (E = √2).
+MOVES_8: tuple[tuple[int, int], ...] = MOVES_4 + ((1, 1), (1, -1), (-1, 1), (-1, -1))
+
+Cell = tuple[int, int]
+
+
+def moves(neighbourhood: int) -> tuple[tuple[int, int], ...]:
+    """The offsets of BR(g) for a neighbourhood of 4 or 8 cells."""
+    if neighbourhood == 8:
+        return MOVES_8
+    if neighbourhood == 4:
+        return MOVES_4
+    raise ValueError(f"neighbourhood must be 4 or 8, got {neighbourhood!r}")
+
+
+def move_cost(di: int, dj: int) -> float:
+    """The length of one move in cells: 1 straight, √2 diagonal."""
+    return SQRT2 if di != 0 and dj != 0 else 1.0
+
+
+def octile(a: Cell, b: Cell) -> float:
+    """The 8-connected grid distance between two cells (no obstacles)."""
+    dx, dy = abs(a[0] - b[0]), abs(a[1] - b[1])
+    return max(dx, dy) + (SQRT2 - 1.0) * min(dx, dy)
+
+
+def move_allowed(blocked: np.ndarray, cell: Cell, di: int, dj: int) -> bool:
+    """True when the move from ``cell`` by (di, dj) stays on free cells and cuts no corner."""
+    nx, ny = blocked.shape
+    i, j = cell[0] + di, cell[1] + dj
+    if not (0 <= i < nx and 0 <= j < ny) or blocked[i, j]:
+        return False
+    if di != 0 and dj != 0:
+        return not (blocked[cell[0] + di, cell[1]] or blocked[cell[0], cell[1] + dj])
+    return True
+
+
+def shifted(a: np.ndarray, di: int, dj: int, fill: bool) -> np.ndarray:
+    """``out[i, j] = a[i + di, j + dj]``, with ``fill`` where that falls off the array."""
+    out = np.full_like(a, fill)
+    nx, ny = a.shape
+    src_i = slice(max(di, 0), nx + min(di, 0))
+    dst_i = slice(max(-di, 0), nx + min(-di, 0))
+    src_j = slice(max(dj, 0), ny + min(dj, 0))
+    dst_j = slice(max(-dj, 0), ny + min(-dj, 0))
+    out[dst_i, dst_j] = a[src_i, src_j]
+    return out
+
+
+def allowed_moves(blocked: np.ndarray, neighbourhood: int) -> list[tuple[int, int, float, np.ndarray]]:
+    """For every move (di, dj): its cost and a mask of the cells from which it is allowed.
+
+    The vectorised form of :func:`move_allowed`, shared by every graph search
+    on the grid (MSAC, D* Lite, A*, the test oracles).
+    """
+    free = ~blocked
+    out = []
+    for di, dj in moves(neighbourhood):
+        ok = free & shifted(free, di, dj, False)
+        if di != 0 and dj != 0:
+            ok &= shifted(free, di, 0, False) & shifted(free, 0, dj, False)
+        out.append((di, dj, move_cost(di, dj), ok))
+    return out
+
+
+def inflation_cells(footprint_radius: float, safety_margin: float, cell: float) -> int:
+    """k of ALGORITHM.md Section 1: ceil((ρ + margin)/δ − 1/2), and 0 when the robot fits a cell."""
+    reach = footprint_radius + safety_margin
+    if reach <= cell / 2.0:
+        return 0
+    return math.ceil(reach / cell - 0.5 - 1e-12)
+
+
+def inflation_offsets(footprint_radius: float, safety_margin: float, cell: float) -> np.ndarray:
+    """Offsets (di, dj) of the cells whose centre lies closer than ρ + margin to an occupied cell.
+
+    A cell is blocked for planning when a robot standing on its centre would
+    reach into an occupied cell's square; the distance from a cell centre at
+    offset (di, dj) to that square is √(max(|di|−½, 0)² + max(|dj|−½, 0)²)·δ.
+    """
+    reach = footprint_radius + safety_margin
+    k = inflation_cells(footprint_radius, safety_margin, cell)
+    rng = np.arange(-k, k + 1)
+    di, dj = np.meshgrid(rng, rng, indexing="ij")
+    gap = np.hypot(np.maximum(np.abs(di) - 0.5, 0.0), np.maximum(np.abs(dj) - 0.5, 0.0)) * cell
+    keep = gap < reach - 1e-12
+    return np.stack([di[keep], dj[keep]], axis=1)
+
+
+def inflate(occupied: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """The occupancy grid dilated by the footprint offsets of :func:`inflation_offsets`."""
+    if len(offsets) <= 1:
+        return occupied.copy()
+    out = occupied.copy()
+    for di, dj in offsets:
+        if di or dj:
+            out |= shifted(occupied, int(di), int(dj), False)
+    return out
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """The δ-grid over a field of ``size`` metres: shape and index ↔ metre conversions."""
+
+    cell: float
+    shape: tuple[int, int]
+
+    @classmethod
+    def for_field(cls, size: tuple[float, float], cell: float) -> GridSpec:
+        nx = max(1, math.ceil(size[0] / cell - 1e-9))
+        ny = max(1, math.ceil(size[1] / cell - 1e-9))
+        return cls(cell=cell, shape=(nx, ny))
+
+    def cell_of(self, xy) -> Cell:
+        """The cell containing the point (x, y), clamped to the grid (Definition 1)."""
+        i = min(max(int(math.floor(xy[0] / self.cell)), 0), self.shape[0] - 1)
+        j = min(max(int(math.floor(xy[1] / self.cell)), 0), self.shape[1] - 1)
+        return (i, j)
+
+    def cells_of(self, xy: np.ndarray) -> np.ndarray:
+        """Vectorised :meth:`cell_of` for an (N, 2) array of points; returns (N, 2) ints."""
+        ij = np.floor(np.asarray(xy, dtype=float) / self.cell).astype(np.int64)
+        ij[:, 0] = np.clip(ij[:, 0], 0, self.shape[0] - 1)
+        ij[:, 1] = np.clip(ij[:, 1], 0, self.shape[1] - 1)
+        return ij
+
+    def center(self, ij) -> tuple[float, float]:
+        """The centre of cell (i, j) in metres."""
+        return ((ij[0] + 0.5) * self.cell, (ij[1] + 0.5) * self.cell)
+
+    def centers(self, ij: np.ndarray) -> np.ndarray:
+        """Vectorised :meth:`center` for an (N, 2) array of cells."""
+        return (np.asarray(ij, dtype=float) + 0.5) * self.cell
+
+    def contains(self, ij) -> bool:
+        return 0 <= ij[0] < self.shape[0] and 0 <= ij[1] < self.shape[1]

@@ -1,0 +1,1 @@
+"""Perception from the robot's own ray scans: the memory grid and moving-obstacle tracks."""

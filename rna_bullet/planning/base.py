@@ -1,0 +1,91 @@
+"""The interface every planner implements: memory grid + robot + goal + tracks → Decision.
+
+Pure numpy. The episode runner (physics) and the grid-world mode both call
+``Planner.decide`` once per robot step (paper Section 3.3) and act on the
+returned :class:`Decision`; recordings and logs read the rest of it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol, Sequence
+
+import numpy as np
+
+from ..grid import Cell
+
+# Cell states of the memory grid (perception.mapping produces it, planners read it).
+UNKNOWN = np.uint8(0)
+FREE = np.uint8(1)
+OCCUPIED = np.uint8(2)
+
+
+@dataclass(frozen=True)
+class MovingObstacle:
+    """A tracked moving obstacle as perception hands it over (paper 3.2): all in metres and seconds."""
+
+    position: tuple[float, float]
+    velocity: tuple[float, float]
+    radius: float
+    t: float  # the time the estimate refers to
+
+    def position_at(self, t: float) -> tuple[float, float]:
+        """Constant-velocity extrapolation p + v·(t − t0)."""
+        dt = t - self.t
+        return (self.position[0] + self.velocity[0] * dt, self.position[1] + self.velocity[1] * dt)
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """What a planner knows of the robot and its grid (from the world's [robot] table and the URDF)."""
+
+    cell: float = 0.5  # δ in metres
+    shape: tuple[int, int] = (1, 1)  # (nx, ny) of the whole field's grid
+    visual_range: int = 6  # r, in cells
+    vd_shape: str = "square"  # or "circle"
+    neighbourhood: int = 8
+    speed: float = 0.5  # V_R, m/s
+    robot_radius: float = 0.17  # footprint radius ρ, metres
+    safety_margin: float = 0.05  # metres, for inflation and collision prediction
+    max_replans: int = 3  # 3.2: re-plan a few times at most
+
+
+@dataclass(frozen=True)
+class PredictedCollision:
+    """A collision predicted on the planned path (3.2)."""
+
+    t: float  # absolute time of closest approach
+    position: tuple[float, float]  # the obstacle's predicted centre then, metres
+    cell: Cell  # the path cell the robot occupies then
+    distance: float  # closest approach of the centres, metres
+    mover: int  # index into the movers list given to decide()
+
+
+@dataclass(frozen=True)
+class Decision:
+    """Everything one planning step decided (for the loop, recordings, logs and tests)."""
+
+    status: str  # "move" | "wait" | "arrived" | "unreachable"
+    next_cell: Cell | None  # the cell to drive to; None unless status == "move"
+    path: tuple[Cell, ...] = ()  # the final local path, robot cell first
+    subgoal: Cell | None = None  # the local target (the goal itself when it is in VD)
+    marked: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))  # cells the ants marked
+    temporary_obstacles: tuple[Cell, ...] = ()  # predicted collision cells blocked for this decision
+    predicted_collisions: tuple[PredictedCollision, ...] = ()
+    replans: int = 0  # how many times MSAC planned again after a prediction
+    evaded: bool = False  # True when no safe path remained and the robot stepped aside
+
+
+class Planner(Protocol):
+    """A navigator behind the common interface, chosen by name (see ``planning.make_planner``)."""
+
+    name: str
+
+    def decide(
+        self,
+        memory: np.ndarray,  # uint8 (nx, ny): UNKNOWN / FREE / OCCUPIED
+        robot_cell: Cell,
+        goal_cell: Cell,
+        movers: Sequence[MovingObstacle],
+        t: float,
+    ) -> Decision: ...

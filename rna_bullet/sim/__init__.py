@@ -1,0 +1,1 @@
+"""The PyBullet side: the physics world, the robot and its lidar."""

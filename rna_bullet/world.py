@@ -1,0 +1,463 @@
+"""World files (FORMATS.md): TOML → frozen dataclasses, validation, and mover motion.
+
+Everything here is pure Python/numpy: the simulation builds bodies from a
+:class:`World`, the grid-world mode and the tests use its geometry, and the
+navigator never sees it (it learns obstacles from its own scans).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .grid import GridSpec
+
+SHIPPED_WORLDS = Path(__file__).resolve().parent / "worlds"
+
+DEFAULT_CELL = 0.5
+DEFAULT_HEIGHT = 1.0
+DEFAULT_SPEED = 0.5
+DEFAULT_VISUAL_RANGE = 6
+DEFAULT_SAFETY_MARGIN = 0.05
+
+
+class WorldError(ValueError):
+    """A world file that cannot be used; the message is one line: file: field: problem."""
+
+    def __init__(self, file: str, fieldname: str, problem: str):
+        self.file, self.field, self.problem = file, fieldname, problem
+        where = f"{file}: {fieldname}: " if fieldname else f"{file}: "
+        super().__init__(where + problem)
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """The [robot] table: the navigator's speed and visual domain (paper Section 2)."""
+
+    speed: float = DEFAULT_SPEED
+    visual_range: int = DEFAULT_VISUAL_RANGE
+    vd_shape: str = "square"
+    neighbourhood: int = 8
+    safety_margin: float = DEFAULT_SAFETY_MARGIN
+
+
+@dataclass(frozen=True)
+class Box:
+    center: tuple[float, float]
+    size: tuple[float, float]
+    yaw: float = 0.0
+    height: float = DEFAULT_HEIGHT
+
+    def corners(self) -> np.ndarray:
+        """The four corners in the plane, counter-clockwise, shape (4, 2)."""
+        c, s = math.cos(math.radians(self.yaw)), math.sin(math.radians(self.yaw))
+        hx, hy = self.size[0] / 2, self.size[1] / 2
+        local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+        rot = np.array([[c, -s], [s, c]])
+        return local @ rot.T + np.asarray(self.center)
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    center: tuple[float, float]
+    radius: float
+    height: float = DEFAULT_HEIGHT
+
+
+@dataclass(frozen=True)
+class Mover:
+    """A cylinder moved by script along a polyline (FORMATS.md): position is a pure function of t."""
+
+    radius: float
+    path: tuple[tuple[float, float], ...]
+    speed: float
+    mode: str = "pingpong"
+    phase: float = 0.0
+    height: float = DEFAULT_HEIGHT
+
+    def _loop_points(self) -> np.ndarray:
+        pts = np.asarray(self.path, dtype=float)
+        if self.mode == "loop":
+            pts = np.vstack([pts, pts[:1]])
+        return pts
+
+    @property
+    def length(self) -> float:
+        """Length L of the walked polyline (the closed polygon for "loop")."""
+        pts = self._loop_points()
+        return float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
+
+    def _arc(self, t: float) -> tuple[float, float]:
+        """Arc length along the polyline at time t, and the direction of travel (+1/−1)."""
+        length = self.length
+        s = self.phase + self.speed * t
+        if self.mode == "loop":
+            return s % length, 1.0
+        s = s % (2 * length)
+        return (s, 1.0) if s <= length else (2 * length - s, -1.0)
+
+    def _locate(self, s: float) -> tuple[np.ndarray, np.ndarray]:
+        pts = self._loop_points()
+        seg = np.hypot(*np.diff(pts, axis=0).T)
+        ends = np.cumsum(seg)
+        k = int(min(np.searchsorted(ends, s, side="left"), len(seg) - 1))
+        while seg[k] == 0.0 and k < len(seg) - 1:
+            k += 1
+        start = ends[k] - seg[k]
+        u = 0.0 if seg[k] == 0 else (s - start) / seg[k]
+        direction = (pts[k + 1] - pts[k]) / seg[k] if seg[k] else np.zeros(2)
+        return pts[k] + u * (pts[k + 1] - pts[k]), direction
+
+    def position(self, t: float) -> tuple[float, float]:
+        """The point at arc length phase + speed·t, back and forth ("pingpong") or around ("loop")."""
+        s, _ = self._arc(t)
+        p, _ = self._locate(s)
+        return (float(p[0]), float(p[1]))
+
+    def velocity(self, t: float) -> tuple[float, float]:
+        """The mover's velocity at time t (the derivative of :meth:`position`)."""
+        s, sign = self._arc(t)
+        _, d = self._locate(s)
+        v = sign * self.speed * d
+        return (float(v[0]), float(v[1]))
+
+
+@dataclass(frozen=True)
+class World:
+    """A validated world file."""
+
+    name: str
+    size: tuple[float, float]
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    cell: float = DEFAULT_CELL
+    start_yaw: float | None = None
+    walls: bool = True
+    time_limit: float | None = None
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    boxes: tuple[Box, ...] = ()
+    cylinders: tuple[Cylinder, ...] = ()
+    movers: tuple[Mover, ...] = ()
+    source: str = "<memory>"
+
+    @property
+    def grid(self) -> GridSpec:
+        return GridSpec.for_field(self.size, self.cell)
+
+    @property
+    def start_cell(self) -> tuple[int, int]:
+        return self.grid.cell_of(self.start)
+
+    @property
+    def goal_cell(self) -> tuple[int, int]:
+        return self.grid.cell_of(self.goal)
+
+    @property
+    def spawn_point(self) -> tuple[float, float]:
+        """Where the robot starts: the centre of the start cell."""
+        return self.grid.center(self.start_cell)
+
+    @property
+    def spawn_yaw(self) -> float:
+        """Initial heading in degrees: start_yaw, or facing the goal."""
+        if self.start_yaw is not None:
+            return self.start_yaw
+        sx, sy = self.spawn_point
+        return math.degrees(math.atan2(self.goal[1] - sy, self.goal[0] - sx))
+
+    @property
+    def effective_time_limit(self) -> float:
+        """time_limit, or by default four times the field's perimeter walk at V_R, at least 60 s."""
+        if self.time_limit is not None:
+            return self.time_limit
+        return max(60.0, 4.0 * (self.size[0] + self.size[1]) / self.robot.speed)
+
+    @property
+    def is_dynamic(self) -> bool:
+        return bool(self.movers)
+
+
+# --------------------------------------------------------------------------- geometry
+
+
+def box_cell_overlap(box: Box, grid: GridSpec) -> np.ndarray:
+    """Bool grid of the cells whose square overlaps the (possibly rotated) box with positive area."""
+    out = np.zeros(grid.shape, dtype=bool)
+    corners = box.corners()
+    lo = np.floor(corners.min(axis=0) / grid.cell).astype(int)
+    hi = np.ceil(corners.max(axis=0) / grid.cell).astype(int)
+    lo = np.maximum(lo, 0)
+    hi = np.minimum(hi, grid.shape)
+    if np.any(hi <= lo):
+        return out
+    ii, jj = np.meshgrid(np.arange(lo[0], hi[0]), np.arange(lo[1], hi[1]), indexing="ij")
+    cx = (ii + 0.5) * grid.cell
+    cy = (jj + 0.5) * grid.cell
+    h = grid.cell / 2
+    eps = 1e-9
+    # Separating axis theorem: the cell's axes (x, y) and the box's two axes.
+    sep = (corners[:, 0].max() <= cx - h + eps) | (corners[:, 0].min() >= cx + h - eps)
+    sep |= (corners[:, 1].max() <= cy - h + eps) | (corners[:, 1].min() >= cy + h - eps)
+    c, s = math.cos(math.radians(box.yaw)), math.sin(math.radians(box.yaw))
+    for ax, half in (((c, s), box.size[0] / 2), ((-s, c), box.size[1] / 2)):
+        centre_proj = (cx - box.center[0]) * ax[0] + (cy - box.center[1]) * ax[1]
+        cell_half = h * (abs(ax[0]) + abs(ax[1]))
+        sep |= np.abs(centre_proj) >= half + cell_half - eps
+    out[lo[0] : hi[0], lo[1] : hi[1]] = ~sep
+    return out
+
+
+def disc_cell_overlap(center, radius: float, grid: GridSpec) -> np.ndarray:
+    """Bool grid of the cells whose square overlaps the open disc."""
+    out = np.zeros(grid.shape, dtype=bool)
+    lo = np.maximum(np.floor((np.asarray(center) - radius) / grid.cell).astype(int), 0)
+    hi = np.minimum(np.ceil((np.asarray(center) + radius) / grid.cell).astype(int), grid.shape)
+    if np.any(hi <= lo):
+        return out
+    ii, jj = np.meshgrid(np.arange(lo[0], hi[0]), np.arange(lo[1], hi[1]), indexing="ij")
+    h = grid.cell / 2
+    dx = np.maximum(np.abs((ii + 0.5) * grid.cell - center[0]) - h, 0.0)
+    dy = np.maximum(np.abs((jj + 0.5) * grid.cell - center[1]) - h, 0.0)
+    out[lo[0] : hi[0], lo[1] : hi[1]] = np.hypot(dx, dy) < radius - 1e-9
+    return out
+
+
+def static_occupancy(world: World) -> np.ndarray:
+    """The true static occupancy grid: cells overlapped by a box or a static cylinder.
+
+    Ground truth, for the `astar-oracle` baseline and for tests; the navigator
+    never reads it.
+    """
+    grid = world.grid
+    occ = np.zeros(grid.shape, dtype=bool)
+    for b in world.boxes:
+        occ |= box_cell_overlap(b, grid)
+    for c in world.cylinders:
+        occ |= disc_cell_overlap(c.center, c.radius, grid)
+    return occ
+
+
+def point_in_box(p, box: Box) -> bool:
+    c, s = math.cos(math.radians(box.yaw)), math.sin(math.radians(box.yaw))
+    dx, dy = p[0] - box.center[0], p[1] - box.center[1]
+    lx, ly = c * dx + s * dy, -s * dx + c * dy
+    return abs(lx) < box.size[0] / 2 and abs(ly) < box.size[1] / 2
+
+
+# --------------------------------------------------------------------------- loading
+
+_TOP_FIELDS = {"name", "size", "cell", "start", "goal", "start_yaw", "walls", "time_limit", "robot", "box", "cylinder", "mover"}
+_ROBOT_FIELDS = {"speed", "visual_range", "vd_shape", "neighbourhood", "safety_margin"}
+_BOX_FIELDS = {"center", "size", "yaw", "height"}
+_CYL_FIELDS = {"center", "radius", "height"}
+_MOVER_FIELDS = {"radius", "path", "speed", "mode", "phase", "height"}
+
+
+class _Reader:
+    """Typed field access with one-line errors naming the file and the field."""
+
+    def __init__(self, file: str):
+        self.file = file
+
+    def fail(self, fieldname: str, problem: str):
+        raise WorldError(self.file, fieldname, problem)
+
+    def table(self, data: dict, name: str, allowed: set[str], required: tuple[str, ...] = ()):
+        unknown = sorted(set(data) - allowed)
+        if unknown:
+            self.fail(f"{name}.{unknown[0]}" if name else unknown[0], f"unknown field (known: {', '.join(sorted(allowed))})")
+        for key in required:
+            if key not in data:
+                self.fail(f"{name}.{key}" if name else key, "required field is missing")
+
+    def number(self, value, name: str, positive: bool = False, nonnegative: bool = False) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(name, f"must be a number, got {_show(value)}")
+        value = float(value)
+        if not math.isfinite(value):
+            self.fail(name, f"must be a finite number, got {value}")
+        if positive and value <= 0:
+            self.fail(name, f"must be positive, got {_show(value)}")
+        if nonnegative and value < 0:
+            self.fail(name, f"must not be negative, got {_show(value)}")
+        return value
+
+    def point(self, value, name: str, positive: bool = False) -> tuple[float, float]:
+        if not isinstance(value, list) or len(value) != 2:
+            self.fail(name, f"must be a pair of numbers [x, y], got {_show(value)}")
+        return (self.number(value[0], f"{name}[0]", positive), self.number(value[1], f"{name}[1]", positive))
+
+    def entries(self, data: dict, key: str) -> list:
+        value = data.get(key, [])
+        if not isinstance(value, list) or not all(isinstance(e, dict) for e in value):
+            self.fail(key, f"must be an array of tables ([[{key}]]), got {_show(value)}")
+        return value
+
+
+def _show(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def load_world(path: str | Path) -> World:
+    """Read and validate a world file (FORMATS.md); raises :class:`WorldError` with a one-line message."""
+    path = Path(path)
+    file = str(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise WorldError(file, "", "no such file") from None
+    except IsADirectoryError:
+        raise WorldError(file, "", "is a directory, not a world file") from None
+    except OSError as exc:
+        raise WorldError(file, "", f"cannot be read ({exc.strerror})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise WorldError(file, "", "not valid TOML (not UTF-8 text)") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise WorldError(file, "", f"not valid TOML ({exc})") from None
+    return world_from_dict(data, file=file, default_name=path.stem)
+
+
+def world_from_dict(data: dict, file: str = "<memory>", default_name: str = "world") -> World:
+    """Validate a parsed world table (the contents of a world file)."""
+    r = _Reader(file)
+    r.table(data, "", _TOP_FIELDS, ("size", "start", "goal"))
+
+    name = data.get("name", default_name)
+    if not isinstance(name, str) or not name.strip():
+        r.fail("name", f"must be a non-empty string, got {_show(name)}")
+    size = r.point(data["size"], "size", positive=True)
+    cell = r.number(data.get("cell", DEFAULT_CELL), "cell", positive=True)
+    if cell > min(size):
+        r.fail("cell", f"must not exceed the field's smaller side {min(size)}, got {cell}")
+    start = r.point(data["start"], "start")
+    goal = r.point(data["goal"], "goal")
+    start_yaw = None if "start_yaw" not in data else r.number(data["start_yaw"], "start_yaw")
+    walls = data.get("walls", True)
+    if not isinstance(walls, bool):
+        r.fail("walls", f"must be true or false, got {_show(walls)}")
+    time_limit = None if "time_limit" not in data else r.number(data["time_limit"], "time_limit", positive=True)
+
+    robot_data = data.get("robot", {})
+    if not isinstance(robot_data, dict):
+        r.fail("robot", f"must be a table ([robot]), got {_show(robot_data)}")
+    r.table(robot_data, "robot", _ROBOT_FIELDS)
+    speed = r.number(robot_data.get("speed", DEFAULT_SPEED), "robot.speed", positive=True)
+    vr = robot_data.get("visual_range", DEFAULT_VISUAL_RANGE)
+    if isinstance(vr, bool) or not isinstance(vr, int) or vr < 1:
+        r.fail("robot.visual_range", f"must be a positive whole number of cells, got {_show(vr)}")
+    vd_shape = robot_data.get("vd_shape", "square")
+    if vd_shape not in ("square", "circle"):
+        r.fail("robot.vd_shape", f'must be "square" or "circle", got {_show(vd_shape)}')
+    nb = robot_data.get("neighbourhood", 8)
+    if isinstance(nb, bool) or nb not in (4, 8):
+        r.fail("robot.neighbourhood", f"must be 4 or 8, got {_show(nb)}")
+    margin = r.number(robot_data.get("safety_margin", DEFAULT_SAFETY_MARGIN), "robot.safety_margin", nonnegative=True)
+    robot = RobotConfig(speed=speed, visual_range=vr, vd_shape=vd_shape, neighbourhood=int(nb), safety_margin=margin)
+
+    boxes = []
+    for k, e in enumerate(r.entries(data, "box")):
+        n = f"box[{k}]"
+        r.table(e, n, _BOX_FIELDS, ("center", "size"))
+        boxes.append(
+            Box(
+                center=r.point(e["center"], f"{n}.center"),
+                size=r.point(e["size"], f"{n}.size", positive=True),
+                yaw=r.number(e.get("yaw", 0.0), f"{n}.yaw"),
+                height=r.number(e.get("height", DEFAULT_HEIGHT), f"{n}.height", positive=True),
+            )
+        )
+    cylinders = []
+    for k, e in enumerate(r.entries(data, "cylinder")):
+        n = f"cylinder[{k}]"
+        r.table(e, n, _CYL_FIELDS, ("center", "radius"))
+        cylinders.append(
+            Cylinder(
+                center=r.point(e["center"], f"{n}.center"),
+                radius=r.number(e["radius"], f"{n}.radius", positive=True),
+                height=r.number(e.get("height", DEFAULT_HEIGHT), f"{n}.height", positive=True),
+            )
+        )
+    movers = []
+    for k, e in enumerate(r.entries(data, "mover")):
+        n = f"mover[{k}]"
+        r.table(e, n, _MOVER_FIELDS, ("radius", "path", "speed"))
+        path = e["path"]
+        if not isinstance(path, list) or len(path) < 2:
+            r.fail(f"{n}.path", f"must list two or more waypoints [[x, y], ...], got {_show(path)}")
+        pts = tuple(r.point(p, f"{n}.path[{q}]") for q, p in enumerate(path))
+        mode = e.get("mode", "pingpong")
+        if mode not in ("pingpong", "loop"):
+            r.fail(f"{n}.mode", f'must be "pingpong" or "loop", got {_show(mode)}')
+        mover = Mover(
+            radius=r.number(e["radius"], f"{n}.radius", positive=True),
+            path=pts,
+            speed=r.number(e["speed"], f"{n}.speed", positive=True),
+            mode=mode,
+            phase=r.number(e.get("phase", 0.0), f"{n}.phase"),
+            height=r.number(e.get("height", DEFAULT_HEIGHT), f"{n}.height", positive=True),
+        )
+        if mover.length <= 0:
+            r.fail(f"{n}.path", "waypoints must not all coincide (the path has zero length)")
+        for q, p in enumerate(pts):
+            if not (0 <= p[0] <= size[0] and 0 <= p[1] <= size[1]):
+                r.fail(f"{n}.path[{q}]", f"waypoint {list(p)} lies outside the field [0, {size[0]}] x [0, {size[1]}]")
+        movers.append(mover)
+
+    world = World(
+        name=name,
+        size=size,
+        cell=cell,
+        start=start,
+        goal=goal,
+        start_yaw=start_yaw,
+        walls=walls,
+        time_limit=time_limit,
+        robot=robot,
+        boxes=tuple(boxes),
+        cylinders=tuple(cylinders),
+        movers=tuple(movers),
+        source=file,
+    )
+    _check_endpoints(world, r)
+    return world
+
+
+def _check_endpoints(world: World, r: _Reader) -> None:
+    """Start and goal inside the field, and their cells free of static obstacles."""
+    grid = world.grid
+    for key, p in (("start", world.start), ("goal", world.goal)):
+        if not (0 <= p[0] < world.size[0] and 0 <= p[1] < world.size[1]):
+            r.fail(key, f"{list(p)} lies outside the field [0, {world.size[0]}) x [0, {world.size[1]})")
+        cell = grid.cell_of(p)
+        for k, b in enumerate(world.boxes):
+            if point_in_box(p, b) or box_cell_overlap(b, grid)[cell]:
+                r.fail(key, f"{list(p)} (cell {cell}) lies inside box[{k}]")
+        for k, c in enumerate(world.cylinders):
+            if math.dist(p, c.center) < c.radius or disc_cell_overlap(c.center, c.radius, grid)[cell]:
+                r.fail(key, f"{list(p)} (cell {cell}) lies inside cylinder[{k}]")
+    for k, m in enumerate(world.movers):
+        if math.dist(world.spawn_point, m.position(0.0)) < m.radius:
+            r.fail("start", f"{list(world.start)} lies inside mover[{k}] at t = 0")
+
+
+def shipped_worlds() -> list[Path]:
+    """The worlds shipped with the package (worlds/*.toml)."""
+    return sorted(SHIPPED_WORLDS.glob("*.toml"))
+
+
+def resolve_world_path(name: str | Path) -> Path:
+    """A path as given, or the shipped world of that name when no such file exists."""
+    p = Path(name)
+    if p.exists():
+        return p
+    candidate = SHIPPED_WORLDS / (p.name if p.suffix == ".toml" else p.name + ".toml")
+    return candidate if candidate.exists() else p
