@@ -160,3 +160,78 @@ class GridSpec:
 
     def contains(self, ij) -> bool:
         return 0 <= ij[0] < self.shape[0] and 0 <= ij[1] < self.shape[1]
+
+
+@dataclass(frozen=True)
+class RayCells:
+    """The cells crossed by a batch of segments (:func:`traverse_rays`), ray by ray, in order.
+
+    ``i[k], j[k]`` is a cell crossed by ray ``ray[k]``; within one ray the cells
+    come in the order the segment visits them, from its origin's cell to its
+    end's cell. ``last[k]`` is True for the cell that contains the segment's
+    end point. Cells outside the grid are left out (so a ray ending outside
+    the field has no ``last`` cell).
+    """
+
+    i: np.ndarray
+    j: np.ndarray
+    ray: np.ndarray
+    last: np.ndarray
+
+
+def traverse_rays(grid: GridSpec, origin, ends) -> RayCells:
+    """Every cell each segment origin → ends[k] passes through: the exact traversal of Amanatides & Woo.
+
+    A. Amanatides, A. Woo, "A fast voxel traversal algorithm for ray tracing",
+    Eurographics 1987. Vectorised: the parameters t ∈ (0, 1] at which each
+    segment crosses a vertical (x = kδ) or horizontal (y = kδ) cell boundary
+    are generated for all rays at once and merged per ray by one sort; each
+    crossing steps the cell index by ±1 in its axis. A segment through a cell
+    corner steps in x first (the order is then arbitrary; both are exact).
+
+    ``origin`` is one point (2,) shared by all rays, or one per ray (N, 2);
+    ``ends`` is (N, 2). A point on a boundary belongs to the cell above/right
+    of it (``floor``), as in :meth:`GridSpec.cell_of` without clamping; callers
+    that need the cell *behind* a hit point nudge the point along the ray.
+    """
+    ends = np.asarray(ends, dtype=float).reshape(-1, 2)
+    n = len(ends)
+    origin = np.broadcast_to(np.asarray(origin, dtype=float), (n, 2))
+    d = grid.cell
+    c0 = np.floor(origin / d).astype(np.int64)
+    c1 = np.floor(ends / d).astype(np.int64)
+    delta = ends - origin
+    step = np.sign(c1 - c0)  # the direction the index moves in, per axis
+    counts = np.abs(c1 - c0)  # boundary crossings per axis
+    nx_, ny_ = counts[:, 0], counts[:, 1]
+    per_ray = 1 + nx_ + ny_
+    total = int(per_ray.sum())
+
+    ray = np.repeat(np.arange(n), per_ray)
+    first = np.cumsum(per_ray) - per_ray  # index of each ray's first element
+    rank = np.arange(total) - first[ray]  # 0 for the origin's cell, then the crossings
+    is_x = (rank >= 1) & (rank <= nx_[ray])
+    is_y = rank > nx_[ray]
+    # m-th crossing (1-based) along an axis: boundary c0 + m (stepping +1) or c0 − m + 1 (stepping −1).
+    m = np.where(is_x, rank, rank - nx_[ray])
+    axis = np.where(is_y, 1, 0)
+    s = step[ray, axis]
+    boundary = (c0[ray, axis] + np.where(s > 0, m, 1 - m)) * d
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (boundary - origin[ray, axis]) / delta[ray, axis]
+    t = np.where(rank == 0, -1.0, np.clip(t, 0.0, 1.0))
+    t = t + np.where(is_y, 1e-12, 0.0)  # at a corner, x first
+    order = np.lexsort((t, ray))
+    ray = ray[order]
+    di = np.where(is_x, s, 0)[order]
+    dj = np.where(is_y, s, 0)[order]
+    ci = np.cumsum(di)
+    cj = np.cumsum(dj)
+    base_i = ci[first] - di[first]  # cumulative sum before each ray
+    base_j = cj[first] - dj[first]
+    i = c0[ray, 0] + ci - base_i[ray]
+    j = c0[ray, 1] + cj - base_j[ray]
+    last = np.zeros(total, dtype=bool)
+    last[first + per_ray - 1] = True
+    inside = (i >= 0) & (i < grid.shape[0]) & (j >= 0) & (j < grid.shape[1])
+    return RayCells(i=i[inside], j=j[inside], ray=ray[inside], last=last[inside])
