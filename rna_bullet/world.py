@@ -143,6 +143,8 @@ class World:
     cylinders: tuple[Cylinder, ...] = ()
     movers: tuple[Mover, ...] = ()
     source: str = "<memory>"
+    description: str = ""
+    tags: tuple[str, ...] = ()  # e.g. "trap", "dynamic": what the world is meant to exercise
 
     @property
     def grid(self) -> GridSpec:
@@ -250,7 +252,7 @@ def point_in_box(p, box: Box) -> bool:
 
 # --------------------------------------------------------------------------- loading
 
-_TOP_FIELDS = {"name", "size", "cell", "start", "goal", "start_yaw", "walls", "time_limit", "robot", "box", "cylinder", "mover"}
+_TOP_FIELDS = {"name", "description", "tags", "size", "cell", "start", "goal", "start_yaw", "walls", "time_limit", "robot", "box", "cylinder", "mover"}
 _ROBOT_FIELDS = {"speed", "visual_range", "vd_shape", "neighbourhood", "safety_margin"}
 _BOX_FIELDS = {"center", "size", "yaw", "height"}
 _CYL_FIELDS = {"center", "radius", "height"}
@@ -334,6 +336,12 @@ def world_from_dict(data: dict, file: str = "<memory>", default_name: str = "wor
     name = data.get("name", default_name)
     if not isinstance(name, str) or not name.strip():
         r.fail("name", f"must be a non-empty string, got {_show(name)}")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        r.fail("description", f"must be a string, got {_show(description)}")
+    tags = data.get("tags", [])
+    if not isinstance(tags, list) or not all(isinstance(x, str) for x in tags):
+        r.fail("tags", f"must be a list of strings, got {_show(tags)}")
     size = r.point(data["size"], "size", positive=True)
     cell = r.number(data.get("cell", DEFAULT_CELL), "cell", positive=True)
     if cell > min(size):
@@ -426,6 +434,8 @@ def world_from_dict(data: dict, file: str = "<memory>", default_name: str = "wor
         cylinders=tuple(cylinders),
         movers=tuple(movers),
         source=file,
+        description=description,
+        tags=tuple(tags),
     )
     _check_endpoints(world, r)
     return world
@@ -461,3 +471,69 @@ def resolve_world_path(name: str | Path) -> Path:
         return p
     candidate = SHIPPED_WORLDS / (p.name if p.suffix == ".toml" else p.name + ".toml")
     return candidate if candidate.exists() else p
+
+
+# --------------------------------------------------------------------------- writing
+
+
+def _num(x: float) -> str:
+    """A float as TOML writes it, without noise digits."""
+    text = f"{x:.6f}".rstrip("0")
+    return text + "0" if text.endswith(".") else text
+
+
+def _pt(p) -> str:
+    return f"[{_num(p[0])}, {_num(p[1])}]"
+
+
+def dump_world(world: World) -> str:
+    """The world as TOML text in the FORMATS.md layout (the inverse of :func:`load_world`)."""
+    out = [f"name = {_quote(world.name)}"]
+    if world.description:
+        out.append(f"description = {_quote(world.description)}")
+    if world.tags:
+        out.append("tags = [" + ", ".join(_quote(t) for t in world.tags) + "]")
+    out += [f"size = {_pt(world.size)}", f"cell = {_num(world.cell)}", f"start = {_pt(world.start)}", f"goal = {_pt(world.goal)}"]
+    if world.start_yaw is not None:
+        out.append(f"start_yaw = {_num(world.start_yaw)}")
+    if not world.walls:
+        out.append("walls = false")
+    if world.time_limit is not None:
+        out.append(f"time_limit = {_num(world.time_limit)}")
+    rc, default = world.robot, RobotConfig()
+    robot_lines = []
+    for key in ("speed", "visual_range", "vd_shape", "neighbourhood", "safety_margin"):
+        v = getattr(rc, key)
+        if v != getattr(default, key):
+            robot_lines.append(f"{key} = {_quote(v) if isinstance(v, str) else (v if isinstance(v, int) else _num(v))}")
+    if robot_lines:
+        out += ["", "[robot]"] + robot_lines
+    for b in world.boxes:
+        out += ["", "[[box]]", f"center = {_pt(b.center)}", f"size = {_pt(b.size)}"]
+        if b.yaw:
+            out.append(f"yaw = {_num(b.yaw)}")
+        if b.height != DEFAULT_HEIGHT:
+            out.append(f"height = {_num(b.height)}")
+    for c in world.cylinders:
+        out += ["", "[[cylinder]]", f"center = {_pt(c.center)}", f"radius = {_num(c.radius)}"]
+        if c.height != DEFAULT_HEIGHT:
+            out.append(f"height = {_num(c.height)}")
+    for m in world.movers:
+        out += ["", "[[mover]]", f"radius = {_num(m.radius)}", "path = [" + ", ".join(_pt(q) for q in m.path) + "]"]
+        out += [f"speed = {_num(m.speed)}", f'mode = "{m.mode}"']
+        if m.phase:
+            out.append(f"phase = {_num(m.phase)}")
+        if m.height != DEFAULT_HEIGHT:
+            out.append(f"height = {_num(m.height)}")
+    return "\n".join(out) + "\n"
+
+
+def _quote(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def save_world(world: World, path: str | Path) -> Path:
+    """Write the world file atomically (a temporary name, then rename)."""
+    from .io import atomic_write_text
+
+    return atomic_write_text(path, dump_world(world))

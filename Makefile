@@ -1,0 +1,31 @@
+# The two commands of the README. Both create .venv and install the package themselves.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-dev
+
+.PHONY: demo test lint clean worlds
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/rna-bullet check worlds/default.toml
+	$(BIN)/rna-bullet run worlds/default.toml --out out/demo.json
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+lint: $(STAMP)
+	$(BIN)/ruff check rna_bullet tests scripts
+
+worlds: $(STAMP)
+	$(BIN)/python scripts/make_worlds.py
+
+clean:
+	rm -rf $(VENV) out build *.egg-info

@@ -1,0 +1,230 @@
+"""The physics world: one PyBullet client in DIRECT mode that owns every body of a World.
+
+It builds the ground, boundary walls, boxes, static cylinders and scripted
+movers; steps at a fixed 240 Hz, moving the movers kinematically as the pure
+function of time of FORMATS.md; reports robot contacts under the bodies' names
+in the world's terms; and measures the robot's clearance. Ground truth lives
+here and only here: the navigator sees the world through the lidar alone.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from ..robot_model import RobotGeometry
+from ..world import World
+from .robot import DiffDrive
+
+PHYSICS_HZ = 240
+DT = 1.0 / PHYSICS_HZ
+WALL_THICKNESS = 0.2
+WALL_HEIGHT = 1.0
+
+_COLOURS = {
+    "wall": (0.55, 0.55, 0.55, 1.0),
+    "box": (0.80, 0.55, 0.30, 1.0),
+    "cylinder": (0.45, 0.65, 0.35, 1.0),
+    "mover": (0.85, 0.20, 0.20, 1.0),
+    "ground": (0.92, 0.92, 0.90, 1.0),
+}
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A contact between the robot and a body other than the ground (FORMATS.md `collisions`)."""
+
+    t: float
+    body: str  # "box[3]", "cylinder[0]", "mover[1]" or "wall"
+    position: tuple[float, float]
+
+    def to_json(self) -> dict:
+        return {"t": round(self.t, 6), "body": self.body, "position": [round(self.position[0], 6), round(self.position[1], 6)]}
+
+
+class Simulation:
+    """A World built in its own PyBullet client (DIRECT), stepped at 240 Hz."""
+
+    def __init__(self, world: World, geometry: RobotGeometry | None = None):
+        self.world = world
+        self.client = p.connect(p.DIRECT)
+        self.t = 0.0
+        self.steps = 0
+        self.names: dict[int, str] = {}
+        try:
+            p.resetSimulation(physicsClientId=self.client)
+            p.setGravity(0, 0, -9.81, physicsClientId=self.client)
+            p.setTimeStep(DT, physicsClientId=self.client)
+            self.ground_id = self._build_ground()
+            self._build_walls()
+            self._build_static()
+            self.mover_ids = [self._build_mover(k) for k in range(len(world.movers))]
+            self._place_movers(0.0)
+            x, y = world.spawn_point
+            self.robot = DiffDrive(self.client, (x, y), math.radians(world.spawn_yaw), geometry)
+            p.performCollisionDetection(physicsClientId=self.client)
+        except Exception:
+            p.disconnect(self.client)
+            raise
+        self._static_geometry = _StaticGeometry(world)
+
+    # ------------------------------------------------------------------ building
+
+    def _body(self, shape: int, half: tuple[float, float, float] | None, radius: float, height: float, pos, yaw: float, kind: str):
+        c = self.client
+        if shape == p.GEOM_BOX:
+            col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
+            vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=_COLOURS[kind], physicsClientId=c)
+        else:
+            col = p.createCollisionShape(p.GEOM_CYLINDER, radius=radius, height=height, physicsClientId=c)
+            vis = p.createVisualShape(p.GEOM_CYLINDER, radius=radius, length=height, rgbaColor=_COLOURS[kind], physicsClientId=c)
+        return p.createMultiBody(
+            baseMass=0.0,
+            baseCollisionShapeIndex=col,
+            baseVisualShapeIndex=vis,
+            basePosition=pos,
+            baseOrientation=p.getQuaternionFromEuler((0.0, 0.0, yaw)),
+            physicsClientId=c,
+        )
+
+    def _build_ground(self) -> int:
+        sx, sy = self.world.size
+        c = self.client
+        col = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=c)
+        vis = p.createVisualShape(
+            p.GEOM_BOX, halfExtents=(sx / 2 + WALL_THICKNESS, sy / 2 + WALL_THICKNESS, 0.001), rgbaColor=_COLOURS["ground"], physicsClientId=c
+        )
+        gid = p.createMultiBody(0.0, col, vis, basePosition=(sx / 2, sy / 2, 0.0), physicsClientId=c)
+        p.changeDynamics(gid, -1, lateralFriction=1.0, physicsClientId=c)
+        self.names[gid] = "ground"
+        return gid
+
+    def _build_walls(self) -> None:
+        if not self.world.walls:
+            return
+        sx, sy = self.world.size
+        t, h = WALL_THICKNESS, WALL_HEIGHT
+        for cx, cy, hx, hy in (
+            (sx / 2, -t / 2, sx / 2 + t, t / 2),
+            (sx / 2, sy + t / 2, sx / 2 + t, t / 2),
+            (-t / 2, sy / 2, t / 2, sy / 2),
+            (sx + t / 2, sy / 2, t / 2, sy / 2),
+        ):
+            self.names[self._body(p.GEOM_BOX, (hx, hy, h / 2), 0, h, (cx, cy, h / 2), 0.0, "wall")] = "wall"
+
+    def _build_static(self) -> None:
+        for k, b in enumerate(self.world.boxes):
+            half = (b.size[0] / 2, b.size[1] / 2, b.height / 2)
+            bid = self._body(p.GEOM_BOX, half, 0, b.height, (b.center[0], b.center[1], b.height / 2), math.radians(b.yaw), "box")
+            self.names[bid] = f"box[{k}]"
+        for k, cyl in enumerate(self.world.cylinders):
+            bid = self._body(p.GEOM_CYLINDER, None, cyl.radius, cyl.height, (cyl.center[0], cyl.center[1], cyl.height / 2), 0.0, "cylinder")
+            self.names[bid] = f"cylinder[{k}]"
+
+    def _build_mover(self, k: int) -> int:
+        m = self.world.movers[k]
+        x, y = m.position(0.0)
+        bid = self._body(p.GEOM_CYLINDER, None, m.radius, m.height, (x, y, m.height / 2), 0.0, "mover")
+        self.names[bid] = f"mover[{k}]"
+        return bid
+
+    def _place_movers(self, t: float) -> None:
+        for m, bid in zip(self.world.movers, self.mover_ids):
+            x, y = m.position(t)
+            p.resetBasePositionAndOrientation(bid, (x, y, m.height / 2), (0, 0, 0, 1), physicsClientId=self.client)
+
+    # ------------------------------------------------------------------ running
+
+    def step(self, n: int = 1) -> list[Contact]:
+        """Advance n physics steps of 1/240 s; returns the robot's contacts seen after each."""
+        contacts: list[Contact] = []
+        for _ in range(n):
+            self.steps += 1
+            self.t = self.steps * DT
+            if self.mover_ids:
+                self._place_movers(self.t)
+            p.stepSimulation(physicsClientId=self.client)
+            contacts.extend(self.robot_contacts())
+        return contacts
+
+    def robot_contacts(self) -> list[Contact]:
+        """Every contact point between the robot and a non-ground body, one per body, named."""
+        seen: dict[str, Contact] = {}
+        for cp in p.getContactPoints(bodyA=self.robot.body_id, physicsClientId=self.client):
+            other = cp[2]
+            if other == self.ground_id or other == self.robot.body_id:
+                continue
+            name = self.names.get(other, f"body[{other}]")
+            if name not in seen:
+                pos = cp[6]  # on the other body
+                seen[name] = Contact(self.t, name, (pos[0], pos[1]))
+        return list(seen.values())
+
+    def mover_positions(self, t: float | None = None) -> np.ndarray:
+        """True positions of the movers at time t (default now): ground truth, for clearance and tests."""
+        t = self.t if t is None else t
+        return np.array([m.position(t) for m in self.world.movers], dtype=float).reshape(-1, 2)
+
+    def clearance(self) -> float:
+        """Distance from the robot's footprint disc to the nearest obstacle, walls and movers included."""
+        x, y, _ = self.robot.pose()
+        d = self._static_geometry.distance((x, y))
+        if self.world.movers:
+            mp = self.mover_positions()
+            radii = self._static_geometry.mover_radii
+            d = min(d, float(np.min(np.hypot(mp[:, 0] - x, mp[:, 1] - y) - radii)))
+        return d - self.robot.geometry.footprint_radius
+
+    def close(self) -> None:
+        if self.client is not None and self.client >= 0:
+            try:
+                p.disconnect(self.client)
+            except p.error:
+                pass
+            self.client = -1
+
+    def __enter__(self) -> Simulation:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass
+
+
+class _StaticGeometry:
+    """Exact planar distances to the world's static shapes, vectorised (for clearance)."""
+
+    def __init__(self, world: World):
+        self.world = world
+        b = world.boxes
+        self.box_c = np.array([x.center for x in b], dtype=float).reshape(-1, 2)
+        self.box_h = np.array([x.size for x in b], dtype=float).reshape(-1, 2) / 2
+        yaw = np.radians([x.yaw for x in b])
+        self.box_cos, self.box_sin = np.cos(yaw), np.sin(yaw)
+        self.cyl_c = np.array([x.center for x in world.cylinders], dtype=float).reshape(-1, 2)
+        self.cyl_r = np.array([x.radius for x in world.cylinders], dtype=float)
+        self.mover_radii = np.array([m.radius for m in world.movers], dtype=float)
+
+    def distance(self, xy) -> float:
+        x, y = xy
+        best = math.inf
+        if self.world.walls:
+            best = min(x, y, self.world.size[0] - x, self.world.size[1] - y)
+        if len(self.box_c):
+            dx, dy = x - self.box_c[:, 0], y - self.box_c[:, 1]
+            lx = np.abs(self.box_cos * dx + self.box_sin * dy) - self.box_h[:, 0]
+            ly = np.abs(-self.box_sin * dx + self.box_cos * dy) - self.box_h[:, 1]
+            outside = np.hypot(np.maximum(lx, 0), np.maximum(ly, 0))
+            inside = np.minimum(np.maximum(lx, ly), 0)
+            best = min(best, float(np.min(outside + inside)))
+        if len(self.cyl_c):
+            best = min(best, float(np.min(np.hypot(self.cyl_c[:, 0] - x, self.cyl_c[:, 1] - y) - self.cyl_r)))
+        return best

@@ -1,0 +1,176 @@
+"""World files: every validation rule of FORMATS.md refuses a bad file with one line naming file, field and entry."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from rna_bullet.world import WorldError, dump_world, load_world, shipped_worlds, static_occupancy
+
+GOOD = """
+size = [10.0, 8.0]
+start = [1.25, 1.25]
+goal = [8.75, 6.75]
+
+[[box]]
+center = [5.0, 4.0]
+size = [1.0, 2.0]
+
+[[cylinder]]
+center = [3.0, 6.0]
+radius = 0.4
+
+[[mover]]
+radius = 0.3
+path = [[7.0, 1.0], [7.0, 7.0]]
+speed = 0.4
+"""
+
+
+def write(tmp_path, text: str, name: str = "w.toml"):
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def replace(text: str, old: str, new: str) -> str:
+    assert old in text, old
+    return text.replace(old, new, 1)
+
+
+def test_good_world_loads_with_defaults(tmp_path):
+    w = load_world(write(tmp_path, GOOD, "good_world.toml"))
+    assert w.name == "good_world"
+    assert w.cell == 0.5 and w.walls is True and w.robot.speed == 0.5 and w.robot.visual_range == 6
+    assert w.grid.shape == (20, 16)
+    assert w.spawn_point == (1.25, 1.25)
+    expected_yaw = math.degrees(math.atan2(6.75 - 1.25, 8.75 - 1.25))
+    assert w.spawn_yaw == pytest.approx(expected_yaw)
+    assert len(w.boxes) == 1 and len(w.cylinders) == 1 and len(w.movers) == 1
+
+
+# (description, text transformation, field the message must name)
+BAD = [
+    ("not TOML", lambda t: t + "\nthis is = = not toml\n", "not valid TOML"),
+    ("missing size", lambda t: replace(t, "size = [10.0, 8.0]\n", ""), "size: required"),
+    ("missing start", lambda t: replace(t, "start = [1.25, 1.25]\n", ""), "start: required"),
+    ("missing goal", lambda t: replace(t, "goal = [8.75, 6.75]\n", ""), "goal: required"),
+    ("box without size", lambda t: replace(t, "size = [1.0, 2.0]\n", ""), "box[0].size: required"),
+    ("box without center", lambda t: replace(t, "center = [5.0, 4.0]\n", ""), "box[0].center: required"),
+    ("cylinder without radius", lambda t: replace(t, "radius = 0.4\n", ""), "cylinder[0].radius: required"),
+    ("mover without path", lambda t: replace(t, "path = [[7.0, 1.0], [7.0, 7.0]]\n", ""), "mover[0].path: required"),
+    ("mover without speed", lambda t: replace(t, "speed = 0.4\n", ""), "mover[0].speed: required"),
+    ("size of wrong type", lambda t: replace(t, "size = [10.0, 8.0]", 'size = "big"'), "size: must be a pair"),
+    ("cell of wrong type", lambda t: "cell = \"half\"\n" + t, "cell: must be a number"),
+    ("walls of wrong type", lambda t: "walls = 1\n" + t, "walls: must be true or false"),
+    ("boolean as a number", lambda t: "time_limit = true\n" + t, "time_limit: must be a number"),
+    ("visual range not whole", lambda t: t.replace("[[box]]", "[robot]\nvisual_range = 2.5\n\n[[box]]", 1), "robot.visual_range"),
+    ("vd shape unknown", lambda t: t.replace("[[box]]", '[robot]\nvd_shape = "hexagon"\n\n[[box]]', 1), "robot.vd_shape"),
+    ("neighbourhood not 4 or 8", lambda t: t.replace("[[box]]", "[robot]\nneighbourhood = 6\n\n[[box]]", 1), "robot.neighbourhood"),
+    ("box center of wrong type", lambda t: replace(t, "center = [5.0, 4.0]", 'center = ["a", 4.0]'), "box[0].center[0]: must be a number"),
+    ("mover path too short", lambda t: replace(t, "path = [[7.0, 1.0], [7.0, 7.0]]", "path = [[7.0, 1.0]]"), "mover[0].path"),
+    ("mover mode unknown", lambda t: replace(t, "speed = 0.4\n", 'speed = 0.4\nmode = "bounce"\n'), "mover[0].mode"),
+    ("unknown top-level field", lambda t: "colour = \"red\"\n" + t, "colour: unknown field"),
+    ("unknown entry field", lambda t: replace(t, "radius = 0.4\n", "radius = 0.4\nmass = 3\n"), "cylinder[0].mass: unknown field"),
+    ("start outside the field", lambda t: replace(t, "start = [1.25, 1.25]", "start = [11.0, 1.25]"), "start: [11.0, 1.25] lies outside"),
+    ("goal outside the field", lambda t: replace(t, "goal = [8.75, 6.75]", "goal = [8.75, -1.0]"), "goal: [8.75, -1.0] lies outside"),
+    ("start inside a box", lambda t: replace(t, "start = [1.25, 1.25]", "start = [5.2, 4.3]"), "start: [5.2, 4.3] (cell (10, 8)) lies inside box[0]"),
+    ("goal inside a cylinder", lambda t: replace(t, "goal = [8.75, 6.75]", "goal = [3.1, 6.1]"), "goal: [3.1, 6.1] (cell (6, 12)) lies inside cylinder[0]"),
+    ("non-positive size", lambda t: replace(t, "size = [10.0, 8.0]", "size = [10.0, 0.0]"), "size[1]: must be positive"),
+    ("non-positive cell", lambda t: "cell = -0.5\n" + t, "cell: must be positive"),
+    ("non-positive robot speed", lambda t: t.replace("[[box]]", "[robot]\nspeed = 0\n\n[[box]]", 1), "robot.speed: must be positive"),
+    ("non-positive mover speed", lambda t: replace(t, "speed = 0.4", "speed = -0.4"), "mover[0].speed: must be positive"),
+    ("non-positive cylinder radius", lambda t: replace(t, "radius = 0.4", "radius = 0.0"), "cylinder[0].radius: must be positive"),
+    ("non-positive mover radius", lambda t: replace(t, "radius = 0.3", "radius = -0.3"), "mover[0].radius: must be positive"),
+    ("non-positive box size", lambda t: replace(t, "size = [1.0, 2.0]", "size = [1.0, 0.0]"), "box[0].size[1]: must be positive"),
+    ("infinite number", lambda t: replace(t, "speed = 0.4", "speed = inf"), "mover[0].speed: must be a finite number"),
+    ("mover waypoint outside", lambda t: replace(t, "[7.0, 7.0]]", "[7.0, 9.0]]"), "mover[0].path[1]: waypoint"),
+    ("mover path of zero length", lambda t: replace(t, "[[7.0, 1.0], [7.0, 7.0]]", "[[7.0, 1.0], [7.0, 1.0]]"), "mover[0].path: waypoints"),
+]
+
+
+@pytest.mark.parametrize("what,transform,expected", BAD, ids=[b[0] for b in BAD])
+def test_bad_world_is_refused_with_one_line_naming_file_and_field(tmp_path, what, transform, expected):
+    path = write(tmp_path, transform(GOOD))
+    with pytest.raises(WorldError) as info:
+        load_world(path)
+    message = str(info.value)
+    assert "\n" not in message
+    assert message.startswith(f"{path}: ")
+    assert expected in message
+
+
+def test_second_entry_is_named_by_its_zero_based_index(tmp_path):
+    text = GOOD + "\n[[box]]\ncenter = [2.0, 4.0]\nsize = [1.0, -2.0]\n"
+    with pytest.raises(WorldError, match=r"box\[1\]\.size\[1\]: must be positive"):
+        load_world(write(tmp_path, text))
+
+
+def test_binary_garbage_is_refused_as_not_toml(tmp_path):
+    path = tmp_path / "garbage.toml"
+    path.write_bytes(np.random.default_rng(0).integers(0, 256, 4000, dtype=np.uint8).tobytes())
+    with pytest.raises(WorldError, match="not valid TOML"):
+        load_world(path)
+
+
+def test_missing_file_and_directory_are_refused(tmp_path):
+    with pytest.raises(WorldError, match="no such file"):
+        load_world(tmp_path / "nope.toml")
+    with pytest.raises(WorldError, match="is a directory"):
+        load_world(tmp_path)
+
+
+@pytest.mark.parametrize("path", shipped_worlds(), ids=lambda p: p.stem)
+def test_shipped_world_loads_round_trips_and_has_free_start_and_goal(path, tmp_path):
+    w = load_world(path)
+    occ = static_occupancy(w)
+    assert not occ[w.start_cell] and not occ[w.goal_cell]
+    again = load_world(write(tmp_path, dump_world(w), path.name))
+    assert again.boxes == w.boxes and again.cylinders == w.cylinders and again.movers == w.movers
+    assert (again.size, again.start, again.goal, again.robot, again.tags) == (w.size, w.start, w.goal, w.robot, w.tags)
+
+
+def test_shipped_worlds_cover_the_mission():
+    names = {p.stem for p in shipped_worlds()}
+    assert {"default", "open_field", "clutter", "corridor", "u_trap", "rooms", "maze", "crossing", "dynamic_dense"} <= names
+    u = load_world([p for p in shipped_worlds() if p.stem == "u_trap"][0])
+    # The trap is larger than the visual domain (2r+1 cells) in its opening.
+    occ = static_occupancy(u)
+    cols = np.nonzero(occ.any(axis=1))[0]
+    rows = np.nonzero(occ.any(axis=0))[0]
+    assert rows.max() - rows.min() - 1 > 2 * u.robot.visual_range + 1
+    assert cols.max() - cols.min() > u.robot.visual_range
+
+
+def test_static_occupancy_marks_cells_a_box_overlaps_and_not_its_neighbours():
+    from rna_bullet.world import Box, World, box_cell_overlap
+
+    w = World(name="t", size=(5.0, 5.0), start=(0.25, 0.25), goal=(4.75, 4.75), boxes=(Box(center=(2.5, 2.25), size=(1.0, 0.5)),))
+    occ = static_occupancy(w)
+    assert set(zip(*np.nonzero(occ))) == {(4, 4), (5, 4)}
+    rotated = Box(center=(2.5, 2.5), size=(1.0, 0.1), yaw=45.0)
+    cells = set(zip(*np.nonzero(box_cell_overlap(rotated, w.grid))))
+    assert {(4, 4), (5, 5)} <= cells and (4, 5) in cells and (5, 4) in cells and len(cells) == 4
+
+
+def test_cli_check_exits_0_on_shipped_worlds_and_2_on_bad_ones(tmp_path):
+    exe = [sys.executable, "-m", "rna_bullet.cli", "check"]
+    ok = subprocess.run(exe + [str(p) for p in shipped_worlds()], capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    assert len(ok.stdout.strip().splitlines()) == len(shipped_worlds())
+    assert "cells of 0.5 m" in ok.stdout
+    bad = write(tmp_path, replace(GOOD, "radius = 0.3", "radius = -1"), "bad.toml")
+    garbage = tmp_path / "garbage.toml"
+    garbage.write_bytes(bytes(range(256)) * 8)
+    for path, field in ((bad, "mover[0].radius"), (garbage, "not valid TOML")):
+        res = subprocess.run(exe + [str(path)], capture_output=True, text=True)
+        assert res.returncode == 2
+        assert res.stdout == ""
+        lines = res.stderr.strip().splitlines()
+        assert len(lines) == 1 and str(path) in lines[0] and field in lines[0]
+        assert "Traceback" not in res.stderr
