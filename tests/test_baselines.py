@@ -15,6 +15,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from rna_bullet.grid import allowed_moves, inflate, inflation_offsets, move_allowed
+from rna_bullet.planning.astar import AStarOraclePlanner
 from rna_bullet.planning.base import FREE, OCCUPIED, UNKNOWN, PlannerConfig
 from rna_bullet.planning.dstar_lite import DStarLite, DStarLitePlanner, path_length
 
@@ -197,3 +198,68 @@ def test_dstar_lite_does_not_strand_a_robot_whose_cell_the_map_marks_occupied():
     planner = DStarLitePlanner(PlannerConfig(cell=0.5, shape=shape))
     d = planner.decide(memory, (4, 4), (8, 8), [], 0.0)
     assert d.status == "move" and d.next_cell == (5, 5)
+
+
+# --------------------------------------------------------------------------- A* oracle
+
+
+@pytest.mark.parametrize("radius, cell", [(0.17, 0.5), (0.17, 0.2)])
+def test_astar_oracle_path_is_optimal_on_the_true_inflated_grid(radius, cell):
+    rng = np.random.default_rng(int(radius * 100 + cell * 10))
+    offsets = inflation_offsets(radius, 0.05, cell)
+    checked = 0
+    for _ in range(60):
+        shape = tuple(int(v) for v in rng.integers(5, 30, size=2))
+        nb = int(rng.choice([4, 8]))
+        true = rng.random(shape) < rng.uniform(0.0, 0.35) / len(offsets)
+        robot = tuple(int(v) for v in rng.integers(0, shape))
+        goal = tuple(int(v) for v in rng.integers(0, shape))
+        cfg = PlannerConfig(cell=cell, shape=shape, neighbourhood=nb, robot_radius=radius, visual_range=5)
+        planner = AStarOraclePlanner(cfg, true)
+        memory = np.full(shape, UNKNOWN, dtype=np.uint8)  # the oracle ignores the robot's memory
+        d = planner.decide(memory, robot, goal, [], 0.0)
+        blocked = planning_blocked(np.where(true, OCCUPIED, FREE), robot, offsets)
+        expected = dijkstra_distance(blocked, robot, goal, nb)
+        if robot == goal:
+            assert d.status == "arrived"
+            continue
+        if np.isinf(expected):
+            assert d.status == "unreachable" and d.next_cell is None
+            continue
+        full = planner.global_path(robot, goal)
+        assert_valid_path(full, blocked, robot, goal, nb)
+        assert path_length(full) == pytest.approx(expected, abs=1e-9)
+        assert d.status == "move" and d.path == full[: len(d.path)] and d.next_cell == full[1]
+        checked += 1
+    assert checked >= 25
+
+
+def test_astar_oracle_follows_its_cached_path_without_searching_again():
+    shape = (40, 30)
+    rng = np.random.default_rng(11)
+    true = rng.random(shape) < 0.2
+    robot, goal = (1, 1), (38, 27)
+    true[robot] = true[goal] = False
+    planner = AStarOraclePlanner(PlannerConfig(cell=0.5, shape=shape), true)
+    memory = np.zeros(shape, dtype=np.uint8)
+    walked = [robot]
+    for _ in range(200):
+        d = planner.decide(memory, robot, goal, [], 0.0)
+        if d.status != "move":
+            break
+        robot = d.next_cell
+        walked.append(robot)
+    assert d.status == "arrived"
+    assert planner.searches == 1
+    expected = dijkstra_distance(planning_blocked(np.where(true, OCCUPIED, FREE), (1, 1), np.zeros((1, 2), int)), (1, 1), goal, 8)
+    assert path_length(walked) == pytest.approx(expected)
+
+
+def test_astar_oracle_reports_unreachable_for_an_enclosed_goal():
+    shape = (20, 20)
+    true = np.zeros(shape, dtype=bool)
+    true[12:17, 10:15] = True
+    true[13:16, 11:14] = False
+    planner = AStarOraclePlanner(PlannerConfig(cell=0.5, shape=shape), true)
+    d = planner.decide(np.zeros(shape, dtype=np.uint8), (2, 2), (14, 12), [], 0.0)
+    assert d.status == "unreachable" and d.next_cell is None
