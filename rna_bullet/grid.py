@@ -200,38 +200,35 @@ def traverse_rays(grid: GridSpec, origin, ends) -> RayCells:
     d = grid.cell
     c0 = np.floor(origin / d).astype(np.int64)
     c1 = np.floor(ends / d).astype(np.int64)
-    delta = ends - origin
     step = np.sign(c1 - c0)  # the direction the index moves in, per axis
     counts = np.abs(c1 - c0)  # boundary crossings per axis
-    nx_, ny_ = counts[:, 0], counts[:, 1]
-    per_ray = 1 + nx_ + ny_
-    total = int(per_ray.sum())
-
-    ray = np.repeat(np.arange(n), per_ray)
-    first = np.cumsum(per_ray) - per_ray  # index of each ray's first element
-    rank = np.arange(total) - first[ray]  # 0 for the origin's cell, then the crossings
-    is_x = (rank >= 1) & (rank <= nx_[ray])
-    is_y = rank > nx_[ray]
-    # m-th crossing (1-based) along an axis: boundary c0 + m (stepping +1) or c0 − m + 1 (stepping −1).
-    m = np.where(is_x, rank, rank - nx_[ray])
-    axis = np.where(is_y, 1, 0)
-    s = step[ray, axis]
-    boundary = (c0[ray, axis] + np.where(s > 0, m, 1 - m)) * d
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (boundary - origin[ray, axis]) / delta[ray, axis]
-    t = np.where(rank == 0, -1.0, np.clip(t, 0.0, 1.0))
-    t = t + np.where(is_y, 1e-12, 0.0)  # at a corner, x first
-    order = np.lexsort((t, ray))
-    ray = ray[order]
-    di = np.where(is_x, s, 0)[order]
-    dj = np.where(is_y, s, 0)[order]
-    ci = np.cumsum(di)
-    cj = np.cumsum(dj)
-    base_i = ci[first] - di[first]  # cumulative sum before each ray
-    base_j = cj[first] - dj[first]
-    i = c0[ray, 0] + ci - base_i[ray]
-    j = c0[ray, 1] + cj - base_j[ray]
-    last = np.zeros(total, dtype=bool)
-    last[first + per_ray - 1] = True
+    with np.errstate(divide="ignore"):
+        inv = 1.0 / (ends - origin)  # only used where an axis has crossings, so never inf there
+    rays = np.arange(n)
+    keys, di, dj = [], [], []
+    for axis in (0, 1):
+        cnt = counts[:, axis]
+        r = np.repeat(rays, cnt)
+        m = np.arange(len(r)) - np.repeat(np.cumsum(cnt) - cnt, cnt) + 1  # m-th crossing, 1-based
+        s_ = step[r, axis]
+        # the m-th boundary: c0 + m when stepping +1, c0 − m + 1 when stepping −1
+        boundary = (c0[r, axis] + np.where(s_ > 0, m, 1 - m)) * d
+        t = np.clip((boundary - origin[r, axis]) * inv[r, axis], 0.0, 1.0)
+        keys.append(r * 4.0 + 1.0 + t + (1e-9 if axis else 0.0))  # at a corner, x first
+        di.append(s_ if axis == 0 else np.zeros_like(s_))
+        dj.append(s_ if axis == 1 else np.zeros_like(s_))
+    # Each ray's first element is its origin's cell; its step is a jump from the previous ray's
+    # last cell (c1 of the previous ray), so one cumulative sum yields absolute indices.
+    prev_end = np.vstack([np.zeros((1, 2), dtype=np.int64), c1[:-1]])
+    keys.append(rays * 4.0)
+    di.append(c0[:, 0] - prev_end[:, 0])
+    dj.append(c0[:, 1] - prev_end[:, 1])
+    order = np.argsort(np.concatenate(keys), kind="stable")
+    i = np.cumsum(np.concatenate(di)[order])
+    j = np.cumsum(np.concatenate(dj)[order])
+    per_ray = 1 + counts[:, 0] + counts[:, 1]
+    ray = np.repeat(rays, per_ray)
+    last = np.zeros(len(i), dtype=bool)
+    last[np.cumsum(per_ray) - 1] = True
     inside = (i >= 0) & (i < grid.shape[0]) & (j >= 0) & (j < grid.shape[1])
     return RayCells(i=i[inside], j=j[inside], ray=ray[inside], last=last[inside])

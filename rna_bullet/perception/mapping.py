@@ -44,6 +44,9 @@ class MemoryGrid:
     that far along its ray before its cell is taken, so a hit on an obstacle
     face lying on a cell boundary marks the obstacle's cell and not the free
     cell in front of it; with range noise σ use a few σ (see :meth:`for_noise`).
+    ``surface_nudge`` (metres) also moves it toward the neighbouring ray's hit
+    when that lies within ``neighbour_gap``, so a ray that touches an
+    obstacle's corner marks the obstacle's cell and not the free cell beyond.
     """
 
     def __init__(
@@ -55,6 +58,8 @@ class MemoryGrid:
         l_max: float = 2.0,
         occ_threshold: float = 0.5,
         hit_nudge: float = 1e-3,
+        surface_nudge: float = 1e-3,
+        neighbour_gap: float = 0.2,
     ):
         if not (l_hit >= occ_threshold > 0 and l_miss > 0 and l_min < 0 < l_max):
             raise ValueError("need l_hit >= occ_threshold > 0, l_miss > 0 and l_min < 0 < l_max")
@@ -63,6 +68,8 @@ class MemoryGrid:
         self.l_min, self.l_max = float(l_min), float(l_max)
         self.occ_threshold = float(occ_threshold)
         self.hit_nudge = float(hit_nudge)
+        self.surface_nudge = float(surface_nudge)
+        self.neighbour_gap = float(neighbour_gap)
         self.evidence = np.zeros(grid.shape, dtype=np.float32)
         #: uint8 (nx, ny): UNKNOWN / FREE / OCCUPIED, what the planner reads.
         self.state = np.full(grid.shape, UNKNOWN, dtype=np.uint8)
@@ -116,6 +123,8 @@ class MemoryGrid:
         reach = ranges[idx] + np.where(hit[idx], self.hit_nudge, 0.0)
         origin = np.asarray(scan.origin, dtype=float)
         ends = origin + reach[:, None] * np.column_stack([np.cos(angles), np.sin(angles)])
+        if self.surface_nudge > 0:
+            ends += self._toward_surface(np.asarray(scan.points, dtype=float), hit)[idx]
         cells = traverse_rays(self.grid, origin, ends)
         flat = cells.i * self._ny + cells.j
         hit_cell = cells.last & hit[idx][cells.ray]
@@ -137,6 +146,29 @@ class MemoryGrid:
         ev[touched] = e
         st[touched] = np.where(e >= self.occ_threshold, OCCUPIED, FREE)
         self.scans += 1
+
+    def _toward_surface(self, points: np.ndarray, hit: np.ndarray) -> np.ndarray:
+        """Per ray, ``surface_nudge`` metres toward the nearer neighbouring hit on the same surface.
+
+        A ray that grazes an obstacle's corner touches it at one point; moved
+        along the ray only, that point leaves the obstacle. The neighbouring
+        ray's hit (within ``neighbour_gap``) shows on which side the surface
+        lies, so the hit is also moved a little that way (zero when the hit
+        has no close neighbour).
+        """
+        n = len(points)
+        out = np.zeros((n, 2))
+        if n < 3:
+            return out
+        best = np.full(n, np.inf)
+        for shift in (1, -1):
+            nb = np.roll(points, -shift, axis=0) - points
+            ok = hit & np.roll(hit, -shift)
+            dist = np.where(ok, np.hypot(nb[:, 0], nb[:, 1]), np.inf)
+            take = (dist < best) & (dist < self.neighbour_gap) & (dist > 0)
+            best = np.where(take, dist, best)
+            out[take] = nb[take] / dist[take, None]
+        return out * self.surface_nudge
 
     def scans_to_clear(self) -> int:
         """Scans of pass-through rays that clear a cell held at full evidence."""

@@ -1,0 +1,142 @@
+"""A planar 2-D lidar: one ``rayTestBatch`` per scan from the robot's base (ALGORITHM.md Section 2).
+
+The rays fan out over 360° in the horizontal plane at a fixed height above
+the ground, starting just outside the robot's footprint so the robot never
+sees itself (a hit on the robot's own body, the one id this module reads, is
+discarded as a dropout). Ranges are measured from the robot's base. Range
+noise and dropout, when asked for, come from the seeded Generator only.
+
+Nothing else about the hit is read: no body ids, no normals. The navigator
+learns obstacles from the :class:`Scan` alone.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+DEFAULT_HEIGHT = 0.2  # metres above the ground: below every obstacle's top (default height 1 m)
+
+
+@dataclass(frozen=True)
+class LidarConfig:
+    """The sensor: ray count, range, height, rate, and its imperfections."""
+
+    max_range: float  # metres from the robot's base; covers the visual domain (see for_world)
+    n_rays: int = 360
+    height: float = DEFAULT_HEIGHT
+    rate_hz: float = 10.0  # scans per second; the loop decides when to call scan()
+    start_offset: float = 0.25  # rays start this far from the base: outside the robot's footprint
+    range_sigma: float = 0.0  # Gaussian range noise, metres
+    dropout: float = 0.0  # fraction of rays that return nothing (NaN range)
+    num_threads: int = 1  # rayTestBatch threads (1: deterministic and polite on shared cores)
+
+    def __post_init__(self):
+        if self.n_rays < 1 or self.max_range <= self.start_offset or self.rate_hz <= 0:
+            raise ValueError("need n_rays >= 1, max_range > start_offset and rate_hz > 0")
+        if not (0.0 <= self.dropout < 1.0) or self.range_sigma < 0:
+            raise ValueError("need 0 <= dropout < 1 and range_sigma >= 0")
+
+    @classmethod
+    def for_world(cls, world, footprint_radius: float = 0.2, **kwargs) -> LidarConfig:
+        """A lidar whose range covers the whole visual domain of the world's robot.
+
+        Square VD: every cell within Chebyshev distance r of the robot's cell,
+        whose far corners lie (r + ½)·δ·√2 from that cell's centre (the
+        r·δ·√2 of ALGORITHM.md Section 2 reaches the corner cells' centres);
+        circle VD: (r + ½)·δ.
+        """
+        r, d = world.robot.visual_range, world.cell
+        reach = (r + 0.5) * d * (math.sqrt(2.0) if world.robot.vd_shape == "square" else 1.0)
+        kwargs.setdefault("start_offset", footprint_radius + 0.02)
+        return cls(max_range=reach, **kwargs)
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.rate_hz
+
+
+@dataclass(frozen=True)
+class Scan:
+    """One sweep. Arrays have one entry per ray.
+
+    ``angles``: world-frame bearing of each ray (radians); ``ranges``: distance
+    from ``origin`` to the hit, ``max_range`` when nothing lies within range,
+    NaN for a dropped ray; ``hit``: the ray hit something within range;
+    ``points``: (N, 2) world coordinates origin + range·(cos, sin), NaN where
+    dropped (so a point keeps its ray's index).
+    """
+
+    t: float
+    origin: tuple[float, float]
+    angles: np.ndarray
+    ranges: np.ndarray
+    hit: np.ndarray
+    points: np.ndarray
+    max_range: float
+
+    @property
+    def hit_points(self) -> np.ndarray:
+        return self.points[self.hit]
+
+
+class Lidar:
+    """Casts a :class:`Scan` in one physics client, ignoring the robot's own body."""
+
+    def __init__(self, client: int, robot_body: int, config: LidarConfig, rng: np.random.Generator):
+        self.client = client
+        self.robot_body = robot_body
+        self.config = config
+        self.rng = rng
+        k = np.arange(config.n_rays)
+        self._local_angles = 2.0 * math.pi * k / config.n_rays
+        self.last_cast_seconds = 0.0  # wall time of the rayTestBatch calls of the last scan
+
+    def scan(self, pose, t: float) -> Scan:
+        """A sweep from ``pose`` = (x, y, yaw radians) at time t.
+
+        The caller must have stepped the simulation (or called
+        performCollisionDetection) after moving any body, so the broadphase
+        knows where everything is.
+        """
+        cfg = self.config
+        x, y, yaw = float(pose[0]), float(pose[1]), float(pose[2])
+        angles = self._local_angles + yaw
+        c, s = np.cos(angles), np.sin(angles)
+        n = cfg.n_rays
+        z = np.full(n, cfg.height)
+        starts = np.column_stack([x + cfg.start_offset * c, y + cfg.start_offset * s, z])
+        ends = np.column_stack([x + cfg.max_range * c, y + cfg.max_range * s, z])
+        fraction = np.ones(n)
+        body = np.full(n, -1, dtype=np.int64)
+        # PyBullet 3.2.x answers at most MAX_RAY_INTERSECTION_BATCH_SIZE − 1 rays per call and silently
+        # drops the rest of a full batch, so batches stay one below the constant.
+        batch = p.MAX_RAY_INTERSECTION_BATCH_SIZE - 1
+        t0 = time.perf_counter()
+        for a in range(0, n, batch):
+            res = p.rayTestBatch(
+                starts[a : a + batch].tolist(), ends[a : a + batch].tolist(), numThreads=cfg.num_threads, physicsClientId=self.client
+            )
+            if len(res) != min(batch, n - a):
+                raise RuntimeError(f"rayTestBatch answered {len(res)} of {min(batch, n - a)} rays")
+            body[a : a + len(res)] = [r[0] for r in res]
+            fraction[a : a + len(res)] = [r[2] for r in res]
+        self.last_cast_seconds = time.perf_counter() - t0
+
+        hit = body >= 0
+        ranges = np.where(hit, cfg.start_offset + fraction * (cfg.max_range - cfg.start_offset), cfg.max_range)
+        # The generator is drawn the same amount every scan, whatever was hit: runs stay reproducible.
+        noise = self.rng.standard_normal(n) * cfg.range_sigma if cfg.range_sigma > 0 else np.zeros(n)
+        dropped = self.rng.random(n) < cfg.dropout if cfg.dropout > 0 else np.zeros(n, dtype=bool)
+        ranges = np.where(hit, np.maximum(ranges + noise, cfg.start_offset), ranges)
+        hit &= ranges < cfg.max_range
+        ranges = np.minimum(ranges, cfg.max_range)
+        dropped |= body == self.robot_body  # never see oneself: no information from that ray
+        ranges[dropped] = np.nan
+        hit &= ~dropped
+        points = np.column_stack([x + ranges * c, y + ranges * s])
+        return Scan(t=float(t), origin=(x, y), angles=angles, ranges=ranges, hit=hit, points=points, max_range=cfg.max_range)
