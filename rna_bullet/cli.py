@@ -37,6 +37,46 @@ def cmd_check(args) -> int:
     return status
 
 
+def _out_path(value: str | None, suffix: str, option: str) -> Path | None:
+    if value is None:
+        return None
+    path = Path(value)
+    if path.suffix.lower() != suffix:
+        raise UsageError(f"{option} {value}: the file must end in {suffix}")
+    if path.exists() and path.is_dir():
+        raise UsageError(f"{option} {value}: is a directory")
+    return path
+
+
+def cmd_run(args) -> int:
+    from .planning import PLANNERS
+    from .runner import run
+
+    if args.planner not in PLANNERS:
+        raise UsageError(f"--planner {args.planner}: unknown planner (known: {', '.join(PLANNERS)})")
+    out = _out_path(args.out, ".json", "--out")
+    record = _out_path(args.record, ".mp4", "--record")
+    plot = _out_path(args.plot, ".png", "--plot")
+    if args.mode == "grid" and (record or plot):
+        raise UsageError("--record and --plot need --mode physics (the grid world has no camera)")
+    world = load_world(resolve_world_path(args.world))
+    observers = []
+    if record is not None:
+        from .record.video import VideoConfig, VideoRecorder
+
+        observers.append(VideoRecorder(record, world, VideoConfig(fps=args.fps, width=args.width, height=args.height, view=args.view)))
+    result = run(world, planner=args.planner, seed=args.seed, mode=args.mode, observers=observers)
+    if out is not None:
+        result.save(out)
+    if plot is not None:
+        from .record.plot import plot_run
+
+        plot_run(world, result, plot)
+    if not args.quiet:
+        print(result.summary_line())
+    return 0 if result.status == "arrived" else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="rna-bullet", description="The RNA navigator in PyBullet: check worlds, run, benchmark, import maps.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -44,6 +84,21 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("check", help="validate world files and print a one-line summary of each")
     p.add_argument("worlds", nargs="+", metavar="WORLD", help="world files (.toml) or names of shipped worlds")
     p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("run", help="navigate one world and print a one-line summary (exit 0 on arrival, 1 otherwise)")
+    p.add_argument("world", metavar="WORLD", help="a world file (.toml) or the name of a shipped world")
+    p.add_argument("--planner", default="rna", help="rna (default), rna-paper, dstar-lite or astar-oracle")
+    p.add_argument("--seed", type=int, default=0, help="seed of the run's random generator (sensor noise); default 0")
+    p.add_argument("--mode", choices=("physics", "grid"), default="physics", help="PyBullet physics (default) or the paper's grid world")
+    p.add_argument("--out", metavar="FILE.json", help="write the run result (FORMATS.md) here")
+    p.add_argument("--record", metavar="FILE.mp4", help="write an MP4 recording of the run")
+    p.add_argument("--plot", metavar="FILE.png", help="write a picture of the whole run")
+    p.add_argument("--fps", type=float, default=10.0, help="recording frames per simulated second (default 10)")
+    p.add_argument("--width", type=int, default=640, help="width of each recording panel in pixels (default 640)")
+    p.add_argument("--height", type=int, default=480, help="height of the recording in pixels (default 480)")
+    p.add_argument("--view", choices=("follow", "world"), default="follow", help="3-D camera: follow the robot or show the world")
+    p.add_argument("--quiet", action="store_true", help="print nothing")
+    p.set_defaults(func=cmd_run)
     return parser
 
 

@@ -1,0 +1,137 @@
+"""The run result of FORMATS.md: one type for physics and grid-world runs, JSON in and out."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .io import atomic_write_text
+
+FORMAT_VERSION = 1
+STATUSES = ("arrived", "collision", "timeout", "unreachable", "error")
+
+
+def planning_stats(ms: list[float]) -> dict[str, float]:
+    """mean / p50 / p95 / max of the per-decision planning times, in milliseconds."""
+    if not ms:
+        return {"mean": 0.0, "p50": 0.0, "p95": 0.0, "max": 0.0}
+    a = np.asarray(ms, dtype=float)
+    return {
+        "mean": float(a.mean()),
+        "p50": float(np.percentile(a, 50)),
+        "p95": float(np.percentile(a, 95)),
+        "max": float(a.max()),
+    }
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """One run of one planner on one world (FORMATS.md "Run result"), plus a few extra fields."""
+
+    world: str
+    world_file: str
+    planner: str
+    seed: int
+    status: str
+    sim_time: float
+    wall_time: float
+    decisions: int
+    path_length: float
+    min_clearance: float
+    robot_radius: float
+    collisions: tuple[dict, ...]
+    planning_ms: dict
+    predicted_collisions: int
+    trajectory: tuple[tuple[float, float, float, float], ...]
+    # Extras (FORMATS.md allows added fields):
+    mode: str = "physics"
+    message: str = ""  # why a run ended as it did (the error for status "error")
+    subgoals: tuple[tuple[float, int, int], ...] = ()  # [t, i, j] each time the local target changed
+    predicted_points: tuple[tuple[float, float, float], ...] = ()  # [t, x, y] of each predicted collision
+    timing: dict = field(default_factory=dict)  # wall seconds per stage: physics, sensing, planning, control, observers
+    format: int = FORMAT_VERSION
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["collisions"] = [dict(c) for c in self.collisions]
+        d["trajectory"] = [list(s) for s in self.trajectory]
+        d["subgoals"] = [list(s) for s in self.subgoals]
+        d["predicted_points"] = [list(s) for s in self.predicted_points]
+        if not math.isfinite(d["min_clearance"]):
+            d["min_clearance"] = None
+        order = ["format", "world", "world_file", "planner", "seed", "status", "sim_time", "wall_time", "decisions", "path_length",
+                 "min_clearance", "robot_radius", "collisions", "planning_ms", "predicted_collisions", "trajectory"]
+        return {k: d[k] for k in order} | {k: v for k, v in d.items() if k not in order}
+
+    def to_json(self, indent: int | None = None) -> str:
+        return json.dumps(self.to_dict(), indent=indent)
+
+    def save(self, path: str | Path) -> Path:
+        """Write the JSON atomically (temporary name, then rename); folders are created as needed."""
+        return atomic_write_text(path, self.to_json() + "\n")
+
+    @classmethod
+    def from_dict(cls, d: dict) -> RunResult:
+        fields = {k: v for k, v in d.items() if k in cls.__dataclass_fields__}
+        fields["collisions"] = tuple(fields.get("collisions", ()))
+        fields["trajectory"] = tuple(tuple(s) for s in fields.get("trajectory", ()))
+        fields["subgoals"] = tuple(tuple(s) for s in fields.get("subgoals", ()))
+        fields["predicted_points"] = tuple(tuple(s) for s in fields.get("predicted_points", ()))
+        if fields.get("min_clearance") is None:
+            fields["min_clearance"] = math.inf
+        return cls(**fields)
+
+    @classmethod
+    def load(cls, path: str | Path) -> RunResult:
+        return cls.from_dict(json.loads(Path(path).read_text()))
+
+    def summary_line(self) -> str:
+        p = self.planning_ms
+        return (
+            f"{self.world} [{self.planner}, {self.mode}, seed {self.seed}]: {self.status} in {self.sim_time:.2f} s sim, "
+            f"path {self.path_length:.2f} m, min clearance {self.min_clearance:.3f} m, "
+            f"planning {p['p50']:.2f}/{p['p95']:.2f} ms p50/p95, {self.decisions} decisions, "
+            f"{self.predicted_collisions} predicted collisions, wall {self.wall_time:.1f} s"
+            + (f" ({self.message})" if self.message and self.status != "arrived" else "")
+        )
+
+
+def validate_result_dict(d: dict) -> list[str]:
+    """Problems of a run-result dict against FORMATS.md (empty when it conforms); for tests and checkers."""
+    problems = []
+    types = {
+        "format": int, "world": str, "world_file": str, "planner": str, "seed": int, "status": str, "sim_time": (int, float),
+        "wall_time": (int, float), "decisions": int, "path_length": (int, float), "min_clearance": (int, float),
+        "robot_radius": (int, float), "collisions": list, "planning_ms": dict, "predicted_collisions": int, "trajectory": list,
+    }
+    for key, typ in types.items():
+        if key not in d:
+            problems.append(f"{key}: missing")
+        elif isinstance(d[key], bool) or not isinstance(d[key], typ):
+            problems.append(f"{key}: {type(d[key]).__name__} is not {typ}")
+    if problems:
+        return problems
+    if d["status"] not in STATUSES:
+        problems.append(f"status: {d['status']!r} is not one of {STATUSES}")
+    for key in ("mean", "p50", "p95", "max"):
+        if not isinstance(d["planning_ms"].get(key), (int, float)):
+            problems.append(f"planning_ms.{key}: missing or not a number")
+    for k, c in enumerate(d["collisions"]):
+        if set(c) < {"t", "body", "position"} or not isinstance(c["body"], str) or len(c["position"]) != 2:
+            problems.append(f"collisions[{k}]: needs t, body, position [x, y]")
+    traj = d["trajectory"]
+    if not traj or any(len(s) != 4 or not all(isinstance(v, (int, float)) for v in s) for s in traj):
+        problems.append("trajectory: needs [t, x, y, yaw_degrees] samples")
+    else:
+        t = np.array([s[0] for s in traj])
+        if t[0] != 0.0:
+            problems.append("trajectory: must start at t = 0")
+        if np.any(np.diff(t) > 0.05 + 1e-9) or np.any(np.diff(t) < 0):
+            problems.append("trajectory: samples must be increasing and at most 0.05 s apart")
+        if abs(t[-1] - d["sim_time"]) > 0.05 + 1e-9:
+            problems.append("trajectory: must run to the end of the run")
+    return problems
