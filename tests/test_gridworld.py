@@ -1,0 +1,262 @@
+"""Grid-world mode: the run loop's mechanics, and the planners' outcomes on shipped and hand-made worlds."""
+
+from __future__ import annotations
+
+import importlib.util
+import itertools
+import math
+
+import numpy as np
+import pytest
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from rna_bullet.grid import allowed_moves
+from rna_bullet.gridworld import run_gridworld
+from rna_bullet.planning.base import OCCUPIED, UNKNOWN, Decision
+from rna_bullet.world import load_world, resolve_world_path, static_occupancy, world_from_dict
+
+HAS_RNA = importlib.util.find_spec("rna_bullet.planning.rna") is not None
+needs_rna = pytest.mark.skipif(not HAS_RNA, reason="rna_bullet.planning.rna not written yet")
+
+STATIC_WORLDS = ["open_field", "clutter", "corridor", "maze", "rooms", "u_trap"]
+DYNAMIC_WORLDS = ["crossing", "default", "dynamic_dense"]
+
+
+def shipped(name):
+    return load_world(resolve_world_path(name))
+
+
+def true_optimum_m(world) -> float:
+    """Shortest path start → goal on the true static grid (scipy dijkstra), in metres."""
+    blocked = static_occupancy(world)
+    nx, ny = blocked.shape
+    idx = np.arange(nx * ny).reshape(nx, ny)
+    rows, cols, w = [], [], []
+    for di, dj, cost, ok in allowed_moves(blocked, world.robot.neighbourhood):
+        ii, jj = np.nonzero(ok)
+        rows.append(idx[ii, jj])
+        cols.append(idx[ii + di, jj + dj])
+        w.append(np.full(len(ii), cost))
+    graph = csr_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(nx * ny, nx * ny))
+    return float(dijkstra(graph, indices=idx[world.start_cell])[idx[world.goal_cell]]) * world.cell
+
+
+def assert_walk_is_legal(world, result):
+    """The cells walked are neighbours, never static obstacles, and path_length is their length."""
+    occ = static_occupancy(world)
+    assert result.cells[0] == world.start_cell
+    total = 0.0
+    for a, b in itertools.pairwise(result.cells):
+        di, dj = b[0] - a[0], b[1] - a[1]
+        assert max(abs(di), abs(dj)) == 1
+        assert not occ[b]
+        if di and dj:  # no corner cutting
+            assert not occ[a[0] + di, a[1]] and not occ[a[0], a[1] + dj]
+        total += world.cell * (math.sqrt(2) if di and dj else 1.0)
+    assert result.path_length == pytest.approx(total)
+
+
+# --------------------------------------------------------------------------- mechanics, with scripted planners
+
+
+class Scripted:
+    """A planner that drives a fixed list of moves and ignores everything it is told (for the mechanics)."""
+
+    name = "scripted"
+
+    def __init__(self, moves):
+        self.moves = list(moves)
+        self.seen = []  # (memory copy, movers) per decision
+
+    def decide(self, memory, robot_cell, goal_cell, movers, t):
+        self.seen.append((memory.copy(), list(movers), t))
+        if robot_cell == goal_cell:
+            return Decision(status="arrived", next_cell=None)
+        if not self.moves:
+            return Decision(status="wait", next_cell=None)
+        di, dj = self.moves.pop(0)
+        nxt = (robot_cell[0] + di, robot_cell[1] + dj)
+        return Decision(status="move", next_cell=nxt, path=(robot_cell, nxt))
+
+
+def corridor_world(**extra):
+    data = {"size": [10.0, 3.0], "cell": 0.5, "start": [0.25, 1.25], "goal": [9.75, 1.25]}
+    data.update(extra)
+    return world_from_dict(data)
+
+
+def test_step_times_follow_the_speed_and_straight_and_diagonal_step_lengths():
+    world = world_from_dict({"size": [5.0, 5.0], "cell": 0.5, "start": [0.25, 0.25], "goal": [2.25, 1.25], "robot": {"speed": 0.25}})
+    run = run_gridworld(world, Scripted([(1, 1), (1, 1), (1, 0), (1, 0)]))
+    assert run.status == "arrived"
+    assert run.steps == 4 and run.decisions == 4
+    assert run.sim_time == pytest.approx((2 * 0.5 * math.sqrt(2) + 2 * 0.5) / 0.25)
+    assert run.path_length == pytest.approx(2 * 0.5 * math.sqrt(2) + 1.0)
+    assert run.cells == ((0, 0), (1, 1), (2, 2), (3, 2), (4, 2))
+    # The trajectory runs from the start to the goal's centre, at most 0.05 s apart.
+    ts = np.array([p[0] for p in run.trajectory])
+    assert ts[0] == 0.0 and ts[-1] == pytest.approx(run.sim_time)
+    assert np.all(np.diff(ts) <= 0.05 + 1e-9)
+    assert run.trajectory[-1][1:3] == pytest.approx((2.25, 1.25))
+
+
+def test_the_robot_senses_only_its_visual_domain_and_the_movers_whose_centre_is_in_it():
+    world = corridor_world(
+        robot={"visual_range": 2},
+        box=[
+            {"center": [0.75, 0.25], "size": [0.5, 0.5]},  # cell (1, 0), in VD
+            {"center": [1.75, 2.75], "size": [0.5, 0.5]},  # cell (3, 5), just outside
+            {"center": [6.25, 1.25], "size": [0.5, 0.5]},  # cell (12, 2), far
+        ],
+        mover=[
+            {"radius": 0.2, "path": [[1.25, 0.25], [2.25, 0.25]], "speed": 0.1},  # in VD at t = 0
+            {"radius": 0.2, "path": [[8.25, 0.25], [9.25, 0.25]], "speed": 0.1},  # far away
+        ],
+    )
+    planner = Scripted([])
+    run_gridworld(world, planner, max_steps=1)
+    memory, movers, _t = planner.seen[0]
+    # VD: Chebyshev distance ≤ 2 from cell (0, 2): i in 0..2, j in 0..4 (clipped to the grid).
+    inside = np.zeros(memory.shape, dtype=bool)
+    inside[0:3, 0:5] = True
+    assert np.all(memory[~inside] == UNKNOWN)
+    assert np.all(memory[inside] != UNKNOWN)
+    assert memory[1, 0] == OCCUPIED  # the box in VD is seen ...
+    assert np.sum(memory == OCCUPIED) == 1
+    assert memory[3, 5] == UNKNOWN and memory[12, 2] == UNKNOWN  # ... the boxes beyond it are not
+    assert len(movers) == 1
+    assert movers[0].position == pytest.approx(world.movers[0].position(0.0))
+    assert movers[0].velocity == pytest.approx(world.movers[0].velocity(0.0))
+
+
+def test_a_blind_robot_that_drives_through_a_mover_ends_in_collision_with_that_mover():
+    # The mover paces across the corridor and is at the robot's line when the robot gets there.
+    mover = {"radius": 0.3, "path": [[5.25, 0.2], [5.25, 2.8]], "speed": 0.3, "phase": 3.25}
+    world = corridor_world(mover=[mover])
+    run = run_gridworld(world, Scripted([(1, 0)] * 19))
+    assert run.status == "collision"
+    assert run.collisions and run.collisions[0].body == "mover[0]"
+    c = run.collisions[0]
+    gap = math.dist(c.position, world.movers[0].position(c.t)) - 0.17 - 0.3
+    assert -0.05 < gap < 0.0  # caught within the sampling step, not after driving through
+    assert run.min_mover_distance < 0 and run.sim_time == pytest.approx(c.t)
+
+
+def test_driving_into_a_static_obstacle_cell_is_a_collision_with_that_body():
+    world = corridor_world(box=[{"center": [2.25, 1.25], "size": [0.5, 0.5]}])
+    run = run_gridworld(world, Scripted([(1, 0)] * 19))
+    assert run.status == "collision"
+    assert run.collisions[0].body == "box[0]" and run.cells[-1] == (4, 2)
+
+
+def test_a_planner_asking_for_a_jump_ends_the_run_with_error_not_an_exception():
+    run = run_gridworld(corridor_world(), Scripted([(2, 0)]))
+    assert run.status == "error" and "move" in run.error
+
+
+def test_a_robot_that_never_gets_there_times_out_at_the_worlds_time_limit():
+    world = corridor_world(time_limit=20.0)
+    run = run_gridworld(world, Scripted([]))
+    assert run.status == "timeout"
+    assert 20.0 <= run.sim_time < 21.5
+
+
+def test_result_dict_has_the_formats_fields():
+    run = run_gridworld(corridor_world(), "dstar-lite")
+    d = run.to_dict()
+    for key in ("format", "world", "planner", "seed", "status", "sim_time", "wall_time", "decisions", "path_length",
+                "min_clearance", "robot_radius", "collisions", "planning_ms", "predicted_collisions", "trajectory"):
+        assert key in d
+    assert set(d["planning_ms"]) == {"mean", "p50", "p95", "max"}
+    assert len(d["trajectory"][0]) == 4
+
+
+# --------------------------------------------------------------------------- planners on static worlds
+
+
+@pytest.mark.parametrize("name", STATIC_WORLDS)
+def test_astar_oracle_arrives_along_the_true_shortest_path(name):
+    world = shipped(name)
+    run = run_gridworld(world, "astar-oracle")
+    assert run.status == "arrived", run.error
+    assert_walk_is_legal(world, run)
+    assert run.path_length == pytest.approx(true_optimum_m(world))
+
+
+@pytest.mark.parametrize("name", STATIC_WORLDS)
+def test_dstar_lite_arrives_on_static_worlds_no_shorter_than_the_oracle(name):
+    world = shipped(name)
+    run = run_gridworld(world, "dstar-lite")
+    assert run.status == "arrived", run.error
+    assert_walk_is_legal(world, run)
+    assert run.path_length >= true_optimum_m(world) - 1e-9
+    assert run.min_clearance > 0
+
+
+@needs_rna
+@pytest.mark.parametrize("name", STATIC_WORLDS)
+def test_rna_arrives_on_static_worlds(name):
+    world = shipped(name)
+    run = run_gridworld(world, "rna")
+    assert run.status == "arrived", run.error
+    assert_walk_is_legal(world, run)
+    assert run.path_length >= true_optimum_m(world) - 1e-9
+
+
+@needs_rna
+@pytest.mark.parametrize("name", ["open_field", "clutter"])
+def test_rna_paper_arrives_where_there_is_no_trap(name):
+    world = shipped(name)
+    run = run_gridworld(world, "rna-paper")
+    assert run.status == "arrived", run.error
+    assert_walk_is_legal(world, run)
+
+
+@needs_rna
+def test_rna_paper_is_caught_by_a_u_trap_larger_than_its_visual_domain_and_times_out():
+    world = shipped("u_trap")
+    run = run_gridworld(world, "rna-paper")
+    assert run.status == "timeout", run.error
+    assert run.sim_time >= world.effective_time_limit
+    assert_walk_is_legal(world, run)
+
+
+# --------------------------------------------------------------------------- enclosed goal
+
+
+def enclosed_goal_world():
+    # The goal (14.25, 7.25) sits in a closed 2 m × 2 m box of walls; the field is open around it.
+    walls = [
+        {"center": [14.25, 8.5], "size": [2.5, 0.5]},
+        {"center": [14.25, 6.0], "size": [2.5, 0.5]},
+        {"center": [13.25, 7.25], "size": [0.5, 2.0]},
+        {"center": [15.25, 7.25], "size": [0.5, 2.0]},
+    ]
+    return world_from_dict({"size": [18.0, 12.0], "cell": 0.5, "start": [1.25, 1.25], "goal": [14.25, 7.25], "box": walls})
+
+
+@pytest.mark.parametrize("planner", ["dstar-lite", "astar-oracle", pytest.param("rna", marks=needs_rna)])
+def test_an_enclosed_goal_ends_unreachable(planner):
+    world = enclosed_goal_world()
+    assert math.isinf(true_optimum_m(world))
+    run = run_gridworld(world, planner)
+    assert run.status == "unreachable", (run.status, run.error)
+    assert_walk_is_legal(world, run)
+
+
+# --------------------------------------------------------------------------- dynamic worlds
+
+
+DYNAMIC_PLANNERS = ["dstar-lite", "astar-oracle", pytest.param("rna", marks=needs_rna), pytest.param("rna-paper", marks=needs_rna)]
+
+
+@pytest.mark.parametrize("planner", DYNAMIC_PLANNERS)
+@pytest.mark.parametrize("name", DYNAMIC_WORLDS)
+def test_no_planners_robot_ever_overlaps_a_mover(name, planner):
+    world = shipped(name)
+    run = run_gridworld(world, planner)
+    assert run.status != "collision", run.collisions
+    assert run.status in ("arrived", "timeout"), (run.status, run.error)
+    assert run.min_mover_distance >= 0.0
+    assert_walk_is_legal(world, run)
