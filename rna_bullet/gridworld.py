@@ -24,12 +24,13 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
 from .grid import Cell, GridSpec
 from .planning.base import FREE, OCCUPIED, UNKNOWN, MovingObstacle, Planner, PlannerConfig
+from .result import RunResult, planning_stats
 from .world import World, box_cell_overlap, disc_cell_overlap
 
 DEFAULT_ROBOT_RADIUS = 0.17
@@ -50,49 +51,63 @@ class Collision:
 
 @dataclass(frozen=True)
 class GridRunResult:
-    """One grid-world run; field names follow FORMATS.md's run result."""
+    """One grid-world run; the shared fields are named and typed as in FORMATS.md's run result."""
 
     world: str
+    world_file: str
     planner: str
     seed: int
     status: str  # arrived | collision | timeout | unreachable | error
     sim_time: float  # s
     wall_time: float  # s
     decisions: int  # planner calls
-    steps: int  # cell-to-cell moves made
     path_length: float  # metres driven (sum over the cells walked)
     min_clearance: float  # m: smallest gap between the robot's disc and any obstacle (cells, walls, movers)
-    min_mover_distance: float  # m: smallest gap between the robot's disc and a mover's disc (inf: no movers)
     robot_radius: float
     collisions: tuple[Collision, ...]
     planning_times: tuple[float, ...]  # s, one per decision
     predicted_collisions: int  # summed over decisions
+    trajectory: tuple[tuple[float, float, float, float], ...]  # (t, x, y, yaw_degrees), at most 0.05 s apart
+    # Grid-world extras:
+    steps: int  # cell-to-cell moves made
     cells: tuple[Cell, ...]  # the cells the robot stood on, in order (start first)
-    trajectory: tuple[tuple[float, float, float, float], ...]  # (t, x, y, yaw_degrees)
-    error: str | None = None
+    min_mover_distance: float  # m: smallest gap between the robot's disc and a mover's disc (inf: no movers)
+    message: str = ""  # why the run ended as it did (the error for status "error")
+    mode: str = "grid"
 
     @property
     def planning_ms(self) -> dict[str, float]:
         """mean / p50 / p95 / max of the decisions' planning times, in milliseconds."""
-        if not self.planning_times:
-            return {"mean": 0.0, "p50": 0.0, "p95": 0.0, "max": 0.0}
-        ms = np.asarray(self.planning_times) * 1000.0
-        return {
-            "mean": float(ms.mean()),
-            "p50": float(np.percentile(ms, 50)),
-            "p95": float(np.percentile(ms, 95)),
-            "max": float(ms.max()),
-        }
+        return planning_stats([s * 1000.0 for s in self.planning_times])
+
+    def to_run_result(self) -> RunResult:
+        """The same run as the package's common :class:`~rna_bullet.result.RunResult` (FORMATS.md)."""
+        return RunResult(
+            world=self.world,
+            world_file=self.world_file,
+            planner=self.planner,
+            seed=self.seed,
+            status=self.status,
+            sim_time=self.sim_time,
+            wall_time=self.wall_time,
+            decisions=self.decisions,
+            path_length=self.path_length,
+            min_clearance=self.min_clearance,
+            robot_radius=self.robot_radius,
+            collisions=tuple({"t": c.t, "body": c.body, "position": list(c.position)} for c in self.collisions),
+            planning_ms=self.planning_ms,
+            predicted_collisions=self.predicted_collisions,
+            trajectory=self.trajectory,
+            mode=self.mode,
+            message=self.message,
+        )
 
     def to_dict(self) -> dict:
-        """The FORMATS.md run-result object (plus the grid-world extras)."""
-        d = asdict(self)
-        d["format"] = 1
-        d["planning_ms"] = self.planning_ms
-        d["collisions"] = [{"t": c.t, "body": c.body, "position": list(c.position)} for c in self.collisions]
-        d["trajectory"] = [list(p) for p in self.trajectory]
+        """The FORMATS.md run-result object, plus the grid-world extras."""
+        d = self.to_run_result().to_dict()
+        d["steps"] = self.steps
         d["cells"] = [list(c) for c in self.cells]
-        d["planning_times"] = list(self.planning_times)
+        d["min_mover_distance"] = self.min_mover_distance if math.isfinite(self.min_mover_distance) else None
         return d
 
 
@@ -217,7 +232,7 @@ def run_gridworld(
     min_mover = math.inf
     min_clear = _static_clearance(np.array([[x, y]]), occupied, grid, world.walls, world.size) - robot_radius
     collisions: list[Collision] = []
-    status, error = None, None
+    status, message = None, ""
 
     def mover_gap(ts: np.ndarray, pts: np.ndarray):
         """Per mover: the gaps between discs at the sample times; returns (min gap, first overlap (t, k, p))."""
@@ -243,7 +258,7 @@ def run_gridworld(
     try:
         planner_obj = make_grid_planner(planner, cfg, occupied.copy()) if isinstance(planner, str) else planner
     except Exception as exc:  # noqa: BLE001 - an unknown planner or a broken one ends the run as "error"
-        planner_obj, status, error = None, "error", f"{type(exc).__name__}: {exc}"
+        planner_obj, status, message = None, "error", f"{type(exc).__name__}: {exc}"
 
     while status is None:
         # 1. Sense: the VD's cells and the movers whose centre is in VD.
@@ -268,7 +283,7 @@ def run_gridworld(
         try:
             decision = planner_obj.decide(memory, cell, goal, seen, t)
         except Exception as exc:  # noqa: BLE001 - reported in the result, not raised
-            status, error = "error", f"{type(exc).__name__}: {exc}"
+            status, message = "error", f"{type(exc).__name__}: {exc}"
             break
         planning_times.append(time.perf_counter() - t0)
         decisions += 1
@@ -281,14 +296,14 @@ def run_gridworld(
             nxt = tuple(decision.next_cell)
             di, dj = nxt[0] - cell[0], nxt[1] - cell[1]
             if max(abs(di), abs(dj)) != 1 or not grid.contains(nxt) or (cfg.neighbourhood == 4 and di and dj):
-                status, error = "error", f"planner asked for a move from {cell} to {nxt}"
+                status, message = "error", f"planner asked for a move from {cell} to {nxt}"
                 break
             dist = world.cell * (math.sqrt(2.0) if di and dj else 1.0)
             yaw = math.degrees(math.atan2(dj, di))
         elif decision.status == "wait":
             nxt, dist = cell, 0.0
         else:
-            status, error = "error", f"unknown decision status {decision.status!r}"
+            status, message = "error", f"unknown decision status {decision.status!r}"
             break
         duration = (dist if dist else world.cell) / cfg.speed
         n = max(1, math.ceil(duration / sample_dt - 1e-9))
@@ -332,21 +347,22 @@ def run_gridworld(
 
     return GridRunResult(
         world=world.name,
+        world_file=world.source,
         planner=planner_name,
         seed=seed,
         status=status,
         sim_time=t,
         wall_time=time.perf_counter() - wall0,
         decisions=decisions,
-        steps=steps,
         path_length=path_length,
         min_clearance=min_clear,
-        min_mover_distance=min_mover,
         robot_radius=robot_radius,
         collisions=tuple(collisions),
         planning_times=tuple(planning_times),
         predicted_collisions=predicted,
-        cells=tuple(cells),
         trajectory=tuple(trajectory),
-        error=error,
+        steps=steps,
+        cells=tuple(cells),
+        min_mover_distance=min_mover,
+        message=message,
     )

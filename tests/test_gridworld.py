@@ -14,6 +14,7 @@ from scipy.sparse.csgraph import dijkstra
 from rna_bullet.grid import allowed_moves
 from rna_bullet.gridworld import run_gridworld
 from rna_bullet.planning.base import OCCUPIED, UNKNOWN, Decision
+from rna_bullet.result import validate_result_dict
 from rna_bullet.world import load_world, resolve_world_path, static_occupancy, world_from_dict
 
 HAS_RNA = importlib.util.find_spec("rna_bullet.planning.rna") is not None
@@ -152,7 +153,7 @@ def test_driving_into_a_static_obstacle_cell_is_a_collision_with_that_body():
 
 def test_a_planner_asking_for_a_jump_ends_the_run_with_error_not_an_exception():
     run = run_gridworld(corridor_world(), Scripted([(2, 0)]))
-    assert run.status == "error" and "move" in run.error
+    assert run.status == "error" and "move" in run.message
 
 
 def test_a_robot_that_never_gets_there_times_out_at_the_worlds_time_limit():
@@ -162,14 +163,13 @@ def test_a_robot_that_never_gets_there_times_out_at_the_worlds_time_limit():
     assert 20.0 <= run.sim_time < 21.5
 
 
-def test_result_dict_has_the_formats_fields():
+def test_result_dict_conforms_to_the_run_result_format():
     run = run_gridworld(corridor_world(), "dstar-lite")
+    assert run.status == "arrived"
     d = run.to_dict()
-    for key in ("format", "world", "planner", "seed", "status", "sim_time", "wall_time", "decisions", "path_length",
-                "min_clearance", "robot_radius", "collisions", "planning_ms", "predicted_collisions", "trajectory"):
-        assert key in d
+    assert validate_result_dict(d) == []
+    assert d["mode"] == "grid" and d["steps"] == run.steps
     assert set(d["planning_ms"]) == {"mean", "p50", "p95", "max"}
-    assert len(d["trajectory"][0]) == 4
 
 
 # --------------------------------------------------------------------------- planners on static worlds
@@ -179,7 +179,7 @@ def test_result_dict_has_the_formats_fields():
 def test_astar_oracle_arrives_along_the_true_shortest_path(name):
     world = shipped(name)
     run = run_gridworld(world, "astar-oracle")
-    assert run.status == "arrived", run.error
+    assert run.status == "arrived", run.message
     assert_walk_is_legal(world, run)
     assert run.path_length == pytest.approx(true_optimum_m(world))
 
@@ -188,7 +188,7 @@ def test_astar_oracle_arrives_along_the_true_shortest_path(name):
 def test_dstar_lite_arrives_on_static_worlds_no_shorter_than_the_oracle(name):
     world = shipped(name)
     run = run_gridworld(world, "dstar-lite")
-    assert run.status == "arrived", run.error
+    assert run.status == "arrived", run.message
     assert_walk_is_legal(world, run)
     assert run.path_length >= true_optimum_m(world) - 1e-9
     assert run.min_clearance > 0
@@ -199,7 +199,7 @@ def test_dstar_lite_arrives_on_static_worlds_no_shorter_than_the_oracle(name):
 def test_rna_arrives_on_static_worlds(name):
     world = shipped(name)
     run = run_gridworld(world, "rna")
-    assert run.status == "arrived", run.error
+    assert run.status == "arrived", run.message
     assert_walk_is_legal(world, run)
     assert run.path_length >= true_optimum_m(world) - 1e-9
 
@@ -209,7 +209,7 @@ def test_rna_arrives_on_static_worlds(name):
 def test_rna_paper_arrives_where_there_is_no_trap(name):
     world = shipped(name)
     run = run_gridworld(world, "rna-paper")
-    assert run.status == "arrived", run.error
+    assert run.status == "arrived", run.message
     assert_walk_is_legal(world, run)
 
 
@@ -217,7 +217,7 @@ def test_rna_paper_arrives_where_there_is_no_trap(name):
 def test_rna_paper_is_caught_by_a_u_trap_larger_than_its_visual_domain_and_times_out():
     world = shipped("u_trap")
     run = run_gridworld(world, "rna-paper")
-    assert run.status == "timeout", run.error
+    assert run.status == "timeout", run.message
     assert run.sim_time >= world.effective_time_limit
     assert_walk_is_legal(world, run)
 
@@ -241,7 +241,7 @@ def test_an_enclosed_goal_ends_unreachable(planner):
     world = enclosed_goal_world()
     assert math.isinf(true_optimum_m(world))
     run = run_gridworld(world, planner)
-    assert run.status == "unreachable", (run.status, run.error)
+    assert run.status == "unreachable", (run.status, run.message)
     assert_walk_is_legal(world, run)
 
 
@@ -257,6 +257,6 @@ def test_no_planners_robot_ever_overlaps_a_mover(name, planner):
     world = shipped(name)
     run = run_gridworld(world, planner)
     assert run.status != "collision", run.collisions
-    assert run.status in ("arrived", "timeout"), (run.status, run.error)
+    assert run.status in ("arrived", "timeout"), (run.status, run.message)
     assert run.min_mover_distance >= 0.0
     assert_walk_is_legal(world, run)
