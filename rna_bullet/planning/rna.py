@@ -1,0 +1,214 @@
+"""The RNA decision (paper Section 3.3): sub-goal → MSAC → collision prediction → one step.
+
+``RNAPlanner`` is the navigator behind the names ``rna`` (memory-based sub-goal,
+ALGORITHM.md 3.1 [beyond]) and ``rna-paper`` (the paper's sub-goal rule). Each
+call to :meth:`RNAPlanner.decide` is one pass of the global loop:
+
+1. arrived when the robot's cell is the goal's;
+2. the local target: g_end if it is in VD and reachable there, else the sub-goal (3.1);
+3. MSAC plans the static path inside VD + sub-goal (Section 4);
+4. collisions with moving obstacles are predicted along it; their cells become
+   temporary obstacles and MSAC plans again, a few times at most (3.2);
+5. the next cell of a safe path, else wait when waiting is safe, else the
+   neighbouring cell that keeps the largest predicted distance.
+
+Planning uses the memory occupancy dilated by the robot's footprint
+(ALGORITHM.md Section 1). Two reliefs keep that from trapping the robot: when
+the robot stands closer than ρ + margin to an obstacle, its window is inflated
+only to the robot's own clearance (it may move along or away, never closer);
+and the cells within the inflation radius of the goal are not inflated (the
+goal may lie near a wall).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..grid import Cell, GridSpec, allowed_moves, inflate, inflation_cells, inflation_offsets
+from .base import OCCUPIED, Decision, MovingObstacle, PlannerConfig, PredictedCollision
+from .msac import MSACResult, msac
+from .prediction import evasion_step, path_motion, predict, temporary_obstacles, waiting_is_safe
+from .subgoal import DistanceField, LocalView, Subgoal, local_view, memory_subgoal, paper_subgoal, window
+
+WAIT_HORIZON_STEPS = 2  # waiting is safe when no collision is predicted over this many robot steps
+
+
+def _gap(offsets: np.ndarray, cell: float) -> np.ndarray:
+    """Distance from a cell centre to the square of the cell at each offset (as in grid.inflation_offsets)."""
+    a = np.maximum(np.abs(offsets) - 0.5, 0.0)
+    return np.hypot(a[:, 0], a[:, 1]) * cell
+
+
+class RNAPlanner:
+    """The RNA navigator (paper Sections 3-4); ``memory=True`` is ``rna``, ``False`` is ``rna-paper``."""
+
+    def __init__(self, config: PlannerConfig, memory: bool = True) -> None:
+        self.config = config
+        self.memory = memory
+        self.name = "rna" if memory else "rna-paper"
+        self.grid = GridSpec(cell=config.cell, shape=tuple(config.shape))
+        self._k = inflation_cells(config.robot_radius, config.safety_margin, config.cell)
+        self._offsets = inflation_offsets(config.robot_radius, config.safety_margin, config.cell)
+        self._step_time = config.cell / config.speed
+        # rna only: h and the global planning grid it is computed on
+        self._h: DistanceField | None = None
+        self._h_goal: Cell | None = None
+        self._h_occupied: np.ndarray | None = None
+        self._h_blocked: np.ndarray | None = None
+
+    @property
+    def h(self) -> DistanceField | None:
+        """The distance-to-goal field of the memory rule (None for rna-paper or before the first decision)."""
+        return self._h
+
+    # ------------------------------------------------------------------ the static planning grid
+
+    def _blocked_box(self, occ: np.ndarray, origin: Cell, lo: Cell, hi: Cell, goal: Cell,
+                     offsets: np.ndarray) -> np.ndarray:
+        """The inflated occupancy of the field box [lo, hi), with the goal's relief.
+
+        ``occ`` is the occupancy of a box of the field starting at ``origin`` that covers
+        [lo − k, hi + k] (clipped to the field).
+        """
+        k = self._k
+        nx, ny = self.grid.shape
+        elo = (max(lo[0] - k, 0), max(lo[1] - k, 0))
+        ehi = (min(hi[0] + k, nx), min(hi[1] + k, ny))
+        ext = occ[elo[0] - origin[0]:ehi[0] - origin[0], elo[1] - origin[1]:ehi[1] - origin[1]]
+        crop = (slice(lo[0] - elo[0], hi[0] - elo[0]), slice(lo[1] - elo[1], hi[1] - elo[1]))
+        out = inflate(ext, offsets)[crop]
+        if k:  # the goal's relief: no inflation within k cells of it
+            raw = ext[crop]
+            gi0, gi1 = max(goal[0] - k, lo[0]), min(goal[0] + k + 1, hi[0])
+            gj0, gj1 = max(goal[1] - k, lo[1]), min(goal[1] + k + 1, hi[1])
+            if gi0 < gi1 and gj0 < gj1:
+                sl = (slice(gi0 - lo[0], gi1 - lo[0]), slice(gj0 - lo[1], gj1 - lo[1]))
+                out[sl] = raw[sl]
+        return out
+
+    def _window_blocked(self, occ: np.ndarray, origin: Cell, lo: Cell, hi: Cell, robot: Cell, goal: Cell) -> np.ndarray:
+        """The window's static obstacles, with the robot's relief, and never the robot's own cell."""
+        blocked = self._blocked_box(occ, origin, lo, hi, goal, self._offsets)
+        local = (robot[0] - lo[0], robot[1] - lo[1])
+        at = (robot[0] - origin[0], robot[1] - origin[1])
+        if blocked[local] and not occ[at] and self._k:
+            near = self._offsets + np.asarray(at)
+            inside = (near[:, 0] >= 0) & (near[:, 0] < occ.shape[0]) & (near[:, 1] >= 0) & (near[:, 1] < occ.shape[1])
+            near, offs = near[inside], self._offsets[inside]
+            hit = occ[near[:, 0], near[:, 1]]
+            clearance = float(_gap(offs[hit], self.config.cell).min())
+            blocked = self._blocked_box(occ, origin, lo, hi, goal, inflation_offsets(clearance, 0.0, self.config.cell))
+        blocked[local] = False
+        return blocked
+
+    def _update_h(self, occupied: np.ndarray, goal: Cell) -> None:
+        """Keep h (3.1 [beyond]) on the inflated memory; only the cells around changes are re-examined."""
+        if self._h is None or self._h_goal != goal or self._h_occupied.shape != occupied.shape:
+            nx, ny = occupied.shape
+            self._h_blocked = self._blocked_box(occupied, (0, 0), (0, 0), (nx, ny), goal, self._offsets)
+            self._h = DistanceField(self._h_blocked, goal, self.config.neighbourhood)
+            self._h_goal, self._h_occupied = goal, occupied.copy()
+            return
+        ci, cj = np.nonzero(occupied != self._h_occupied)
+        if len(ci) == 0:
+            return
+        self._h_occupied = occupied.copy()
+        k = self._k
+        nx, ny = occupied.shape
+        lo = (max(int(ci.min()) - k, 0), max(int(cj.min()) - k, 0))
+        hi = (min(int(ci.max()) + k + 1, nx), min(int(cj.max()) + k + 1, ny))
+        self._h_blocked[lo[0]:hi[0], lo[1]:hi[1]] = self._blocked_box(occupied, (0, 0), lo, hi, goal, self._offsets)
+        ii, jj = np.meshgrid(np.arange(lo[0], hi[0]), np.arange(lo[1], hi[1]), indexing="ij")
+        self._h.update(self._h_blocked, np.stack([ii.ravel(), jj.ravel()], axis=1))
+
+    # ------------------------------------------------------------------ one decision
+
+    def _subgoal(self, view: LocalView, goal: Cell, blocked: np.ndarray) -> Subgoal:
+        c = self.config
+        if self.memory:
+            return memory_subgoal(view, goal, self._h, blocked, c.neighbourhood)
+        return paper_subgoal(view, goal, c.visual_range, c.vd_shape, blocked, c.neighbourhood)
+
+    def _plan(self, view: LocalView, target: Cell, blocked: np.ndarray) -> MSACResult:
+        """MSAC inside VD + target (Section 4), in window coordinates, returned in field coordinates."""
+        domain = view.vd.copy()
+        lt = view.local(target)
+        domain[lt] = True
+        res = msac(blocked, view.local(view.robot), lt, self.config.neighbourhood, domain=domain)
+        o = view.origin
+        return MSACResult(path=tuple(view.field(p) for p in res.path), length=res.length,
+                          meeting=None if res.meeting is None else view.field(res.meeting), ants_sent=res.ants_sent,
+                          cells_marked=res.cells_marked, marked=res.marked + np.asarray(o, dtype=np.int64))
+
+    def decide(self, memory: np.ndarray, robot_cell: Cell, goal_cell: Cell, movers: Sequence[MovingObstacle],
+               t: float) -> Decision:
+        c = self.config
+        robot = (int(robot_cell[0]), int(robot_cell[1]))
+        goal = (int(goal_cell[0]), int(goal_cell[1]))
+        if robot == goal:
+            return Decision(status="arrived", next_cell=None, subgoal=goal)
+
+        memory = np.asarray(memory)
+        lo, hi = window(memory.shape, robot, c.visual_range)
+        if self.memory:
+            self._update_h(memory == OCCUPIED, goal)
+            occ, origin = self._h_occupied, (0, 0)
+        else:  # rna-paper reads the memory around the robot only: its cost does not grow with the field
+            k = self._k
+            origin = (max(lo[0] - k, 0), max(lo[1] - k, 0))
+            far = (min(hi[0] + k, memory.shape[0]), min(hi[1] + k, memory.shape[1]))
+            occ = memory[origin[0]:far[0], origin[1]:far[1]] == OCCUPIED
+        static = self._window_blocked(occ, origin, lo, hi, robot, goal)
+        view = local_view(static, lo, memory.shape, robot, c.visual_range, c.vd_shape)
+
+        sub = self._subgoal(view, goal, static)
+        if sub.cell is None:  # no path leaves VD and the goal is not reachable inside it: enclosed
+            return Decision(status="unreachable", next_cell=None, subgoal=None)
+
+        temporary: set[Cell] = set()
+        collisions: list[PredictedCollision] = []
+        blocked = static
+        target = sub.cell
+        res = self._plan(view, target, blocked)
+        replans = 0
+        while res.path:
+            found = predict(path_motion(res.path, t, self.grid, c.speed), movers, c.robot_radius, c.safety_margin)
+            if not found:
+                return Decision(status="move", next_cell=res.path[1], path=res.path, subgoal=target, marked=res.marked,
+                                temporary_obstacles=tuple(sorted(temporary)), predicted_collisions=tuple(collisions),
+                                replans=replans)
+            collisions.extend(found)
+            if replans >= c.max_replans:
+                break
+            for col in found:  # 3.2: the predicted collision cells become static obstacles for this decision
+                temporary |= temporary_obstacles(col, movers[col.mover], self.grid, c.robot_radius, c.safety_margin, robot)
+            blocked = static.copy()
+            for cell in temporary:
+                if view.in_window(cell):
+                    blocked[view.local(cell)] = True
+            replans += 1
+            sub = self._subgoal(view, goal, blocked)
+            if sub.cell is None:
+                res = MSACResult(path=(), length=math.inf, meeting=None, ants_sent=res.ants_sent, cells_marked=0)
+                break
+            target = sub.cell
+            res = self._plan(view, target, blocked)
+
+        # 3.2: no collision-free path. Wait if that is safe, else step to the safest neighbouring cell.
+        common = {"subgoal": target, "marked": res.marked, "temporary_obstacles": tuple(sorted(temporary)),
+                      "predicted_collisions": tuple(collisions), "replans": replans}
+        horizon = WAIT_HORIZON_STEPS * self._step_time
+        if waiting_is_safe(robot, t, horizon, movers, self.grid, c.robot_radius, c.safety_margin):
+            return Decision(status="wait", next_cell=None, path=(robot,), **common)
+        lr = view.local(robot)
+        options = [robot]
+        for di, dj, _, ok in allowed_moves(static, c.neighbourhood):
+            if ok[lr]:
+                options.append((robot[0] + di, robot[1] + dj))
+        best, _ = evasion_step(robot, options, t, self._step_time, movers, self.grid, c.robot_radius, c.safety_margin)
+        if best == robot:
+            return Decision(status="wait", next_cell=None, path=(robot,), evaded=True, **common)
+        return Decision(status="move", next_cell=best, path=(robot, best), evaded=True, **common)
