@@ -1,0 +1,203 @@
+"""The planner's view of one control tick, drawn with numpy (the right half of a recording frame).
+
+What it shows, bottom layer first: the memory grid (unknown / free /
+occupied), the cells the scout ants marked (tinted), the temporary obstacles
+of a predicted collision, the visual domain's outline, the trajectory so far,
+the MSAC path and its sub-goal, the goal, the tracked movers with velocity
+arrows (1 s of motion), the predicted collision points, and the robot.
+
+Geometry (the contract tests and readers rely on): for a panel of ``W × H``
+pixels and a grid of ``nx × ny`` cells,
+
+* ``s = min(W / nx, H / ny)``, floored to an integer when it is at least 1
+  (pixels per cell);
+* ``ox = floor((W − nx·s) / 2)``, ``oy = floor((H − ny·s) / 2)`` (the field is
+  centred);
+* cell ``(i, j)`` covers columns ``[ox + i·s, ox + (i+1)·s)`` and rows
+  ``[oy + (ny−1−j)·s, oy + (ny−j)·s)`` — y up, as in the world;
+* the point ``(x, y)`` in metres is at column ``ox + x/δ·s``, row
+  ``oy + (ny − y/δ)·s``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import draw
+
+# Colours (RGB). PATH is used by nothing else, so a test can find the path by colour.
+BACKGROUND = (45, 45, 48)
+UNKNOWN_C = (150, 150, 150)
+FREE_C = (238, 238, 238)
+OCCUPIED_C = (25, 25, 25)
+MARKED = (255, 205, 0)  # blended into the cells the ants marked
+MARKED_ALPHA = 0.35
+TEMPORARY = (235, 125, 0)
+VD = (0, 150, 255)
+TRAJECTORY = (40, 100, 230)
+PATH = (225, 0, 205)
+SUBGOAL = (0, 170, 0)
+GOAL = (210, 0, 0)
+TRACK = (255, 50, 50)
+PREDICTED = (255, 150, 0)
+ROBOT = (10, 40, 120)
+HEADING = (255, 255, 255)
+
+_STATE_LUT = np.array([UNKNOWN_C, FREE_C, OCCUPIED_C], dtype=np.uint8)
+
+
+@dataclass(frozen=True)
+class PanelGeometry:
+    """Where the field's cells fall in a panel of ``width × height`` pixels (see the module docstring)."""
+
+    width: int
+    height: int
+    shape: tuple[int, int]  # (nx, ny)
+    cell: float  # δ, metres
+    scale: float  # pixels per cell
+    ox: int
+    oy: int
+
+    @classmethod
+    def fit(cls, shape: tuple[int, int], cell: float, width: int, height: int) -> PanelGeometry:
+        nx, ny = shape
+        s = min(width / nx, height / ny)
+        if s >= 1.0:
+            s = float(math.floor(s))
+        ox = math.floor((width - nx * s) / 2)
+        oy = math.floor((height - ny * s) / 2)
+        return cls(width, height, (int(nx), int(ny)), float(cell), s, ox, oy)
+
+    def to_px(self, xy) -> np.ndarray:
+        """Metres (…, 2) → pixel (column, row) floats (…, 2)."""
+        xy = np.asarray(xy, dtype=float)
+        col = self.ox + xy[..., 0] / self.cell * self.scale
+        row = self.oy + (self.shape[1] - xy[..., 1] / self.cell) * self.scale
+        return np.stack([col, row], axis=-1)
+
+    def cell_rect(self, i: int, j: int) -> tuple[float, float, float, float]:
+        """(x0, y0, x1, y1): the pixel rectangle of cell (i, j), right and bottom edges excluded."""
+        s = self.scale
+        return (self.ox + i * s, self.oy + (self.shape[1] - 1 - j) * s, self.ox + (i + 1) * s, self.oy + (self.shape[1] - j) * s)
+
+    def cell_center_px(self, ij) -> np.ndarray:
+        """Pixel (column, row) floats of the centres of cells (…, 2)."""
+        ij = np.asarray(ij, dtype=float)
+        s = self.scale
+        return np.stack([self.ox + (ij[..., 0] + 0.5) * s, self.oy + (self.shape[1] - ij[..., 1] - 0.5) * s], axis=-1)
+
+    def pixel_cells(self) -> tuple[np.ndarray, np.ndarray]:
+        """For each column the cell index i, for each row the cell index j; −1 outside the field."""
+        s = self.scale
+        cols = np.floor((np.arange(self.width) + 0.5 - self.ox) / s).astype(np.int64)
+        rows = self.shape[1] - 1 - np.floor((np.arange(self.height) + 0.5 - self.oy) / s).astype(np.int64)
+        cols[(cols < 0) | (cols >= self.shape[0])] = -1
+        rows[(rows < 0) | (rows >= self.shape[1])] = -1
+        return cols, rows
+
+
+class PlannerPanel:
+    """Draws :class:`~rna_bullet.runner.LoopView` states as the planner sees them.
+
+    Keeps one piece of state between frames, the trajectory already drawn (a
+    pixel mask grown with each new sample), so a long run costs the same per
+    frame as a short one. Reads the view; never changes it.
+    """
+
+    def __init__(self, world, width: int, height: int):
+        self.world = world
+        self.grid = world.grid
+        self.geom = PanelGeometry.fit(self.grid.shape, world.cell, width, height)
+        cols, rows = self.geom.pixel_cells()
+        self._inside = (rows[:, None] >= 0) & (cols[None, :] >= 0)
+        self._cols, self._rows = np.maximum(cols, 0), np.maximum(rows, 0)
+        self._traj_mask = np.zeros((height, width), dtype=bool)
+        self._traj_drawn = 0
+        s = self.geom.scale
+        self.line = max(1, round(s / 6))  # stroke width of thin features
+        self.dot = max(2, round(s * 0.4))  # side of the path's cell marks
+        self.goal_px = self.geom.cell_center_px(world.goal_cell)
+        self.vd_range, self.vd_shape = world.robot.visual_range, world.robot.vd_shape
+
+    # ------------------------------------------------------------------ layers
+
+    def _cells_image(self, memory: np.ndarray, decision) -> np.ndarray:
+        """The memory grid with the marked and temporary cells, one colour per cell, scaled to pixels."""
+        colours = _STATE_LUT[np.clip(memory, 0, 2)]  # (nx, ny, 3)
+        if decision is not None:
+            marked = np.asarray(decision.marked, dtype=np.int64).reshape(-1, 2)
+            if len(marked):
+                ok = (marked[:, 0] >= 0) & (marked[:, 0] < memory.shape[0]) & (marked[:, 1] >= 0) & (marked[:, 1] < memory.shape[1])
+                m = np.zeros(memory.shape, dtype=bool)
+                m[marked[ok, 0], marked[ok, 1]] = True
+                draw.blend(colours, m, MARKED, MARKED_ALPHA)
+            for c in decision.temporary_obstacles:
+                if 0 <= c[0] < memory.shape[0] and 0 <= c[1] < memory.shape[1]:
+                    colours[c[0], c[1]] = TEMPORARY
+        img = colours[self._cols[None, :], self._rows[:, None]]  # (H, W, 3)
+        img[~self._inside] = BACKGROUND
+        return img
+
+    def _update_trajectory(self, trajectory) -> None:
+        n = len(trajectory)
+        if n < self._traj_drawn:  # a different run: start again
+            self._traj_mask[:] = False
+            self._traj_drawn = 0
+        if n == 0 or n == self._traj_drawn:
+            return
+        first = max(self._traj_drawn - 1, 0)
+        pts = np.asarray([s[1:3] for s in trajectory[first:n]], dtype=float)
+        cols, rows = draw.polyline_pixels(self.geom.to_px(pts))
+        layer = np.zeros(self._traj_mask.shape + (3,), dtype=np.uint8)
+        draw._stamp(layer, cols, rows, (1, 1, 1), self.line)
+        self._traj_mask |= layer[..., 0] > 0
+        self._traj_drawn = n
+
+    # ------------------------------------------------------------------ the frame
+
+    def render(self, view) -> np.ndarray:
+        """The panel for one view, ``(height, width, 3)`` uint8."""
+        g, s = self.geom, self.geom.scale
+        decision = view.decision
+        img = self._cells_image(view.memory, decision)
+        robot_cell = self.grid.cell_of(view.pose[:2])
+        ci, cj = robot_cell
+        r = self.vd_range
+        if self.vd_shape == "circle":
+            c = g.cell_center_px(robot_cell)
+            draw.circle(img, c[0], c[1], (r + 0.5) * s, VD, self.line)
+        else:
+            x0, y0, _, _ = g.cell_rect(ci - r, cj + r)
+            _, _, x1, y1 = g.cell_rect(ci + r, cj - r)
+            draw.rect_outline(img, x0, y0, x1, y1, VD, self.line)
+        self._update_trajectory(view.trajectory)
+        img[self._traj_mask] = TRAJECTORY
+        if decision is not None and len(decision.path):
+            centres = g.cell_center_px(np.asarray(decision.path, dtype=float).reshape(-1, 2))
+            draw.polyline(img, centres, PATH, self.line)
+            half = self.dot / 2
+            for cx, cy in centres:
+                draw.fill_rect(img, cx - half, cy - half, cx + half, cy + half, PATH)
+        if decision is not None and decision.subgoal is not None:
+            x0, y0, x1, y1 = g.cell_rect(*decision.subgoal)
+            draw.rect_outline(img, x0, y0, x1, y1, SUBGOAL, max(1, self.line))
+        draw.cross(img, self.goal_px[0], self.goal_px[1], max(s * 0.4, 2.0), GOAL, self.line + 1)
+        for tr in view.tracks:
+            c = g.to_px(tr.position)
+            draw.circle(img, c[0], c[1], max(tr.radius / g.cell * s, 2.0), TRACK, self.line)
+            e = g.to_px((tr.position[0] + tr.velocity[0], tr.position[1] + tr.velocity[1]))  # one second ahead
+            draw.arrow(img, c[0], c[1], e[0], e[1], TRACK, self.line, head=max(s * 0.5, 4.0))
+        if decision is not None:
+            for pc in decision.predicted_collisions:
+                c = g.to_px(pc.position)
+                draw.cross(img, c[0], c[1], max(s * 0.3, 2.0), PREDICTED, self.line)
+        x, y, yaw = view.pose
+        c = g.to_px((x, y))
+        footprint = getattr(getattr(getattr(view.sim, "robot", None), "geometry", None), "footprint_radius", 0.17)
+        rad = max(footprint / g.cell * s, 2.5)
+        draw.disc(img, c[0], c[1], rad, ROBOT)
+        draw.polyline(img, np.array([c, c + rad * np.array([math.cos(yaw), -math.sin(yaw)])]), HEADING, max(1, self.line))
+        return img

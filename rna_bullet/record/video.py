@@ -1,0 +1,289 @@
+"""Offscreen MP4 recordings of a run: an observer of the runner's loop.
+
+Each frame, ``2·width × height`` pixels, is a caption strip of
+:data:`CAPTION_HEIGHT` pixels (time, planner, status, world) above two panels
+of ``width × (height − CAPTION_HEIGHT)``: on the left the 3-D scene rendered by
+PyBullet's TinyRenderer (the only renderer in DIRECT mode), the camera
+following the robot (``view="follow"``) or showing the whole field
+(``view="world"``); on the right the planner's view (:mod:`.panel`).
+
+Frames are taken at a fixed rate of *simulated* time: frame k shows the first
+control tick at or after k / fps (so a run of T simulated seconds gives
+``floor(T·fps) + 1`` frames, the last one showing the final state). They are
+streamed to ffmpeg (imageio-ffmpeg, H.264 in an MP4) as they are made, never
+held in memory, into a temporary file next to the target that is renamed
+when the run ends. A run interrupted (Ctrl-C) or a recorder dropped before
+``on_end`` leaves no file behind; a run that ends with status "error" still
+gets its (complete) recording, which is what one wants to look at.
+
+The recorder only reads: it never steps the simulation, moves a body, or
+touches the run's random generator, so a run gives the same trajectory with
+and without it.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Self
+
+import numpy as np
+import pybullet as p
+
+from ..io import temporary_sibling
+from . import draw, publish
+from .panel import BACKGROUND, PlannerPanel
+
+CAPTION_HEIGHT = 12  # pixels: the caption strip across the top of each frame
+CAPTION_BG = (20, 20, 24)
+CAPTION_FG = (240, 240, 240)
+VIEWS = ("follow", "world")
+
+
+@dataclass(frozen=True)
+class VideoConfig:
+    """How a run is recorded. ``width`` is each panel's, ``height`` the whole frame's (both even)."""
+
+    fps: float = 10.0  # frames per simulated second
+    width: int = 320
+    height: int = 240
+    view: str = "follow"  # "follow" the robot, or the whole "world"
+    crf: int = 20  # x264 quality: lower is better and bigger
+    preset: str = "veryfast"  # x264 speed/size trade-off
+    follow_distance: float = 4.0  # metres from the robot to the camera
+    follow_pitch: float = -50.0  # degrees (negative: looking down)
+    follow_yaw: float = 0.0  # degrees: the camera's fixed bearing (0: from −y, looking toward +y)
+    fov: float = 60.0  # vertical field of view, degrees
+
+    def __post_init__(self):
+        if not (self.fps > 0 and math.isfinite(self.fps)):
+            raise ValueError(f"fps must be a positive number, got {self.fps}")
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 16 or v % 2:
+                raise ValueError(f"{name} must be an even number of pixels ≥ 16 (H.264 needs even sizes), got {v!r}")
+        if self.height < CAPTION_HEIGHT + 16:
+            raise ValueError(f"height must be at least {CAPTION_HEIGHT + 16} pixels, got {self.height}")
+        if self.view not in VIEWS:
+            raise ValueError(f"view must be one of {', '.join(VIEWS)}, got {self.view!r}")
+
+    @property
+    def frame_size(self) -> tuple[int, int]:
+        """(width, height) of a whole frame."""
+        return (2 * self.width, self.height)
+
+    @property
+    def panel_size(self) -> tuple[int, int]:
+        """(width, height) of each of the two panels."""
+        return (self.width, self.height - CAPTION_HEIGHT)
+
+
+class Mp4Stream:
+    """Frames piped to ffmpeg as they come, into a temporary sibling of ``path``; renamed on :meth:`close`."""
+
+    def __init__(self, path: str | Path, size: tuple[int, int], fps: float, crf: int = 20, preset: str = "veryfast"):
+        import imageio_ffmpeg
+
+        self.path = Path(path)
+        self.size = size
+        self.tmp = temporary_sibling(self.path, suffix=".mp4")
+        try:
+            self._gen = imageio_ffmpeg.write_frames(
+                str(self.tmp), size, fps=fps, codec="libx264", pix_fmt_in="rgb24", pix_fmt_out="yuv420p",
+                quality=None, macro_block_size=2, ffmpeg_log_level="error",
+                output_params=["-crf", str(crf), "-preset", preset, "-movflags", "+faststart"],
+            )
+            self._gen.send(None)  # start ffmpeg
+        except BaseException:
+            self.tmp.unlink(missing_ok=True)
+            raise
+        self.frames = 0
+        self.done = False
+
+    def append(self, frame: np.ndarray) -> None:
+        w, h = self.size
+        if frame.shape != (h, w, 3) or frame.dtype != np.uint8:
+            raise ValueError(f"frame must be ({h}, {w}, 3) uint8, got {frame.shape} {frame.dtype}")
+        self._gen.send(np.ascontiguousarray(frame))
+        self.frames += 1
+
+    def close(self) -> Path:
+        """Finish the file and move it to ``path``; on any failure nothing is left behind."""
+        if self.done:
+            return self.path
+        self.done = True
+        try:
+            self._gen.close()
+            publish(self.tmp, self.path)
+        except BaseException:
+            self.tmp.unlink(missing_ok=True)
+            raise
+        return self.path
+
+    def abort(self) -> None:
+        """Stop ffmpeg and delete the temporary file."""
+        if self.done:
+            return
+        self.done = True
+        try:
+            self._gen.close()
+        except BaseException:  # noqa: BLE001, S110 - ffmpeg may already be gone (it gets the Ctrl-C too)
+            pass
+        finally:
+            self.tmp.unlink(missing_ok=True)
+
+
+class SceneCamera:
+    """The 3-D panel: view and projection matrices for the follow or world camera, rendered by TinyRenderer."""
+
+    def __init__(self, world, config: VideoConfig):
+        self.world, self.config = world, config
+        self.w, self.h = config.panel_size
+        self._proj: dict[int, tuple] = {}
+
+    def _projection(self, client: int):
+        if client not in self._proj:
+            self._proj[client] = p.computeProjectionMatrixFOV(
+                fov=self.config.fov, aspect=self.w / self.h, nearVal=0.05, farVal=200.0, physicsClientId=client
+            )
+        return self._proj[client]
+
+    def _view(self, client: int, pose):
+        c = self.config
+        if c.view == "follow":
+            target, distance, yaw, pitch = (pose[0], pose[1], 0.0), c.follow_distance, c.follow_yaw, c.follow_pitch
+        else:
+            sx, sy = self.world.size
+            pitch = -70.0
+            aspect = self.w / self.h
+            half_fov = math.radians(c.fov) / 2
+            # fit the field's depth (foreshortened by the tilt) and width, with a margin for the walls
+            need = max(sy * math.sin(math.radians(-pitch)) / 2 / math.tan(half_fov), sx / 2 / (math.tan(half_fov) * aspect))
+            target, distance, yaw = (sx / 2, sy / 2, 0.0), 1.12 * need + 1.0, 0.0
+        return p.computeViewMatrixFromYawPitchRoll(
+            cameraTargetPosition=target, distance=distance, yaw=yaw, pitch=pitch, roll=0.0, upAxisIndex=2, physicsClientId=client
+        )
+
+    def render(self, client: int, pose) -> np.ndarray:
+        _, _, rgba, _, _ = p.getCameraImage(
+            self.w, self.h, self._view(client, pose), self._projection(client), renderer=p.ER_TINY_RENDERER,
+            flags=p.ER_NO_SEGMENTATION_MASK, shadow=0, physicsClientId=client,
+        )
+        return np.asarray(rgba, dtype=np.uint8).reshape(self.h, self.w, 4)[..., :3]
+
+
+def caption(view) -> str:
+    """The caption strip's text for one view."""
+    world = getattr(view.sim, "world", None)
+    name = getattr(world, "name", "")
+    x, y, _ = view.pose
+    return f"t {view.t:7.2f} s   planner {view.planner}   status {view.status}   {name}   ({x:.2f}, {y:.2f})"
+
+
+class VideoRecorder:
+    """An :class:`~rna_bullet.runner.Observer` that writes the run to an MP4 (module docstring).
+
+    ``stats`` holds the seconds spent rendering (getCameraImage), drawing the
+    planner panel and caption, and encoding (the pipe to ffmpeg), and the
+    number of frames written and rendered (a tick that is due several frames
+    renders once and writes it several times).
+    """
+
+    def __init__(self, path: str | Path, world, config: VideoConfig | None = None):
+        self.path = Path(path)
+        self.world = world
+        self.config = config or VideoConfig()
+        self.camera = SceneCamera(world, self.config)
+        pw, ph = self.config.panel_size
+        self.panel = PlannerPanel(world, pw, ph)
+        self._stream: Mp4Stream | None = None
+        self.finished: Path | None = None
+        self.stats = {"render": 0.0, "panel": 0.0, "encode": 0.0, "frames": 0, "rendered": 0}
+
+    # ------------------------------------------------------------------ observer
+
+    def on_tick(self, view) -> None:
+        due = self._frames_due(view.t)
+        if due <= 0:
+            return
+        try:
+            self._write(view, due)
+        except BaseException:
+            self.abort()
+            raise
+
+    def on_end(self, view, result) -> None:
+        exc = sys.exc_info()[1]
+        if isinstance(exc, (KeyboardInterrupt, SystemExit)):  # interrupted: no half-finished recording
+            self.abort()
+            return
+        try:
+            due = self._frames_due(view.t)
+            if due > 0 or self._stream is None:
+                self._write(view, max(due, 1))
+            t0 = time.perf_counter()
+            self.finished = self._stream.close()
+            self.stats["encode"] += time.perf_counter() - t0
+        except BaseException:
+            self.abort()
+            raise
+
+    # ------------------------------------------------------------------ frames
+
+    def _frames_due(self, t: float) -> int:
+        """Frames whose time k/fps has come at time t and are not yet written."""
+        return math.floor(t * self.config.fps + 1e-9) + 1 - self.stats["frames"]
+
+    def frame(self, view) -> np.ndarray:
+        """One whole frame for a view (also usable without writing a file)."""
+        pw = self.config.width
+        out = np.empty((self.config.height, 2 * pw, 3), dtype=np.uint8)
+        t0 = time.perf_counter()
+        out[CAPTION_HEIGHT:, :pw] = self.camera.render(view.sim.client, view.pose)
+        t1 = time.perf_counter()
+        out[CAPTION_HEIGHT:, pw:] = self.panel.render(view)
+        out[:CAPTION_HEIGHT] = CAPTION_BG
+        draw.text(out, 4, (CAPTION_HEIGHT - draw.GLYPH_H) // 2, caption(view), CAPTION_FG)
+        out[CAPTION_HEIGHT:, pw - 1] = BACKGROUND  # a thin divider between the panels
+        t2 = time.perf_counter()
+        self.stats["render"] += t1 - t0
+        self.stats["panel"] += t2 - t1
+        self.stats["rendered"] += 1
+        return out
+
+    def _write(self, view, copies: int) -> None:
+        img = self.frame(view)
+        t0 = time.perf_counter()
+        if self._stream is None:
+            self._stream = Mp4Stream(self.path, self.config.frame_size, self.config.fps, self.config.crf, self.config.preset)
+        for _ in range(copies):
+            self._stream.append(img)
+            self.stats["frames"] += 1
+        self.stats["encode"] += time.perf_counter() - t0
+
+    # ------------------------------------------------------------------ cleanup
+
+    def abort(self) -> None:
+        """Drop the recording: stop ffmpeg, delete the temporary file (idempotent)."""
+        if self._stream is not None:
+            self._stream.abort()
+
+    def close(self) -> None:
+        """Abort unless :meth:`on_end` has finished the file."""
+        if self.finished is None:
+            self.abort()
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001, S110 - nothing to report to from a finaliser
+            pass
