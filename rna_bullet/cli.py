@@ -77,6 +77,28 @@ def cmd_run(args) -> int:
     return 0 if result.status == "arrived" else 1
 
 
+def cmd_import(args) -> int:
+    """Import a ROS map.yaml, a MovingAI .map (+ .scen) or a BARN grid_N.npy into a world file (importers/)."""
+    from .importers import import_map
+    from .importers.boxes import parse_point
+    from .world import save_world
+
+    try:
+        start = None if args.start is None else parse_point(args.start, "--start")
+        goal = None if args.goal is None else parse_point(args.goal, "--goal")
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    out = _out_path(args.out, ".toml", "-o") or Path(Path(args.source).stem + ".toml")
+    imported = import_map(
+        args.source, cell=args.cell, start=start, goal=goal, scen=args.scen, problem=args.problem,
+        unknown=args.unknown, margin=args.margin, resolution=args.resolution, name=args.name,
+    )
+    save_world(imported.world, out)
+    if not args.quiet:
+        print(f"{out}: {imported.summary()}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="rna-bullet", description="The RNA navigator in PyBullet: check worlds, run, benchmark, import maps.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -99,6 +121,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--view", choices=("follow", "world"), default="follow", help="3-D camera: follow the robot or show the world")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("import", help="import a ROS map.yaml, a MovingAI .map (+ .scen) or a BARN grid_N.npy into a world file")
+    p.add_argument("source", metavar="SOURCE", help="map.yaml (ROS map_server), NAME.map (MovingAI) or grid_N.npy (BARN)")
+    p.add_argument("--cell", type=float, metavar="METRES", help="resample to this coarser cell (default: the map's own: ROS resolution, BARN 0.15 m, MovingAI --resolution)")
+    p.add_argument("--start", metavar="X,Y", help="start in the source's frame: ROS map-frame metres, BARN metres, MovingAI map cell (column, row from the top)")
+    p.add_argument("--goal", metavar="X,Y", help="goal, in the same frame as --start (BARN default: the challenge's start and goal)")
+    p.add_argument("--scen", metavar="FILE", help="MovingAI scenario file: take start and goal from problem --problem")
+    p.add_argument("--problem", type=int, metavar="K", help="problem number in --scen, 0-based in file order (default 0)")
+    p.add_argument("--unknown", choices=("free", "occupied"), default="occupied", help="ROS maps: what unknown pixels become (default occupied)")
+    p.add_argument("--margin", type=float, metavar="METRES", help="the world's [robot] safety_margin for obstacle inflation (default 0.05)")
+    p.add_argument("--resolution", type=float, metavar="METRES", help="MovingAI: metres per map cell (default 1.0)")
+    p.add_argument("--name", help="the world's name (default: from the file name)")
+    p.add_argument("-o", "--out", metavar="WORLD.toml", help="the world file to write, atomically (default: SOURCE's stem + .toml here)")
+    p.add_argument("--quiet", action="store_true", help="print nothing")
+    p.set_defaults(func=cmd_import)
     return parser
 
 

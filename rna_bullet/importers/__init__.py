@@ -1,1 +1,214 @@
+"""Bring your own map: ROS map_server maps, MovingAI grid maps and BARN worlds → world files.
 
+``import_map(source, ...)`` picks the importer by the file's suffix:
+
+* ``.yaml`` / ``.yml`` — a ROS map_server map (:mod:`.ros_map`);
+* ``.map``             — a MovingAI grid map, optionally with a ``.scen`` problem (:mod:`.movingai`);
+* ``.npy``             — a BARN ``grid_N.npy`` (:mod:`.barn`).
+
+Every importer returns an :class:`Imported`: the :class:`~rna_bullet.world.World`
+(write it with :func:`rna_bullet.world.save_world`, which is atomic), the
+world's static occupancy grid, the inflated planning grid used to check start
+and goal, and the coordinate shift applied (world = source + shift).
+
+Conventions common to all importers:
+
+* The world's field starts at (0, 0); the source's coordinates are shifted
+  (never rotated) so that the map's lower-left corner lands there.
+* ``cell`` (``--cell``) resamples to a coarser grid: a coarse cell is occupied
+  when any fine cell overlapping it is. Occupied cells become few boxes
+  (:func:`.boxes.rectangles`), so the world's static occupancy reproduces the
+  grid exactly. The field is padded up to whole coarse cells with the value
+  unknown pixels get (``--unknown``).
+* Start and goal must be free on the grid dilated by the robot's footprint
+  (read from the URDF) plus the world's ``[robot] safety_margin`` — the
+  planners' inflation of ALGORITHM.md Section 1 — with the field's boundary
+  counted as a wall, and connected on that grid (8-connected, no corner
+  cutting). Otherwise a one-line :class:`~rna_bullet.world.WorldError`.
+
+Errors are :class:`~rna_bullet.world.WorldError`: one line naming the file,
+the field and the problem; the command line turns them into exit code 2.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..world import DEFAULT_SAFETY_MARGIN, RobotConfig, World, WorldError
+from .boxes import boxes_from_occupancy, check_endpoints, resample
+
+UNKNOWN_CHOICES = ("free", "occupied")
+
+
+@dataclass(frozen=True)
+class Imported:
+    """An imported map: the world, its grids and how it was placed."""
+
+    world: World
+    occupancy: np.ndarray  # bool (nx, ny) at world.cell: the world's static occupancy
+    blocked: np.ndarray  # the inflated planning grid the endpoints were checked on (boundary as wall)
+    shift: tuple[float, float]  # world coordinates = source coordinates + shift (metres)
+    source_cell: float  # the map's native cell, metres
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    def summary(self) -> str:
+        w = self.world
+        nx, ny = w.grid.shape
+        occ = float(self.occupancy.mean()) if self.occupancy.size else 0.0
+        return (
+            f"{w.name}: {w.size[0]:g} x {w.size[1]:g} m, {nx} x {ny} cells of {w.cell:g} m "
+            f"(native {self.source_cell:g} m), {occ:.1%} occupied, {len(w.boxes)} boxes, {len(w.cylinders)} cylinders, "
+            f"shift ({self.shift[0]:g}, {self.shift[1]:g}) m"
+        )
+
+
+def robot_footprint() -> float:
+    """The robot's footprint radius, from the URDF."""
+    from ..robot_model import RobotGeometry
+
+    return RobotGeometry.from_urdf().footprint_radius
+
+
+def coarse_shape(fine_shape: tuple[int, int], fine: float, cell: float) -> tuple[int, int]:
+    return (max(1, math.ceil(fine_shape[0] * fine / cell - 1e-9)), max(1, math.ceil(fine_shape[1] * fine / cell - 1e-9)))
+
+
+def check_cell(cell: float | None, native: float, file: str) -> float:
+    """``--cell``: default the native cell; otherwise not finer than it."""
+    if cell is None:
+        return native
+    if not (isinstance(cell, (int, float)) and math.isfinite(cell) and cell > 0):
+        raise WorldError(file, "--cell", f"must be a positive number of metres, got {cell!r}")
+    if cell < native * (1 - 1e-9):
+        raise WorldError(file, "--cell", f"{cell:g} m is finer than the map's own cell of {native:g} m (only coarser resampling is supported)")
+    return float(cell)
+
+
+def check_margin(margin: float | None, file: str) -> float:
+    if margin is None:
+        return DEFAULT_SAFETY_MARGIN
+    if not (math.isfinite(margin) and margin >= 0):
+        raise WorldError(file, "--margin", f"must be a non-negative number of metres, got {margin!r}")
+    return float(margin)
+
+
+def grid_world(
+    *,
+    file: str,
+    name: str,
+    occ_fine: np.ndarray,
+    pad_occupied: bool,
+    fine: float,
+    cell: float,
+    start: tuple[float, float],
+    goal: tuple[float, float],
+    shift: tuple[float, float],
+    margin: float,
+    start_field: str,
+    goal_field: str,
+    describe_source,
+    description: str,
+    tags: tuple[str, ...],
+    notes: tuple[str, ...] = (),
+    start_yaw: float | None = None,
+    robot_radius: float | None = None,
+) -> Imported:
+    """A world of boxes from a fine occupancy grid (origin at the field's origin), start and goal in world metres."""
+    shape = coarse_shape(occ_fine.shape, fine, cell)
+    need = (math.ceil(shape[0] * cell / fine - 1e-9), math.ceil(shape[1] * cell / fine - 1e-9))
+    if need != occ_fine.shape:
+        padded = np.full((max(need[0], occ_fine.shape[0]), max(need[1], occ_fine.shape[1])), pad_occupied, dtype=bool)
+        padded[: occ_fine.shape[0], : occ_fine.shape[1]] = occ_fine
+        occ_fine = padded
+    occ = resample(occ_fine, fine, cell, shape) if cell != fine else occ_fine[: shape[0], : shape[1]].copy()
+    size = (shape[0] * cell, shape[1] * cell)
+    for fieldname, p in ((start_field, start), (goal_field, goal)):
+        if not (0 <= p[0] < size[0] and 0 <= p[1] < size[1]):
+            src = (p[0] - shift[0], p[1] - shift[1])
+            raise WorldError(
+                file,
+                fieldname,
+                f"({src[0]:g}, {src[1]:g}) lies outside the map [{-shift[0]:g}, {size[0] - shift[0]:g}) x [{-shift[1]:g}, {size[1] - shift[1]:g})",
+            )
+    world = World(
+        name=name,
+        size=size,
+        start=start,
+        goal=goal,
+        cell=cell,
+        start_yaw=start_yaw,
+        robot=RobotConfig(safety_margin=margin),
+        boxes=boxes_from_occupancy(occ, cell),
+        source=file,
+        description=description,
+        tags=tags,
+    )
+    return finish(world, occ, file, shift, fine, margin, start_field, goal_field, describe_source, notes, robot_radius)
+
+
+def finish(world, occ, file, shift, fine, margin, start_field, goal_field, describe_source, notes, robot_radius=None) -> Imported:
+    """Check start and goal on the inflated grid (see the module docstring) and package the result."""
+    grid = world.grid
+    radius = robot_footprint() if robot_radius is None else robot_radius
+
+    def describe(c):
+        x, y = grid.center(c)
+        return describe_source(x - shift[0], y - shift[1], c)
+
+    blocked = check_endpoints(occ, world.cell, world.start_cell, world.goal_cell, radius, margin, file, start_field, goal_field, describe)
+    return Imported(world=world, occupancy=occ, blocked=blocked, shift=shift, source_cell=fine, notes=tuple(notes))
+
+
+def import_map(
+    source: str | Path,
+    *,
+    cell: float | None = None,
+    start: tuple[float, float] | None = None,
+    goal: tuple[float, float] | None = None,
+    scen: str | Path | None = None,
+    problem: int | None = None,
+    unknown: str = "occupied",
+    margin: float | None = None,
+    resolution: float | None = None,
+    name: str | None = None,
+) -> Imported:
+    """Import SOURCE (by suffix: .yaml/.yml ROS, .map MovingAI, .npy BARN); see the module docstring."""
+    path = Path(source)
+    file = str(path)
+    if unknown not in UNKNOWN_CHOICES:
+        raise WorldError(file, "--unknown", f"must be free or occupied, got {unknown!r}")
+    if not path.exists():
+        raise WorldError(file, "", "no such file")
+    if path.is_dir():
+        raise WorldError(file, "", "is a directory, not a map file")
+    suffix = path.suffix.lower()
+    if (scen is not None or problem is not None) and suffix != ".map":
+        raise WorldError(file, "--scen", "scenario files are for MovingAI .map files only")
+    if resolution is not None and suffix != ".map":
+        raise WorldError(file, "--resolution", "only MovingAI maps take a resolution (ROS maps and BARN have their own)")
+    if suffix in (".yaml", ".yml"):
+        from .ros_map import import_ros_map
+
+        out = import_ros_map(path, cell=cell, start=start, goal=goal, unknown=unknown, margin=margin, name=name)
+    elif suffix == ".map":
+        from .movingai import import_movingai
+
+        out = import_movingai(path, cell=cell, start=start, goal=goal, scen=scen, problem=problem, margin=margin, resolution=resolution, name=name)
+    elif suffix == ".npy":
+        from .barn import import_barn
+
+        out = import_barn(path, cell=cell, start=start, goal=goal, margin=margin, name=name)
+    else:
+        raise WorldError(file, "", f"unknown map type {suffix or '(no suffix)'!r}: expected a ROS map .yaml, a MovingAI .map or a BARN grid_N.npy")
+    return out
+
+
+def with_name(imported: Imported, name: str) -> Imported:
+    return replace(imported, world=replace(imported.world, name=name))
+
+
+__all__ = ["Imported", "import_map", "grid_world", "finish", "UNKNOWN_CHOICES"]
