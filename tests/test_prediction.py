@@ -1,0 +1,156 @@
+"""Collision prediction and avoidance with moving obstacles (paper Section 3.2), and planning inflation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rna_bullet.grid import GridSpec, allowed_moves
+from rna_bullet.planning.base import FREE, OCCUPIED, MovingObstacle, PlannerConfig
+from rna_bullet.planning.prediction import clearance_of, path_motion, predict, waiting_is_safe
+from rna_bullet.planning.rna import WAIT_HORIZON_STEPS, RNAPlanner
+
+CELL, SPEED, RHO, MARGIN = 0.5, 0.5, 0.17, 0.05  # one step of δ takes 1 s
+
+
+def config(shape, r=6, **kw):
+    return PlannerConfig(cell=CELL, shape=shape, visual_range=r, speed=SPEED, robot_radius=RHO, safety_margin=MARGIN, **kw)
+
+
+def free_memory(shape):
+    return np.full(shape, FREE, dtype=np.uint8)
+
+
+def centre(cell):
+    return ((cell[0] + 0.5) * CELL, (cell[1] + 0.5) * CELL)
+
+
+def path_is_safe(path, t, movers):
+    grid = GridSpec(cell=CELL, shape=(1000, 1000))
+    return predict(path_motion(path, t, grid, SPEED), movers, RHO, MARGIN) == ()
+
+
+def test_mover_crossing_the_path_ahead_changes_the_plan_or_makes_the_robot_wait():
+    shape = (40, 21)
+    robot, goal = (5, 10), (30, 10)
+    planner = RNAPlanner(config(shape))
+    calm = planner.decide(free_memory(shape), robot, goal, [], 0.0)
+    assert calm.next_cell == (6, 10) and calm.path[:4] == ((5, 10), (6, 10), (7, 10), (8, 10))
+    # The robot reaches cell (7, 10) at t = 2 s; the mover crosses there then, going north.
+    cx, cy = centre((7, 10))
+    mover = MovingObstacle(position=(cx, cy - 2 * 0.5), velocity=(0.0, 0.5), radius=0.25, t=0.0)
+    assert not path_is_safe(calm.path, 0.0, [mover])
+    d = RNAPlanner(config(shape)).decide(free_memory(shape), robot, goal, [mover], 0.0)
+    assert d.predicted_collisions and d.predicted_collisions[0].mover == 0
+    assert d.status == "wait" or d.path != calm.path
+    if d.status == "move" and not d.evaded:
+        assert path_is_safe(d.path, 0.0, [mover])
+        assert d.replans >= 1 and d.temporary_obstacles
+
+
+def test_mover_moving_away_does_not_change_the_plan():
+    shape = (40, 21)
+    robot, goal = (5, 10), (30, 10)
+    x, y = centre((9, 10))
+    away = MovingObstacle(position=(x, y), velocity=(1.0, 0.0), radius=0.25, t=0.0)  # ahead, twice as fast
+    calm = RNAPlanner(config(shape)).decide(free_memory(shape), robot, goal, [], 0.0)
+    d = RNAPlanner(config(shape)).decide(free_memory(shape), robot, goal, [away], 0.0)
+    assert d.status == "move" and d.path == calm.path and d.replans == 0 and d.predicted_collisions == ()
+
+
+def test_head_on_mover_in_open_space_is_side_stepped():
+    shape = (40, 21)
+    robot, goal = (5, 10), (30, 10)
+    x, y = centre((13, 10))
+    head_on = MovingObstacle(position=(x, y), velocity=(-0.5, 0.0), radius=0.25, t=0.0)
+    d = RNAPlanner(config(shape)).decide(free_memory(shape), robot, goal, [head_on], 0.0)
+    assert d.status == "move" and not d.evaded
+    assert any(j != 10 for _, j in d.path)  # it leaves the mover's row
+    assert path_is_safe(d.path, 0.0, [head_on])
+    # Walking the whole encounter: the robot never comes within collision distance.
+    planner = RNAPlanner(config(shape))
+    memory = free_memory(shape)
+    t = 0.0
+    worst = math.inf
+    for _ in range(20):
+        d = planner.decide(memory, robot, goal, [head_on], t)
+        if d.status == "move":
+            step = math.hypot(d.next_cell[0] - robot[0], d.next_cell[1] - robot[1]) * CELL / SPEED
+            worst = min(worst, clearance_of(centre(robot), centre(d.next_cell), t, step, 0.0, [head_on], RHO, MARGIN))
+            robot, t = d.next_cell, t + step
+        else:
+            worst = min(worst, clearance_of(centre(robot), centre(robot), t, 0.0, 1.0, [head_on], RHO, MARGIN))
+            t += 1.0
+    assert worst > 0.0
+
+
+def test_next_cell_is_never_one_the_prediction_says_will_be_hit_random_scenes():
+    rng = np.random.default_rng(314)
+    grid = GridSpec(cell=CELL, shape=(1000, 1000))
+    checked = {"move": 0, "wait": 0, "evaded": 0}
+    for _ in range(120):
+        shape = (int(rng.integers(12, 30)), int(rng.integers(12, 30)))
+        occ = rng.random(shape) < 0.12
+        robot = (int(rng.integers(shape[0])), int(rng.integers(shape[1])))
+        goal = (int(rng.integers(shape[0])), int(rng.integers(shape[1])))
+        occ[robot] = occ[goal] = False
+        memory = np.where(occ, OCCUPIED, FREE).astype(np.uint8)
+        movers = []
+        for _ in range(int(rng.integers(1, 5))):
+            p = (robot[0] + rng.uniform(-4, 4)) * CELL, (robot[1] + rng.uniform(-4, 4)) * CELL
+            v = tuple(rng.uniform(-0.8, 0.8, size=2))
+            movers.append(MovingObstacle(position=p, velocity=v, radius=float(rng.uniform(0.1, 0.4)), t=0.0))
+        t = float(rng.uniform(0, 2))
+        name_memory = bool(rng.random() < 0.5)
+        d = RNAPlanner(config(shape, r=5), memory=name_memory).decide(memory, robot, goal, movers, t)
+        if d.status == "move" and not d.evaded:
+            checked["move"] += 1
+            assert d.path[0] == robot and d.path[1] == d.next_cell
+            assert predict(path_motion(d.path, t, grid, SPEED), movers, RHO, MARGIN) == ()
+        elif d.status == "wait" and not d.evaded:
+            checked["wait"] += 1
+            assert waiting_is_safe(robot, t, WAIT_HORIZON_STEPS * CELL / SPEED, movers, grid, RHO, MARGIN)
+        elif d.evaded:
+            checked["evaded"] += 1
+            # the choice keeps the largest predicted margin over waiting and every admissible neighbour
+            blocked = occ.copy()
+            options = [robot] + [(robot[0] + di, robot[1] + dj) for di, dj, _, ok in allowed_moves(blocked, 8) if ok[robot]]
+
+            def margin(c, robot=robot, t=t, movers=movers):
+                dur = math.hypot(c[0] - robot[0], c[1] - robot[1]) * CELL / SPEED
+                return clearance_of(centre(robot), centre(c), t, dur, CELL / SPEED, movers, RHO, MARGIN)
+
+            chosen = d.next_cell if d.status == "move" else robot
+            assert margin(chosen) >= max(margin(c) for c in options) - 1e-9
+    assert checked["move"] > 30 and checked["wait"] + checked["evaded"] > 5, checked
+
+
+def test_inflation_on_a_fine_grid_keeps_the_robot_radius_plus_margin_from_every_obstacle():
+    cell = 0.15
+    reach = RHO + MARGIN  # 0.22 m: k = 1 on a 0.15 m grid
+    rng = np.random.default_rng(8)
+    shape = (60, 60)
+    occ = np.zeros(shape, dtype=bool)
+    for _ in range(25):  # boxes of clutter
+        i, j = int(rng.integers(5, 55)), int(rng.integers(5, 55))
+        occ[i:i + int(rng.integers(1, 4)), j:j + int(rng.integers(1, 4))] = True
+    robot, goal = (2, 2), (57, 57)
+    occ[0:5, 0:5] = False
+    occ[55:60, 55:60] = False
+    cfg = PlannerConfig(cell=cell, shape=shape, visual_range=10, speed=0.3, robot_radius=RHO, safety_margin=MARGIN)
+    planner = RNAPlanner(cfg)
+    memory = np.where(occ, OCCUPIED, FREE).astype(np.uint8)
+    oi, oj = np.nonzero(occ)
+    steps = 0
+    while robot != goal and steps < 200:
+        d = planner.decide(memory, robot, goal, [], float(steps))
+        assert d.status == "move"
+        for c in d.path:
+            cx, cy = (c[0] + 0.5) * cell, (c[1] + 0.5) * cell
+            gx = np.maximum(np.abs(cx - (oi + 0.5) * cell) - cell / 2, 0.0)
+            gy = np.maximum(np.abs(cy - (oj + 0.5) * cell) - cell / 2, 0.0)
+            assert np.hypot(gx, gy).min() >= reach - 1e-9, f"path cell {c} is closer than ρ + margin to an obstacle"
+        robot = d.next_cell
+        steps += 1
+    assert robot == goal
