@@ -42,6 +42,17 @@ def _gap(offsets: np.ndarray, cell: float) -> np.ndarray:
     return np.hypot(a[:, 0], a[:, 1]) * cell
 
 
+def _changed(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Flat indices where two uint8 grids differ; compared 8 cells to a word first, as the memory
+    changes only around the robot and a 1000² field must not cost a per-cell pass every step."""
+    fa, fb = np.ascontiguousarray(a, dtype=np.uint8).ravel(), b.ravel()
+    n8 = fa.size // 8 * 8
+    words = np.flatnonzero(fa[:n8].view(np.uint64) != fb[:n8].view(np.uint64))
+    cand = (words[:, None] * 8 + np.arange(8)).ravel()
+    cand = np.concatenate([cand, np.arange(n8, fa.size)])
+    return cand[fa[cand] != fb[cand]]
+
+
 class RNAPlanner:
     """The RNA navigator (paper Sections 3-4); ``memory=True`` is ``rna``, ``False`` is ``rna-paper``."""
 
@@ -56,6 +67,7 @@ class RNAPlanner:
         # rna only: h and the global planning grid it is computed on
         self._h: DistanceField | None = None
         self._h_goal: Cell | None = None
+        self._h_memory: np.ndarray | None = None  # the memory grid h was last brought up to date with
         self._h_occupied: np.ndarray | None = None
         self._h_blocked: np.ndarray | None = None
 
@@ -104,23 +116,26 @@ class RNAPlanner:
         blocked[local] = False
         return blocked
 
-    def _update_h(self, occupied: np.ndarray, goal: Cell) -> None:
+    def _update_h(self, memory: np.ndarray, goal: Cell) -> None:
         """Keep h (3.1 [beyond]) on the inflated memory; only the cells around changes are re-examined."""
-        if self._h is None or self._h_goal != goal or self._h_occupied.shape != occupied.shape:
-            nx, ny = occupied.shape
-            self._h_blocked = self._blocked_box(occupied, (0, 0), (0, 0), (nx, ny), goal, self._offsets)
+        if self._h is None or self._h_goal != goal or self._h_memory.shape != memory.shape:
+            nx, ny = memory.shape
+            self._h_occupied = memory == OCCUPIED
+            self._h_blocked = self._blocked_box(self._h_occupied, (0, 0), (0, 0), (nx, ny), goal, self._offsets)
             self._h = DistanceField(self._h_blocked, goal, self.config.neighbourhood)
-            self._h_goal, self._h_occupied = goal, occupied.copy()
+            self._h_goal, self._h_memory = goal, memory.copy()
             return
-        ci, cj = np.nonzero(occupied != self._h_occupied)
-        if len(ci) == 0:
+        flat = _changed(memory, self._h_memory)
+        if len(flat) == 0:
             return
-        self._h_occupied = occupied.copy()
+        nx, ny = memory.shape
+        ci, cj = np.divmod(flat, ny)
+        self._h_memory[ci, cj] = memory[ci, cj]
+        self._h_occupied[ci, cj] = memory[ci, cj] == OCCUPIED
         k = self._k
-        nx, ny = occupied.shape
         lo = (max(int(ci.min()) - k, 0), max(int(cj.min()) - k, 0))
         hi = (min(int(ci.max()) + k + 1, nx), min(int(cj.max()) + k + 1, ny))
-        self._h_blocked[lo[0]:hi[0], lo[1]:hi[1]] = self._blocked_box(occupied, (0, 0), lo, hi, goal, self._offsets)
+        self._h_blocked[lo[0]:hi[0], lo[1]:hi[1]] = self._blocked_box(self._h_occupied, (0, 0), lo, hi, goal, self._offsets)
         ii, jj = np.meshgrid(np.arange(lo[0], hi[0]), np.arange(lo[1], hi[1]), indexing="ij")
         self._h.update(self._h_blocked, np.stack([ii.ravel(), jj.ravel()], axis=1))
 
@@ -154,7 +169,7 @@ class RNAPlanner:
         memory = np.asarray(memory)
         lo, hi = window(memory.shape, robot, c.visual_range)
         if self.memory:
-            self._update_h(memory == OCCUPIED, goal)
+            self._update_h(memory, goal)
             occ, origin = self._h_occupied, (0, 0)
         else:  # rna-paper reads the memory around the robot only: its cost does not grow with the field
             k = self._k

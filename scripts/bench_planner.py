@@ -1,0 +1,129 @@
+"""Benchmark: MSAC against scipy's Dijkstra on VD grids, and the per-decision time of every planner.
+
+    .venv/bin/python scripts/bench_planner.py [--quick]
+
+Part 1 times one MSAC call per random VD grid of (2r+1)² cells (robot in the
+centre, target on the border) beside scipy.sparse.csgraph.dijkstra on the same
+graph, the graph's construction included; medians and their ratio.
+Part 2 walks a robot a few steps through random clutter on fields of 50², 200²
+and 1000² cells, sensing a square of radius r around it into the memory grid
+before each decision, and reports the median (and first) decision time of
+each planner. Deterministic: every random draw comes from a seeded Generator.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from rna_bullet.grid import allowed_moves
+from rna_bullet.planning import PLANNERS, make_planner
+from rna_bullet.planning.base import FREE, OCCUPIED, PlannerConfig
+from rna_bullet.planning.msac import msac
+
+
+def scipy_length(blocked: np.ndarray, start, goal, neighbourhood: int = 8) -> float:
+    nx, ny = blocked.shape
+    index = np.arange(nx * ny).reshape(nx, ny)
+    rows, cols, w = [], [], []
+    for di, dj, cost, ok in allowed_moves(blocked, neighbourhood):
+        src = index[ok]
+        rows.append(src)
+        cols.append(src + di * ny + dj)
+        w.append(np.full(src.size, cost))
+    graph = csr_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(nx * ny,) * 2)
+    return float(dijkstra(graph, indices=start[0] * ny + start[1])[goal[0] * ny + goal[1]])
+
+
+def bench_msac(trials: int) -> None:
+    rng = np.random.default_rng(2024)
+    print("MSAC vs scipy.sparse.csgraph.dijkstra (graph construction included), median µs per call")
+    print(f"{'r':>3} {'blocked':>7} {'cells':>6} {'msac':>8} {'scipy':>8} {'msac/scipy':>10} {'agree':>6}")
+    for r in (4, 6, 10, 15, 25):
+        for p in (0.0, 0.2, 0.4):
+            n = 2 * r + 1
+            tm, ts, agree = [], [], 0
+            for _ in range(trials):
+                blocked = rng.random((n, n)) < p
+                start = (r, r)
+                side = int(rng.integers(4))
+                k = int(rng.integers(n))
+                goal = [(n - 1, k), (0, k), (k, n - 1), (k, 0)][side]
+                blocked[start] = blocked[goal] = False
+                t0 = time.perf_counter()
+                a = msac(blocked, start, goal).length
+                t1 = time.perf_counter()
+                b = scipy_length(blocked, start, goal)
+                t2 = time.perf_counter()
+                tm.append(t1 - t0)
+                ts.append(t2 - t1)
+                agree += (a == b) or abs(a - b) < 1e-9
+            m, s = statistics.median(tm) * 1e6, statistics.median(ts) * 1e6
+            print(f"{r:>3} {p:>7.0%} {n * n:>6} {m:>8.0f} {s:>8.0f} {m / s:>10.2f} {agree:>3}/{trials}")
+
+
+def clutter(n: int, rng: np.random.Generator) -> np.ndarray:
+    occ = np.zeros((n, n), dtype=bool)
+    for _ in range(n * n // 60):  # small boxes, ~10% of the field
+        i, j = int(rng.integers(n)), int(rng.integers(n))
+        occ[i:i + int(rng.integers(1, 4)), j:j + int(rng.integers(1, 4))] = True
+    return occ
+
+
+def bench_planners(steps: int) -> None:
+    r = 6
+    print(f"\nPer-decision time (ms), r = {r}, robot walking {steps} decisions through ~10% clutter; "
+          "median (first decision in brackets)")
+    print(f"{'planner':>13} " + " ".join(f"{f'{n}²':>17}" for n in (50, 200, 1000)))
+    worlds = {}
+    for n in (50, 200, 1000):
+        rng = np.random.default_rng(n)
+        occ = clutter(n, rng)
+        start, goal = (3, 3), (n - 4, n - 4)
+        occ[0:7, 0:7] = False
+        occ[n - 7:, n - 7:] = False
+        worlds[n] = (occ, start, goal)
+    for name in PLANNERS:
+        cells = []
+        for n, (occ, start, goal) in worlds.items():
+            cfg = PlannerConfig(cell=0.5, shape=(n, n), visual_range=r)
+            try:
+                planner = make_planner(name, cfg, true_static=occ)
+            except ImportError as exc:
+                cells.append(f"skipped ({exc.name})")
+                continue
+            memory = np.zeros((n, n), dtype=np.uint8)
+            robot = start
+            times = []
+            for s in range(steps):
+                lo = (max(robot[0] - r, 0), max(robot[1] - r, 0))
+                win = occ[lo[0]:robot[0] + r + 1, lo[1]:robot[1] + r + 1]
+                memory[lo[0]:robot[0] + r + 1, lo[1]:robot[1] + r + 1] = np.where(win, OCCUPIED, FREE)
+                t0 = time.perf_counter()
+                d = planner.decide(memory, robot, goal, [], float(s))
+                times.append(time.perf_counter() - t0)
+                if d.status != "move":
+                    break
+                robot = d.next_cell
+            later = times[1:] or times
+            cells.append(f"{statistics.median(later) * 1e3:7.2f} ({times[0] * 1e3:7.1f})")
+        print(f"{name:>13} " + " ".join(f"{c:>17}" for c in cells))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer trials and steps")
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    bench_msac(40 if args.quick else 150)
+    bench_planners(8 if args.quick else 25)
+    print(f"\ntotal {time.perf_counter() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
