@@ -21,7 +21,7 @@ import numpy as np
 from .control.pure_pursuit import PurePursuitConfig, pure_pursuit
 from .grid import Cell
 from .perception.mapping import MemoryGrid
-from .perception.tracking import Tracker
+from .perception.tracking import Tracker, TrackerConfig
 from .planning import make_planner
 from .planning.base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
 from .result import RunResult, planning_stats
@@ -42,7 +42,7 @@ class RunConfig:
     dropout: float = 0.0  # fraction of dropped rays
     control_hz: float = 60.0  # pure pursuit updates per second (divides 240 Hz)
     sample_hz: float = 20.0  # trajectory samples per second (FORMATS.md: at least every 0.05 s)
-    replan_radius: float = 0.15  # re-plan when this close to the next cell's centre (no stop per cell)
+    replan_radius: float = 0.1  # re-plan when this close to the next cell's centre (no stop per cell)
     hold_tolerance: float = 0.05  # while waiting, hold within this of the cell centre
     unreachable_patience: float = 2.0  # seconds the planner must keep saying "unreachable" before the run ends
     time_limit: float | None = None  # overrides the world's
@@ -138,7 +138,7 @@ class _PhysicsEpisode:
         )
         self.lidar = Lidar(self.sim.client, self.sim.robot.body_id, lidar_cfg, self.rng)
         self.memory = MemoryGrid.for_noise(self.grid, config.range_sigma)
-        self.tracker = Tracker(self.grid)
+        self.tracker = Tracker(TrackerConfig.for_noise(config.range_sigma))
         self.control = config.controller or PurePursuitConfig(speed=world.robot.speed)
         self.goal_cell: Cell = world.goal_cell
         self.goal_xy = self.grid.center(self.goal_cell)
@@ -147,6 +147,7 @@ class _PhysicsEpisode:
         self.route: np.ndarray | None = None  # the polyline pure pursuit follows, metres
         self.route_cells: set[Cell] = set()
         self.target: Cell | None = None
+        self.turning = False  # the controller's turn-in-place state
         self.unreachable_since: float | None = None
         self.timing = _Timing()
         self.trajectory: list[tuple[float, float, float, float]] = []
@@ -219,8 +220,8 @@ class _PhysicsEpisode:
         t0 = time.perf_counter()
         scan: Scan = self.lidar.scan(self.sim.robot.pose(), self.sim.t)
         t1 = time.perf_counter()
-        self.tracks, moving_points = self.tracker.update(scan, self.memory)
-        self.memory.update(scan, exclude=moving_points)
+        self.tracks = tuple(self.tracker.update(scan, self.memory))
+        self.memory.update(scan, exclude=self.tracker.moving_indices)
         t2 = time.perf_counter()
         self.timing.sensing += t1 - t0
         self.timing.perception += t2 - t1
@@ -229,7 +230,7 @@ class _PhysicsEpisode:
         if self.decision is None or self.target is None:
             return self.decision is None or new_scan  # first step, or waiting: reconsider with every scan
         cell = self.grid.cell_of(pose)
-        if cell == self.target and math.dist(pose[:2], self.grid.center(self.target)) < self.config.replan_radius:
+        if self._to_go(pose) < self.config.replan_radius:
             return True  # nearing the next cell: plan the next step without stopping
         if not new_scan:
             return False
@@ -238,6 +239,15 @@ class _PhysicsEpisode:
         if self.tracks:
             return True  # moving obstacles about: check the prediction with every scan
         return any(self.memory.state[c] == OCCUPIED for c in self.route_cells)  # the path ahead was found blocked
+
+    def _to_go(self, pose) -> float:
+        """Distance still to go along the route's first leg to its end (lateral offset ignored)."""
+        a, b = self.route[0], self.route[1]
+        leg = b - a
+        length = float(np.hypot(*leg))
+        if length < 1e-9:
+            return 0.0
+        return length - float(np.dot(np.asarray(pose[:2]) - a, leg)) / length
 
     def _decide(self, pose) -> str | None:
         """Plan (3.3 steps 2–5) from the cell the robot is in; returns a final status or None."""
@@ -266,7 +276,12 @@ class _PhysicsEpisode:
             cells = list(decision.path[1:]) if len(decision.path) > 1 else [decision.next_cell]
             if cells[0] != decision.next_cell:  # an evasive step off the planned path
                 cells = [decision.next_cell]
-            self.route = np.vstack([np.asarray(pose[:2])[None, :], self.grid.centers(np.asarray(cells))])
+            # The route runs through the centre of the robot's cell, so a bend there is rounded as planned.
+            self.route = self.grid.centers(np.asarray([cell, *cells]))
+            here = np.asarray(pose[:2])
+            behind = float(np.dot(here - self.route[0], self.route[1] - self.route[0])) < 0
+            if behind and math.dist(here, self.route[0]) > self.config.replan_radius:
+                self.route = np.vstack([here[None, :], self.route])  # reach this cell's centre first
             self.route_cells = {cell, *cells}
             self.target = tuple(decision.next_cell)
         else:  # "wait" (or "arrived" by cell while the base is not yet within δ/2): hold at the cell's centre
@@ -287,7 +302,7 @@ class _PhysicsEpisode:
         if self.target is None and math.dist(pose[:2], self.route[-1]) < self.config.hold_tolerance:
             robot.drive(0.0, 0.0)
             return
-        v, omega = pure_pursuit(pose, self.route, self.control)
+        v, omega, self.turning = pure_pursuit(pose, self.route, self.control, self.turning)
         robot.drive(v, omega)
 
     # ------------------------------------------------------------------ records

@@ -35,32 +35,41 @@ def test_lookahead_is_the_path_end_when_the_end_is_within_ld():
     assert at_end and tuple(pt) == (0.2, 0.0)
 
 
-@pytest.mark.parametrize("alpha_deg", [-15.0, -5.0, 0.0, 5.0, 12.0])
+@pytest.mark.parametrize("alpha_deg", [-9.0, -5.0, 0.0, 5.0, 9.5])
 def test_curvature_is_two_sin_alpha_over_ld(alpha_deg):
     # A target straight ahead at distance L_d rotated by alpha: ω/v must equal 2·sin(α)/L_d.
     alpha = math.radians(alpha_deg)
     path = np.array([[0.0, 0.0], [2.0 * math.cos(alpha), 2.0 * math.sin(alpha)]])
-    v, omega = pure_pursuit((0.0, 0.0, 0.0), path, CFG)
+    v, omega, _ = pure_pursuit((0.0, 0.0, 0.0), path, CFG)
     assert v == pytest.approx(0.5)
     assert omega / v == pytest.approx(2 * math.sin(alpha) / 0.3, rel=1e-6, abs=1e-9)
 
 
 def test_large_heading_error_turns_in_place_toward_the_path():
     path = np.array([[0.0, 0.0], [0.0, 2.0]])  # the path goes up (+y), the robot faces −x
-    v, omega = pure_pursuit((0.0, 0.0, math.pi), path, CFG)
-    assert v == 0.0 and omega < 0  # turning clockwise from π toward π/2
-    v, omega = pure_pursuit((0.0, 0.0, 0.0), path, CFG)
-    assert v == 0.0 and omega > 0
+    v, omega, turning = pure_pursuit((0.0, 0.0, math.pi), path, CFG)
+    assert v == 0.0 and omega < 0 and turning  # turning clockwise from π toward π/2
+    v, omega, turning = pure_pursuit((0.0, 0.0, 0.0), path, CFG)
+    assert v == 0.0 and omega > 0 and turning
+
+
+def test_turning_in_place_continues_below_the_start_angle_until_nearly_aligned():
+    a = math.radians(20)  # between the done angle (6°) and the start angle (30°)
+    path = np.array([[0.0, 0.0], [2 * math.cos(a), 2 * math.sin(a)]])
+    v, _, turning = pure_pursuit((0.0, 0.0, 0.0), path, CFG, turning=True)
+    assert v == 0.0 and turning
+    v, _, turning = pure_pursuit((0.0, 0.0, 0.0), path, CFG, turning=False)
+    assert v > 0 and not turning
 
 
 def test_speed_falls_as_heading_error_grows():
     speeds = []
-    for deg in (0, 25, 35, 45, 50):
+    for deg in (0, 10, 15, 20, 25, 29):
         a = math.radians(deg)
         path = np.array([[0.0, 0.0], [2 * math.cos(a), 2 * math.sin(a)]])
         speeds.append(pure_pursuit((0.0, 0.0, 0.0), path, CFG)[0])
     assert speeds[0] == pytest.approx(0.5)
-    assert all(a >= b for a, b in zip(speeds, speeds[1:])) and speeds[-1] < 0.5
+    assert all(a > b for a, b in zip(speeds[1:], speeds[2:])) and speeds[-1] < 0.2
 
 
 def segment_distance(p, a, b) -> float:
@@ -74,8 +83,9 @@ def test_simulated_unicycle_follows_an_l_shaped_path_closely():
     x, y, yaw = 0.0, 0.0, 0.0
     worst = 0.0
     dt = 1 / 60
+    turning = False
     for _ in range(60 * 20):
-        v, w = pure_pursuit((x, y, yaw), path, CFG)
+        v, w, turning = pure_pursuit((x, y, yaw), path, CFG, turning)
         x += v * math.cos(yaw) * dt
         y += v * math.sin(yaw) * dt
         yaw += w * dt
