@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml | $(BIN)/python
 
 demo: $(STAMP)
 	$(BIN)/rna-bullet check worlds/default.toml
-	$(BIN)/rna-bullet run worlds/default.toml --out out/demo.json
+	$(BIN)/rna-bullet run worlds/default.toml --out out/demo.json --record out/demo.mp4 --plot out/demo.png
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

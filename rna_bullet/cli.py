@@ -64,14 +64,23 @@ def cmd_run(args) -> int:
     if record is not None:
         from .record.video import VideoConfig, VideoRecorder
 
-        observers.append(VideoRecorder(record, world, VideoConfig(fps=args.fps, width=args.width, height=args.height, view=args.view)))
+        try:
+            video = VideoConfig(fps=args.fps, width=args.width, height=args.height, view=args.view)
+        except ValueError as exc:
+            raise UsageError(f"--record: {exc}") from None
+        observers.append(VideoRecorder(record, world, video))
+    if plot is not None:
+        from .record.plot import PlotConfig, plot_run
+
+        try:
+            plot_config = PlotConfig(width=args.plot_width)
+        except ValueError as exc:
+            raise UsageError(f"--plot-width: {exc}") from None
     result = run(world, planner=args.planner, seed=args.seed, mode=args.mode, observers=observers)
     if out is not None:
         result.save(out)
     if plot is not None:
-        from .record.plot import plot_run
-
-        plot_run(world, result, plot)
+        plot_run(world, result, plot, plot_config)
     if not args.quiet:
         print(result.summary_line())
     return 0 if result.status == "arrived" else 1
@@ -116,8 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--record", metavar="FILE.mp4", help="write an MP4 recording of the run")
     p.add_argument("--plot", metavar="FILE.png", help="write a picture of the whole run")
     p.add_argument("--fps", type=float, default=10.0, help="recording frames per simulated second (default 10)")
-    p.add_argument("--width", type=int, default=640, help="width of each recording panel in pixels (default 640)")
-    p.add_argument("--height", type=int, default=480, help="height of the recording in pixels (default 480)")
+    p.add_argument("--width", type=int, default=320, help="width of each recording panel in pixels, even (default 320; the frame is twice as wide)")
+    p.add_argument("--height", type=int, default=240, help="height of the recording in pixels, even (default 240)")
+    p.add_argument("--plot-width", type=int, default=900, help="width of the --plot picture in pixels (default 900; height follows the field)")
     p.add_argument("--view", choices=("follow", "world"), default="follow", help="3-D camera: follow the robot or show the world")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     p.set_defaults(func=cmd_run)
