@@ -7,6 +7,7 @@ Errors are one line on stderr, never a traceback.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -145,6 +146,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--name", help="the world's name (default: from the file name)")
     p.add_argument("-o", "--out", metavar="WORLD.toml", help="the world file to write, atomically (default: SOURCE's stem + .toml here)")
     p.add_argument("--quiet", action="store_true", help="print nothing")
+    # let "--start -2.5,-1" through: argparse takes only plain negative numbers for values, not pairs
+    p._negative_number_matcher = re.compile(r"^-\d[\d.eE+-]*(,[-+]?[\d.eE+-]+)?$")
     p.set_defaults(func=cmd_import)
     return parser
 

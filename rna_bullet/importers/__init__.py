@@ -211,4 +211,4 @@ def with_name(imported: Imported, name: str) -> Imported:
     return replace(imported, world=replace(imported.world, name=name))
 
 
-__all__ = ["Imported", "import_map", "grid_world", "finish", "UNKNOWN_CHOICES"]
+__all__ = ["UNKNOWN_CHOICES", "Imported", "finish", "grid_world", "import_map"]

@@ -62,7 +62,7 @@ def resample(occ: np.ndarray, fine: float, coarse: float, shape: tuple[int, int]
 def _greedy(occ: np.ndarray) -> list[tuple[int, int, int, int]]:
     """Rectangles (i0, i1, j0, j1), half-open, covering ``occ``: runs along i grown along j."""
     rem = occ.copy()
-    nx, ny = rem.shape
+    _nx, ny = rem.shape
     out: list[tuple[int, int, int, int]] = []
     for j in range(ny):
         col = rem[:, j]

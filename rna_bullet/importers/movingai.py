@@ -98,7 +98,7 @@ def read_map(path: str | Path) -> np.ndarray:
             raise WorldError(file, f"row {r}", f"has {len(row)} characters, width is {w}")
         bad = set(row) - PASSABLE - BLOCKED
         if bad:
-            ch = sorted(bad)[0]
+            ch = min(bad)
             raise WorldError(file, f"row {r}", f"unknown terrain {ch!r} at column {row.index(ch)} (known: . G passable, @ O T S W blocked)")
         grid[r] = np.frombuffer(row.encode("ascii"), dtype=np.uint8) != ord(".")
         if "G" in row:
@@ -182,7 +182,7 @@ def import_movingai(path, *, cell=None, start=None, goal=None, scen=None, proble
     occ_fine = np.ascontiguousarray(np.flipud(blocked).T)
 
     def describe(x, y, c):
-        col, row = int(math.floor(x / res)), h - 1 - int(math.floor(y / res))
+        col, row = math.floor(x / res), h - 1 - math.floor(y / res)
         return f"map cell (column {col}, row {row}) (world cell {c})"
 
     return grid_world(

@@ -107,7 +107,7 @@ def parse_map_yaml(text: str, file: str) -> dict:
             if "[" in inner or "]" in inner or "{" in inner:
                 raise WorldError(file, key, "nested lists are not supported")
             out[key] = [_scalar(v) for v in inner.split(",")] if inner else []
-        elif value.startswith("{") or value.startswith("|") or value.startswith(">"):
+        elif value.startswith(("{", "|", ">")):
             raise WorldError(file, key, f"unsupported YAML value {value[:40]!r}")
         else:
             out[key] = _scalar(value)
@@ -308,8 +308,8 @@ def import_ros_map(path, *, cell=None, start=None, goal=None, unknown="occupied"
     occ_fine = np.ascontiguousarray(np.flipud(occ_img).T)
     counts = {s: int((states == v).sum()) for s, v in (("occupied", OCCUPIED), ("free", FREE), ("unknown", UNKNOWN))}
     notes = (
-        f"image {meta['image'].name}: {values.shape[1]} x {values.shape[0]} pixels of {res:g} m, mode {meta['mode']}, "
-        f"negate {int(meta['negate'])}: {counts['occupied']} occupied, {counts['free']} free, {counts['unknown']} unknown (taken as {unknown})",
+        (f"image {meta['image'].name}: {values.shape[1]} x {values.shape[0]} pixels of {res:g} m, mode {meta['mode']}, "
+        f"negate {int(meta['negate'])}: {counts['occupied']} occupied, {counts['free']} free, {counts['unknown']} unknown (taken as {unknown})"),
         f"shift: world = map frame + ({shift[0]:g}, {shift[1]:g}) m (origin [{ox:g}, {oy:g}, 0] of the lower-left pixel → (0, 0))",
     )
     w_start = (start[0] + shift[0], start[1] + shift[1])
