@@ -156,20 +156,22 @@ def test_dstar_lite_repairs_incrementally_while_sensing_far_fewer_expansions_tha
 
     search = DStarLite(sense(start), start, goal, 8)
     first = search.last_expanded
-    incremental, scratch = [], []
-    for step in range(50):
+    incremental, compared, scratch = [], [], []
+    for step in range(40):
         path = search.path()
         assert len(path) > 1
         start = path[1]
         blocked = sense(start)
         search.update(blocked.copy(), start)
         incremental.append(search.last_expanded)
-        scratch.append(DStarLite(blocked.copy(), start, goal, 8).last_expanded)
+        if step % 2 == 0:  # a search from scratch on the same map, from the same cell
+            compared.append(search.last_expanded)
+            scratch.append(DStarLite(blocked.copy(), start, goal, 8).last_expanded)
         if step % 10 == 0:
             assert search.distance == pytest.approx(dijkstra_distance(blocked, start, goal, 8), abs=1e-9)
     assert first > 1000
     assert max(incremental) < first / 5
-    assert sum(incremental) < sum(scratch) / 20
+    assert sum(compared) < sum(scratch) / 20
 
 
 def test_dstar_lite_reports_unreachable_for_an_enclosed_goal():

@@ -25,7 +25,8 @@ import numpy as np
 
 from ..grid import Cell, inflate, inflation_offsets
 from .base import Decision, MovingObstacle, PlannerConfig
-from .dstar_lite import DIAG_MINUS_UNIT, UNIT, FlatGrid, avoid_movers, in_visual_domain
+from .dstar_lite import DIAG_MINUS_UNIT, UNIT, FlatGrid, avoid_movers
+from .subgoal import in_vd
 
 INF = math.inf
 
@@ -145,7 +146,7 @@ class AStarOraclePlanner:
         local = [path[0]]
         for c in path[1:]:
             local.append(c)
-            if not in_visual_domain(self.config, robot_cell, c):
+            if not in_vd(c, robot_cell, self.config.visual_range, self.config.vd_shape):
                 break
         blocked = self.blocked.copy()
         blocked[robot_cell] = False
