@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .grid import Cell, GridSpec
+from .planning import make_planner
 from .planning.base import FREE, OCCUPIED, UNKNOWN, MovingObstacle, Planner, PlannerConfig
 from .result import RunResult, planning_stats
 from .world import World, box_cell_overlap, disc_cell_overlap
@@ -174,25 +175,6 @@ def _static_clearance(points: np.ndarray, occupied: np.ndarray, grid: GridSpec, 
     return best
 
 
-def make_grid_planner(name: str, config: PlannerConfig, true_static: np.ndarray):
-    """A planner by name, through the registry of :mod:`rna_bullet.planning`."""
-    from . import planning
-
-    make = getattr(planning, "make_planner", None)
-    if make is not None:
-        return make(name, config, true_static=true_static)
-    # Until the registry exists: the baselines of this package directly.
-    if name == "dstar-lite":
-        from .planning.dstar_lite import DStarLitePlanner
-
-        return DStarLitePlanner(config)
-    if name == "astar-oracle":
-        from .planning.astar import AStarOraclePlanner
-
-        return AStarOraclePlanner(config, true_static)
-    raise ValueError(f"unknown planner {name!r}")
-
-
 def run_gridworld(
     world: World,
     planner: str | Planner = "rna",
@@ -256,7 +238,7 @@ def run_gridworld(
 
     planner_name = planner if isinstance(planner, str) else getattr(planner, "name", type(planner).__name__)
     try:
-        planner_obj = make_grid_planner(planner, cfg, occupied.copy()) if isinstance(planner, str) else planner
+        planner_obj = make_planner(planner, cfg, true_static=occupied.copy()) if isinstance(planner, str) else planner
     except Exception as exc:  # noqa: BLE001 - an unknown planner or a broken one ends the run as "error"
         planner_obj, status, message = None, "error", f"{type(exc).__name__}: {exc}"
 

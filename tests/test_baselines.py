@@ -14,10 +14,11 @@ import pytest
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from rna_bullet.grid import allowed_moves, inflate, inflation_offsets, move_allowed
+from rna_bullet.grid import GridSpec, allowed_moves, inflate, inflation_offsets, move_allowed
 from rna_bullet.planning.astar import AStarOraclePlanner
-from rna_bullet.planning.base import FREE, OCCUPIED, UNKNOWN, PlannerConfig
+from rna_bullet.planning.base import FREE, OCCUPIED, UNKNOWN, MovingObstacle, PlannerConfig
 from rna_bullet.planning.dstar_lite import DStarLite, DStarLitePlanner, path_length
+from rna_bullet.planning.prediction import path_motion, predict, waiting_is_safe
 
 
 def dijkstra_distance(blocked: np.ndarray, start, goal, neighbourhood: int) -> float:
@@ -265,3 +266,31 @@ def test_astar_oracle_reports_unreachable_for_an_enclosed_goal():
     planner = AStarOraclePlanner(PlannerConfig(cell=0.5, shape=shape), true)
     d = planner.decide(np.zeros(shape, dtype=np.uint8), (2, 2), (14, 12), [], 0.0)
     assert d.status == "unreachable" and d.next_cell is None
+
+
+# --------------------------------------------------------------------------- moving obstacles
+
+
+@pytest.mark.parametrize("make", ["dstar-lite", "astar-oracle"])
+def test_baselines_replan_around_a_predicted_collision_with_a_mover(make):
+    """A mover crossing the straight path is predicted; the chosen path is predicted collision-free."""
+    shape = (24, 11)
+    cfg = PlannerConfig(cell=0.5, shape=shape, visual_range=6, speed=0.5)
+    grid = GridSpec(cell=0.5, shape=shape)
+    robot, goal = (2, 5), (21, 5)
+    memory = np.full(shape, FREE, dtype=np.uint8)
+    planner = DStarLitePlanner(cfg) if make == "dstar-lite" else AStarOraclePlanner(cfg, np.zeros(shape, dtype=bool))
+    # Without movers: the straight line along j = 5.
+    plain = planner.decide(memory, robot, goal, [], 0.0)
+    assert all(c[1] == 5 for c in plain.path)
+    # A mover comes down across that line and reaches it at (3.25, 2.75) when the robot does (t ≈ 3 s).
+    mover = MovingObstacle(position=(3.25, 2.75 + 0.4 * 3.0), velocity=(0.0, -0.4), radius=0.3, t=0.0)
+    assert predict(path_motion(plain.path, 0.0, grid, cfg.speed), [mover], cfg.robot_radius, cfg.safety_margin)
+    d = planner.decide(memory, robot, goal, [mover], 0.0)
+    assert d.predicted_collisions and d.predicted_collisions[0].mover == 0
+    if d.status == "move" and not d.evaded:
+        assert d.path[0] == robot and d.path != plain.path
+        assert predict(path_motion(d.path, 0.0, grid, cfg.speed), [mover], cfg.robot_radius, cfg.safety_margin) == ()
+    else:
+        assert d.status == "wait"
+        assert waiting_is_safe(robot, 0.0, 2 * cfg.cell / cfg.speed, [mover], grid, cfg.robot_radius, cfg.safety_margin)

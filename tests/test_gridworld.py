@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import itertools
 import math
 
@@ -16,9 +15,6 @@ from rna_bullet.gridworld import run_gridworld
 from rna_bullet.planning.base import OCCUPIED, UNKNOWN, Decision
 from rna_bullet.result import validate_result_dict
 from rna_bullet.world import load_world, resolve_world_path, static_occupancy, world_from_dict
-
-HAS_RNA = importlib.util.find_spec("rna_bullet.planning.rna") is not None
-needs_rna = pytest.mark.skipif(not HAS_RNA, reason="rna_bullet.planning.rna not written yet")
 
 STATIC_WORLDS = ["open_field", "clutter", "corridor", "maze", "rooms", "u_trap"]
 DYNAMIC_WORLDS = ["crossing", "default", "dynamic_dense"]
@@ -194,7 +190,6 @@ def test_dstar_lite_arrives_on_static_worlds_no_shorter_than_the_oracle(name):
     assert run.min_clearance > 0
 
 
-@needs_rna
 @pytest.mark.parametrize("name", STATIC_WORLDS)
 def test_rna_arrives_on_static_worlds(name):
     world = shipped(name)
@@ -204,7 +199,6 @@ def test_rna_arrives_on_static_worlds(name):
     assert run.path_length >= true_optimum_m(world) - 1e-9
 
 
-@needs_rna
 @pytest.mark.parametrize("name", ["open_field", "clutter"])
 def test_rna_paper_arrives_where_there_is_no_trap(name):
     world = shipped(name)
@@ -213,7 +207,6 @@ def test_rna_paper_arrives_where_there_is_no_trap(name):
     assert_walk_is_legal(world, run)
 
 
-@needs_rna
 def test_rna_paper_is_caught_by_a_u_trap_larger_than_its_visual_domain_and_times_out():
     world = shipped("u_trap")
     run = run_gridworld(world, "rna-paper")
@@ -236,7 +229,7 @@ def enclosed_goal_world():
     return world_from_dict({"size": [18.0, 12.0], "cell": 0.5, "start": [1.25, 1.25], "goal": [14.25, 7.25], "box": walls})
 
 
-@pytest.mark.parametrize("planner", ["dstar-lite", "astar-oracle", pytest.param("rna", marks=needs_rna)])
+@pytest.mark.parametrize("planner", ["dstar-lite", "astar-oracle", "rna"])
 def test_an_enclosed_goal_ends_unreachable(planner):
     world = enclosed_goal_world()
     assert math.isinf(true_optimum_m(world))
@@ -248,7 +241,7 @@ def test_an_enclosed_goal_ends_unreachable(planner):
 # --------------------------------------------------------------------------- dynamic worlds
 
 
-DYNAMIC_PLANNERS = ["dstar-lite", "astar-oracle", pytest.param("rna", marks=needs_rna), pytest.param("rna-paper", marks=needs_rna)]
+DYNAMIC_PLANNERS = ["dstar-lite", "astar-oracle", "rna", "rna-paper"]
 
 
 @pytest.mark.parametrize("planner", DYNAMIC_PLANNERS)
