@@ -39,14 +39,15 @@ class MemoryGrid:
 
     Parameters are log-odds increments: ``l_hit`` for a scan in which the cell
     holds a hit, ``l_miss`` for a scan in which rays only pass through it,
-    clamped to ``[l_min, l_max]``; a seen cell is OCCUPIED when its evidence
+    clamped to ``[l_min, l_max]`` (``l_hit_single``, default ``l_hit``, when only one
+    ray of the scan hit the cell: a noisy sensor's stray hit then needs
+    confirmation); a seen cell is OCCUPIED when its evidence
     is at least ``occ_threshold``. ``hit_nudge`` (metres) moves each hit point
-    that far along its ray before its cell is taken, so a hit on an obstacle
-    face lying on a cell boundary marks the obstacle's cell and not the free
-    cell in front of it; with range noise σ use a few σ (see :meth:`for_noise`).
-    ``surface_nudge`` (metres) also moves it toward the neighbouring ray's hit
-    when that lies within ``neighbour_gap``, so a ray that touches an
-    obstacle's corner marks the obstacle's cell and not the free cell beyond.
+    that far into the obstacle (along the surface normal estimated from the
+    neighbouring hits, see :meth:`_nudges`) before its cell is taken, so a hit
+    on an obstacle face lying on a cell boundary marks the obstacle's cell and
+    not the free cell in front of it; with range noise σ use a few σ (see
+    :meth:`for_noise`). ``surface_nudge`` and ``neighbour_gap``: see :meth:`_nudges`.
     """
 
     def __init__(
@@ -57,23 +58,30 @@ class MemoryGrid:
         l_min: float = -2.0,
         l_max: float = 2.0,
         occ_threshold: float = 0.5,
-        hit_nudge: float = 1e-3,
-        surface_nudge: float = 1e-3,
-        neighbour_gap: float = 0.2,
+        hit_nudge: float = 5e-3,
+        surface_nudge: float = 5e-3,
+        neighbour_gap: float = 0.25,
+        normal_radius: float = 0.25,
+        normal_window: int = 15,
+        l_hit_single: float | None = None,
     ):
         if not (l_hit >= occ_threshold > 0 and l_miss > 0 and l_min < 0 < l_max):
             raise ValueError("need l_hit >= occ_threshold > 0, l_miss > 0 and l_min < 0 < l_max")
         self.grid = grid
         self.l_hit, self.l_miss = float(l_hit), float(l_miss)
+        self.l_hit_single = self.l_hit if l_hit_single is None else float(l_hit_single)
         self.l_min, self.l_max = float(l_min), float(l_max)
         self.occ_threshold = float(occ_threshold)
         self.hit_nudge = float(hit_nudge)
         self.surface_nudge = float(surface_nudge)
         self.neighbour_gap = float(neighbour_gap)
+        self.normal_radius = float(normal_radius)
+        self.normal_window = int(normal_window)
         self.evidence = np.zeros(grid.shape, dtype=np.float32)
         #: uint8 (nx, ny): UNKNOWN / FREE / OCCUPIED, what the planner reads.
         self.state = np.full(grid.shape, UNKNOWN, dtype=np.uint8)
-        #: how many scans had a hit in each cell (for tracking's "established static" test).
+        #: scans with a hit in each cell since it last became occupied (0 while free): how
+        #: established an occupied cell is (tracking's "long-standing static" test).
         self.hit_scans = np.zeros(grid.shape, dtype=np.uint16)
         self.scans = 0
         self._ny = grid.shape[1]
@@ -81,8 +89,13 @@ class MemoryGrid:
 
     @classmethod
     def for_noise(cls, grid: GridSpec, range_sigma: float, **kwargs) -> MemoryGrid:
-        """A memory whose hit nudge covers a range noise of σ (4σ, at least 1 mm)."""
-        kwargs.setdefault("hit_nudge", max(1e-3, 4.0 * range_sigma))
+        """A memory for a range noise of σ: hit nudge 4σ (at least 5 mm); with noise a cell hit
+        by a single ray of a scan gains only 0.3 (a stray hit is not occupied at once; a cell
+        hit by two or more rays is)."""
+        kwargs.setdefault("hit_nudge", max(5e-3, 4.0 * range_sigma))
+        kwargs.setdefault("surface_nudge", max(5e-3, 2.0 * range_sigma))
+        if range_sigma > 0:
+            kwargs.setdefault("l_hit_single", 0.3)
         return cls(grid, **kwargs)
 
     @property
@@ -119,12 +132,11 @@ class MemoryGrid:
         if idx.size == 0:
             self.scans += 1
             return
-        angles = np.asarray(scan.angles, dtype=float)[idx]
-        reach = ranges[idx] + np.where(hit[idx], self.hit_nudge, 0.0)
         origin = np.asarray(scan.origin, dtype=float)
-        ends = origin + reach[:, None] * np.column_stack([np.cos(angles), np.sin(angles)])
-        if self.surface_nudge > 0:
-            ends += self._toward_surface(np.asarray(scan.points, dtype=float), hit)[idx]
+        all_dirs = np.column_stack([np.cos(scan.angles), np.sin(scan.angles)])
+        ends = origin + ranges[idx, None] * all_dirs[idx]
+        nudge = self._nudges(np.asarray(scan.points, dtype=float), hit, ranges, all_dirs)[idx]
+        ends[hit[idx]] += nudge[hit[idx]]
         cells = traverse_rays(self.grid, origin, ends)
         flat = cells.i * self._ny + cells.j
         hit_cell = cells.last & hit[idx][cells.ray]
@@ -138,37 +150,91 @@ class MemoryGrid:
         scratch[hits] = True
         passes = passes[~scratch[passes]]
         ev[passes] -= self.l_miss  # buffered fancy indexing: once per cell and scan
-        ev[hits] += self.l_hit
+        if self.l_hit_single == self.l_hit:
+            ev[hits] += self.l_hit
+        else:
+            uniq, count = np.unique(hits, return_counts=True)
+            ev[uniq] += np.where(count >= 2, self.l_hit, self.l_hit_single)
         scratch[hits] = False
-        self.hit_scans.reshape(-1)[hits] += 1
+        hs_all = self.hit_scans.reshape(-1)
+        hs_all[hits] = np.minimum(hs_all[hits], 65534) + 1
         touched = np.concatenate([hits, passes])
         e = np.clip(ev[touched], self.l_min, self.l_max)
         ev[touched] = e
-        st[touched] = np.where(e >= self.occ_threshold, OCCUPIED, FREE)
+        occ = e >= self.occ_threshold
+        st[touched] = np.where(occ, OCCUPIED, FREE)
+        hs = self.hit_scans.reshape(-1)
+        hs[touched[~occ]] = 0
         self.scans += 1
 
-    def _toward_surface(self, points: np.ndarray, hit: np.ndarray) -> np.ndarray:
-        """Per ray, ``surface_nudge`` metres toward the nearer neighbouring hit on the same surface.
+    def _nudges(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+        """Per ray, the displacement that moves its hit point just inside the obstacle it hit.
 
-        A ray that grazes an obstacle's corner touches it at one point; moved
-        along the ray only, that point leaves the obstacle. The neighbouring
-        ray's hit (within ``neighbour_gap``) shows on which side the surface
-        lies, so the hit is also moved a little that way (zero when the hit
-        has no close neighbour).
+        The surface's normal is estimated from the neighbouring hits on the
+        same surface (a total-least-squares line through the hits within
+        ``normal_radius``, up to ``normal_window`` rays either side), oriented
+        away from the sensor; the hit moves ``hit_nudge`` along it. Along the normal, the
+        move crosses a cell boundary the face lies on (into the obstacle's
+        cell) and stays inside the obstacle near its corners, where a move
+        along a grazing ray would leave it. A hit without close neighbours
+        moves along its ray. At a silhouette edge (one neighbour close, the
+        other passing behind) the hit also moves ``surface_nudge`` toward the
+        close neighbour: a ray that touches a convex corner marks the
+        obstacle's cell, not the free cell beyond.
         """
         n = len(points)
-        out = np.zeros((n, 2))
-        if n < 3:
+        out = self.hit_nudge * dirs
+        if n < 5:
             return out
-        best = np.full(n, np.inf)
-        for shift in (1, -1):
-            nb = np.roll(points, -shift, axis=0) - points
-            ok = hit & np.roll(hit, -shift)
-            dist = np.where(ok, np.hypot(nb[:, 0], nb[:, 1]), np.inf)
-            take = (dist < best) & (dist < self.neighbour_gap) & (dist > 0)
-            best = np.where(take, dist, best)
-            out[take] = nb[take] / dist[take, None]
-        return out * self.surface_nudge
+        gap = self.neighbour_gap
+        pts = np.where(hit[:, None], points, np.nan)
+        with np.errstate(invalid="ignore"):
+            nb = {s: np.roll(pts, -s, axis=0) for s in (-2, -1, 1, 2)}
+            dist = {s: np.hypot(*(nb[s] - pts).T) for s in nb}
+            close = {s: dist[s] < gap * abs(s) for s in nb}
+            rng_nb = {s: np.roll(ranges, -s) for s in (-1, 1)}
+            behind = {s: ~np.roll(hit, -s) & np.isfinite(rng_nb[s]) | (rng_nb[s] > ranges + gap) for s in (-1, 1)}
+        # Total least squares over the neighbouring hits within ``normal_radius``
+        # (up to ``normal_window`` rays either side): the normal is the direction
+        # of least spread; noise-robust where rays are dense and noisy.
+        cnt = np.zeros(n)
+        sx = np.zeros(n)
+        sy = np.zeros(n)
+        sxx = np.zeros(n)
+        sxy = np.zeros(n)
+        syy = np.zeros(n)
+        for s_ in range(-self.normal_window, self.normal_window + 1):
+            q = np.roll(pts, -s_, axis=0) - pts
+            with np.errstate(invalid="ignore"):
+                ok = np.hypot(q[:, 0], q[:, 1]) < self.normal_radius
+            qx, qy = np.where(ok, q[:, 0], 0.0), np.where(ok, q[:, 1], 0.0)
+            cnt += ok
+            sx += qx
+            sy += qy
+            sxx += qx * qx
+            sxy += qx * qy
+            syy += qy * qy
+        c = np.maximum(cnt, 1)
+        cxx, cxy, cyy = sxx / c - (sx / c) ** 2, sxy / c - (sx / c) * (sy / c), syy / c - (sy / c) ** 2
+        # eigenvector of the smaller eigenvalue of [[cxx, cxy], [cxy, cyy]]
+        half = 0.5 * (cxx - cyy)
+        root = np.hypot(half, cxy)
+        lam_small = 0.5 * (cxx + cyy) - root
+        nx_, ny_ = cxy, lam_small - cxx
+        alt = np.abs(nx_) + np.abs(ny_) < 1e-15  # already diagonal
+        nx_ = np.where(alt, np.where(cxx <= cyy, 1.0, 0.0), nx_)
+        ny_ = np.where(alt, np.where(cxx <= cyy, 0.0, 1.0), ny_)
+        norm = np.hypot(nx_, ny_)
+        normal = np.column_stack([nx_, ny_]) / np.where(norm > 0, norm, 1.0)[:, None]
+        spread = 0.5 * (cxx + cyy) + root  # variance along the surface
+        have = hit & (cnt >= 3) & (spread > (2.0 * self.hit_nudge) ** 2 / 4)
+        normal *= np.where(np.sum(normal * dirs, axis=1) < 0, -1.0, 1.0)[:, None]  # away from the sensor
+        out[have] = self.hit_nudge * normal[have]
+        for s in (1, -1):
+            edge = hit & close[s] & behind[-s]
+            v = (nb[s] - pts)[edge]
+            out[edge] += self.surface_nudge * v / dist[s][edge][:, None]
+        return out
 
     def scans_to_clear(self) -> int:
         """Scans of pass-through rays that clear a cell held at full evidence."""

@@ -1,0 +1,256 @@
+"""Moving-obstacle tracking from scan points alone (ALGORITHM.md Section 2, paper 3.2).
+
+Per scan: the hit points are cut into clusters where consecutive rays' hits
+lie more than ``cluster_gap`` apart; each cluster that could be a mover (a
+small, round cluster, not lying on long-established static cells of the
+memory map) gets a centre from a circle fit (algebraic Kåsa fit, bounded
+radius, then refined with the track's radius); centres are associated with
+tracks by gated nearest neighbour on the predicted positions; a track's
+velocity is the least-squares slope of its time-stamped centres over the last
+``window`` seconds. A track is moving once its speed exceeds
+``speed_threshold`` with a good linear fit for ``confirm`` consecutive scans.
+
+What keeps static structure from being reported as moving, with the robot
+moving and turning:
+
+* size: a cluster wider than ``max_extent`` (walls, big boxes) is static;
+* shape: a mover is a cylinder; a cluster that no bounded circle fits
+  (flat faces, box corners) is not a candidate, so the sliding centroid of a
+  partly seen wall never enters a track;
+* the map: a cluster whose points mostly fall on cells that have been
+  occupied for ``established_scans`` hit-scans in a row is static structure;
+* range: a cluster reaching the edge of the sensor's range is cut by it and
+  its fitted centre slides as the robot approaches; it is not a candidate;
+* a static cylinder's fitted centre does not move, so its speed stays ≈ 0.
+
+numpy only; never reads body ids, poses of obstacles or the world file.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..planning.base import OCCUPIED, MovingObstacle
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    cluster_gap: float = 0.25  # metres between consecutive hits of one object
+    min_points: int = 4  # fewer hits: too little to fit a circle
+    max_extent: float = 1.0  # metres; a wider cluster is static structure
+    r_min: float = 0.08  # bounds of a mover's radius, metres
+    r_max: float = 0.6
+    max_circle_rms: float = 0.025  # metres: circle-fit residual of a round object (add ~σ with noise)
+    window: float = 1.0  # seconds of centres in the velocity fit
+    min_span: float = 0.5  # seconds the window must cover before a speed is trusted
+    min_obs: int = 5
+    speed_threshold: float = 0.12  # m/s
+    max_fit_rms: float = 0.06  # metres: residual of the constant-velocity fit
+    confirm: int = 3  # consecutive scans above the threshold to declare a track moving
+    gate: float = 0.6  # metres between a track's predicted centre and a cluster's
+    max_coast: float = 0.6  # seconds a track survives unseen
+    established_scans: int = 15  # hit-scans of an occupied cell that make it long-standing static
+    established_fraction: float = 0.5
+    range_margin: float = 0.3  # metres: clusters reaching this close to the max range are not fitted
+
+    @classmethod
+    def for_noise(cls, range_sigma: float, **kwargs) -> TrackerConfig:
+        kwargs.setdefault("max_circle_rms", 0.025 + 1.5 * range_sigma)
+        kwargs.setdefault("max_fit_rms", 0.06 + range_sigma)
+        if range_sigma > 0:
+            kwargs.setdefault("confirm", 5)
+            kwargs.setdefault("speed_threshold", 0.15)
+        return cls(**kwargs)
+
+
+@dataclass
+class Track:
+    id: int
+    t: list[float] = field(default_factory=list)
+    xy: list[tuple[float, float]] = field(default_factory=list)
+    radii: list[float] = field(default_factory=list)
+    moving: bool = False
+    above: int = 0
+    below: int = 0
+    velocity: tuple[float, float] = (0.0, 0.0)
+    position: tuple[float, float] = (0.0, 0.0)  # the fitted centre at the last update
+    fit_rms: float = math.inf
+    indices: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # scan rays of the last match
+
+    @property
+    def radius(self) -> float:
+        return float(np.median(self.radii)) if self.radii else 0.3
+
+    def predict(self, t: float) -> np.ndarray:
+        return np.asarray(self.position) + np.asarray(self.velocity) * (t - self.t[-1])
+
+
+def cluster_scan(scan, gap: float) -> list[np.ndarray]:
+    """Ray indices of each cluster: consecutive hits (dropped rays skipped, the sweep closed) within ``gap``."""
+    idx = np.flatnonzero(scan.hit)
+    if idx.size == 0:
+        return []
+    pts = scan.points[idx]
+    step = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)  # from each hit to the next, cyclic
+    cuts = np.flatnonzero(step > gap)
+    if cuts.size == 0:
+        return [idx]
+    # clusters run from just after one cut to the next; the sweep's wrap joins the last and first
+    starts = (cuts + 1) % idx.size
+    out = []
+    for a, b in zip(starts, np.roll(cuts, -1)):
+        out.append(idx[a : b + 1] if a <= b else np.concatenate([idx[a:], idx[: b + 1]]))
+    return out
+
+
+def fit_circle(pts: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """Kåsa's algebraic circle fit: centre, radius and RMS radial residual (inf when degenerate)."""
+    m = pts.mean(axis=0)
+    q = pts - m
+    a = np.column_stack([q, np.ones(len(q))])
+    b = -(q**2).sum(axis=1)
+    sol, *_ = np.linalg.lstsq(a, b, rcond=None)
+    c = -0.5 * sol[:2]
+    r2 = c @ c - sol[2]
+    if not np.isfinite(r2) or r2 <= 0:
+        return m, math.inf, math.inf
+    r = math.sqrt(r2)
+    rms = float(np.sqrt(np.mean((np.hypot(*(q - c).T) - r) ** 2)))
+    return c + m, r, rms
+
+
+def refine_centre(pts: np.ndarray, centre: np.ndarray, radius: float, iterations: int = 8) -> np.ndarray:
+    """Centre of the circle of known radius through the points (fixed-point least squares)."""
+    c = centre.copy()
+    for _ in range(iterations):
+        d = c - pts
+        n = np.hypot(d[:, 0], d[:, 1])
+        n[n == 0] = 1e-12
+        c = (pts + radius * d / n[:, None]).mean(axis=0)
+    return c
+
+
+class Tracker:
+    """Tracks from successive scans; :meth:`update` returns the moving obstacles of this scan."""
+
+    def __init__(self, config: TrackerConfig | None = None):
+        self.config = config or TrackerConfig()
+        self.tracks: list[Track] = []
+        self._next_id = 0
+        #: ray indices of this scan's hits on moving tracks (for MemoryGrid.update(exclude=...)).
+        self.moving_indices = np.zeros(0, dtype=np.int64)
+
+    # ------------------------------------------------------------------ per cluster
+
+    def _candidate(self, scan, ray_idx: np.ndarray, memory) -> tuple[np.ndarray, float] | None:
+        """(centre, radius) of a cluster that may be a mover, or None for static structure."""
+        cfg = self.config
+        pts = scan.points[ray_idx]
+        if len(pts) < cfg.min_points:
+            return None
+        if np.max(scan.ranges[ray_idx]) > scan.max_range - cfg.range_margin:
+            return None  # cut by the sensor's range: the visible arc, hence the fitted centre, slides
+        mean = pts.mean(axis=0)
+        if 2.0 * np.max(np.hypot(*(pts - mean).T)) > cfg.max_extent:
+            return None
+        if memory is not None:
+            cells = memory.grid.cells_of(pts)
+            est = (memory.state[cells[:, 0], cells[:, 1]] == OCCUPIED) & (memory.hit_scans[cells[:, 0], cells[:, 1]] >= cfg.established_scans)
+            if est.mean() >= cfg.established_fraction:
+                return None
+        centre, r, rms = fit_circle(pts)
+        origin = np.asarray(scan.origin, dtype=float)
+        if not (cfg.r_min <= r <= cfg.r_max) or rms > cfg.max_circle_rms:
+            return None
+        if np.hypot(*(centre - origin)) <= np.hypot(*(mean - origin)):
+            return None  # a concave arc: the inside of a corner, not a cylinder
+        return centre, r
+
+    # ------------------------------------------------------------------ per scan
+
+    def update(self, scan, memory=None) -> list[MovingObstacle]:
+        cfg = self.config
+        t = float(scan.t)
+        cands = []
+        for ray_idx in cluster_scan(scan, cfg.cluster_gap):
+            c = self._candidate(scan, ray_idx, memory)
+            if c is not None:
+                cands.append((ray_idx, c[0], c[1]))
+        live = [tr for tr in self.tracks if t - tr.t[-1] <= cfg.max_coast]
+        # gated nearest neighbour, best pairs first
+        pairs = []
+        for a, tr in enumerate(live):
+            pred = tr.predict(t)
+            for b, (_, centre, _) in enumerate(cands):
+                d = float(np.hypot(*(centre - pred)))
+                if d <= cfg.gate:
+                    pairs.append((d, a, b))
+        pairs.sort()
+        used_t, used_c = set(), set()
+        matched: list[tuple[Track, int]] = []
+        for _, a, b in pairs:
+            if a in used_t or b in used_c:
+                continue
+            used_t.add(a)
+            used_c.add(b)
+            matched.append((live[a], b))
+        for b in range(len(cands)):
+            if b not in used_c:
+                tr = Track(id=self._next_id)
+                self._next_id += 1
+                live.append(tr)
+                matched.append((tr, b))
+        for tr, b in matched:
+            ray_idx, centre, r = cands[b]
+            tr.radii.append(min(max(r, cfg.r_min), cfg.r_max))
+            tr.radii = tr.radii[-20:]
+            pts = scan.points[ray_idx]
+            centre = refine_centre(pts, centre, tr.radius)
+            tr.t.append(t)
+            tr.xy.append((float(centre[0]), float(centre[1])))
+            while tr.t[0] < t - cfg.window - 1e-9:
+                tr.t.pop(0)
+                tr.xy.pop(0)
+            tr.indices = ray_idx
+            self._fit(tr)
+        self.tracks = live
+        out, moving_idx = [], []
+        for tr in live:
+            if tr.moving and tr.t[-1] == t:
+                out.append(MovingObstacle(position=tr.position, velocity=tr.velocity, radius=tr.radius, t=t))
+                moving_idx.append(tr.indices)
+        self.moving_indices = np.concatenate(moving_idx) if moving_idx else np.zeros(0, dtype=np.int64)
+        return out
+
+    def _fit(self, tr: Track) -> None:
+        cfg = self.config
+        ts = np.asarray(tr.t)
+        xy = np.asarray(tr.xy)
+        if len(ts) < 2:
+            tr.position, tr.velocity, tr.fit_rms = tr.xy[-1], (0.0, 0.0), math.inf
+            return
+        tm = ts.mean()
+        dt = ts - tm
+        den = float(dt @ dt)
+        v = (dt @ (xy - xy.mean(axis=0))) / den if den > 0 else np.zeros(2)
+        p0 = xy.mean(axis=0)
+        resid = xy - (p0 + dt[:, None] * v)
+        tr.fit_rms = float(np.sqrt(np.mean(np.sum(resid**2, axis=1))))
+        pos = p0 + v * (ts[-1] - tm)
+        tr.position = (float(pos[0]), float(pos[1]))
+        tr.velocity = (float(v[0]), float(v[1]))
+        speed = float(np.hypot(*v))
+        trusted = len(ts) >= cfg.min_obs and ts[-1] - ts[0] >= cfg.min_span - 1e-9 and tr.fit_rms <= cfg.max_fit_rms
+        if trusted and speed >= cfg.speed_threshold:
+            tr.above += 1
+            tr.below = 0
+        else:
+            tr.above = 0
+            tr.below += 1 if (not trusted or speed < 0.5 * cfg.speed_threshold) else 0
+        if tr.above >= cfg.confirm:
+            tr.moving = True
+        elif tr.moving and tr.below >= cfg.confirm:
+            tr.moving = False

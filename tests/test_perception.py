@@ -1,0 +1,315 @@
+"""Perception in the physics worlds: the memory map against the ground truth, and moving-obstacle tracking.
+
+The ground truth (the world's shapes, static_occupancy, the movers' scripted
+positions) is read here to judge perception; perception itself never sees it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pybullet as p
+import pytest
+
+from rna_bullet.grid import shifted
+from rna_bullet.perception.mapping import MemoryGrid
+from rna_bullet.perception.tracking import Tracker, TrackerConfig
+from rna_bullet.planning.base import OCCUPIED
+from rna_bullet.sim.lidar import Lidar, LidarConfig
+from rna_bullet.sim.physics import Simulation
+from rna_bullet.world import SHIPPED_WORLDS, load_world, static_occupancy, world_from_dict
+
+CLEAN = {"range_sigma": 0.0, "dropout": 0.0}
+NOISY = {"range_sigma": 0.02, "dropout": 0.05}
+SENSORS = [pytest.param(CLEAN, id="clean"), pytest.param(NOISY, id="noise2cm-dropout5pct")]
+
+
+def _make(world, sensor, seed=0):
+    sim = Simulation(world)
+    cfg = LidarConfig.for_world(world, sim.robot.geometry.footprint_radius, **sensor)
+    lidar = Lidar(sim.client, sim.robot.body_id, cfg, np.random.default_rng(seed))
+    memory = MemoryGrid.for_noise(world.grid, cfg.range_sigma)
+    return sim, lidar, memory
+
+
+def _place_robot(sim, xy, yaw):
+    p.resetBasePositionAndOrientation(
+        sim.robot.body_id, (xy[0], xy[1], sim.robot.geometry.axle_height), p.getQuaternionFromEuler((0, 0, yaw)), physicsClientId=sim.client
+    )
+    p.performCollisionDetection(physicsClientId=sim.client)
+
+
+# ----------------------------------------------------------------------------- an independent line-of-sight oracle
+
+
+def _segment_blocked(world, a, b) -> bool:
+    """Does the open segment a→b cross the interior of any box or static cylinder (2-D)?"""
+    d = b - a
+    for box in world.boxes:
+        c, s = math.cos(math.radians(box.yaw)), math.sin(math.radians(box.yaw))
+        rot = np.array([[c, s], [-s, c]])  # world → box frame
+        la, ld = rot @ (a - box.center), rot @ d
+        t0, t1 = 0.0, 1.0
+        for k in range(2):
+            h = box.size[k] / 2 - 1e-6
+            if abs(ld[k]) < 1e-12:
+                if abs(la[k]) >= h:
+                    t0, t1 = 1.0, 0.0
+                continue
+            u, v = (-h - la[k]) / ld[k], (h - la[k]) / ld[k]
+            t0, t1 = max(t0, min(u, v)), min(t1, max(u, v))
+        if t1 - t0 > 1e-9:
+            return True
+    for cyl in world.cylinders:
+        f = a - cyl.center
+        qa, qb, qc = d @ d, 2 * f @ d, f @ f - (cyl.radius - 1e-6) ** 2
+        disc = qb * qb - 4 * qa * qc
+        if disc > 0:
+            r = math.sqrt(disc)
+            t0, t1 = max((-qb - r) / (2 * qa), 0.0), min((-qb + r) / (2 * qa), 1.0)
+            if t1 - t0 > 1e-9:
+                return True
+    return False
+
+
+def _surface_samples(world, spacing=0.01):
+    """Points on the boundary of every box and static cylinder, about ``spacing`` apart, with inward normals."""
+    pts, inward = [], []
+    for box in world.boxes:
+        cs = box.corners()
+        for k in range(4):
+            a, b = cs[k], cs[(k + 1) % 4]
+            n = max(2, int(np.linalg.norm(b - a) / spacing))
+            u = (np.arange(n) + 0.5) / n
+            pts.append(a + u[:, None] * (b - a))
+            t = (b - a) / np.linalg.norm(b - a)
+            inward.append(np.tile([-t[1], t[0]], (n, 1)))  # corners run counter-clockwise: inside is to the left
+    for cyl in world.cylinders:
+        n = max(8, int(2 * math.pi * cyl.radius / spacing))
+        th = 2 * math.pi * (np.arange(n) + 0.5) / n
+        ring = np.column_stack([np.cos(th), np.sin(th)])
+        pts.append(np.asarray(cyl.center) + cyl.radius * ring)
+        inward.append(-ring)
+    return np.vstack(pts), np.vstack(inward)
+
+
+def _cells_that_must_be_seen(world, sensor_xy, max_range, min_angle, depth):
+    """Obstacle cells within the VD whose exposed surface, seen from the sensor, spans ≥ ``min_angle``.
+
+    A surface sample is visible when the segment from the sensor to it crosses
+    no obstacle; it belongs to the cell just inside the obstacle's boundary,
+    provided the sight line stays in that cell for ``depth`` metres beyond it
+    (a sensor with range noise σ cannot place a hit on a sliver of obstacle
+    thinner than a few σ). A cell must be seen when the visible samples that
+    belong to it subtend at least ``min_angle`` (a few ray spacings, so rays
+    surely land on it).
+    """
+    grid = world.grid
+    rc = grid.cell_of(sensor_xy)
+    r = world.robot.visual_range
+    pts, inward = _surface_samples(world)
+    cells = np.floor((pts + 1e-4 * inward) / grid.cell).astype(int)
+    in_grid = np.all((cells >= 0) & (cells < grid.shape), axis=1)
+    cheb = np.max(np.abs(cells - rc), axis=1)
+    dist = np.hypot(*(pts - sensor_xy).T)
+    a = np.asarray(sensor_xy, dtype=float)
+    deeper = np.floor((pts + depth * inward) / grid.cell).astype(int)
+    keep = in_grid & (cheb <= r) & (dist < max_range - 0.05) & np.all(deeper == cells, axis=1)
+    visible = np.zeros(len(pts), dtype=bool)
+    for k in np.flatnonzero(keep):
+        q = pts[k]
+        visible[k] = not _segment_blocked(world, a, q + (a - q) * (1e-4 / np.linalg.norm(a - q)))
+    out = set()
+    vis_cells = cells[visible]
+    vis_ang = np.arctan2(*(pts[visible] - a)[:, ::-1].T)
+    for c in {tuple(int(v) for v in x) for x in vis_cells}:
+        ang = vis_ang[np.all(vis_cells == c, axis=1)]
+        rel = np.angle(np.exp(1j * (ang - ang[0])))
+        if rel.max() - rel.min() >= min_angle:
+            out.add(c)
+    return out
+
+
+POSES = [((1.25, 1.25), 0.3), ((8.25, 5.75), 2.0), ((3.25, 12.25), -1.0), ((12.25, 12.25), 4.0), ((8.75, 1.25), 1.0)]
+
+
+def _scan_poses_and_check(sensor, seed=0):
+    """Scans from POSES in the clutter world; asserts no visible obstacle cell is missed; returns the false cells."""
+    world = load_world(SHIPPED_WORLDS / "clutter.toml")
+    truth = static_occupancy(world)
+    sim, lidar, memory = _make(world, sensor, seed)
+    dtheta = 2 * math.pi / lidar.config.n_rays
+    min_angle = (2.0 if sensor["dropout"] == 0 else 4.0) * dtheta
+    checked, wrong, occupied = 0, [], 0
+    try:
+        for xy, yaw in POSES:
+            assert not truth[world.grid.cell_of(xy)]
+            _place_robot(sim, xy, yaw)
+            memory.update(lidar.scan(sim.robot.pose(), sim.t))
+            must = _cells_that_must_be_seen(world, np.asarray(xy), lidar.config.max_range, min_angle, 2 * memory.hit_nudge)
+            missed = sorted(c for c in must if memory.state[c] != OCCUPIED)
+            assert not missed, f"visible obstacle cells not marked from {xy}: {missed}"
+            checked += len(must)
+            wrong += [(xy, tuple(int(v) for v in c)) for c in np.argwhere(memory.occupied & ~truth)]
+            occupied += int(memory.occupied.sum())
+    finally:
+        sim.close()
+    assert checked > 30  # the poses really saw a good part of the clutter
+    return world, truth, wrong, occupied
+
+
+def test_static_map_marks_exactly_the_visible_obstacle_cells():
+    """Noise-free: after each scan every visible obstacle cell in the VD is occupied, and no occupied cell is free space.
+
+    "Visible" asks the obstacle to reach 2·hit_nudge = 1 cm into the cell below
+    its surface (see _cells_that_must_be_seen).
+    """
+    _, _, wrong, _ = _scan_poses_and_check(CLEAN)
+    assert not wrong, f"occupied cells that hold no obstacle: {wrong}"
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_noisy_static_map_marks_every_visible_obstacle_cell_and_few_false_cells_next_to_obstacles(seed):
+    """σ = 2 cm, 5 % dropout: no visible obstacle cell is missed (obstacle reaching 8σ into the cell);
+    false occupied cells are allowed only beside a real obstacle cell and below 3 % of the occupied ones.
+
+    This is weaker than the noise-free test on purpose: near obstacle corners
+    a 2 cm range error can put a hit into the free cell next to the corner
+    (measured ~2-3 % of occupied cells per single scan over the shipped worlds).
+    """
+    _, truth, wrong, occupied = _scan_poses_and_check(NOISY, seed)
+    near = np.zeros_like(truth)
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            near |= shifted(truth, di, dj, False)
+    far = [w for w in wrong if not near[w[1]]]
+    assert not far, f"false occupied cells away from every obstacle: {far}"
+    assert len(wrong) <= 0.03 * occupied, f"{len(wrong)} false of {occupied} occupied cell-scans: {wrong}"
+
+
+# ----------------------------------------------------------------------------- movers: the map's trail and tracking
+
+SCAN_STEPS = 24  # 240 Hz physics / 10 Hz scans
+
+
+def _crossing_world(speed=0.5):
+    # the robot at (2.25, 4.25); a mover of radius 0.3 walks up x = 5.5, 3.25 m away, from y = 1.5
+    return world_from_dict({
+        "size": [10.0, 8.0], "start": [2.25, 4.25], "goal": [9.25, 4.25], "start_yaw": 0.0,
+        "mover": [{"radius": 0.3, "path": [[5.5, 1.5], [5.5, 7.0]], "speed": speed}],
+    })
+
+
+def _swept_cells(world, mover, t0, t1):
+    """Cells overlapped by the mover's disc at some time in [t0, t1] (fine time sampling)."""
+    from rna_bullet.world import disc_cell_overlap
+
+    out = np.zeros(world.grid.shape, dtype=bool)
+    for t in np.arange(t0, t1 + 1e-9, 0.01):
+        out |= disc_cell_overlap(mover.position(t), mover.radius + 1e-3, world.grid)
+    return out
+
+
+@pytest.mark.parametrize("sensor", SENSORS)
+def test_a_crossing_mover_leaves_no_occupied_trail_in_the_map(sensor):
+    """Pure mapping, no tracker: the mover's cells are marked while it stands on them, and cleared after."""
+    world = _crossing_world()
+    sim, lidar, memory = _make(world, sensor)
+    mover = world.movers[0]
+    ever = np.zeros(world.grid.shape, dtype=bool)
+    try:
+        for _ in range(100):  # 10 s: the mover walks 5 m, from y = 1.5 to 6.5
+            sim.step(SCAN_STEPS)
+            memory.update(lidar.scan(sim.robot.pose(), sim.t))
+            ever |= memory.occupied
+            recent = _swept_cells(world, mover, max(0.0, sim.t - 1.0), sim.t)
+            trail = [tuple(c) for c in np.argwhere(memory.occupied & ~recent)]
+            assert not trail, f"t = {sim.t:.1f}: occupied cells the mover left more than 1 s ago: {trail}"
+    finally:
+        sim.close()
+    assert ever.sum() >= 8  # the mover was mapped along its way: the clearing had work to do
+
+
+def _heading_error_deg(v, w):
+    return abs(math.degrees(math.atan2(v[0] * w[1] - v[1] * w[0], v[0] * w[0] + v[1] * w[1])))
+
+
+@pytest.mark.parametrize("sensor", SENSORS)
+def test_a_mover_seen_for_one_second_is_tracked_within_10pct_speed_and_10deg_heading(sensor):
+    world = _crossing_world(speed=0.4)
+    sim, lidar, memory = _make(world, sensor)
+    tracker = Tracker(TrackerConfig.for_noise(sensor["range_sigma"]))
+    mover = world.movers[0]
+    first_seen = None
+    checked = 0
+    try:
+        for _ in range(60):
+            sim.step(SCAN_STEPS)
+            scan = lidar.scan(sim.robot.pose(), sim.t)
+            found = tracker.update(scan, memory)
+            memory.update(scan, exclude=tracker.moving_indices)
+            true_p, true_v = np.asarray(mover.position(sim.t)), np.asarray(mover.velocity(sim.t))
+            on_mover = np.abs(np.hypot(*(scan.hit_points - true_p).T) - mover.radius) < 0.1
+            if first_seen is None and on_mover.sum() >= 3:
+                first_seen = sim.t
+            if first_seen is None or sim.t < first_seen + 1.0 - 1e-9:
+                continue
+            assert len(found) == 1, f"t = {sim.t:.1f}: {len(found)} moving obstacles reported, one mover in view"
+            est = found[0]
+            speed = math.hypot(*est.velocity)
+            assert abs(speed - 0.4) <= 0.04, f"t = {sim.t:.1f}: speed {speed:.3f} m/s, true 0.4"
+            assert _heading_error_deg(est.velocity, true_v) <= 10.0
+            assert math.dist(est.position, true_p) <= 0.1
+            assert 0.2 <= est.radius <= 0.4
+            checked += 1
+    finally:
+        sim.close()
+    assert first_seen is not None and checked >= 20  # judged on every scan from 1 s after first sight
+
+
+def _static_world():
+    return world_from_dict({
+        "size": [14.0, 10.0], "start": [3.25, 5.25], "goal": [12.25, 5.25], "start_yaw": 0.0,
+        "box": [
+            {"center": [7.0, 8.75], "size": [8.0, 0.5]},  # a long wall
+            {"center": [5.25, 2.25], "size": [0.5, 0.5]},  # a small box
+            {"center": [9.5, 2.0], "size": [1.0, 1.0]},
+            {"center": [11.5, 5.0], "size": [0.6, 0.4], "yaw": 30.0},  # a small rotated box
+        ],
+        "cylinder": [{"center": [7.25, 4.0], "radius": 0.3}, {"center": [4.0, 7.0], "radius": 0.2}, {"center": [10.0, 7.0], "radius": 0.4}],
+    })
+
+
+@pytest.mark.parametrize("sensor", SENSORS)
+def test_static_boxes_walls_and_cylinders_are_never_reported_moving_while_the_robot_drives_and_turns(sensor):
+    world = _static_world()
+    sim, lidar, memory = _make(world, sensor)
+    tracker = Tracker(TrackerConfig.for_noise(sensor["range_sigma"]))
+    reports = []
+    candidates = 0
+    try:
+        # 40 s of scripted motion through the free middle band: along x at 0.5 m/s while weaving,
+        # turning on the spot (1.5 rad/s) at both ends
+        x, y, yaw, t = 3.25, 5.25, 0.0, 0.0
+        direction = 1.0
+        for k in range(400):
+            t += 0.1
+            if (direction > 0 and x > 10.0) or (direction < 0 and x < 3.0):
+                yaw += 0.15
+                if abs(math.remainder(yaw - (0.0 if direction < 0 else math.pi), 2 * math.pi)) < 0.1:
+                    direction = -direction
+            else:
+                yaw = (0.0 if direction > 0 else math.pi) + 0.4 * math.sin(0.8 * t)
+                x += 0.05 * direction
+                y = 5.25 + 0.5 * math.sin(0.3 * t)
+            _place_robot(sim, (x, y), yaw)
+            sim.step(SCAN_STEPS)
+            scan = lidar.scan((x, y, yaw), sim.t)
+            reports += [(round(sim.t, 1), m.position, m.velocity) for m in tracker.update(scan, memory)]
+            memory.update(scan, exclude=tracker.moving_indices)
+            candidates += len(tracker.tracks)
+    finally:
+        sim.close()
+    assert not reports, f"static structure reported moving: {reports[:5]}"
+    assert candidates > 100  # the cylinders did enter tracks (the filter was exercised, not skipped)
