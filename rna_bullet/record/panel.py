@@ -112,8 +112,10 @@ class PlannerPanel:
         self.grid = world.grid
         self.geom = PanelGeometry.fit(self.grid.shape, world.cell, width, height)
         cols, rows = self.geom.pixel_cells()
-        self._inside = (rows[:, None] >= 0) & (cols[None, :] >= 0)
-        self._cols, self._rows = np.maximum(cols, 0), np.maximum(rows, 0)
+        nx, ny = self.grid.shape
+        # pixels outside the field index an extra row/column of background colour
+        self._cols, self._rows = np.where(cols < 0, nx, cols), np.where(rows < 0, ny, rows)
+        self._colours = np.empty((ny + 1, nx + 1, 3), dtype=np.uint8)  # [j, i]: the cell colours, transposed
         self._traj_mask = np.zeros((height, width), dtype=bool)
         self._traj_drawn = 0
         s = self.geom.scale
@@ -126,20 +128,23 @@ class PlannerPanel:
 
     def _cells_image(self, memory: np.ndarray, decision) -> np.ndarray:
         """The memory grid with the marked and temporary cells, one colour per cell, scaled to pixels."""
-        colours = _STATE_LUT[np.clip(memory, 0, 2)]  # (nx, ny, 3)
+        nx, ny = memory.shape
+        colours = _STATE_LUT[np.minimum(memory, 2)]  # (nx, ny, 3)
         if decision is not None:
             marked = np.asarray(decision.marked, dtype=np.int64).reshape(-1, 2)
             if len(marked):
-                ok = (marked[:, 0] >= 0) & (marked[:, 0] < memory.shape[0]) & (marked[:, 1] >= 0) & (marked[:, 1] < memory.shape[1])
+                ok = (marked[:, 0] >= 0) & (marked[:, 0] < nx) & (marked[:, 1] >= 0) & (marked[:, 1] < ny)
                 m = np.zeros(memory.shape, dtype=bool)
                 m[marked[ok, 0], marked[ok, 1]] = True
                 draw.blend(colours, m, MARKED, MARKED_ALPHA)
             for c in decision.temporary_obstacles:
-                if 0 <= c[0] < memory.shape[0] and 0 <= c[1] < memory.shape[1]:
+                if 0 <= c[0] < nx and 0 <= c[1] < ny:
                     colours[c[0], c[1]] = TEMPORARY
-        img = colours[self._cols[None, :], self._rows[:, None]]  # (H, W, 3)
-        img[~self._inside] = BACKGROUND
-        return img
+        table = self._colours
+        table[:ny, :nx] = colours.transpose(1, 0, 2)
+        table[ny, :] = BACKGROUND
+        table[:, nx] = BACKGROUND
+        return np.take(np.take(table, self._rows, axis=0), self._cols, axis=1)  # (H, W, 3)
 
     def _update_trajectory(self, trajectory) -> None:
         n = len(trajectory)
