@@ -254,8 +254,13 @@ def test_interrupted_or_abandoned_recordings_leave_no_file(fake, tmp_path):
 
     rec = VideoRecorder(tmp_path / "broken.mp4", world, VideoConfig(width=64, height=48))
     rec.on_tick(view(0.2))
-    with pytest.raises(TypeError):
-        rec.on_tick(view(0.4, memory=None))  # drawing fails mid-run
+
+    def boom(view):
+        raise RuntimeError("drawing failed")
+
+    rec.panel.render = boom  # drawing fails mid-run
+    with pytest.raises(RuntimeError):
+        rec.on_tick(view(0.4))
     assert list(tmp_path.iterdir()) == []
 
 
