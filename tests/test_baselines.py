@@ -52,9 +52,13 @@ def random_memory(rng, shape, density):
     return mem
 
 
-def planning_blocked(memory, robot, offsets):
-    """Unknown = free; occupied dilated; the robot's own cell never blocked."""
-    b = inflate(memory == OCCUPIED, offsets)
+def planning_blocked(memory, robot, goal, offsets):
+    """Unknown = free; occupied dilated except within k cells of the goal; the robot's own cell never blocked."""
+    occ = memory == OCCUPIED
+    b = inflate(occ, offsets)
+    k = int(np.abs(offsets).max())
+    gi, gj = slice(max(goal[0] - k, 0), goal[0] + k + 1), slice(max(goal[1] - k, 0), goal[1] + k + 1)
+    b[gi, gj] = occ[gi, gj]
     b[robot] = False
     return b
 
@@ -115,7 +119,7 @@ def test_dstar_lite_planner_distance_equals_dijkstra_on_inflated_memory(radius, 
         memory[goal] = FREE
         for _step in range(5):
             d = planner.decide(memory, robot, goal, [], 0.0)
-            blocked = planning_blocked(memory, robot, offsets)
+            blocked = planning_blocked(memory, robot, goal, offsets)
             expected = dijkstra_distance(blocked, robot, goal, cfg.neighbourhood)
             if robot == goal:
                 assert d.status == "arrived"
@@ -190,7 +194,7 @@ def test_dstar_lite_reports_unreachable_for_an_enclosed_goal():
     d = planner.decide(memory, (2, 2), goal, [], 0.0)
     assert d.status == "move"
     assert planner.search.distance == pytest.approx(
-        dijkstra_distance(planning_blocked(memory, (2, 2), np.zeros((1, 2), int)), (2, 2), goal, 8)
+        dijkstra_distance(planning_blocked(memory, (2, 2), goal, np.zeros((1, 2), int)), (2, 2), goal, 8)
     )
 
 
@@ -221,7 +225,7 @@ def test_astar_oracle_path_is_optimal_on_the_true_inflated_grid(radius, cell):
         planner = AStarOraclePlanner(cfg, true)
         memory = np.full(shape, UNKNOWN, dtype=np.uint8)  # the oracle ignores the robot's memory
         d = planner.decide(memory, robot, goal, [], 0.0)
-        blocked = planning_blocked(np.where(true, OCCUPIED, FREE), robot, offsets)
+        blocked = planning_blocked(np.where(true, OCCUPIED, FREE), robot, goal, offsets)
         expected = dijkstra_distance(blocked, robot, goal, nb)
         if robot == goal:
             assert d.status == "arrived"
@@ -254,7 +258,7 @@ def test_astar_oracle_follows_its_cached_path_without_searching_again():
         walked.append(robot)
     assert d.status == "arrived"
     assert planner.searches == 1
-    expected = dijkstra_distance(planning_blocked(np.where(true, OCCUPIED, FREE), (1, 1), np.zeros((1, 2), int)), (1, 1), goal, 8)
+    expected = dijkstra_distance(planning_blocked(np.where(true, OCCUPIED, FREE), (1, 1), goal, np.zeros((1, 2), int)), (1, 1), goal, 8)
     assert path_length(walked) == pytest.approx(expected)
 
 

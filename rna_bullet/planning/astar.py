@@ -23,9 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..grid import Cell, inflate, inflation_offsets
+from ..grid import Cell, inflation_offsets
 from .base import Decision, MovingObstacle, PlannerConfig
-from .dstar_lite import DIAG_MINUS_UNIT, UNIT, FlatGrid, avoid_movers
+from .dstar_lite import DIAG_MINUS_UNIT, UNIT, FlatGrid, avoid_movers, dilate
 from .subgoal import in_vd
 
 INF = math.inf
@@ -97,24 +97,20 @@ class AStarOraclePlanner:
     def __init__(self, config: PlannerConfig, true_static: np.ndarray):
         self.config = config
         self.offsets = inflation_offsets(config.robot_radius, config.safety_margin, config.cell)
-        self.blocked = inflate(np.asarray(true_static, dtype=bool), self.offsets)
-        self.grid = FlatGrid(self.blocked.shape, config.neighbourhood)
-        self.grid.set_blocked(self.blocked)
+        self.true_static = np.asarray(true_static, dtype=bool).copy()
+        self.grid = FlatGrid(self.true_static.shape, config.neighbourhood)
+        self.blocked = np.zeros(self.true_static.shape, dtype=bool)  # set per goal by _prepare
         self._path: tuple[Cell, ...] = ()
         self._goal: Cell | None = None
-        self._freed: Cell | None = None
         self.searches = 0  # how many times A* ran
         self.expansions: list[int] = []  # per decision (0 when the cached path was used)
 
-    def _free_robot_cell(self, robot_cell: Cell) -> None:
-        """Never block the robot's own cell (it may stand in the dilation of a wall it is close to)."""
-        if self._freed == robot_cell:
-            return
-        blk = self.grid.blocked
-        if self._freed is not None:
-            blk[self.grid.index(self._freed)] = 1 if self.blocked[self._freed] else 0
-        blk[self.grid.index(robot_cell)] = 0
-        self._freed = robot_cell
+    def _prepare(self, robot_cell: Cell, goal_cell: Cell) -> None:
+        """The planning grid for this goal and robot cell (the same dilation and reliefs as D* Lite)."""
+        if self._goal != goal_cell:
+            self.blocked = dilate(self.true_static, goal_cell, self.offsets)
+        self.grid.set_blocked(self.blocked)
+        self.grid.blocked[self.grid.index(robot_cell)] = 0  # never strand the robot
 
     def global_path(self, robot_cell: Cell, goal_cell: Cell) -> tuple[Cell, ...]:
         """The shortest path from the robot to the goal on the true map, () when there is none."""
@@ -122,7 +118,7 @@ class AStarOraclePlanner:
             k = self._path.index(robot_cell)
             self.expansions.append(0)
             return self._path[k:]
-        self._free_robot_cell(robot_cell)
+        self._prepare(robot_cell, goal_cell)
         res = astar(self.grid, robot_cell, goal_cell)
         self.searches += 1
         self.expansions.append(res.expanded)

@@ -352,9 +352,26 @@ def path_length(path: Sequence[Cell]) -> float:
     return total
 
 
-def planning_grid(memory: np.ndarray, robot_cell: Cell, offsets: np.ndarray) -> np.ndarray:
-    """Blocked cells for planning: known-occupied dilated by the footprint, the robot's own cell free."""
-    blocked = inflate(memory == OCCUPIED, offsets)
+def dilate(occupied: np.ndarray, goal_cell: Cell, offsets: np.ndarray) -> np.ndarray:
+    """Occupied cells dilated by the footprint offsets, except within k cells of the goal.
+
+    The goal's relief is RNA's (planning/rna.py): a goal may lie near a wall, so
+    the cells around it keep their raw occupancy.
+    """
+    occupied = np.asarray(occupied, dtype=bool)
+    blocked = inflate(occupied, offsets)
+    k = int(np.abs(offsets).max()) if len(offsets) else 0
+    if k:
+        nx, ny = occupied.shape
+        box = (slice(max(goal_cell[0] - k, 0), min(goal_cell[0] + k + 1, nx)),
+               slice(max(goal_cell[1] - k, 0), min(goal_cell[1] + k + 1, ny)))
+        blocked[box] = occupied[box]
+    return blocked
+
+
+def planning_grid(occupied: np.ndarray, robot_cell: Cell, goal_cell: Cell, offsets: np.ndarray) -> np.ndarray:
+    """Blocked cells for planning: :func:`dilate`, and the robot's own cell never blocked."""
+    blocked = dilate(occupied, goal_cell, offsets)
     blocked[robot_cell] = False
     return blocked
 
@@ -371,7 +388,7 @@ class DStarLitePlanner:
         self.expansions: list[int] = []  # per decision
 
     def _static_plan(self, memory: np.ndarray, robot_cell: Cell, goal_cell: Cell) -> tuple[float, np.ndarray]:
-        blocked = planning_grid(memory, robot_cell, self.offsets)
+        blocked = planning_grid(memory == OCCUPIED, robot_cell, goal_cell, self.offsets)
         s = self.search
         if s is None or s.goal_cell != tuple(goal_cell) or s.grid.shape != blocked.shape:
             self.search = DStarLite(blocked, robot_cell, goal_cell, self.config.neighbourhood)
