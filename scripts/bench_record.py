@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
@@ -36,11 +37,12 @@ def main(argv=None) -> int:
     ap.add_argument("--width", type=int, default=320)
     ap.add_argument("--height", type=int, default=240)
     ap.add_argument("--view", default="follow", choices=("follow", "world"))
+    ap.add_argument("--unthreaded", action="store_true", help="write to ffmpeg from the loop's thread")
     ap.add_argument("--json", metavar="FILE", help="also write the numbers here")
     args = ap.parse_args(argv)
 
     world = load_world(resolve_world_path(args.world))
-    config = VideoConfig(fps=args.fps, width=args.width, height=args.height, view=args.view)
+    config = VideoConfig(fps=args.fps, width=args.width, height=args.height, view=args.view, threaded=not args.unthreaded)
     plain, recorded = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.repeat):
@@ -73,6 +75,9 @@ def main(argv=None) -> int:
         "render_ms_per_frame": round(1e3 * st["render"] / max(rendered, 1), 2),
         "panel_ms_per_frame": round(1e3 * st["panel"] / max(rendered, 1), 2),
         "encode_ms_per_frame": round(1e3 * st["encode"] / max(frames, 1), 2),
+        "encoder_total_s": round(st["encoder"], 3),
+        "encoder_ms_per_frame": round(1e3 * st["encoder"] / max(frames, 1), 2),
+        "load_average_1min": round(os.getloadavg()[0], 2),
         "overhead_over_render": round(overhead / st["render"], 3) if st["render"] else None,
         "target_overhead_over_render": 1.2,
         "plot_png_s": round(plot_s, 3),
@@ -84,7 +89,10 @@ def main(argv=None) -> int:
     print(f"wall with recording:    {', '.join(f'{x[0]:.2f}' for x in recorded)} s (min {wall_with:.2f})")
     print(f"renderer (getCameraImage): {st['render']:.2f} s total, {numbers['render_ms_per_frame']:.2f} ms/frame")
     print(f"panel + caption (numpy):   {st['panel']:.2f} s total, {numbers['panel_ms_per_frame']:.2f} ms/frame")
-    print(f"encoder (append to ffmpeg):{st['encode']:.2f} s total, {numbers['encode_ms_per_frame']:.2f} ms/frame")
+    print(f"loop's wait on the encoder: {st['encode']:.2f} s total, {numbers['encode_ms_per_frame']:.2f} ms/frame")
+    print(f"encoder pipe writes (send): {st['encoder']:.2f} s total, {numbers['encoder_ms_per_frame']:.2f} ms/frame "
+          f"({'writer thread' if config.threaded else 'loop thread'})")
+    print(f"load average (1 min) at the end: {numbers['load_average_1min']}")
     print(f"overhead {overhead:.2f} s = {numbers['overhead_over_render']}x the renderer's time "
           f"(target ≤ 1.2x: {'met' if numbers['target_met'] else 'NOT met'})")
     print(f"plot_run: {plot_s:.3f} s")

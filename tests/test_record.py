@@ -223,7 +223,7 @@ def test_panel_draws_each_layer_where_the_geometry_says(fake):
 def test_frame_count_at_a_rate_that_does_not_divide_the_control_rate(fake, tmp_path):
     world, view, *_ = fake
     out = tmp_path / "seven.mp4"
-    rec = VideoRecorder(out, world, VideoConfig(fps=7.0, width=64, height=48))
+    rec = VideoRecorder(out, world, VideoConfig(fps=7.0, width=64, height=48, threaded=False))  # the unthreaded writer too
     ticks = [k / 60 for k in range(1, 60 * 3 + 23)]  # 3.35 s of ticks at 60 Hz
     for t in ticks:
         rec.on_tick(view(t))

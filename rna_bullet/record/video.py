@@ -24,7 +24,9 @@ and without it.
 from __future__ import annotations
 
 import math
+import queue
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -57,6 +59,7 @@ class VideoConfig:
     follow_pitch: float = -50.0  # degrees (negative: looking down)
     follow_yaw: float = 0.0  # degrees: the camera's fixed bearing (0: from −y, looking toward +y)
     fov: float = 60.0  # vertical field of view, degrees
+    threaded: bool = True  # feed ffmpeg from a writer thread (a bounded queue of a few frames)
 
     def __post_init__(self):
         if not (self.fps > 0 and math.isfinite(self.fps)):
@@ -82,9 +85,17 @@ class VideoConfig:
 
 
 class Mp4Stream:
-    """Frames piped to ffmpeg as they come, into a temporary sibling of ``path``; renamed on :meth:`close`."""
+    """Frames piped to ffmpeg as they come, into a temporary sibling of ``path``; renamed on :meth:`close`.
 
-    def __init__(self, path: str | Path, size: tuple[int, int], fps: float, crf: int = 20, preset: str = "veryfast"):
+    With ``threaded`` (the default) a writer thread feeds ffmpeg from a small
+    bounded queue (``queue_frames`` frames at most, so memory stays bounded),
+    so the loop does not wait while ffmpeg takes in a frame; pipe writes
+    release the GIL. ``encoder_seconds`` is the time spent in the pipe writes
+    themselves (imageio-ffmpeg's ``send``), on whichever thread made them.
+    """
+
+    def __init__(self, path: str | Path, size: tuple[int, int], fps: float, crf: int = 20, preset: str = "veryfast",
+                 threaded: bool = True, queue_frames: int = 4):
         import imageio_ffmpeg
 
         self.path = Path(path)
@@ -102,13 +113,58 @@ class Mp4Stream:
             raise
         self.frames = 0
         self.done = False
+        self.encoder_seconds = 0.0
+        self._error: BaseException | None = None
+        self._queue: queue.Queue | None = None
+        self._thread: threading.Thread | None = None
+        if threaded:
+            self._queue = queue.Queue(maxsize=max(1, queue_frames))
+            self._thread = threading.Thread(target=self._pump, name=f"mp4:{self.path.name}", daemon=True)
+            self._thread.start()
+
+    def _send(self, frame: np.ndarray) -> None:
+        t0 = time.perf_counter()
+        self._gen.send(frame)
+        self.encoder_seconds += time.perf_counter() - t0
+
+    def _pump(self) -> None:
+        q = self._queue
+        try:
+            while (frame := q.get()) is not None:
+                self._send(frame)
+        except BaseException as exc:  # noqa: BLE001 - handed to the loop's thread at its next append/close
+            self._error = exc
+            while q.get() is not None:  # keep taking frames so the loop never blocks on a dead writer
+                pass
+
+    def _raise_error(self) -> None:
+        if self._error is not None:
+            raise RuntimeError(f"writing {self.path} failed: {self._error!r}") from self._error
 
     def append(self, frame: np.ndarray) -> None:
         w, h = self.size
         if frame.shape != (h, w, 3) or frame.dtype != np.uint8:
             raise ValueError(f"frame must be ({h}, {w}, 3) uint8, got {frame.shape} {frame.dtype}")
-        self._gen.send(np.ascontiguousarray(frame))
+        frame = np.ascontiguousarray(frame)
+        if self._queue is None:
+            self._send(frame)
+        else:
+            self._raise_error()
+            self._queue.put(frame)  # the caller must not change the array afterwards (the recorder never does)
         self.frames += 1
+
+    def _stop_thread(self, drop: bool) -> None:
+        if self._thread is None:
+            return
+        if drop:  # abandon the frames still queued
+            try:
+                while True:
+                    self._queue.get_nowait()
+            except queue.Empty:
+                pass
+        self._queue.put(None)
+        self._thread.join()
+        self._thread = None
 
     def close(self) -> Path:
         """Finish the file and move it to ``path``; on any failure nothing is left behind."""
@@ -116,22 +172,32 @@ class Mp4Stream:
             return self.path
         self.done = True
         try:
+            self._stop_thread(drop=False)
+            self._raise_error()
             self._gen.close()
             publish(self.tmp, self.path)
         except BaseException:
+            self._kill()
             self.tmp.unlink(missing_ok=True)
             raise
         return self.path
 
+    def _kill(self) -> None:
+        try:
+            self._stop_thread(drop=True)
+        finally:
+            try:
+                self._gen.close()
+            except BaseException:  # noqa: BLE001, S110 - ffmpeg may already be gone (it gets the Ctrl-C too)
+                pass
+
     def abort(self) -> None:
-        """Stop ffmpeg and delete the temporary file."""
+        """Stop the writer and ffmpeg, and delete the temporary file."""
         if self.done:
             return
         self.done = True
         try:
-            self._gen.close()
-        except BaseException:  # noqa: BLE001, S110 - ffmpeg may already be gone (it gets the Ctrl-C too)
-            pass
+            self._kill()
         finally:
             self.tmp.unlink(missing_ok=True)
 
@@ -186,10 +252,13 @@ def caption(view) -> str:
 class VideoRecorder:
     """An :class:`~rna_bullet.runner.Observer` that writes the run to an MP4 (module docstring).
 
-    ``stats`` holds the seconds spent rendering (getCameraImage), drawing the
-    planner panel and caption, and encoding (the pipe to ffmpeg), and the
-    number of frames written and rendered (a tick that is due several frames
-    renders once and writes it several times).
+    ``stats`` holds the seconds the loop spent rendering (``render``:
+    getCameraImage), drawing the planner panel and caption (``panel``) and
+    handing frames to the encoder (``encode``: queueing them, and finishing
+    the file at the end), the seconds of the pipe writes to ffmpeg themselves
+    (``encoder``, on the writer thread; known once the file is finished), and
+    the number of frames written and rendered (a tick that is due several
+    frames renders once and writes it several times).
     """
 
     def __init__(self, path: str | Path, world, config: VideoConfig | None = None):
@@ -201,7 +270,7 @@ class VideoRecorder:
         self.panel = PlannerPanel(world, pw, ph)
         self._stream: Mp4Stream | None = None
         self.finished: Path | None = None
-        self.stats = {"render": 0.0, "panel": 0.0, "encode": 0.0, "frames": 0, "rendered": 0}
+        self.stats = {"render": 0.0, "panel": 0.0, "encode": 0.0, "encoder": 0.0, "frames": 0, "rendered": 0}
 
     # ------------------------------------------------------------------ observer
 
@@ -227,6 +296,7 @@ class VideoRecorder:
             t0 = time.perf_counter()
             self.finished = self._stream.close()
             self.stats["encode"] += time.perf_counter() - t0
+            self.stats["encoder"] = self._stream.encoder_seconds
         except BaseException:
             self.abort()
             raise
@@ -258,7 +328,8 @@ class VideoRecorder:
         img = self.frame(view)
         t0 = time.perf_counter()
         if self._stream is None:
-            self._stream = Mp4Stream(self.path, self.config.frame_size, self.config.fps, self.config.crf, self.config.preset)
+            c = self.config
+            self._stream = Mp4Stream(self.path, c.frame_size, c.fps, c.crf, c.preset, threaded=c.threaded)
         for _ in range(copies):
             self._stream.append(img)
             self.stats["frames"] += 1
