@@ -63,6 +63,7 @@ class MemoryGrid:
         neighbour_gap: float = 0.25,
         normal_radius: float = 0.25,
         normal_window: int = 15,
+        surface_normals: bool = False,
         l_hit_single: float | None = None,
     ):
         if not (l_hit >= occ_threshold > 0 and l_miss > 0 and l_min < 0 < l_max):
@@ -77,6 +78,7 @@ class MemoryGrid:
         self.neighbour_gap = float(neighbour_gap)
         self.normal_radius = float(normal_radius)
         self.normal_window = int(normal_window)
+        self.surface_normals = bool(surface_normals)
         self.evidence = np.zeros(grid.shape, dtype=np.float32)
         #: uint8 (nx, ny): UNKNOWN / FREE / OCCUPIED, what the planner reads.
         self.state = np.full(grid.shape, UNKNOWN, dtype=np.uint8)
@@ -86,16 +88,20 @@ class MemoryGrid:
         self.scans = 0
         self._ny = grid.shape[1]
         self._scratch = np.zeros(grid.shape[0] * grid.shape[1], dtype=bool)
+        self._nbr: np.ndarray | None = None
 
     @classmethod
     def for_noise(cls, grid: GridSpec, range_sigma: float, **kwargs) -> MemoryGrid:
         """A memory for a range noise of σ: hit nudge 4σ (at least 5 mm); with noise a cell hit
         by a single ray of a scan gains only 0.3 (a stray hit is not occupied at once; a cell
-        hit by two or more rays is)."""
+        hit by two or more rays is), and hits move along the surface normal estimated from
+        their neighbours. Without noise (and by default) they move along their ray: exact
+        hits need no more, and it is cheaper."""
         kwargs.setdefault("hit_nudge", max(5e-3, 4.0 * range_sigma))
         kwargs.setdefault("surface_nudge", max(5e-3, 2.0 * range_sigma))
         if range_sigma > 0:
             kwargs.setdefault("l_hit_single", 0.3)
+            kwargs.setdefault("surface_normals", True)
         return cls(grid, **kwargs)
 
     @property
@@ -178,62 +184,70 @@ class MemoryGrid:
         cell) and stays inside the obstacle near its corners, where a move
         along a grazing ray would leave it. A hit without close neighbours
         moves along its ray. At a silhouette edge (one neighbour close, the
-        other passing behind) the hit also moves ``surface_nudge`` toward the
-        close neighbour: a ray that touches a convex corner marks the
-        obstacle's cell, not the free cell beyond.
+        other passing behind, see :meth:`_silhouettes`) the hit also moves
+        ``surface_nudge`` toward the close neighbour: a ray that touches a
+        convex corner marks the obstacle's cell, not the free cell beyond.
         """
         n = len(points)
         out = self.hit_nudge * dirs
         if n < 5:
             return out
-        gap = self.neighbour_gap
         pts = np.where(hit[:, None], points, np.nan)
+        w = min(self.normal_window if self.surface_normals else 1, (n - 1) // 2)
+        if self._nbr is None or self._nbr.shape != (n, 2 * w + 1):
+            offsets = np.arange(-w, w + 1)
+            self._nbr = (np.arange(n)[:, None] + offsets[None, :]) % n  # (n, 2w+1) neighbour ray indices
+        nbr = self._nbr
+        qx = pts[nbr, 0] - pts[:, 0, None]  # (n, 2w+1), NaN where either ray has no hit
+        qy = pts[nbr, 1] - pts[:, 1, None]
         with np.errstate(invalid="ignore"):
-            nb = {s: np.roll(pts, -s, axis=0) for s in (-2, -1, 1, 2)}
-            dist = {s: np.hypot(*(nb[s] - pts).T) for s in nb}
-            close = {s: dist[s] < gap * abs(s) for s in nb}
-            rng_nb = {s: np.roll(ranges, -s) for s in (-1, 1)}
-            behind = {s: ~np.roll(hit, -s) & np.isfinite(rng_nb[s]) | (rng_nb[s] > ranges + gap) for s in (-1, 1)}
-        # Total least squares over the neighbouring hits within ``normal_radius``
-        # (up to ``normal_window`` rays either side): the normal is the direction
-        # of least spread; noise-robust where rays are dense and noisy.
-        cnt = np.zeros(n)
-        sx = np.zeros(n)
-        sy = np.zeros(n)
-        sxx = np.zeros(n)
-        sxy = np.zeros(n)
-        syy = np.zeros(n)
-        for s_ in range(-self.normal_window, self.normal_window + 1):
-            q = np.roll(pts, -s_, axis=0) - pts
-            with np.errstate(invalid="ignore"):
-                ok = np.hypot(q[:, 0], q[:, 1]) < self.normal_radius
-            qx, qy = np.where(ok, q[:, 0], 0.0), np.where(ok, q[:, 1], 0.0)
-            cnt += ok
-            sx += qx
-            sy += qy
-            sxx += qx * qx
-            sxy += qx * qy
-            syy += qy * qy
+            d2 = qx * qx + qy * qy
+            ok = d2 < self.normal_radius**2
+        if not self.surface_normals:
+            return self._silhouettes(out, hit, ranges, nbr, w, qx, qy, d2)
+        # Total least squares over the neighbouring hits within ``normal_radius``: the normal is
+        # the direction of least spread, noise-robust where rays are dense and noisy.
+        qx[~ok] = 0.0
+        qy[~ok] = 0.0
+        cnt = ok.sum(axis=1)
         c = np.maximum(cnt, 1)
-        cxx, cxy, cyy = sxx / c - (sx / c) ** 2, sxy / c - (sx / c) * (sy / c), syy / c - (sy / c) ** 2
-        # eigenvector of the smaller eigenvalue of [[cxx, cxy], [cxy, cyy]]
+        mx, my = qx.sum(axis=1) / c, qy.sum(axis=1) / c
+        cxx = np.einsum("ij,ij->i", qx, qx) / c - mx * mx
+        cxy = np.einsum("ij,ij->i", qx, qy) / c - mx * my
+        cyy = np.einsum("ij,ij->i", qy, qy) / c - my * my
         half = 0.5 * (cxx - cyy)
         root = np.hypot(half, cxy)
         lam_small = 0.5 * (cxx + cyy) - root
-        nx_, ny_ = cxy, lam_small - cxx
-        alt = np.abs(nx_) + np.abs(ny_) < 1e-15  # already diagonal
-        nx_ = np.where(alt, np.where(cxx <= cyy, 1.0, 0.0), nx_)
-        ny_ = np.where(alt, np.where(cxx <= cyy, 0.0, 1.0), ny_)
+        nx_, ny_ = cxy, lam_small - cxx  # eigenvector of the smaller eigenvalue
+        diag = np.abs(nx_) + np.abs(ny_) < 1e-15
+        nx_ = np.where(diag, np.where(cxx <= cyy, 1.0, 0.0), nx_)
+        ny_ = np.where(diag, np.where(cxx <= cyy, 0.0, 1.0), ny_)
         norm = np.hypot(nx_, ny_)
         normal = np.column_stack([nx_, ny_]) / np.where(norm > 0, norm, 1.0)[:, None]
         spread = 0.5 * (cxx + cyy) + root  # variance along the surface
         have = hit & (cnt >= 3) & (spread > (2.0 * self.hit_nudge) ** 2 / 4)
         normal *= np.where(np.sum(normal * dirs, axis=1) < 0, -1.0, 1.0)[:, None]  # away from the sensor
         out[have] = self.hit_nudge * normal[have]
+        return self._silhouettes(out, hit, ranges, nbr, w, qx, qy, d2)
+
+    def _silhouettes(self, out, hit, ranges, nbr, w, qx, qy, d2) -> np.ndarray:
+        """Silhouette edges: one neighbour close on the surface, the other passing behind it.
+
+        (A neighbour that met something nearer is not taken as an edge: at a
+        concave corner seen at a grazing angle the close neighbour lies on the
+        other face, and a move toward it would leave the surface.)
+        """
+        gap = self.neighbour_gap
         for s in (1, -1):
-            edge = hit & close[s] & behind[-s]
-            v = (nb[s] - pts)[edge]
-            out[edge] += self.surface_nudge * v / dist[s][edge][:, None]
+            k = w + s
+            with np.errstate(invalid="ignore"):
+                close = hit & hit[nbr[:, k]] & (d2[:, k] < gap * gap)
+                other = hit[nbr[:, w - s]]
+                other_range = ranges[nbr[:, w - s]]
+                behind = (~other & np.isfinite(other_range)) | (other & (other_range > ranges + gap))
+            edge = close & behind
+            v = np.column_stack([qx[edge, k], qy[edge, k]])
+            out[edge] += self.surface_nudge * v / np.sqrt(d2[edge, k])[:, None]
         return out
 
     def scans_to_clear(self) -> int:
