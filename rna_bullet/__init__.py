@@ -1,6 +1,15 @@
-"""rna_bullet: the RNA navigator (Robot Navigation Ants) on a differential-drive robot in PyBullet."""
+"""rna_bullet: the RNA navigator (Robot Navigation Ants) on a differential-drive robot in PyBullet.
 
+    import rna_bullet
+    world = rna_bullet.load_world("worlds/default.toml")
+    result = rna_bullet.run(world, planner="rna", seed=0, mode="physics")
+    print(result.status, result.to_json()[:80])
+"""
+
+from .planning import PLANNERS, MSACResult, make_planner, msac
+from .result import RunResult
+from .runner import RunConfig, run
 from .world import World, WorldError, load_world
 
-__all__ = ["World", "WorldError", "load_world"]
+__all__ = ["PLANNERS", "MSACResult", "RunConfig", "RunResult", "World", "WorldError", "load_world", "make_planner", "msac", "run"]
 __version__ = "0.1.0"

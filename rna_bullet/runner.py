@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 from dataclasses import dataclass, field
 from typing import Protocol, Sequence
 
@@ -27,7 +28,7 @@ from .planning.base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
 from .result import RunResult, planning_stats
 from .sim.lidar import Lidar, LidarConfig, Scan
 from .sim.physics import PHYSICS_HZ, Contact, Simulation
-from .world import World, static_occupancy
+from .world import World, load_world, static_occupancy
 
 MODES = ("physics", "grid")
 
@@ -101,21 +102,30 @@ def planner_config(world: World, robot_radius: float) -> PlannerConfig:
 
 
 def run(
-    world: World,
+    world: World | str | Path,
     planner: str = "rna",
     seed: int = 0,
     mode: str = "physics",
     config: RunConfig | None = None,
     observers: Sequence[Observer] = (),
 ) -> RunResult:
-    """Run one episode and return its :class:`RunResult` (FORMATS.md)."""
+    """Run one episode and return its :class:`RunResult` (FORMATS.md).
+
+    ``world`` is a :class:`World` or the path of a world file; ``planner`` one of
+    ``rna_bullet.PLANNERS``; ``mode`` "physics" (PyBullet) or "grid" (the paper's grid world).
+    """
+    if not isinstance(world, World):
+        world = load_world(world)
     if mode not in MODES:
         raise ValueError(f"unknown mode {mode!r}; known: {', '.join(MODES)}")
     config = config or RunConfig()
     if mode == "grid":
         from .gridworld import run_gridworld
+        from .robot_model import RobotGeometry
 
-        return run_gridworld(world, planner=planner, seed=seed)
+        radius = RobotGeometry.from_urdf().footprint_radius
+        result = run_gridworld(world, planner=planner, seed=seed, robot_radius=radius)
+        return result.to_run_result() if hasattr(result, "to_run_result") else result
     return _PhysicsEpisode(world, planner, seed, config, observers).run()
 
 
@@ -155,7 +165,6 @@ class _PhysicsEpisode:
         self.predicted = 0
         self.predicted_points: list[tuple[float, float, float]] = []
         self.subgoals: list[tuple[float, int, int]] = []
-        self.min_clearance = math.inf
 
     # ------------------------------------------------------------------ the loop
 
@@ -182,7 +191,6 @@ class _PhysicsEpisode:
         self.steps_sample = round(PHYSICS_HZ / cfg.sample_hz)
         limit = cfg.time_limit if cfg.time_limit is not None else self.world.effective_time_limit
         self._sample(force=True)
-        self.min_clearance = sim.clearance()
         while True:
             new_scan = sim.steps % steps_scan == 0
             if new_scan:
@@ -201,7 +209,6 @@ class _PhysicsEpisode:
             for _ in range(steps_control):
                 t0 = time.perf_counter()
                 contacts = sim.step()
-                self.min_clearance = min(self.min_clearance, sim.clearance())
                 self.timing.physics += time.perf_counter() - t0
                 self._sample()
                 if contacts:
@@ -336,7 +343,7 @@ class _PhysicsEpisode:
             wall_time=wall,
             decisions=self.decisions,
             path_length=length,
-            min_clearance=self.min_clearance,
+            min_clearance=self.sim.min_clearance,
             robot_radius=self.sim.robot.geometry.footprint_radius,
             collisions=tuple(c.to_json() for c in contacts),
             planning_ms=planning_stats(t.planning_ms),

@@ -7,9 +7,11 @@ navigator never sees it (it learns obstacles from its own scans).
 
 from __future__ import annotations
 
+import bisect
 import math
 import tomllib
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -79,17 +81,19 @@ class Mover:
     phase: float = 0.0
     height: float = DEFAULT_HEIGHT
 
-    def _loop_points(self) -> np.ndarray:
-        pts = np.asarray(self.path, dtype=float)
-        if self.mode == "loop":
-            pts = np.vstack([pts, pts[:1]])
-        return pts
+    @cached_property
+    def _walk(self) -> tuple[tuple[tuple[float, float], ...], tuple[float, ...]]:
+        """The walked polyline (closed for "loop") and the arc length at each of its vertices."""
+        pts = list(self.path) + ([self.path[0]] if self.mode == "loop" else [])
+        ends = [0.0]
+        for a, b in zip(pts, pts[1:]):
+            ends.append(ends[-1] + math.hypot(b[0] - a[0], b[1] - a[1]))
+        return tuple(pts), tuple(ends)
 
     @property
     def length(self) -> float:
         """Length L of the walked polyline (the closed polygon for "loop")."""
-        pts = self._loop_points()
-        return float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
+        return self._walk[1][-1]
 
     def _arc(self, t: float) -> tuple[float, float]:
         """Arc length along the polyline at time t, and the direction of travel (+1/−1)."""
@@ -100,30 +104,28 @@ class Mover:
         s = s % (2 * length)
         return (s, 1.0) if s <= length else (2 * length - s, -1.0)
 
-    def _locate(self, s: float) -> tuple[np.ndarray, np.ndarray]:
-        pts = self._loop_points()
-        seg = np.hypot(*np.diff(pts, axis=0).T)
-        ends = np.cumsum(seg)
-        k = int(min(np.searchsorted(ends, s, side="left"), len(seg) - 1))
-        while seg[k] == 0.0 and k < len(seg) - 1:
+    def _locate(self, s: float) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The point at arc length s and the unit direction of its segment."""
+        pts, ends = self._walk
+        k = min(max(bisect.bisect_left(ends, s) - 1, 0), len(pts) - 2)
+        while ends[k + 1] - ends[k] == 0.0 and k < len(pts) - 2:
             k += 1
-        start = ends[k] - seg[k]
-        u = 0.0 if seg[k] == 0 else (s - start) / seg[k]
-        direction = (pts[k + 1] - pts[k]) / seg[k] if seg[k] else np.zeros(2)
-        return pts[k] + u * (pts[k + 1] - pts[k]), direction
+        seg = ends[k + 1] - ends[k]
+        (ax, ay), (bx, by) = pts[k], pts[k + 1]
+        if seg == 0.0:
+            return (ax, ay), (0.0, 0.0)
+        u = (s - ends[k]) / seg
+        return (ax + u * (bx - ax), ay + u * (by - ay)), ((bx - ax) / seg, (by - ay) / seg)
 
     def position(self, t: float) -> tuple[float, float]:
         """The point at arc length phase + speed·t, back and forth ("pingpong") or around ("loop")."""
-        s, _ = self._arc(t)
-        p, _ = self._locate(s)
-        return (float(p[0]), float(p[1]))
+        return self._locate(self._arc(t)[0])[0]
 
     def velocity(self, t: float) -> tuple[float, float]:
         """The mover's velocity at time t (the derivative of :meth:`position`)."""
         s, sign = self._arc(t)
         _, d = self._locate(s)
-        v = sign * self.speed * d
-        return (float(v[0]), float(v[1]))
+        return (sign * self.speed * d[0], sign * self.speed * d[1])
 
 
 @dataclass(frozen=True)

@@ -97,7 +97,7 @@ def corridor() -> World:
 
 
 def u_trap() -> World:
-    """A U-shaped wall, open away from the robot, wider and deeper than the visual domain."""
+    """A U-shaped wall open toward the robot, wider and deeper than the visual domain, between it and the goal."""
     boxes = (
         rect(5.0, 4.0, 5.5, 13.0),  # the bottom of the U, facing the start
         rect(5.5, 4.0, 12.0, 4.5),
@@ -187,8 +187,8 @@ def maze(seed: int = 3, nx: int = 8, ny: int = 6, name: str = "maze", tags=("tra
 def crossing() -> World:
     """Two movers cut the straight line from start to goal, back and forth."""
     movers = (
-        Mover(radius=0.3, path=((6.0, 1.0), (6.0, 9.0)), speed=0.4, mode="pingpong", phase=2.0),
-        Mover(radius=0.3, path=((10.5, 9.0), (10.5, 1.0)), speed=0.35, mode="pingpong", phase=1.0),
+        Mover(radius=0.3, path=((6.0, 1.0), (6.0, 9.0)), speed=0.4, mode="pingpong", phase=0.5),
+        Mover(radius=0.3, path=((10.5, 9.0), (10.5, 1.0)), speed=0.35, mode="pingpong", phase=13.0),
     )
     return World(
         name="crossing",
@@ -224,7 +224,7 @@ def dynamic_dense() -> World:
 
 
 def default() -> World:
-    """The demo: walls with gaps, clutter and two movers, about a minute of driving."""
+    """The demo: walls with gaps, clutter and two movers, about a minute and a half of driving."""
     boxes = (
         rect(5.0, 0.0, 5.5, 6.0),
         rect(5.0, 7.5, 5.5, 10.0),

@@ -147,3 +147,19 @@ def test_every_shipped_world_builds_and_steps(path):
         assert n_bodies == 1 + walls + len(w.boxes) + len(w.cylinders) + len(w.movers) + 1
         assert sim.step(PHYSICS_HZ) == []  # a second at rest at the start touches nothing
         assert sim.clearance() > 0
+
+
+def test_tracked_minimum_clearance_equals_the_minimum_measured_at_every_step():
+    w = world(
+        box=[{"center": [4.0, 5.9], "size": [1.0, 0.6], "yaw": 20.0}],
+        cylinder=[{"center": [6.5, 4.6], "radius": 0.3}],
+        mover=[{"radius": 0.3, "path": [[8.0, 2.0], [8.0, 8.0]], "speed": 0.5}],
+    )
+    with Simulation(w) as sim:
+        sim.robot.drive(0.5, 0.05)
+        brute = sim.clearance()
+        for _ in range(12 * PHYSICS_HZ):
+            sim.step()
+            brute = min(brute, sim.clearance())
+        assert sim.min_clearance == pytest.approx(brute, abs=1e-12)
+        assert brute < 0.5  # the drive did pass close to something

@@ -70,6 +70,9 @@ class Simulation:
             p.disconnect(self.client)
             raise
         self._static_geometry = _StaticGeometry(world)
+        x, y, _ = self.robot.pose()
+        self._static_probe = (x, y, self._static_geometry.distance((x, y)))
+        self.min_clearance = self.clearance()  # the smallest clearance since t = 0, kept by step()
 
     # ------------------------------------------------------------------ building
 
@@ -132,14 +135,17 @@ class Simulation:
         return bid
 
     def _place_movers(self, t: float) -> None:
-        for m, bid in zip(self.world.movers, self.mover_ids):
-            x, y = m.position(t)
+        self._mover_xy = [m.position(t) for m in self.world.movers]
+        for m, bid, (x, y) in zip(self.world.movers, self.mover_ids, self._mover_xy):
             p.resetBasePositionAndOrientation(bid, (x, y, m.height / 2), (0, 0, 0, 1), physicsClientId=self.client)
 
     # ------------------------------------------------------------------ running
 
     def step(self, n: int = 1) -> list[Contact]:
-        """Advance n physics steps of 1/240 s; returns the robot's contacts seen after each."""
+        """Advance n physics steps of 1/240 s; returns the robot's contacts seen after each.
+
+        After every step the run's smallest clearance (:attr:`min_clearance`) is brought up to date.
+        """
         contacts: list[Contact] = []
         for _ in range(n):
             self.steps += 1
@@ -148,7 +154,29 @@ class Simulation:
                 self._place_movers(self.t)
             p.stepSimulation(physicsClientId=self.client)
             contacts.extend(self.robot_contacts())
+            self._update_min_clearance()
         return contacts
+
+    def _update_min_clearance(self) -> None:
+        """Keep the smallest clearance so far, exactly, without measuring the static part at every step.
+
+        The distance to the static obstacles is 1-Lipschitz in the robot's
+        position: after a move of s metres from where it was last measured it
+        is at least d − s, so while d − s stays above the minimum so far no
+        step can lower it and the measurement is skipped. Movers are measured
+        at every step.
+        """
+        x, y, _ = self.robot.pose()
+        rho = self.robot.geometry.footprint_radius
+        best = self.min_clearance + rho
+        for (mx, my), m in zip(self._mover_xy, self.world.movers):
+            best = min(best, math.hypot(mx - x, my - y) - m.radius)
+        qx, qy, d = self._static_probe
+        if d - math.hypot(x - qx, y - qy) < best:
+            d = self._static_geometry.distance((x, y))
+            self._static_probe = (x, y, d)
+            best = min(best, d)
+        self.min_clearance = best - rho
 
     def robot_contacts(self) -> list[Contact]:
         """Every contact point between the robot and a non-ground body, one per body, named."""
@@ -172,10 +200,8 @@ class Simulation:
         """Distance from the robot's footprint disc to the nearest obstacle, walls and movers included."""
         x, y, _ = self.robot.pose()
         d = self._static_geometry.distance((x, y))
-        if self.world.movers:
-            mp = self.mover_positions()
-            radii = self._static_geometry.mover_radii
-            d = min(d, float(np.min(np.hypot(mp[:, 0] - x, mp[:, 1] - y) - radii)))
+        for (mx, my), m in zip(self._mover_xy, self.world.movers):  # where the movers stand now
+            d = min(d, math.hypot(mx - x, my - y) - m.radius)
         return d - self.robot.geometry.footprint_radius
 
     def close(self) -> None:
