@@ -88,6 +88,7 @@ def corridor() -> World:
     boxes = (rect(0.0, 1.5, 13.5, 2.0), rect(2.5, 3.5, 16.0, 4.0))
     return World(
         name="corridor",
+        tags=("trap",),
         description="A zig-zag corridor 1.5 m wide; the goal lies just above the start, 30 m of driving away.",
         size=(16.0, 5.5),
         start=(1.25, 0.75),
@@ -127,6 +128,7 @@ def rooms() -> World:
     ]
     return World(
         name="rooms",
+        tags=("trap",),
         description="Six rooms joined by 1 m doors; the way to the goal zig-zags through three of them.",
         size=(20.0, 14.0),
         start=(1.25, 1.25),
@@ -242,7 +244,7 @@ def default() -> World:
     return World(
         name="default",
         description="Mixed static and dynamic: two walls to get around, clutter, a pacing and a circling mover.",
-        tags=("dynamic",),
+        tags=("dynamic", "trap"),
         size=(20.0, 14.0),
         start=(1.25, 1.25),
         goal=(18.25, 12.75),

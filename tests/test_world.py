@@ -147,6 +147,26 @@ def test_shipped_worlds_cover_the_mission():
     assert cols.max() - cols.min() > u.robot.visual_range
 
 
+def test_trap_tag_marks_exactly_the_worlds_whose_straight_line_meets_an_obstacle_larger_than_the_vd():
+    """"trap" is a property of the geometry, checked here, not a label fitted to the results."""
+    from scipy.ndimage import label
+
+    from rna_bullet.grid import traverse_rays
+
+    for path in shipped_worlds():
+        w = load_world(path)
+        occ = static_occupancy(w)
+        parts, _ = label(occ, structure=np.ones((3, 3)))
+        line = traverse_rays(w.grid, w.grid.center(w.start_cell), np.array([w.grid.center(w.goal_cell)]))
+        vd = 2 * w.robot.visual_range + 1
+        crossing_parts = set(parts[line.i, line.j]) - {0}
+        large = False
+        for k in crossing_parts:
+            ii, jj = np.nonzero(parts == k)
+            large |= max(ii.max() - ii.min() + 1, jj.max() - jj.min() + 1) > vd
+        assert large == ("trap" in w.tags), path.stem
+
+
 def test_static_occupancy_marks_cells_a_box_overlaps_and_not_its_neighbours():
     from rna_bullet.world import Box, World, box_cell_overlap
 
