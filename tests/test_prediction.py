@@ -8,8 +8,8 @@ import numpy as np
 
 from rna_bullet.grid import GridSpec, allowed_moves
 from rna_bullet.planning.base import FREE, OCCUPIED, MovingObstacle, PlannerConfig
-from rna_bullet.planning.prediction import clearance_of, path_motion, predict, waiting_is_safe
-from rna_bullet.planning.rna import WAIT_HORIZON_STEPS, RNAPlanner
+from rna_bullet.planning.prediction import WAIT_HORIZON_STEPS, clearance_of, path_motion, predict, waiting_is_safe
+from rna_bullet.planning.rna import RNAPlanner
 
 CELL, SPEED, RHO, MARGIN = 0.5, 0.5, 0.17, 0.05  # one step of δ takes 1 s
 

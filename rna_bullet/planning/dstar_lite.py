@@ -29,11 +29,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..grid import SQRT2, Cell, GridSpec, inflate, inflation_offsets, move_allowed, moves
-from .base import OCCUPIED, Decision, MovingObstacle, PlannerConfig, PredictedCollision
-from .msac import msac
-from .prediction import evasion_step, path_motion, predict, temporary_obstacles, waiting_is_safe
-from .rna import WAIT_HORIZON_STEPS
+from ..grid import SQRT2, Cell, GridSpec, inflate, inflation_offsets, moves
+from .base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
+from .msac import msac_in_vd
+from .prediction import avoid
 from .subgoal import in_vd, vd_mask, window
 
 INF = math.inf
@@ -424,58 +423,21 @@ def avoid_movers(
     movers: Sequence[MovingObstacle],
     t: float,
 ) -> Decision:
-    """The mover handling the baselines share with RNA (paper 3.2), applied to a local static path.
+    """The baselines' mover handling: :func:`~rna_bullet.planning.prediction.avoid` on a local static path.
 
     ``path`` runs from the robot to the local target (the first cell of the
     global path outside VD, or the goal); ``blocked`` is the static planning
-    grid. Collisions are predicted along the path with
-    :mod:`~rna_bullet.planning.prediction`; the predicted collision cells become
-    temporary obstacles and MSAC re-plans inside VD + target (as RNA does), a
-    few times at most; with no safe path left the robot waits when that is
-    predicted safe, else steps to the neighbouring cell that keeps the largest
-    predicted distance.
+    grid of the field. Re-plans around the temporary obstacles are RNA's: MSAC
+    inside VD + target (the target kept).
     """
     robot, target = path[0], path[-1]
-    if not movers:
-        return Decision(status="move", next_cell=path[1], path=path, subgoal=target)
     c = config
-    grid = GridSpec(cell=c.cell, shape=tuple(blocked.shape))
     lo, hi = window(blocked.shape, robot, c.visual_range)
     static = blocked[lo[0] : hi[0], lo[1] : hi[1]]
-    domain = vd_mask(lo, static.shape, robot, c.visual_range, c.vd_shape)
-    local_target = (target[0] - lo[0], target[1] - lo[1])
-    domain[local_target] = True
-    temporary: set[Cell] = set()
-    collisions: list[PredictedCollision] = []
-    replans = 0
-    current = path
-    while current:
-        found = predict(path_motion(current, t, grid, c.speed), movers, c.robot_radius, c.safety_margin)
-        if not found:
-            return Decision(status="move", next_cell=current[1], path=current, subgoal=target,
-                            temporary_obstacles=tuple(sorted(temporary)), predicted_collisions=tuple(collisions),
-                            replans=replans)
-        collisions.extend(found)
-        if replans >= c.max_replans:
-            break
-        for col in found:
-            temporary |= temporary_obstacles(col, movers[col.mover], grid, c.robot_radius, c.safety_margin, robot)
-        replans += 1
-        b = static.copy()
-        for cell in temporary:
-            i, j = cell[0] - lo[0], cell[1] - lo[1]
-            if 0 <= i < b.shape[0] and 0 <= j < b.shape[1]:
-                b[i, j] = True
-        res = msac(b, (robot[0] - lo[0], robot[1] - lo[1]), local_target, c.neighbourhood, domain=domain)
-        current = tuple((i + lo[0], j + lo[1]) for i, j in res.path)
+    vd = vd_mask(lo, static.shape, robot, c.visual_range, c.vd_shape)
 
-    common = {"subgoal": target, "temporary_obstacles": tuple(sorted(temporary)),
-              "predicted_collisions": tuple(collisions), "replans": replans}
-    step_time = c.cell / c.speed
-    if waiting_is_safe(robot, t, WAIT_HORIZON_STEPS * step_time, movers, grid, c.robot_radius, c.safety_margin):
-        return Decision(status="wait", next_cell=None, path=(robot,), **common)
-    options = [robot] + [(robot[0] + di, robot[1] + dj) for di, dj in moves(c.neighbourhood) if move_allowed(blocked, robot, di, dj)]
-    best, _ = evasion_step(robot, options, t, step_time, movers, grid, c.robot_radius, c.safety_margin)
-    if best == robot:
-        return Decision(status="wait", next_cell=None, path=(robot,), evaded=True, **common)
-    return Decision(status="move", next_cell=best, path=(robot, best), evaded=True, **common)
+    def replan(b: np.ndarray) -> tuple[Cell, ...]:
+        return msac_in_vd(b, lo, vd, robot, target, c.neighbourhood).path
+
+    grid = GridSpec(cell=c.cell, shape=tuple(blocked.shape))
+    return avoid(c, grid, static, lo, robot, path, movers, t, replan).decision(target)

@@ -197,3 +197,22 @@ def msac(
     path = tuple(divmod(c, ny) for c in reversed(half_a)) + tuple(divmod(c, ny) for c in half_b[1:])
     return MSACResult(path=path, length=best, meeting=divmod(meet, ny), ants_sent=ants_sent,
                       cells_marked=len(marked), marked=marked)
+
+
+def msac_in_vd(blocked: np.ndarray, origin: Cell, vd: np.ndarray, start: Cell, target: Cell,
+               neighbourhood: int = 8) -> MSACResult:
+    """MSAC inside VD + target (Section 4) on a window of the field, in field coordinates.
+
+    ``blocked`` and ``vd`` are masks of the window whose cell (0, 0) is the field
+    cell ``origin``; ``start`` (the robot) and ``target`` (the local target) are
+    field cells inside it. The result's path, meeting and marked cells are field cells.
+    """
+    o0, o1 = origin
+    domain = vd.copy()
+    lt = (target[0] - o0, target[1] - o1)
+    domain[lt] = True
+    res = msac(blocked, (start[0] - o0, start[1] - o1), lt, neighbourhood, domain=domain)
+    return MSACResult(path=tuple((i + o0, j + o1) for i, j in res.path), length=res.length,
+                      meeting=None if res.meeting is None else (res.meeting[0] + o0, res.meeting[1] + o1),
+                      ants_sent=res.ants_sent, cells_marked=res.cells_marked,
+                      marked=res.marked + np.asarray(origin, dtype=np.int64))

@@ -7,19 +7,26 @@ relative motion of robot and obstacle is linear, so their closest approach has
 a closed form; a collision is predicted where it falls below
 robot_radius + obstacle radius + safety_margin [spec]. Any number of obstacles
 is handled [beyond].
+
+:func:`avoid` is the one avoidance loop every planner runs on its static local
+path: predict → temporary obstacles → re-plan (a few times at most) → wait
+when that is safe, else evade. Only the re-plan differs between planners (RNA
+also re-chooses its sub-goal), so the planner hands it in as a callback.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..grid import Cell, GridSpec, move_cost
-from .base import MovingObstacle, PredictedCollision
+from ..grid import Cell, GridSpec, move_allowed, move_cost, moves
+from .base import Decision, MovingObstacle, PlannerConfig, PredictedCollision
+
+WAIT_HORIZON_STEPS = 2  # waiting is safe when no collision is predicted over this many robot steps
 
 
 @dataclass(frozen=True)
@@ -127,3 +134,77 @@ def evasion_step(robot_cell: Cell, candidates: Sequence[Cell], t: float, step_ti
         if margin > best_margin:
             best, best_margin = c, margin
     return best, best_margin
+
+
+@dataclass(frozen=True)
+class Avoidance:
+    """What the avoidance loop (3.2) decided: the step, and what it predicted and blocked on the way."""
+
+    status: str  # "move" | "wait"
+    next_cell: Cell | None  # None unless status == "move"
+    path: tuple[Cell, ...]  # the final safe path, or (robot,) when waiting, or (robot, cell) when evading
+    temporary_obstacles: tuple[Cell, ...]  # sorted
+    predicted_collisions: tuple[PredictedCollision, ...]  # every prediction, over all (re-)plans
+    replans: int  # how many times the path was planned again after a prediction
+    evaded: bool  # True when no safe path remained and the robot stepped aside (or stayed) by predicted distance
+
+    def decision(self, subgoal: Cell | None, **extra) -> Decision:
+        """The planner's :class:`Decision` for this outcome (``extra``: e.g. MSAC's ``marked`` cells)."""
+        return Decision(status=self.status, next_cell=self.next_cell, path=self.path, subgoal=subgoal,
+                        temporary_obstacles=self.temporary_obstacles, predicted_collisions=self.predicted_collisions,
+                        replans=self.replans, evaded=self.evaded, **extra)
+
+
+def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cell, robot: Cell, path: Sequence[Cell],
+          movers: Sequence[MovingObstacle], t: float, replan: Callable[[np.ndarray], Sequence[Cell]]) -> Avoidance:
+    """The collision-avoidance loop of one decision (paper 3.2), shared by every planner.
+
+    ``static`` is the static blocked grid of a window of the field whose cell (0, 0)
+    is the field cell ``origin`` (the window must hold the robot's neighbours);
+    ``path`` is the planner's static path in field cells, robot first (() when it
+    has none). Collisions with the movers are predicted along the path; the
+    cells around each predicted collision become temporary obstacles, and
+    ``replan(blocked)`` — ``blocked`` being ``static`` plus every temporary
+    obstacle so far, in window coordinates — returns the next path in field
+    cells (() when there is none), ``config.max_replans`` times at most. The
+    first path with no predicted collision is taken. With none left the robot
+    waits when waiting is predicted safe for WAIT_HORIZON_STEPS steps, else it
+    takes the neighbouring cell (or its own) that keeps the largest predicted
+    distance from the movers.
+    """
+    c = config
+    current = tuple(path)
+    if not movers and current:
+        return Avoidance("move", current[1], current, (), (), 0, False)
+    temporary: set[Cell] = set()
+    collisions: list[PredictedCollision] = []
+    replans = 0
+    while current:
+        found = predict(path_motion(current, t, grid, c.speed), movers, c.robot_radius, c.safety_margin)
+        if not found:
+            return Avoidance("move", current[1], current, tuple(sorted(temporary)), tuple(collisions), replans, False)
+        collisions.extend(found)
+        if replans >= c.max_replans:
+            break
+        for col in found:  # the predicted collision cells become static obstacles for this decision
+            temporary |= temporary_obstacles(col, movers[col.mover], grid, c.robot_radius, c.safety_margin, robot)
+        blocked = static.copy()
+        for i, j in temporary:
+            i, j = i - origin[0], j - origin[1]
+            if 0 <= i < blocked.shape[0] and 0 <= j < blocked.shape[1]:
+                blocked[i, j] = True
+        replans += 1
+        current = tuple(replan(blocked))
+
+    # No collision-free path: wait if that is safe, else step to the safest neighbouring cell.
+    seen = (tuple(sorted(temporary)), tuple(collisions), replans)
+    step_time = c.cell / c.speed
+    if waiting_is_safe(robot, t, WAIT_HORIZON_STEPS * step_time, movers, grid, c.robot_radius, c.safety_margin):
+        return Avoidance("wait", None, (robot,), *seen, False)
+    local = (robot[0] - origin[0], robot[1] - origin[1])
+    options = [robot] + [(robot[0] + di, robot[1] + dj) for di, dj in moves(c.neighbourhood)
+                         if move_allowed(static, local, di, dj)]
+    best, _ = evasion_step(robot, options, t, step_time, movers, grid, c.robot_radius, c.safety_margin)
+    if best == robot:
+        return Avoidance("wait", None, (robot,), *seen, True)
+    return Avoidance("move", best, (robot, best), *seen, True)

@@ -22,18 +22,15 @@ goal may lie near a wall).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
 
-from ..grid import Cell, GridSpec, allowed_moves, inflate, inflation_cells, inflation_offsets
-from .base import OCCUPIED, Decision, MovingObstacle, PlannerConfig, PredictedCollision
-from .msac import MSACResult, msac
-from .prediction import evasion_step, path_motion, predict, temporary_obstacles, waiting_is_safe
+from ..grid import Cell, GridSpec, inflate, inflation_cells, inflation_offsets
+from .base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
+from .msac import MSACResult, msac_in_vd
+from .prediction import avoid
 from .subgoal import DistanceField, LocalView, Subgoal, local_view, memory_subgoal, paper_subgoal, window
-
-WAIT_HORIZON_STEPS = 2  # waiting is safe when no collision is predicted over this many robot steps
 
 
 def _gap(offsets: np.ndarray, cell: float) -> np.ndarray:
@@ -148,15 +145,8 @@ class RNAPlanner:
         return paper_subgoal(view, goal, c.visual_range, c.vd_shape, blocked, c.neighbourhood)
 
     def _plan(self, view: LocalView, target: Cell, blocked: np.ndarray) -> MSACResult:
-        """MSAC inside VD + target (Section 4), in window coordinates, returned in field coordinates."""
-        domain = view.vd.copy()
-        lt = view.local(target)
-        domain[lt] = True
-        res = msac(blocked, view.local(view.robot), lt, self.config.neighbourhood, domain=domain)
-        o = view.origin
-        return MSACResult(path=tuple(view.field(p) for p in res.path), length=res.length,
-                          meeting=None if res.meeting is None else view.field(res.meeting), ants_sent=res.ants_sent,
-                          cells_marked=res.cells_marked, marked=res.marked + np.asarray(o, dtype=np.int64))
+        """MSAC inside VD + target (Section 4) on the window, in field coordinates."""
+        return msac_in_vd(blocked, view.origin, view.vd, view.robot, target, self.config.neighbourhood)
 
     def decide(self, memory: np.ndarray, robot_cell: Cell, goal_cell: Cell, movers: Sequence[MovingObstacle],
                t: float) -> Decision:
@@ -183,47 +173,21 @@ class RNAPlanner:
         if sub.cell is None:  # no path leaves VD and the goal is not reachable inside it: enclosed
             return Decision(status="unreachable", next_cell=None, subgoal=None)
 
-        temporary: set[Cell] = set()
-        collisions: list[PredictedCollision] = []
-        blocked = static
         target = sub.cell
-        res = self._plan(view, target, blocked)
-        replans = 0
-        while res.path:
-            found = predict(path_motion(res.path, t, self.grid, c.speed), movers, c.robot_radius, c.safety_margin)
-            if not found:
-                return Decision(status="move", next_cell=res.path[1], path=res.path, subgoal=target, marked=res.marked,
-                                temporary_obstacles=tuple(sorted(temporary)), predicted_collisions=tuple(collisions),
-                                replans=replans)
-            collisions.extend(found)
-            if replans >= c.max_replans:
-                break
-            for col in found:  # 3.2: the predicted collision cells become static obstacles for this decision
-                temporary |= temporary_obstacles(col, movers[col.mover], self.grid, c.robot_radius, c.safety_margin, robot)
-            blocked = static.copy()
-            for cell in temporary:
-                if view.in_window(cell):
-                    blocked[view.local(cell)] = True
-            replans += 1
+        res = self._plan(view, target, static)
+        marked = res.marked
+
+        def replan(blocked: np.ndarray) -> tuple[Cell, ...]:
+            """3.2 with the temporary obstacles: the sub-goal is chosen again, then MSAC plans again."""
+            nonlocal target, marked
             sub = self._subgoal(view, goal, blocked)
             if sub.cell is None:
-                res = MSACResult(path=(), length=math.inf, meeting=None, ants_sent=res.ants_sent, cells_marked=0)
-                break
+                marked = np.zeros((0, 2), dtype=np.int64)
+                return ()
             target = sub.cell
             res = self._plan(view, target, blocked)
+            marked = res.marked
+            return res.path
 
-        # 3.2: no collision-free path. Wait if that is safe, else step to the safest neighbouring cell.
-        common = {"subgoal": target, "marked": res.marked, "temporary_obstacles": tuple(sorted(temporary)),
-                      "predicted_collisions": tuple(collisions), "replans": replans}
-        horizon = WAIT_HORIZON_STEPS * self._step_time
-        if waiting_is_safe(robot, t, horizon, movers, self.grid, c.robot_radius, c.safety_margin):
-            return Decision(status="wait", next_cell=None, path=(robot,), **common)
-        lr = view.local(robot)
-        options = [robot]
-        for di, dj, _, ok in allowed_moves(static, c.neighbourhood):
-            if ok[lr]:
-                options.append((robot[0] + di, robot[1] + dj))
-        best, _ = evasion_step(robot, options, t, self._step_time, movers, self.grid, c.robot_radius, c.safety_margin)
-        if best == robot:
-            return Decision(status="wait", next_cell=None, path=(robot,), evaded=True, **common)
-        return Decision(status="move", next_cell=best, path=(robot, best), evaded=True, **common)
+        out = avoid(c, self.grid, static, view.origin, robot, res.path, movers, t, replan)
+        return out.decision(target, marked=marked)
