@@ -112,21 +112,6 @@ class GridRunResult:
         return d
 
 
-def planner_config(world: World, robot_radius: float = DEFAULT_ROBOT_RADIUS) -> PlannerConfig:
-    """The PlannerConfig of a world: its grid and [robot] table, and the robot's footprint."""
-    r = world.robot
-    return PlannerConfig(
-        cell=world.cell,
-        shape=world.grid.shape,
-        visual_range=r.visual_range,
-        vd_shape=r.vd_shape,
-        neighbourhood=r.neighbourhood,
-        speed=r.speed,
-        robot_radius=robot_radius,
-        safety_margin=r.safety_margin,
-    )
-
-
 def visual_domain_mask(shape: tuple[int, int], cell: Cell, visual_range: int, vd_shape: str) -> tuple[slice, slice, np.ndarray]:
     """VD(cell) as a window of the grid and the mask of the window's cells in VD."""
     r = visual_range
@@ -191,7 +176,7 @@ def run_gridworld(
     """
     wall0 = time.perf_counter()
     grid = world.grid
-    cfg = planner_config(world, robot_radius)
+    cfg = PlannerConfig.for_world(world, robot_radius)
     labels, names = _obstacle_labels(world)
     occupied = labels >= 0
     memory = np.full(grid.shape, UNKNOWN, dtype=np.uint8)

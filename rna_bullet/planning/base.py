@@ -7,8 +7,9 @@ returned :class:`Decision`; recordings and logs read the rest of it.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Protocol, Sequence
+from typing import Protocol
 
 import numpy as np
 
@@ -48,6 +49,25 @@ class PlannerConfig:
     robot_radius: float = 0.17  # footprint radius ρ, metres
     safety_margin: float = 0.05  # metres, for inflation and collision prediction
     max_replans: int = 3  # 3.2: re-plan a few times at most
+
+    @classmethod
+    def for_world(cls, world, robot_radius: float) -> PlannerConfig:
+        """The planner's knowledge of a world: its grid and [robot] table, and the robot's footprint radius.
+
+        ``world`` is duck-typed (``cell``, ``grid.shape`` and ``robot`` with visual_range,
+        vd_shape, neighbourhood, speed and safety_margin), as :class:`rna_bullet.world.World` has.
+        """
+        r = world.robot
+        return cls(
+            cell=world.cell,
+            shape=world.grid.shape,
+            visual_range=r.visual_range,
+            vd_shape=r.vd_shape,
+            neighbourhood=r.neighbourhood,
+            speed=r.speed,
+            robot_radius=robot_radius,
+            safety_margin=r.safety_margin,
+        )
 
 
 @dataclass(frozen=True)
