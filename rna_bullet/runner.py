@@ -86,21 +86,6 @@ class _Timing:
     planning_ms: list = field(default_factory=list)
 
 
-def planner_config(world: World, robot_radius: float) -> PlannerConfig:
-    """The planner's knowledge of the robot and grid, from the world's [robot] table and the URDF."""
-    r = world.robot
-    return PlannerConfig(
-        cell=world.cell,
-        shape=world.grid.shape,
-        visual_range=r.visual_range,
-        vd_shape=r.vd_shape,
-        neighbourhood=r.neighbourhood,
-        speed=r.speed,
-        robot_radius=robot_radius,
-        safety_margin=r.safety_margin,
-    )
-
-
 def run(
     world: World | str | Path,
     planner: str = "rna",
@@ -139,7 +124,7 @@ class _PhysicsEpisode:
         self.sim = Simulation(world)
         geom = self.sim.robot.geometry
         self.grid = world.grid
-        self.pcfg = planner_config(world, geom.footprint_radius)
+        self.pcfg = PlannerConfig.for_world(world, geom.footprint_radius)
         truth = static_occupancy(world) if planner == "astar-oracle" else None  # the oracle's privilege, by definition
         self.planner = make_planner(planner, self.pcfg, true_static=truth)
         lidar_cfg = LidarConfig.for_world(
