@@ -230,7 +230,7 @@ def test_frame_count_at_a_rate_that_does_not_divide_the_control_rate(fake, tmp_p
     rec.on_end(view(ticks[-1] + 1 / 240, status="timeout"), None)
     n = len(read_frames(out))
     assert n == expected_frames(ticks[-1] + 1 / 240, 7.0) == rec.stats["frames"]
-    assert rec.stats["rendered"] < n + 1
+    assert rec.stats["rendered"] <= n + 1  # one render per frame, plus the final state's
 
 
 def test_interrupted_or_abandoned_recordings_leave_no_file(fake, tmp_path):

@@ -8,8 +8,10 @@ following the robot (``view="follow"``) or showing the whole field
 (``view="world"``); on the right the planner's view (:mod:`.panel`).
 
 Frames are taken at a fixed rate of *simulated* time: frame k shows the first
-control tick at or after k / fps (so a run of T simulated seconds gives
-``floor(T·fps) + 1`` frames, the last one showing the final state). They are
+control tick at or after k / fps, except the last frame, which shows the
+run's final state (its status); a run of T simulated seconds gives
+``floor(T·fps) + 1`` frames. (The latest frame is held back until the next
+is taken, so that the end can replace it.) They are
 streamed to ffmpeg (imageio-ffmpeg, H.264 in an MP4) as they are made, never
 held in memory, into a temporary file next to the target that is renamed
 when the run ends. A run interrupted (Ctrl-C) or a recorder dropped before
@@ -269,6 +271,8 @@ class VideoRecorder:
         pw, ph = self.config.panel_size
         self.panel = PlannerPanel(world, pw, ph)
         self._stream: Mp4Stream | None = None
+        self._held: tuple[np.ndarray, int] | None = None  # the latest frame and how many times it is due
+        self._scheduled = 0  # frames taken so far (written or held)
         self.finished: Path | None = None
         self.stats = {"render": 0.0, "panel": 0.0, "encode": 0.0, "encoder": 0.0, "frames": 0, "rendered": 0}
 
@@ -279,7 +283,9 @@ class VideoRecorder:
         if due <= 0:
             return
         try:
-            self._write(view, due)
+            self._flush()
+            self._held = (self.frame(view), due)
+            self._scheduled += due
         except BaseException:
             self.abort()
             raise
@@ -291,8 +297,13 @@ class VideoRecorder:
             return
         try:
             due = self._frames_due(view.t)
-            if due > 0 or self._stream is None:
-                self._write(view, max(due, 1))
+            if due > 0:
+                self._flush()
+                self._scheduled += due
+            else:  # the end falls in the last frame's slot: that frame shows the final state instead
+                due = self._held[1] if self._held is not None else 1
+            self._held = (self.frame(view), due)
+            self._flush()
             t0 = time.perf_counter()
             self.finished = self._stream.close()
             self.stats["encode"] += time.perf_counter() - t0
@@ -304,8 +315,8 @@ class VideoRecorder:
     # ------------------------------------------------------------------ frames
 
     def _frames_due(self, t: float) -> int:
-        """Frames whose time k/fps has come at time t and are not yet written."""
-        return math.floor(t * self.config.fps + 1e-9) + 1 - self.stats["frames"]
+        """Frames whose time k/fps has come at time t and are not yet taken."""
+        return math.floor(t * self.config.fps + 1e-9) + 1 - self._scheduled
 
     def frame(self, view) -> np.ndarray:
         """One whole frame for a view (also usable without writing a file)."""
@@ -324,8 +335,12 @@ class VideoRecorder:
         self.stats["rendered"] += 1
         return out
 
-    def _write(self, view, copies: int) -> None:
-        img = self.frame(view)
+    def _flush(self) -> None:
+        """Write the frame held back (the latest one, held so that the end of a run can replace it)."""
+        if self._held is None:
+            return
+        img, copies = self._held
+        self._held = None
         t0 = time.perf_counter()
         if self._stream is None:
             c = self.config
@@ -339,6 +354,7 @@ class VideoRecorder:
 
     def abort(self) -> None:
         """Drop the recording: stop ffmpeg, delete the temporary file (idempotent)."""
+        self._held = None
         if self._stream is not None:
             self._stream.abort()
 
