@@ -109,6 +109,22 @@ def cmd_import(args) -> int:
     return 0
 
 
+def cmd_bench(args) -> int:
+    """Run every (world, planner, seed) as a job (bench.py); exit 0 when no run ended in "error"."""
+    from .bench import BenchError, bench_command, report_line
+
+    try:
+        report = bench_command(
+            args.worlds, planners=args.planners, seeds=args.seeds, mode=args.mode, out=args.out, workers=args.workers,
+            scheduler=args.scheduler, progress=not args.quiet, retry_errors=args.retry_errors,
+        )
+    except BenchError as exc:
+        raise UsageError(str(exc)) from None
+    if not args.quiet:
+        print(report_line(report))
+    return 1 if report.errors or any(r.status == "error" for r in report.results) else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="rna-bullet", description="The RNA navigator in PyBullet: check worlds, run, benchmark, import maps.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -132,6 +148,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--view", choices=("follow", "world"), default="follow", help="3-D camera: follow the robot or show the world")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("bench", help="run planners x worlds x seeds as parallel jobs; write JSONs, results.csv, summary.md, summary.png")
+    p.add_argument("worlds", nargs="+", metavar="WORLD_OR_DIR", help="world files, folders of them (*.toml) or names of shipped worlds")
+    p.add_argument("--planners", default="rna,rna-paper,dstar-lite,astar-oracle", help="comma-separated planners (default: all four)")
+    p.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per world and planner (default 1)")
+    p.add_argument("--mode", choices=("physics", "grid"), default="physics", help="PyBullet physics (default) or the paper's grid world")
+    p.add_argument("--out", default="out/bench", metavar="DIR", help="output folder (default out/bench); runs already in it are skipped")
+    p.add_argument("--workers", type=int, help="local worker processes (default: the number of CPUs; 0: run in this process)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster (tcp://host:8786); needs the 'distributed' package")
+    p.add_argument("--retry-errors", action="store_true", help="run again the jobs whose saved result is an error")
+    p.add_argument("--quiet", action="store_true", help="no progress line, no summary line")
+    p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("import", help="import a ROS map.yaml, a MovingAI .map (+ .scen) or a BARN grid_N.npy into a world file")
     p.add_argument("source", metavar="SOURCE", help="map.yaml (ROS map_server), NAME.map (MovingAI) or grid_N.npy (BARN)")

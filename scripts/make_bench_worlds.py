@@ -1,0 +1,314 @@
+"""Write the benchmark suite (rna_bullet/worlds/bench/*.toml) from fixed seeds.
+
+    python scripts/make_bench_worlds.py            # rewrite the suite
+    python scripts/make_bench_worlds.py OUT_DIR    # write it elsewhere
+
+The suite reuses the generators of scripts/make_worlds.py (clutter, maze, rooms,
+u_trap, crossing, dynamic_dense) and adds a few parameterised ones (U-traps of
+several sizes, grids of rooms with random doors, random movers over a field),
+turned to several orientations. Every world is tagged with its category
+(clutter, u_trap, rooms, maze, dynamic) and checked as it is written: it loads,
+and the goal is reachable from the start on the true grid. A generated world
+that is not reachable (dense clutter can close the way) is replaced by the next
+seed of the same generator, and the seed actually used is in its description:
+nothing is tuned by hand.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import make_worlds as mw  # the shipped worlds' generators
+
+from rna_bullet.world import (
+    SHIPPED_WORLDS,
+    Mover,
+    World,
+    box_cell_overlap,
+    disc_cell_overlap,
+    load_world,
+    save_world,
+    static_occupancy,
+)
+
+BENCH_DIR = SHIPPED_WORLDS / "bench"
+FIELD_MAX = 20.0  # every world fits in 20 x 20 m
+
+
+# --------------------------------------------------------------------------- transforms
+
+
+def _rot_pt(p, size):
+    """(x, y) turned 90° counter-clockwise about the field: the field (W, H) becomes (H, W)."""
+    return (size[1] - p[1], p[0])
+
+
+def rotate90(world: World, times: int = 1) -> World:
+    """The world turned by ``times`` quarter turns counter-clockwise (start, goal, obstacles and movers)."""
+    for _ in range(times % 4):
+        s = world.size
+        world = dataclasses.replace(
+            world,
+            size=(s[1], s[0]),
+            start=_rot_pt(world.start, s),
+            goal=_rot_pt(world.goal, s),
+            start_yaw=None if world.start_yaw is None else world.start_yaw + 90.0,
+            boxes=tuple(dataclasses.replace(b, center=_rot_pt(b.center, s), size=(b.size[1], b.size[0])) for b in world.boxes),
+            cylinders=tuple(dataclasses.replace(c, center=_rot_pt(c.center, s)) for c in world.cylinders),
+            movers=tuple(dataclasses.replace(m, path=tuple(_rot_pt(q, s) for q in m.path)) for m in world.movers),
+        )
+    return world
+
+
+def mirror_x(world: World) -> World:
+    """The world mirrored left to right."""
+    w = world.size[0]
+
+    def f(p):
+        return (w - p[0], p[1])
+
+    return dataclasses.replace(
+        world,
+        start=f(world.start),
+        goal=f(world.goal),
+        start_yaw=None if world.start_yaw is None else 180.0 - world.start_yaw,
+        boxes=tuple(dataclasses.replace(b, center=f(b.center), yaw=-b.yaw) for b in world.boxes),
+        cylinders=tuple(dataclasses.replace(c, center=f(c.center)) for c in world.cylinders),
+        movers=tuple(dataclasses.replace(m, path=tuple(f(q) for q in m.path)) for m in world.movers),
+    )
+
+
+def named(world: World, name: str, category: str, description: str | None = None, extra_tags=()) -> World:
+    tags = (category, *[t for t in (*world.tags, *extra_tags) if t != category])
+    return dataclasses.replace(world, name=name, tags=tuple(dict.fromkeys(tags)), description=description or world.description)
+
+
+# --------------------------------------------------------------------------- new generators
+
+
+def u_trap_sized(width: float, depth: float, inside: bool, goal_dy: float, name: str) -> World:
+    """A U of inner width ``width`` (across y) and depth ``depth`` (along x), open toward the start, the goal
+    behind its bottom; the start inside the U (``inside``) or 1.75 m beyond its mouth. Field 20 x 20 m."""
+    t, x0, yc = 0.5, 5.0, 10.0
+    y_lo, y_hi = yc - width / 2, yc + width / 2
+    x_mouth = x0 + t + depth
+    boxes = (
+        mw.rect(x0, y_lo - t, x0 + t, y_hi + t),  # the bottom, between start and goal
+        mw.rect(x0 + t, y_lo - t, x_mouth, y_lo),
+        mw.rect(x0 + t, y_hi, x_mouth, y_hi + t),
+    )
+    sx = math.floor(x_mouth - 1.5) + 0.25 if inside else math.floor(x_mouth + 1.5) + 0.75
+    return World(
+        name=name,
+        description=f"A U-shaped trap {width:g} m across and {depth:g} m deep, start {'inside' if inside else 'before its mouth'}.",
+        tags=("u_trap", "trap"),
+        size=(20.0, 20.0),
+        start=(sx, 10.25),
+        goal=(1.75, 10.25 + goal_dy),
+        boxes=boxes,
+    )
+
+
+def rooms_grid(seed: int, nx: int, ny: int, room: float, name: str) -> World:
+    """nx x ny rooms of side ``room`` with 0.5 m walls; a random spanning tree of 1 m doors plus a few extra."""
+    rng = np.random.default_rng(seed)
+    t, door = 0.5, 1.0
+    # Doors between neighbouring rooms: a random spanning tree (randomised DFS), then extra doors.
+    opened: set[tuple[tuple[int, int], tuple[int, int]]] = set()
+    seen = {(0, 0)}
+    stack = [(0, 0)]
+    while stack:
+        i, j = stack[-1]
+        options = [(a, b) for a, b in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)) if 0 <= a < nx and 0 <= b < ny and (a, b) not in seen]
+        if not options:
+            stack.pop()
+            continue
+        nxt = options[rng.integers(len(options))]
+        opened.add(tuple(sorted(((i, j), nxt))))
+        seen.add(nxt)
+        stack.append(nxt)
+    for i in range(nx):
+        for j in range(ny):
+            for nb in ((i + 1, j), (i, j + 1)):
+                if nb[0] < nx and nb[1] < ny and rng.random() < 0.25:
+                    opened.add(((i, j), nb))
+    boxes = []
+    slots = np.arange(0.5, room - 2.0 + 1e-9, 0.5)  # door offsets inside a wall, clear of the crossing walls
+    for i in range(nx - 1):  # vertical walls at x = room·(i+1)
+        x = room * (i + 1)
+        for j in range(ny):
+            y0, y1 = room * j, room * (j + 1)
+            if ((i, j), (i + 1, j)) in opened:
+                d = y0 + float(rng.choice(slots))
+                boxes += [mw.rect(x - t, y0, x, d), mw.rect(x - t, d + door, x, y1)]
+            else:
+                boxes.append(mw.rect(x - t, y0, x, y1))
+    for j in range(ny - 1):  # horizontal walls at y = room·(j+1)
+        y = room * (j + 1)
+        for i in range(nx):
+            x0, x1 = room * i, room * (i + 1)
+            if ((i, j), (i, j + 1)) in opened:
+                d = x0 + float(rng.choice(slots))
+                boxes += [mw.rect(x0, y - t, d, y), mw.rect(d + door, y - t, x1, y)]
+            else:
+                boxes.append(mw.rect(x0, y - t, x1, y))
+    boxes = [b for b in boxes if b.size[0] > 1e-9 and b.size[1] > 1e-9]
+    size = (nx * room, ny * room)
+    return World(
+        name=name,
+        description=f"{nx} x {ny} rooms of {room:g} m with 1 m doors on a random spanning tree plus extras (seed {seed}).",
+        tags=("rooms",),
+        size=size,
+        start=(1.25, 1.25),
+        goal=(size[0] - 1.75, size[1] - 1.75),
+        boxes=tuple(boxes),
+    )
+
+
+def _mover_ok(m: Mover, occ: np.ndarray, world: World, keep_away: float) -> bool:
+    """The mover's path stays in the field, off static obstacles, and away from the start and the goal."""
+    grid = world.grid
+    for t in np.arange(0.0, (2 if m.mode == "pingpong" else 1) * m.length / m.speed, 0.2 / m.speed):
+        p = m.position(float(t))
+        if not (m.radius < p[0] < world.size[0] - m.radius and m.radius < p[1] < world.size[1] - m.radius):
+            return False
+        if math.dist(p, world.spawn_point) < m.radius + keep_away or math.dist(p, world.goal) < m.radius + keep_away:
+            return False
+        if np.any(occ & disc_cell_overlap(p, m.radius + 0.1, grid)):
+            return False
+    return True
+
+
+def with_movers(world: World, n: int, seed: int) -> World:
+    """``n`` scripted movers across the start-goal line: pacing segments and, one in four, a closed loop."""
+    rng = np.random.default_rng(seed)
+    occ = static_occupancy(world)
+    s, g = np.asarray(world.start), np.asarray(world.goal)
+    along = (g - s) / np.linalg.norm(g - s)
+    normal = np.array([-along[1], along[0]])
+    movers: list[Mover] = []
+    for k in range(n):
+        for _attempt in range(2000):
+            u = rng.uniform(0.2 + 0.6 * k / n, 0.2 + 0.6 * (k + 1) / n)  # spread along the line
+            c = s + u * (g - s)
+            radius = float(rng.choice([0.25, 0.3, 0.35]))
+            speed = round(float(rng.uniform(0.2, 0.45)), 2)
+            if k % 4 == 3 and _attempt < 1000:  # a loop: a triangle about a point near the line (else a segment)
+                r = rng.uniform(1.0, 2.5)
+                a0 = rng.uniform(0, 2 * np.pi)
+                pts = [tuple(np.round(c + r * np.array([np.cos(a0 + q * 2 * np.pi / 3), np.sin(a0 + q * 2 * np.pi / 3)]), 2)) for q in range(3)]
+                mode = "loop"
+            else:  # a pacing segment roughly across the line
+                ang = rng.uniform(-np.pi / 6, np.pi / 6)
+                d = np.cos(ang) * normal + np.sin(ang) * along
+                half = rng.uniform(1.5, 4.5)
+                pts = [tuple(np.round(c - half * d, 2)), tuple(np.round(c + half * d, 2))]
+                mode = "pingpong"
+            m = Mover(radius=radius, path=tuple((float(x), float(y)) for x, y in pts), speed=speed, mode=mode)
+            m = dataclasses.replace(m, phase=round(float(rng.uniform(0.0, m.length)), 2))
+            if _mover_ok(m, occ, world, keep_away=1.0):
+                movers.append(m)
+                break
+        else:
+            raise RuntimeError(f"{world.name}: no room for mover {k} (seed {seed})")
+    return dataclasses.replace(world, movers=tuple(movers))
+
+
+def clear_lanes(world: World, margin: float = 0.15) -> World:
+    """The world without the static obstacles that lie in a mover's lane (its swept disc, plus a margin)."""
+    grid = world.grid
+    lanes = np.zeros(grid.shape, dtype=bool)
+    for m in world.movers:
+        for t in np.arange(0.0, (2 if m.mode == "pingpong" else 1) * m.length / m.speed, 0.2 / m.speed):
+            lanes |= disc_cell_overlap(m.position(float(t)), m.radius + margin, grid)
+    boxes = tuple(b for b in world.boxes if not np.any(lanes & box_cell_overlap(b, grid)))
+    cylinders = tuple(c for c in world.cylinders if not np.any(lanes & disc_cell_overlap(c.center, c.radius, grid)))
+    return dataclasses.replace(world, boxes=boxes, cylinders=cylinders)
+
+
+# --------------------------------------------------------------------------- the suite
+
+
+def reachable_variant(make, seed: int, tries: int = 50) -> tuple[World, int]:
+    """make(seed), or make(seed + 1000·k) for the first k that gives a reachable world."""
+    for k in range(tries):
+        world = make(seed + 1000 * k)
+        if mw.reachable(world):
+            return world, seed + 1000 * k
+    raise RuntimeError(f"no reachable world from seed {seed} in {tries} tries")
+
+
+def suite() -> list[World]:
+    worlds: list[World] = []
+    # Clutter: six densities, two field sizes, two seeds each.
+    for d_index, density in enumerate((0.05, 0.10, 0.15, 0.20, 0.25, 0.30)):
+        for rep in range(2):
+            size = (14.0, 14.0) if rep == 0 else (18.0, 18.0)
+            base = 100 + 10 * d_index + rep
+            world, used = reachable_variant(lambda sd, size=size, density=density: mw.clutter(seed=sd, density=density, size=size), base)
+            worlds.append(named(world, f"clutter_d{round(density * 100):02d}_{rep}", "clutter"))
+    # U-traps: sizes, start inside or before the mouth, four orientations.
+    rng = np.random.default_rng(2024)
+    for k in range(8):
+        width, depth = float(rng.choice([5.0, 6.0, 7.0, 8.0, 9.0])), float(rng.choice([4.0, 5.0, 6.0, 7.0, 8.0]))
+        goal_dy = float(rng.choice([-3.0, -1.5, 0.0, 1.5, 3.0]))
+        w = u_trap_sized(width, depth, inside=k % 2 == 0, goal_dy=goal_dy, name="u")
+        worlds.append(named(rotate90(w, k % 4), f"u_trap_{k}", "u_trap"))
+    worlds.append(named(mw.u_trap(), "u_trap_shipped", "u_trap"))
+    # Rooms: the shipped design in two orientations, and four seeded grids of rooms.
+    worlds.append(named(mw.rooms(), "rooms_shipped", "rooms"))
+    worlds.append(named(mirror_x(rotate90(mw.rooms())), "rooms_shipped_turned", "rooms"))
+    for k, (nx, ny, room) in enumerate(((3, 3, 6.0), (3, 2, 6.5), (4, 3, 5.0), (2, 3, 6.0))):
+        worlds.append(named(rooms_grid(300 + k, nx, ny, room, "r"), f"rooms_{k}", "rooms"))
+    # Mazes: six seeded perfect mazes of several sizes.
+    for k, (nx, ny) in enumerate(((6, 6), (8, 6), (8, 8), (10, 8), (12, 10), (13, 13))):
+        worlds.append(named(mw.maze(seed=400 + k, nx=nx, ny=ny, name="m"), f"maze_{k}", "maze"))
+    # Dynamic: 1 to 6 movers over an open field and over light clutter, and the shipped two.
+    for n in range(1, 7):
+        open_field = World(name="f", size=(14.0, 10.0), start=(1.25, 5.25), goal=(12.75, 4.75), description="")
+        w = with_movers(open_field, n, seed=500 + n)
+        worlds.append(named(w, f"dynamic_open_{n}", "dynamic", f"{n} scripted movers across an open field (seed {500 + n}).", ("dynamic",)))
+        size = (16.0, 12.0)
+        lanes = with_movers(World(name="f", size=size, start=(1.25, 1.25), goal=(14.75, 10.75)), n, seed=700 + n)
+
+        def cluttered(sd, lanes=lanes, size=size):
+            return clear_lanes(dataclasses.replace(mw.clutter(seed=sd, density=0.12, size=size), movers=lanes.movers))
+
+        w, used = reachable_variant(cluttered, 600 + n)
+        desc = f"{n} scripted movers over 12% clutter cleared from their lanes (clutter seed {used}, movers seed {700 + n})."
+        worlds.append(named(w, f"dynamic_clutter_{n}", "dynamic", desc, ("dynamic",)))
+    worlds.append(named(mw.crossing(), "dynamic_crossing_shipped", "dynamic"))
+    worlds.append(named(mw.dynamic_dense(), "dynamic_dense_shipped", "dynamic"))
+    return worlds
+
+
+def main(out_dir: Path = BENCH_DIR) -> int:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    worlds = suite()
+    names = [w.name for w in worlds]
+    assert len(set(names)) == len(names), "world names must be unique"
+    for stale in out_dir.glob("*.toml"):
+        if stale.stem not in names:
+            stale.unlink()
+    for world in worlds:
+        assert world.size[0] <= FIELD_MAX and world.size[1] <= FIELD_MAX, world.name
+        path = save_world(world, out_dir / f"{world.name}.toml")
+        loaded = load_world(path)  # validates: endpoints off obstacles, movers off the start
+        if not mw.reachable(loaded):
+            print(f"{path}: goal not reachable from start", file=sys.stderr)
+            return 1
+        print(f"{path}: {loaded.size[0]:g}x{loaded.size[1]:g} m, {len(loaded.boxes)} boxes, "
+              f"{len(loaded.cylinders)} cylinders, {len(loaded.movers)} movers")
+    print(f"{len(worlds)} worlds in {out_dir}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(Path(sys.argv[1]) if len(sys.argv) > 1 else BENCH_DIR))
