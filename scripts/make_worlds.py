@@ -101,15 +101,15 @@ def u_trap() -> World:
     """A U-shaped wall open toward the robot, wider and deeper than the visual domain, between it and the goal."""
     boxes = (
         rect(5.0, 4.0, 5.5, 13.0),  # the bottom of the U, facing the start
-        rect(5.5, 4.0, 12.0, 4.5),
-        rect(5.5, 12.5, 12.0, 13.0),
+        rect(5.5, 4.0, 10.0, 4.5),
+        rect(5.5, 12.5, 10.0, 13.0),
     )
     return World(
         name="u_trap",
-        description="A U-shaped trap 8.5 m across and 7 m deep: larger than the 6.5 m visual domain.",
+        description="A U-shaped trap 9 m across and 5 m deep, open toward the robot: wider than the 6.5 m visual domain.",
         tags=("trap",),
         size=(20.0, 17.0),
-        start=(13.75, 8.25),
+        start=(18.75, 8.25),
         goal=(1.75, 8.25),
         boxes=boxes,
     )
@@ -120,7 +120,7 @@ def rooms() -> World:
     t = 0.5
     boxes = [
         rect(6.5, 0.0, 6.5 + t, 3.0), rect(6.5, 4.0, 6.5 + t, 14.0 - 3.5),
-        rect(13.5, 3.5, 13.5 + t, 14.0), rect(13.5, 0.0, 13.5 + t, 2.5),
+        rect(13.5, 3.5, 13.5 + t, 9.5), rect(13.5, 10.5, 13.5 + t, 14.0), rect(13.5, 0.0, 13.5 + t, 2.5),
         rect(0.0, 7.0, 2.5, 7.0 + t), rect(3.5, 7.0, 6.5, 7.0 + t),
         rect(7.0, 7.0, 11.5, 7.0 + t), rect(12.5, 7.0, 13.5, 7.0 + t),
         rect(14.0, 7.0, 16.0, 7.0 + t), rect(17.0, 7.0, 20.0, 7.0 + t),
@@ -230,7 +230,7 @@ def default() -> World:
     boxes = (
         rect(5.0, 0.0, 5.5, 6.0),
         rect(5.0, 7.5, 5.5, 10.0),
-        rect(9.0, 4.0, 9.5, 14.0),
+        rect(9.0, 3.0, 9.5, 11.0),
         rect(12.0, 2.0, 14.0, 3.0),
         rect(13.5, 6.0, 14.0, 11.0),
         rect(2.0, 9.0, 3.0, 11.5),
