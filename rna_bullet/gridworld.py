@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -32,84 +31,13 @@ from .grid import Cell, GridSpec
 from .planning import make_planner
 from .planning.base import FREE, OCCUPIED, UNKNOWN, MovingObstacle, Planner, PlannerConfig
 from .result import RunResult, planning_stats
+from .robot_model import RobotGeometry
 from .world import World, box_cell_overlap, disc_cell_overlap
 
-DEFAULT_ROBOT_RADIUS = 0.17
 #: Collision sampling: the robot and a mover move at most this far relative to each other between samples.
 SAMPLE_RELATIVE_STEP = 0.01  # metres
 #: Trajectory sampling, as in FORMATS.md (at least every 0.05 s of simulated time).
 TRAJECTORY_DT = 0.05
-
-
-@dataclass(frozen=True)
-class Collision:
-    """A contact of the robot (FORMATS.md ``collisions`` entry)."""
-
-    t: float
-    body: str  # "box[3]" | "cylinder[0]" | "mover[1]"
-    position: tuple[float, float]  # the robot's centre, metres
-
-
-@dataclass(frozen=True)
-class GridRunResult:
-    """One grid-world run; the shared fields are named and typed as in FORMATS.md's run result."""
-
-    world: str
-    world_file: str
-    planner: str
-    seed: int
-    status: str  # arrived | collision | timeout | unreachable | error
-    sim_time: float  # s
-    wall_time: float  # s
-    decisions: int  # planner calls
-    path_length: float  # metres driven (sum over the cells walked)
-    min_clearance: float  # m: smallest gap between the robot's disc and any obstacle (cells, walls, movers)
-    robot_radius: float
-    collisions: tuple[Collision, ...]
-    planning_times: tuple[float, ...]  # s, one per decision
-    predicted_collisions: int  # summed over decisions
-    trajectory: tuple[tuple[float, float, float, float], ...]  # (t, x, y, yaw_degrees), at most 0.05 s apart
-    # Grid-world extras:
-    steps: int  # cell-to-cell moves made
-    cells: tuple[Cell, ...]  # the cells the robot stood on, in order (start first)
-    min_mover_distance: float  # m: smallest gap between the robot's disc and a mover's disc (inf: no movers)
-    message: str = ""  # why the run ended as it did (the error for status "error")
-    mode: str = "grid"
-
-    @property
-    def planning_ms(self) -> dict[str, float]:
-        """mean / p50 / p95 / max of the decisions' planning times, in milliseconds."""
-        return planning_stats([s * 1000.0 for s in self.planning_times])
-
-    def to_run_result(self) -> RunResult:
-        """The same run as the package's common :class:`~rna_bullet.result.RunResult` (FORMATS.md)."""
-        return RunResult(
-            world=self.world,
-            world_file=self.world_file,
-            planner=self.planner,
-            seed=self.seed,
-            status=self.status,
-            sim_time=self.sim_time,
-            wall_time=self.wall_time,
-            decisions=self.decisions,
-            path_length=self.path_length,
-            min_clearance=self.min_clearance,
-            robot_radius=self.robot_radius,
-            collisions=tuple({"t": c.t, "body": c.body, "position": list(c.position)} for c in self.collisions),
-            planning_ms=self.planning_ms,
-            predicted_collisions=self.predicted_collisions,
-            trajectory=self.trajectory,
-            mode=self.mode,
-            message=self.message,
-        )
-
-    def to_dict(self) -> dict:
-        """The FORMATS.md run-result object, plus the grid-world extras."""
-        d = self.to_run_result().to_dict()
-        d["steps"] = self.steps
-        d["cells"] = [list(c) for c in self.cells]
-        d["min_mover_distance"] = self.min_mover_distance if math.isfinite(self.min_mover_distance) else None
-        return d
 
 
 def visual_domain_mask(shape: tuple[int, int], cell: Cell, visual_range: int, vd_shape: str) -> tuple[slice, slice, np.ndarray]:
@@ -125,6 +53,11 @@ def visual_domain_mask(shape: tuple[int, int], cell: Cell, visual_range: int, vd
     else:
         mask = np.ones((i1 - i0, j1 - j0), dtype=bool)
     return win[0], win[1], mask
+
+
+def _contact(t: float, body: str, position: tuple[float, float]) -> dict:
+    """A collisions entry of the run result (FORMATS.md): {"t", "body", "position": [x, y]}."""
+    return {"t": t, "body": body, "position": [position[0], position[1]]}
 
 
 def _obstacle_labels(world: World) -> tuple[np.ndarray, list[str]]:
@@ -165,16 +98,20 @@ def run_gridworld(
     planner: str | Planner = "rna",
     seed: int = 0,
     max_steps: int | None = None,
-    robot_radius: float = DEFAULT_ROBOT_RADIUS,
-) -> GridRunResult:
+    robot_radius: float | None = None,
+) -> RunResult:
     """Run one navigation episode in the grid world (paper Section 3.3's loop, no physics).
 
     ``planner`` is a registry name (``rna``, ``rna-paper``, ``dstar-lite``,
     ``astar-oracle``) or a ready :class:`~rna_bullet.planning.base.Planner`.
     ``seed`` is recorded for the result; the grid world itself is deterministic
-    (exact sensing, scripted movers).
+    (exact sensing, scripted movers). ``robot_radius`` defaults to the URDF's
+    footprint radius. The result is the package's :class:`RunResult` with
+    mode "grid" and the grid-world extras ``steps``, ``cells`` and ``min_mover_distance``.
     """
     wall0 = time.perf_counter()
+    if robot_radius is None:
+        robot_radius = RobotGeometry.from_urdf().footprint_radius
     grid = world.grid
     cfg = PlannerConfig.for_world(world, robot_radius)
     labels, names = _obstacle_labels(world)
@@ -198,7 +135,7 @@ def run_gridworld(
     path_length = 0.0
     min_mover = math.inf
     min_clear = _static_clearance(np.array([[x, y]]), occupied, grid, world.walls, world.size) - robot_radius
-    collisions: list[Collision] = []
+    collisions: list[dict] = []
     status, message = None, ""
 
     def mover_gap(ts: np.ndarray, pts: np.ndarray):
@@ -219,7 +156,7 @@ def run_gridworld(
         min_mover = g0
         if hit0 is not None:
             status = "collision"
-            collisions.append(Collision(0.0, f"mover[{hit0[1]}]", hit0[2]))
+            collisions.append(_contact(0.0, f"mover[{hit0[1]}]", hit0[2]))
 
     planner_name = planner if isinstance(planner, str) else getattr(planner, "name", type(planner).__name__)
     try:
@@ -298,7 +235,7 @@ def run_gridworld(
         if hit is not None:
             path_length += dist * (hit[0] - t) / duration
             t = hit[0]
-            collisions.append(Collision(hit[0], f"mover[{hit[1]}]", hit[2]))
+            collisions.append(_contact(hit[0], f"mover[{hit[1]}]", hit[2]))
             status = "collision"
             break
         t = end_t
@@ -308,11 +245,11 @@ def run_gridworld(
             cell = nxt
             cells.append(cell)
             if occupied[cell]:
-                collisions.append(Collision(t, names[labels[cell]], grid.center(cell)))
+                collisions.append(_contact(t, names[labels[cell]], grid.center(cell)))
                 status = "collision"
                 break
 
-    return GridRunResult(
+    return RunResult(
         world=world.name,
         world_file=world.source,
         planner=planner_name,
@@ -325,11 +262,12 @@ def run_gridworld(
         min_clearance=min_clear,
         robot_radius=robot_radius,
         collisions=tuple(collisions),
-        planning_times=tuple(planning_times),
+        planning_ms=planning_stats([s * 1000.0 for s in planning_times]),
         predicted_collisions=predicted,
         trajectory=tuple(trajectory),
+        mode="grid",
+        message=message,
         steps=steps,
         cells=tuple(cells),
         min_mover_distance=min_mover,
-        message=message,
     )

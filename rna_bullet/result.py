@@ -13,6 +13,7 @@ from .io import atomic_write_text
 
 FORMAT_VERSION = 1
 STATUSES = ("arrived", "collision", "timeout", "unreachable", "error")
+GRID_EXTRAS = ("steps", "cells", "min_mover_distance")  # RunResult fields only grid-world runs fill
 
 
 def planning_stats(ms: list[float]) -> dict[str, float]:
@@ -53,6 +54,10 @@ class RunResult:
     subgoals: tuple[tuple[float, int, int], ...] = ()  # [t, i, j] each time the local target changed
     predicted_points: tuple[tuple[float, float, float], ...] = ()  # [t, x, y] of each predicted collision
     timing: dict = field(default_factory=dict)  # wall seconds per stage: physics, sensing, planning, control, observers
+    # Grid-world extras (mode "grid"; left None / () by physics runs and then not written):
+    steps: int | None = None  # cell-to-cell moves made
+    cells: tuple[tuple[int, int], ...] = ()  # the cells the robot stood on, in order (start first)
+    min_mover_distance: float | None = None  # m: least gap between the robot's disc and a mover's (inf: no movers)
     format: int = FORMAT_VERSION
 
     def to_dict(self) -> dict:
@@ -63,6 +68,13 @@ class RunResult:
         d["predicted_points"] = [list(s) for s in self.predicted_points]
         if not math.isfinite(d["min_clearance"]):
             d["min_clearance"] = None
+        if self.steps is None:  # not a grid-world run
+            for k in GRID_EXTRAS:
+                del d[k]
+        else:
+            d["cells"] = [list(c) for c in self.cells]
+            if not math.isfinite(d["min_mover_distance"]):
+                d["min_mover_distance"] = None
         order = ["format", "world", "world_file", "planner", "seed", "status", "sim_time", "wall_time", "decisions", "path_length",
                  "min_clearance", "robot_radius", "collisions", "planning_ms", "predicted_collisions", "trajectory"]
         return {k: d[k] for k in order} | {k: v for k, v in d.items() if k not in order}
@@ -83,6 +95,10 @@ class RunResult:
         fields["predicted_points"] = tuple(tuple(s) for s in fields.get("predicted_points", ()))
         if fields.get("min_clearance") is None:
             fields["min_clearance"] = math.inf
+        if "cells" in fields:
+            fields["cells"] = tuple(tuple(c) for c in fields["cells"])
+        if fields.get("steps") is not None and fields.get("min_mover_distance") is None:
+            fields["min_mover_distance"] = math.inf
         return cls(**fields)
 
     @classmethod

@@ -13,7 +13,8 @@ from scipy.sparse.csgraph import dijkstra
 from rna_bullet.grid import allowed_moves
 from rna_bullet.gridworld import run_gridworld
 from rna_bullet.planning.base import OCCUPIED, UNKNOWN, Decision
-from rna_bullet.result import validate_result_dict
+from rna_bullet.result import RunResult, validate_result_dict
+from rna_bullet.robot_model import RobotGeometry
 from rna_bullet.world import load_world, resolve_world_path, static_occupancy, world_from_dict
 
 STATIC_WORLDS = ["open_field", "clutter", "corridor", "maze", "rooms", "u_trap"]
@@ -133,18 +134,18 @@ def test_a_blind_robot_that_drives_through_a_mover_ends_in_collision_with_that_m
     world = corridor_world(mover=[mover])
     run = run_gridworld(world, Scripted([(1, 0)] * 19))
     assert run.status == "collision"
-    assert run.collisions and run.collisions[0].body == "mover[0]"
+    assert run.collisions and run.collisions[0]["body"] == "mover[0]"
     c = run.collisions[0]
-    gap = math.dist(c.position, world.movers[0].position(c.t)) - 0.17 - 0.3
+    gap = math.dist(c["position"], world.movers[0].position(c["t"])) - run.robot_radius - 0.3
     assert -0.05 < gap < 0.0  # caught within the sampling step, not after driving through
-    assert run.min_mover_distance < 0 and run.sim_time == pytest.approx(c.t)
+    assert run.min_mover_distance < 0 and run.sim_time == pytest.approx(c["t"])
 
 
 def test_driving_into_a_static_obstacle_cell_is_a_collision_with_that_body():
     world = corridor_world(box=[{"center": [2.25, 1.25], "size": [0.5, 0.5]}])
     run = run_gridworld(world, Scripted([(1, 0)] * 19))
     assert run.status == "collision"
-    assert run.collisions[0].body == "box[0]" and run.cells[-1] == (4, 2)
+    assert run.collisions[0]["body"] == "box[0]" and run.cells[-1] == (4, 2)
 
 
 def test_a_planner_asking_for_a_jump_ends_the_run_with_error_not_an_exception():
@@ -166,6 +167,8 @@ def test_result_dict_conforms_to_the_run_result_format():
     assert validate_result_dict(d) == []
     assert d["mode"] == "grid" and d["steps"] == run.steps
     assert set(d["planning_ms"]) == {"mean", "p50", "p95", "max"}
+    assert isinstance(run, RunResult) and RunResult.from_dict(d) == run
+    assert run.robot_radius == RobotGeometry.from_urdf().footprint_radius  # the default footprint is the URDF's
 
 
 # --------------------------------------------------------------------------- planners on static worlds
