@@ -106,11 +106,8 @@ def run(
     config = config or RunConfig()
     if mode == "grid":
         from .gridworld import run_gridworld
-        from .robot_model import RobotGeometry
 
-        radius = RobotGeometry.from_urdf().footprint_radius
-        result = run_gridworld(world, planner=planner, seed=seed, robot_radius=radius)
-        return result.to_run_result() if hasattr(result, "to_run_result") else result
+        return run_gridworld(world, planner=planner, seed=seed)  # the robot's footprint from the URDF, as in physics
     return _PhysicsEpisode(world, planner, seed, config, observers).run()
 
 
