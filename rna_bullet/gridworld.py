@@ -27,9 +27,10 @@ import time
 
 import numpy as np
 
-from .grid import Cell, GridSpec
+from .grid import GridSpec
 from .planning import make_planner
 from .planning.base import FREE, OCCUPIED, UNKNOWN, MovingObstacle, Planner, PlannerConfig
+from .planning.subgoal import in_vd, vd_mask, window
 from .result import RunResult, planning_stats
 from .robot_model import RobotGeometry
 from .world import World, box_cell_overlap, disc_cell_overlap
@@ -38,21 +39,6 @@ from .world import World, box_cell_overlap, disc_cell_overlap
 SAMPLE_RELATIVE_STEP = 0.01  # metres
 #: Trajectory sampling, as in FORMATS.md (at least every 0.05 s of simulated time).
 TRAJECTORY_DT = 0.05
-
-
-def visual_domain_mask(shape: tuple[int, int], cell: Cell, visual_range: int, vd_shape: str) -> tuple[slice, slice, np.ndarray]:
-    """VD(cell) as a window of the grid and the mask of the window's cells in VD."""
-    r = visual_range
-    i0, i1 = max(cell[0] - r, 0), min(cell[0] + r + 1, shape[0])
-    j0, j1 = max(cell[1] - r, 0), min(cell[1] + r + 1, shape[1])
-    win = (slice(i0, i1), slice(j0, j1))
-    if vd_shape == "circle":
-        di = np.arange(i0, i1)[:, None] - cell[0]
-        dj = np.arange(j0, j1)[None, :] - cell[1]
-        mask = di * di + dj * dj <= r * r
-    else:
-        mask = np.ones((i1 - i0, j1 - j0), dtype=bool)
-    return win[0], win[1], mask
 
 
 def _contact(t: float, body: str, position: tuple[float, float]) -> dict:
@@ -166,14 +152,14 @@ def run_gridworld(
 
     while status is None:
         # 1. Sense: the VD's cells and the movers whose centre is in VD.
-        si, sj, vd = visual_domain_mask(grid.shape, cell, cfg.visual_range, cfg.vd_shape)
-        window = memory[si, sj]
-        window[vd] = np.where(occupied[si, sj][vd], OCCUPIED, FREE)
+        lo, hi = window(grid.shape, cell, cfg.visual_range)
+        box = (slice(lo[0], hi[0]), slice(lo[1], hi[1]))
+        vd = vd_mask(lo, (hi[0] - lo[0], hi[1] - lo[1]), cell, cfg.visual_range, cfg.vd_shape)
+        memory[box][vd] = np.where(occupied[box][vd], OCCUPIED, FREE)
         seen = []
         for m in movers:
             p = m.position(t)
-            c = grid.cell_of(p)
-            if si.start <= c[0] < si.stop and sj.start <= c[1] < sj.stop and vd[c[0] - si.start, c[1] - sj.start]:
+            if in_vd(grid.cell_of(p), cell, cfg.visual_range, cfg.vd_shape):
                 seen.append(MovingObstacle(position=p, velocity=m.velocity(t), radius=m.radius, t=t))
         # 2. Arrived?
         if cell == goal:
