@@ -124,6 +124,36 @@ def inflate(occupied: np.ndarray, offsets: np.ndarray) -> np.ndarray:
     return out
 
 
+
+def inflate_except_goal(occupied: np.ndarray, offsets: np.ndarray, goal: Cell, lo: Cell = (0, 0),
+                        hi: Cell | None = None, origin: Cell = (0, 0), k: int | None = None) -> np.ndarray:
+    """The planning grid of every planner: :func:`inflate`, except within k cells of the goal (its relief).
+
+    A goal may lie near a wall, so the cells within k of it keep their raw
+    occupancy. Returns the field box [lo, hi) (default: all of ``occupied``);
+    ``occupied`` is the field box starting at the field cell ``origin`` and must
+    cover [lo − k, hi + k] as far as the field reaches. ``k`` defaults to the
+    offsets' reach (:func:`inflation_cells`).
+    """
+    occupied = np.asarray(occupied, dtype=bool)
+    if k is None:
+        k = int(np.abs(offsets).max()) if len(offsets) else 0
+    if hi is None:
+        hi = (origin[0] + occupied.shape[0], origin[1] + occupied.shape[1])
+    elo = (max(lo[0] - k, origin[0]), max(lo[1] - k, origin[1]))
+    ehi = (min(hi[0] + k, origin[0] + occupied.shape[0]), min(hi[1] + k, origin[1] + occupied.shape[1]))
+    ext = occupied[elo[0] - origin[0]:ehi[0] - origin[0], elo[1] - origin[1]:ehi[1] - origin[1]]
+    crop = (slice(lo[0] - elo[0], hi[0] - elo[0]), slice(lo[1] - elo[1], hi[1] - elo[1]))
+    out = inflate(ext, offsets)[crop]
+    if k:
+        raw = ext[crop]
+        gi0, gi1 = max(goal[0] - k, lo[0]), min(goal[0] + k + 1, hi[0])
+        gj0, gj1 = max(goal[1] - k, lo[1]), min(goal[1] + k + 1, hi[1])
+        if gi0 < gi1 and gj0 < gj1:
+            sl = (slice(gi0 - lo[0], gi1 - lo[0]), slice(gj0 - lo[1], gj1 - lo[1]))
+            out[sl] = raw[sl]
+    return out
+
 @dataclass(frozen=True)
 class GridSpec:
     """The δ-grid over a field of ``size`` metres: shape and index ↔ metre conversions."""

@@ -23,9 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..grid import Cell, inflation_offsets
+from ..grid import Cell, inflate_except_goal, inflation_offsets
 from .base import Decision, MovingObstacle, PlannerConfig
-from .dstar_lite import DIAG_MINUS_UNIT, UNIT, FlatGrid, avoid_movers, dilate
+from .dstar_lite import DIAG_MINUS_UNIT, UNIT, FlatGrid, avoid_movers
 from .subgoal import in_vd
 
 INF = math.inf
@@ -108,7 +108,7 @@ class AStarOraclePlanner:
     def _prepare(self, robot_cell: Cell, goal_cell: Cell) -> None:
         """The planning grid for this goal and robot cell (the same dilation and reliefs as D* Lite)."""
         if self._goal != goal_cell:
-            self.blocked = dilate(self.true_static, goal_cell, self.offsets)
+            self.blocked = inflate_except_goal(self.true_static, self.offsets, goal_cell)
         self.grid.set_blocked(self.blocked)
         self.grid.blocked[self.grid.index(robot_cell)] = 0  # never strand the robot
 

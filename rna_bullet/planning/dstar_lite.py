@@ -29,7 +29,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..grid import SQRT2, Cell, GridSpec, inflate, inflation_offsets, moves
+from ..grid import SQRT2, Cell, GridSpec, inflate_except_goal, inflation_offsets, moves
 from .base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
 from .msac import msac_in_vd
 from .prediction import avoid
@@ -351,26 +351,9 @@ def path_length(path: Sequence[Cell]) -> float:
     return total
 
 
-def dilate(occupied: np.ndarray, goal_cell: Cell, offsets: np.ndarray) -> np.ndarray:
-    """Occupied cells dilated by the footprint offsets, except within k cells of the goal.
-
-    The goal's relief is RNA's (planning/rna.py): a goal may lie near a wall, so
-    the cells around it keep their raw occupancy.
-    """
-    occupied = np.asarray(occupied, dtype=bool)
-    blocked = inflate(occupied, offsets)
-    k = int(np.abs(offsets).max()) if len(offsets) else 0
-    if k:
-        nx, ny = occupied.shape
-        box = (slice(max(goal_cell[0] - k, 0), min(goal_cell[0] + k + 1, nx)),
-               slice(max(goal_cell[1] - k, 0), min(goal_cell[1] + k + 1, ny)))
-        blocked[box] = occupied[box]
-    return blocked
-
-
 def planning_grid(occupied: np.ndarray, robot_cell: Cell, goal_cell: Cell, offsets: np.ndarray) -> np.ndarray:
-    """Blocked cells for planning: :func:`dilate`, and the robot's own cell never blocked."""
-    blocked = dilate(occupied, goal_cell, offsets)
+    """Blocked cells for planning: :func:`~rna_bullet.grid.inflate_except_goal`, and the robot's own cell never blocked."""
+    blocked = inflate_except_goal(occupied, offsets, goal_cell)
     blocked[robot_cell] = False
     return blocked
 

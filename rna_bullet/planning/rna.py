@@ -26,7 +26,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..grid import Cell, GridSpec, inflate, inflation_cells, inflation_offsets
+from ..grid import Cell, GridSpec, inflate_except_goal, inflation_cells, inflation_offsets
 from .base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
 from .msac import MSACResult, msac_in_vd
 from .prediction import avoid
@@ -77,26 +77,12 @@ class RNAPlanner:
 
     def _blocked_box(self, occ: np.ndarray, origin: Cell, lo: Cell, hi: Cell, goal: Cell,
                      offsets: np.ndarray) -> np.ndarray:
-        """The inflated occupancy of the field box [lo, hi), with the goal's relief.
+        """The inflated occupancy of the field box [lo, hi), with the goal's relief (k of the footprint).
 
         ``occ`` is the occupancy of a box of the field starting at ``origin`` that covers
         [lo − k, hi + k] (clipped to the field).
         """
-        k = self._k
-        nx, ny = self.grid.shape
-        elo = (max(lo[0] - k, 0), max(lo[1] - k, 0))
-        ehi = (min(hi[0] + k, nx), min(hi[1] + k, ny))
-        ext = occ[elo[0] - origin[0]:ehi[0] - origin[0], elo[1] - origin[1]:ehi[1] - origin[1]]
-        crop = (slice(lo[0] - elo[0], hi[0] - elo[0]), slice(lo[1] - elo[1], hi[1] - elo[1]))
-        out = inflate(ext, offsets)[crop]
-        if k:  # the goal's relief: no inflation within k cells of it
-            raw = ext[crop]
-            gi0, gi1 = max(goal[0] - k, lo[0]), min(goal[0] + k + 1, hi[0])
-            gj0, gj1 = max(goal[1] - k, lo[1]), min(goal[1] + k + 1, hi[1])
-            if gi0 < gi1 and gj0 < gj1:
-                sl = (slice(gi0 - lo[0], gi1 - lo[0]), slice(gj0 - lo[1], gj1 - lo[1]))
-                out[sl] = raw[sl]
-        return out
+        return inflate_except_goal(occ, offsets, goal, lo, hi, origin, self._k)
 
     def _window_blocked(self, occ: np.ndarray, origin: Cell, lo: Cell, hi: Cell, robot: Cell, goal: Cell) -> np.ndarray:
         """The window's static obstacles, with the robot's relief, and never the robot's own cell."""
