@@ -1,24 +1,12 @@
 """Recordings of a run: an offscreen MP4 (:mod:`.video`) and a picture of the whole run (:mod:`.plot`).
 
 Both write to a temporary sibling of the target and rename it when complete
-(:func:`publish`), so a target path holds a whole file or nothing new.
+(:func:`rna_bullet.io.publish`), so a target path holds a whole file or nothing new.
 """
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
-__all__ = ["PlotConfig", "VideoConfig", "VideoRecorder", "plot_run", "publish"]
-
-
-def publish(tmp: str | Path, path: str | Path) -> Path:
-    """Give the finished temporary file the usual permissions (mkstemp makes it 0600) and rename it to ``path``."""
-    mask = os.umask(0)
-    os.umask(mask)
-    os.chmod(tmp, 0o666 & ~mask)
-    os.replace(tmp, path)
-    return Path(path)
+__all__ = ["PlotConfig", "VideoConfig", "VideoRecorder", "plot_run"]
 
 
 def __getattr__(name: str):  # lazy, so importing the package does not start pybullet or ffmpeg

@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import temporary_sibling
+from ..io import publish, temporary_sibling
 from ..world import static_occupancy
-from . import draw, publish
+from . import draw
 from .panel import PanelGeometry
 
 STRIP = 14  # caption and legend strips, pixels

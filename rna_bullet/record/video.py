@@ -37,8 +37,8 @@ from typing import Self
 import numpy as np
 import pybullet as p
 
-from ..io import temporary_sibling
-from . import draw, publish
+from ..io import publish, temporary_sibling
+from . import draw
 from .panel import BACKGROUND, PlannerPanel
 
 CAPTION_HEIGHT = 12  # pixels: the caption strip across the top of each frame
