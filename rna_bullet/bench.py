@@ -48,7 +48,7 @@ from .world import World, load_world, resolve_world_path, static_occupancy, worl
 MODES = ("physics", "grid")
 CSV_COLUMNS = (
     "world", "category", "planner", "seed", "mode", "status", "sim_time", "path_length", "optimal_length", "length_ratio",
-    "min_clearance", "planning_ms_p50", "planning_ms_p95", "predicted_collisions", "wall_time", "score", "message",
+    "time_ratio", "min_clearance", "planning_ms_p50", "planning_ms_p95", "predicted_collisions", "wall_time", "score", "message",
 )
 
 
@@ -91,7 +91,7 @@ def error_result(job: Job, message: str, world: World | None = None, wall_time: 
     yaw = world.spawn_yaw if world is not None else 0.0
     return RunResult(
         world=job.world, world_file=job.world_file, planner=job.planner, seed=job.seed, status="error",
-        sim_time=0.0, wall_time=wall_time, decisions=0, path_length=0.0, min_clearance=math.inf,
+        sim_time=0.0, wall_time=wall_time, decisions=0, path_length=0.0, min_clearance=0.0,  # none measured: see status
         robot_radius=RobotGeometry.from_urdf().footprint_radius, collisions=(), planning_ms=planning_stats([]),
         predicted_collisions=0, trajectory=((0.0, float(x), float(y), float(yaw)),), mode=job.mode, message=message,
     )
@@ -512,11 +512,13 @@ def rows_for(results: Sequence[RunResult], worlds: dict[str, World]) -> list[dic
         world = worlds.get(r.world)
         opt = optimum.get(r.world, math.nan)
         ratio = r.path_length / opt if r.status == "arrived" and math.isfinite(opt) and opt > 0 else None
-        score = barn_score(r.status, r.sim_time, opt, world.robot.speed) if world is not None else 0.0
+        speed = world.robot.speed if world is not None else math.nan
+        score = barn_score(r.status, r.sim_time, opt, speed) if world is not None else 0.0
+        time_ratio = r.sim_time / (opt / speed) if ratio is not None and world is not None else None
         rows.append({
             "world": r.world, "category": _category(world), "planner": r.planner, "seed": r.seed, "mode": r.mode, "status": r.status,
             "sim_time": r.sim_time, "path_length": r.path_length, "optimal_length": opt, "length_ratio": ratio,
-            "min_clearance": r.min_clearance, "planning_ms_p50": r.planning_ms.get("p50", 0.0),
+            "time_ratio": time_ratio, "min_clearance": None if r.status == "error" else r.min_clearance, "planning_ms_p50": r.planning_ms.get("p50", 0.0),
             "planning_ms_p95": r.planning_ms.get("p95", 0.0), "predicted_collisions": r.predicted_collisions,
             "wall_time": r.wall_time, "score": score, "message": r.message,
         })
@@ -544,10 +546,12 @@ def planner_stats(rows: Sequence[dict], planner: str) -> dict:
     mine = [r for r in rows if r["planner"] == planner]
     counts = {s: sum(r["status"] == s for r in mine) for s in STATUSES}
     ratios = [r["length_ratio"] for r in mine if r["length_ratio"] is not None]
+    times = [r["time_ratio"] for r in mine if r["time_ratio"] is not None]
     p50 = [r["planning_ms_p50"] for r in mine if r["status"] != "error"]
     p95 = [r["planning_ms_p95"] for r in mine if r["status"] != "error"]
     return {
         "runs": len(mine), **counts,
+        "time_ratio_mean": float(np.mean(times)) if times else None,
         "ratio_mean": float(np.mean(ratios)) if ratios else None, "ratio_worst": float(np.max(ratios)) if ratios else None,
         "p50_median": float(np.median(p50)) if p50 else None, "p95_median": float(np.median(p95)) if p95 else None,
         "score": float(np.mean([r["score"] for r in mine])) if mine else None,
@@ -564,12 +568,12 @@ def summary_markdown(rows: Sequence[dict], planners: Sequence[str], expected: in
                  f"on {len(worlds)} worlds, mode {', '.join(modes) or '-'}.")
     lines.append("")
     lines.append("| planner | runs | arrived | collision | timeout | unreachable | error | length ratio mean | worst "
-                 "| planning ms p50 (median) | p95 (median) | BARN score | wall s |")
-    lines.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+                 "| time ratio mean | planning ms p50 (median) | p95 (median) | BARN score | wall s |")
+    lines.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for p in planners:
         s = planner_stats(rows, p)
         lines.append(f"| {p} | {s['runs']} | {s['arrived']} | {s['collision']} | {s['timeout']} | {s['unreachable']} | {s['error']} "
-                     f"| {_fmt(s['ratio_mean'])} | {_fmt(s['ratio_worst'])} | {_fmt(s['p50_median'], 2)} | {_fmt(s['p95_median'], 2)} "
+                     f"| {_fmt(s['ratio_mean'])} | {_fmt(s['ratio_worst'])} | {_fmt(s['time_ratio_mean'])} | {_fmt(s['p50_median'], 2)} | {_fmt(s['p95_median'], 2)} "
                      f"| {_fmt(s['score'])} | {_fmt(s['wall'], 0)} |")
     cats = sorted({r["category"] for r in rows})
     if len(cats) > 1:
@@ -590,7 +594,8 @@ def summary_markdown(rows: Sequence[dict], planners: Sequence[str], expected: in
             lines.append(f"- {r['planner']} on {r['world']} (seed {r['seed']}): {r['status']}" + (f" - {msg}" if msg else ""))
     lines += [
         "",
-        ("Length ratio: metres driven / the A* optimum on the true static grid (arrived runs only). "
+        ("Length ratio: metres driven / the A* optimum on the true static grid (arrived runs only); time ratio: "
+         "simulated time / T_opt (arrived runs only). "
          "BARN score: mean over runs of 1[arrived]·T_opt / clip(T, 2·T_opt, 8·T_opt), T_opt = optimum / V_R, "
          "T the run's simulated time (at most 0.5). Planning times: the median over runs of each run's p50 / p95 per decision."),
     ]
@@ -610,7 +615,8 @@ def summary_picture(rows: Sequence[dict], planners: Sequence[str]) -> np.ndarray
     W, H = PNG_SIZE
     img = np.full((H, W, 3), 255, dtype=np.uint8)
     stats = {p: planner_stats(rows, p) for p in planners}
-    draw.text(img, 10, 8, "rna-bullet bench: length ratio to the A* optimum, and planning time per decision", (0, 0, 0), 2)
+    modes = ", ".join(sorted({r["mode"] for r in rows})) or "-"
+    draw.text(img, 10, 8, f"rna-bullet bench: {len(rows)} runs, {len({r['world'] for r in rows})} worlds, {modes}", (0, 0, 0), 2)
     panels = [("length ratio (arrived runs)", "ratios", 0), ("planning ms, p50 per run", "p50s", 1)]
     pw = W // 2
     for title, key, k in panels:
@@ -630,7 +636,7 @@ def summary_picture(rows: Sequence[dict], planners: Sequence[str]) -> np.ndarray
             yy = ypix(v)
             draw.fill_rect(img, x0 - 4, yy, x0, yy + 1, (0, 0, 0))
             draw.fill_rect(img, x0 + 1, yy, x1 - 1, yy + 1, (225, 225, 225))
-            label = f"{v:.2f}" if hi - lo < 10 else f"{v:.0f}"
+            label = f"{v:.{max(0, math.ceil(-math.log10((hi - lo) / 4)) + 1)}f}"
             tw, th = draw.text_size(label)
             draw.text(img, x0 - 6 - tw, int(yy) - th // 2, label, (0, 0, 0))
         n = max(len(planners), 1)

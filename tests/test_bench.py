@@ -1,0 +1,284 @@
+"""The benchmark (rna_bullet/bench.py, `rna-bullet bench`): outputs, resume, crashes, Dask, the suite."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+import imageio.v3 as iio
+import pytest
+
+from rna_bullet import bench
+from rna_bullet.cli import main
+from rna_bullet.result import STATUSES, validate_result_dict
+from rna_bullet.world import SHIPPED_WORLDS, load_world
+
+BENCH_DIR = SHIPPED_WORLDS / "bench"
+WORLDS = [BENCH_DIR / f"{n}.toml" for n in ("maze_0", "clutter_d05_0", "dynamic_open_2")]
+PLANNERS = ["rna", "dstar-lite"]
+
+
+def _jobs(paths=WORLDS, planners=PLANNERS, seeds=2):
+    return bench.make_jobs(bench.find_worlds(paths), planners, seeds, "grid")
+
+
+def _jsons(out: Path) -> dict[str, dict]:
+    return {p.stem: json.loads(p.read_text()) for p in sorted((out / "runs").glob("*.json"))}
+
+
+def _summary_counts(md: str) -> dict[str, dict[str, int]]:
+    """planner -> status counts, read back from summary.md's main table."""
+    lines = [ln for ln in md.splitlines() if ln.startswith("| ")]
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    out = {}
+    for ln in lines[1:]:
+        cells = [c.strip() for c in ln.strip("|").split("|")]
+        if len(cells) != len(header) or cells[0] not in bench.PLANNERS:
+            continue
+        if cells[0] in out:
+            break  # the category table follows
+        out[cells[0]] = {s: int(cells[header.index(s)]) for s in STATUSES} | {"runs": int(cells[header.index("runs")])}
+    return out
+
+
+@pytest.fixture(scope="module")
+def pool_bench(tmp_path_factory):
+    """3 worlds x 2 planners x 2 seeds in grid mode through the CLI and a process pool of 2."""
+    out = tmp_path_factory.mktemp("bench")
+    args = ["bench", *map(str, WORLDS), "--planners", ",".join(PLANNERS), "--seeds", "2", "--mode", "grid", "--out", str(out), "--workers", "2", "--quiet"]
+    code = main(args)
+    return out, code, args
+
+
+def test_bench_writes_one_json_per_run_the_csv_the_summary_and_the_picture(pool_bench):
+    out, code, _ = pool_bench
+    assert code == 0
+    runs = _jsons(out)
+    expected = {f"{w.stem}__{p}__grid__s{s}" for w in WORLDS for p in PLANNERS for s in (0, 1)}
+    assert set(runs) == expected
+    for d in runs.values():
+        assert validate_result_dict(d) == []
+        assert d["mode"] == "grid"
+    with open(out / "results.csv", newline="") as f:
+        reader = csv.DictReader(f)
+        rows = list(reader)
+        assert tuple(reader.fieldnames) == bench.CSV_COLUMNS
+    assert len(rows) == len(expected)
+    assert {(r["world"], r["planner"], r["seed"]) for r in rows} == {(w.stem, p, str(s)) for w in WORLDS for p in PLANNERS for s in (0, 1)}
+    for r in rows:
+        d = runs[f"{r['world']}__{r['planner']}__grid__s{r['seed']}"]
+        assert r["status"] == d["status"]
+        assert float(r["path_length"]) == pytest.approx(d["path_length"], abs=1e-4)
+        assert float(r["sim_time"]) == pytest.approx(d["sim_time"], abs=1e-4)
+        opt = float(r["optimal_length"])
+        assert opt > 0
+        if d["status"] == "arrived":
+            assert float(r["length_ratio"]) == pytest.approx(d["path_length"] / opt, rel=1e-3)
+            assert float(r["length_ratio"]) >= 1.0 - 1e-6  # nothing drives shorter than the grid optimum
+        for col in ("min_clearance", "planning_ms_p50", "planning_ms_p95", "predicted_collisions", "wall_time", "score"):
+            assert r[col] != "" or d["status"] == "error"
+    counts = _summary_counts((out / "summary.md").read_text())
+    assert set(counts) == set(PLANNERS)
+    for p in PLANNERS:
+        mine = [d for d in runs.values() if d["planner"] == p]
+        assert counts[p]["runs"] == len(mine)
+        for s in STATUSES:
+            assert counts[p][s] == sum(d["status"] == s for d in mine), (p, s)
+    img = iio.imread(out / "summary.png")
+    assert img.shape == (bench.PNG_SIZE[1], bench.PNG_SIZE[0], 3)
+    assert len({tuple(px) for px in img.reshape(-1, 3)[::97]}) > 3  # something is drawn
+    assert not [p for p in out.rglob("*") if p.name.startswith(".")]  # no temporary file left
+
+
+def test_a_second_invocation_skips_the_runs_already_done(pool_bench):
+    out = pool_bench[0]
+    before = {p: p.stat().st_mtime_ns for p in (out / "runs").glob("*.json")}
+    jobs, worlds = _jobs()
+    report = bench.run_bench(jobs, worlds, out, bench.InlineExecutor(), progress=False)
+    assert (report.executed, report.skipped) == (0, len(jobs))
+    assert {p: p.stat().st_mtime_ns for p in (out / "runs").glob("*.json")} == before
+    # a lost (or half-written, unreadable) result is run again, and only it
+    victim = min(before)
+    victim.write_text("{not json")
+    calls = []
+
+    def counting(job):
+        calls.append(job.key)
+        return bench.run_job(job)
+
+    report = bench.run_bench(jobs, worlds, out, bench.InlineExecutor(), job_fn=counting, progress=False)
+    assert calls == [victim.stem] and report.executed == 1
+    assert validate_result_dict(json.loads(victim.read_text())) == []
+
+
+def _raise_on_maze(job):
+    if job.world == "maze_0":
+        raise RuntimeError("injected planner failure")
+    return bench.run_job(job)
+
+
+def test_a_job_that_raises_is_an_error_and_the_others_survive(tmp_path):
+    jobs, worlds = _jobs(planners=["dstar-lite"], seeds=1)
+    report = bench.run_bench(jobs, worlds, tmp_path, bench.InlineExecutor(), job_fn=_raise_on_maze, progress=False)
+    runs = _jsons(tmp_path)
+    assert len(runs) == len(jobs) == 3 and report.errors == 1
+    bad = runs["maze_0__dstar-lite__grid__s0"]
+    assert bad["status"] == "error" and "injected planner failure" in bad["message"]
+    assert validate_result_dict(bad) == []
+    assert all(d["status"] == "arrived" for k, d in runs.items() if not k.startswith("maze_0"))
+    assert _summary_counts((tmp_path / "summary.md").read_text())["dstar-lite"]["error"] == 1
+
+
+def _hard_crash_on_maze(job):
+    """Kill the worker process outright (no exception, no cleanup): the pool breaks."""
+    if job.world == "maze_0":
+        os._exit(3)
+    return bench.run_job(job)
+
+
+def test_a_worker_process_that_dies_is_an_error_and_the_others_survive(tmp_path):
+    jobs, worlds = _jobs(planners=["rna", "dstar-lite"], seeds=1)
+    executor = bench.PoolExecutor(2)
+    try:
+        report = bench.run_bench(jobs, worlds, tmp_path, executor, job_fn=_hard_crash_on_maze, progress=False)
+    finally:
+        executor.close()
+    runs = _jsons(tmp_path)
+    assert len(runs) == 6 and report.executed == 6
+    for key, d in runs.items():
+        if key.startswith("maze_0"):
+            assert d["status"] == "error" and "worker process died" in d["message"], d["message"]
+        else:
+            assert d["status"] == "arrived", (key, d["message"])
+
+
+def test_ctrl_c_leaves_finished_results_whole_and_a_summary_of_them(tmp_path):
+    jobs, worlds = _jobs(planners=["dstar-lite"], seeds=1)
+    done = []
+
+    def interrupt_third(job):
+        if len(done) == 2:
+            raise KeyboardInterrupt
+        done.append(job.key)
+        return bench.run_job(job)
+
+    with pytest.raises(KeyboardInterrupt):
+        bench.run_bench(jobs, worlds, tmp_path, bench.InlineExecutor(), job_fn=interrupt_third, progress=False)
+    assert set(_jsons(tmp_path)) == set(done)
+    assert not [p for p in tmp_path.rglob("*") if p.name.startswith(".")]
+    assert _summary_counts((tmp_path / "summary.md").read_text())["dstar-lite"]["runs"] == 2
+    assert len((tmp_path / "results.csv").read_text().splitlines()) == 3
+
+
+def test_the_dask_cluster_gives_the_same_results_as_the_process_pool(pool_bench, tmp_path):
+    distributed = pytest.importorskip("distributed", reason="the 'distributed' package is not installed (pip install -e '.[dev]')")
+    out_pool = pool_bench[0]
+    worlds = WORLDS[:2]
+    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None) as cluster:
+        code = main(["bench", *map(str, worlds), "--planners", ",".join(PLANNERS), "--seeds", "2", "--mode", "grid",
+                     "--out", str(tmp_path), "--scheduler", cluster.scheduler_address, "--quiet"])
+    assert code == 0
+    dask_runs, pool_runs = _jsons(tmp_path), _jsons(out_pool)
+    assert len(dask_runs) == 8 and set(dask_runs) <= set(pool_runs)
+    for key, d in dask_runs.items():
+        p = pool_runs[key]
+        assert (d["status"], d["sim_time"], d["path_length"], d["decisions"]) == (p["status"], p["sim_time"], p["path_length"], p["decisions"]), key
+        assert d["trajectory"] == p["trajectory"], key
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["/no/such/world.toml"], "no such world file"),
+        ([str(BENCH_DIR / "maze_0.toml"), "--planners", "rna,bogus"], "unknown planner"),
+        ([str(BENCH_DIR / "maze_0.toml"), "--seeds", "0"], "--seeds"),
+        ([str(BENCH_DIR / "maze_0.toml"), "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "exclude"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2_and_nothing_runs(args, needle, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["bench", *args, "--out", str(out), "--mode", "grid"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error:") and needle in err and err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_a_bad_world_file_or_an_empty_folder_is_refused_before_any_run(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('size = [10.0, 10.0]\nstart = [1.0, 1.0]\n')  # no goal
+    good = BENCH_DIR / "maze_0.toml"
+    out = tmp_path / "out"
+    assert main(["bench", str(good), str(bad), "--out", str(out), "--mode", "grid"]) == 2
+    err = capsys.readouterr().err
+    assert "bad.toml" in err and "goal" in err and err.count("\n") == 1
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert main(["bench", str(empty), "--out", str(out), "--mode", "grid"]) == 2
+    assert "no world files" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_scheduler_without_distributed_is_a_clear_error(monkeypatch, tmp_path, capsys):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    assert main(["bench", str(BENCH_DIR / "maze_0.toml"), "--mode", "grid", "--out", str(tmp_path / "o"), "--scheduler", "tcp://127.0.0.1:1"]) == 2
+    assert "distributed" in capsys.readouterr().err
+
+
+def test_barn_score():
+    assert bench.barn_score("arrived", 20.0, 5.0, 0.5) == pytest.approx(10.0 / 20.0)  # T = 2 T_opt: the best
+    assert bench.barn_score("arrived", 10.0, 5.0, 0.5) == pytest.approx(0.5)  # faster than 2 T_opt is clipped
+    assert bench.barn_score("arrived", 40.0, 5.0, 0.5) == pytest.approx(0.25)
+    assert bench.barn_score("arrived", 500.0, 5.0, 0.5) == pytest.approx(1 / 8)
+    assert bench.barn_score("timeout", 20.0, 5.0, 0.5) == 0.0
+
+
+# --------------------------------------------------------------------------- the suite
+
+SUITE = sorted(BENCH_DIR.glob("*.toml"))
+
+
+def test_the_suite_has_at_least_40_worlds_of_every_category_all_reachable():
+    assert len(SUITE) >= 40
+    worlds = [load_world(p) for p in SUITE]
+    cats = {w.tags[0] for w in worlds}
+    assert {"clutter", "u_trap", "rooms", "maze", "dynamic"} <= cats
+    for w in worlds:
+        assert w.size[0] <= 20.0 and w.size[1] <= 20.0, w.name
+        assert math.isfinite(bench.oracle_length(w)), f"{w.name}: goal not reachable"
+    dynamic = [w for w in worlds if w.tags[0] == "dynamic"]
+    assert all(1 <= len(w.movers) <= 6 for w in dynamic)
+    assert {len(w.movers) for w in dynamic} == set(range(1, 7))
+    assert all(not w.movers for w in worlds if w.tags[0] != "dynamic")
+    by_cat = {c: sum(w.tags[0] == c for w in worlds) for c in cats}
+    assert min(by_cat.values()) >= 5, by_cat
+    clutter_density = {w.description.split("%")[0].split()[-1] for w in worlds if w.tags[0] == "clutter"}
+    assert len(clutter_density) >= 4  # several densities
+    u_shapes = {tuple(sorted(b.size for b in w.boxes)) for w in worlds if w.tags[0] == "u_trap"}
+    assert len(u_shapes) >= 5  # several sizes and orientations
+
+
+def test_the_oracle_length_matches_an_independent_optimum():
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_loop import optimal_grid_length  # scipy dijkstra, built independently of the planners
+
+    for p in SUITE[::5]:
+        w = load_world(p)
+        assert bench.oracle_length(w) == pytest.approx(optimal_grid_length(w), rel=1e-9), w.name
+
+
+def test_the_suite_is_what_the_seeded_script_writes(tmp_path):
+    """scripts/make_bench_worlds.py regenerates the shipped suite byte for byte (nothing edited by hand). The
+    *_shipped worlds copy the designs of scripts/make_worlds.py, which other work may change: not compared."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+    import make_bench_worlds
+
+    assert make_bench_worlds.main(tmp_path) == 0
+    fresh = {p.name: p.read_text() for p in tmp_path.glob("*.toml")}
+    shipped = {p.name: p.read_text() for p in SUITE}
+    assert set(fresh) == set(shipped)
+    stale = [n for n in shipped if "_shipped" not in n and fresh[n] != shipped[n]]
+    assert not stale, f"{stale}: differ from what the script writes; run python scripts/make_bench_worlds.py"
