@@ -77,14 +77,22 @@ def allowed_moves(blocked: np.ndarray, neighbourhood: int) -> list[tuple[int, in
     """For every move (di, dj): its cost and a mask of the cells from which it is allowed.
 
     The vectorised form of :func:`move_allowed`, shared by every graph search
-    on the grid (MSAC, D* Lite, A*, the test oracles).
+    on the grid (MSAC, D* Lite, A*, the test oracles). One padded copy of the
+    free mask serves every move as a view, so no shifted copies are made.
     """
-    free = ~blocked
+    nx, ny = blocked.shape
+    free = np.zeros((nx + 2, ny + 2), dtype=bool)
+    free[1:-1, 1:-1] = ~blocked
+    inner = free[1:-1, 1:-1]
+
+    def at(di: int, dj: int) -> np.ndarray:  # free[i + di, j + dj] for every cell (i, j)
+        return free[1 + di : 1 + di + nx, 1 + dj : 1 + dj + ny]
+
     out = []
     for di, dj in moves(neighbourhood):
-        ok = free & shifted(free, di, dj, False)
+        ok = inner & at(di, dj)
         if di != 0 and dj != 0:
-            ok &= shifted(free, di, 0, False) & shifted(free, 0, dj, False)
+            ok &= at(di, 0) & at(0, dj)
         out.append((di, dj, move_cost(di, dj), ok))
     return out
 
