@@ -6,7 +6,10 @@ import csv
 import json
 import math
 import os
+import signal
+import subprocess
 import sys
+import time
 from pathlib import Path
 
 import imageio.v3 as iio
@@ -282,3 +285,31 @@ def test_the_suite_is_what_the_seeded_script_writes(tmp_path):
     assert set(fresh) == set(shipped)
     stale = [n for n in shipped if "_shipped" not in n and fresh[n] != shipped[n]]
     assert not stale, f"{stale}: differ from what the script writes; run python scripts/make_bench_worlds.py"
+
+
+# Python's own Ctrl-C handler: a shell's background job (CI may be one) may have inherited "ignore SIGINT".
+_CLI = "import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); from rna_bullet.cli import main; sys.exit(main())"
+
+
+def test_ctrl_c_on_the_command_line_stops_the_pool_and_leaves_only_whole_files(tmp_path):
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-c", _CLI, "bench", str(BENCH_DIR), "--mode", "grid", "--planners", "rna,dstar-lite",
+           "--out", str(out), "--workers", "2"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and len(list((out / "runs").glob("*.json"))) < 3:
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err[-500:]
+    assert err.rstrip().endswith("interrupted")
+    runs = _jsons(out)
+    assert 3 <= len(runs) < 2 * len(SUITE)
+    assert all(validate_result_dict(d) == [] for d in runs.values())
+    assert not [p for p in out.rglob("*") if p.name.startswith(".")]  # no half-written file
+    assert len((out / "results.csv").read_text().splitlines()) == len(runs) + 1
+    assert sum(c["runs"] for c in _summary_counts((out / "summary.md").read_text()).values()) == len(runs)
