@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 
 from rna_bullet.cli import main as cli_main
+from rna_bullet.grid import SQRT2
 from rna_bullet.importers import import_map
 from rna_bullet.importers.boxes import rectangles, resample
 from rna_bullet.importers.movingai import read_scen
 from rna_bullet.importers.ros_map import FREE, OCCUPIED, UNKNOWN, classify, read_pgm
-from rna_bullet.planning.astar import AStarOraclePlanner, astar
+from rna_bullet.planning.astar import AStarOraclePlanner
 from rna_bullet.planning.base import PlannerConfig
 from rna_bullet.world import World, WorldError, load_world, static_occupancy
 
@@ -56,26 +57,29 @@ def test_movingai_oracle_matches_scen_optimal_lengths(map_path: Path):
     picks = _spread(problems, PROBLEMS_PER_MAP)
     assert len(picks) >= 20
     assert max(problems[k].optimal_length for k in picks) == max(p.optimal_length for p in problems)
-    oracle = None
+    occ0 = None
     for k in picks:
         imp = import_map(map_path, scen=scen, problem=k)
         w = imp.world
         assert w.cell == 1.0
-        if oracle is None:
+        if occ0 is None:
             # the world's boxes reproduce the map's grid exactly
             assert np.array_equal(static_occupancy(w), imp.occupancy)
             occ0 = imp.occupancy
-            # a point robot: footprint + margin <= cell / 2, so no inflation
-            cfg = PlannerConfig(cell=w.cell, shape=w.grid.shape, robot_radius=0.0, safety_margin=0.0)
-            oracle = AStarOraclePlanner(cfg, imp.occupancy)
         else:
             assert np.array_equal(imp.occupancy, occ0)
         p = problems[k]
         h = w.grid.shape[1]
         assert w.start_cell == (p.start[0], h - 1 - p.start[1])
         assert w.goal_cell == (p.goal[0], h - 1 - p.goal[1])
-        res = astar(oracle.grid, w.start_cell, w.goal_cell)
-        assert abs(res.length * w.cell - p.optimal_length) < 1e-6, (k, p, res.length)
+        # the oracle for a point robot: footprint + margin <= cell / 2, so no inflation
+        cfg = PlannerConfig(cell=w.cell, shape=w.grid.shape, robot_radius=0.0, safety_margin=0.0)
+        path = AStarOraclePlanner(cfg, imp.occupancy).global_path(w.start_cell, w.goal_cell)
+        assert path and path[0] == w.start_cell and path[-1] == w.goal_cell
+        steps = np.abs(np.diff(np.asarray(path), axis=0))
+        assert steps.size == 0 or steps.max() == 1  # unit moves (a start on the goal has none)
+        length = float(np.sum(np.where(steps.sum(axis=1) == 2, SQRT2, 1.0)))
+        assert abs(length * w.cell - p.optimal_length) < 1e-6, (k, p, length)
 
 
 @needs_bench
