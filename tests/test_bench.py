@@ -59,8 +59,8 @@ def pool_bench(tmp_path_factory):
 
 def test_bench_writes_one_json_per_run_the_csv_the_summary_and_the_picture(pool_bench):
     out, code, _ = pool_bench
-    assert code == 0
     runs = _jsons(out)
+    assert code == 0, {k: (d["status"], d["message"]) for k, d in runs.items() if d["status"] != "arrived"}
     expected = {f"{w.stem}__{p}__grid__s{s}" for w in WORLDS for p in PLANNERS for s in (0, 1)}
     assert set(runs) == expected
     for d in runs.values():
@@ -184,8 +184,8 @@ def test_the_dask_cluster_gives_the_same_results_as_the_process_pool(pool_bench,
     with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None) as cluster:
         code = main(["bench", *map(str, worlds), "--planners", ",".join(PLANNERS), "--seeds", "2", "--mode", "grid",
                      "--out", str(tmp_path), "--scheduler", cluster.scheduler_address, "--quiet"])
-    assert code == 0
     dask_runs, pool_runs = _jsons(tmp_path), _jsons(out_pool)
+    assert code == 0, {k: (d["status"], d["message"]) for k, d in dask_runs.items() if d["status"] != "arrived"}
     assert len(dask_runs) == 8 and set(dask_runs) <= set(pool_runs)
     for key, d in dask_runs.items():
         p = pool_runs[key]
