@@ -44,7 +44,7 @@ class RunConfig:
     control_hz: float = 60.0  # pure pursuit updates per second (divides 240 Hz)
     sample_hz: float = 20.0  # trajectory samples per second (FORMATS.md: at least every 0.05 s)
     replan_radius: float = 0.1  # re-plan when this close to the next cell's centre (no stop per cell)
-    hold_tolerance: float = 0.05  # while waiting, hold within this of the cell centre
+    hold_tolerance: float = 0.05  # while waiting, hold within this of the cell centre (at most 0.4·δ, inside the arrival radius)
     unreachable_patience: float = 2.0  # seconds the planner must keep saying "unreachable" before the run ends
     time_limit: float | None = None  # overrides the world's
     controller: PurePursuitConfig | None = None  # default: pure pursuit at the world's V_R
@@ -231,12 +231,12 @@ class _PhysicsEpisode:
 
     def _to_go(self, pose) -> float:
         """Distance still to go along the route's first leg to its end (lateral offset ignored)."""
-        a, b = self.route[0], self.route[1]
-        leg = b - a
-        length = float(np.hypot(*leg))
+        (ax, ay), (bx, by) = self.route[0], self.route[1]
+        lx, ly = bx - ax, by - ay
+        length = math.hypot(lx, ly)
         if length < 1e-9:
             return 0.0
-        return length - float(np.dot(np.asarray(pose[:2]) - a, leg)) / length
+        return length - ((pose[0] - ax) * lx + (pose[1] - ay) * ly) / length
 
     def _decide(self, pose) -> str | None:
         """Plan (3.3 steps 2–5) from the cell the robot is in; returns a final status or None."""
@@ -288,7 +288,7 @@ class _PhysicsEpisode:
         if self.route is None:
             robot.drive(0.0, 0.0)
             return
-        if self.target is None and math.dist(pose[:2], self.route[-1]) < self.config.hold_tolerance:
+        if self.target is None and math.dist(pose[:2], self.route[-1]) < min(self.config.hold_tolerance, 0.4 * self.world.cell):
             robot.drive(0.0, 0.0)
             return
         v, omega, self.turning = pure_pursuit(pose, self.route, self.control, self.turning)

@@ -27,40 +27,46 @@ class PurePursuitConfig:
     arrive_slow_radius: float = 0.4  # metres: slow down toward the end of the path
 
 
-def lookahead_point(path: np.ndarray, position, lookahead: float, capture: float = math.inf) -> tuple[np.ndarray, bool]:
+def lookahead_point(path, position, lookahead: float, capture=math.inf) -> tuple[tuple[float, float], bool]:
     """The point of the polyline at distance L_d from the robot, ahead of its closest point.
 
     The look-ahead point does not pass the next vertex until the robot is
     within ``capture`` of it (``capture`` may be a function of the bend at that
     vertex, in radians), so the robot never cuts a corner of the cell path by
     more than that: the cells beside a bend may be obstacles. Returns the point
-    and whether it is the path's end.
+    and whether it is the path's end. Plain Python: the routes are a few cells
+    long and this runs at the control rate.
     """
-    path = np.asarray(path, dtype=float).reshape(-1, 2)
-    p = np.asarray(position, dtype=float)
-    if len(path) == 1:
-        return path[0], True
-    a, b = path[:-1], path[1:]
-    ab = b - a
-    seg_len2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
-    u = np.clip(np.einsum("ij,ij->i", p - a, ab) / seg_len2, 0.0, 1.0)
-    closest = a + u[:, None] * ab
-    k0 = int(np.argmin(np.hypot(*(closest - p).T)))
-    for k in range(k0, len(ab)):
-        start_u = u[k0] if k == k0 else 0.0
-        d, f = ab[k], a[k] - p
-        qa, qb, qc = d @ d, 2 * (f @ d), f @ f - lookahead**2
+    pts = [(float(q[0]), float(q[1])) for q in path]
+    px, py = float(position[0]), float(position[1])
+    if len(pts) == 1:
+        return pts[0], True
+    segs = []  # (ax, ay, dx, dy, u of the closest point)
+    k0, best = 0, math.inf
+    for k, ((ax, ay), (bx, by)) in enumerate(zip(pts, pts[1:])):
+        dx, dy = bx - ax, by - ay
+        u = min(max(((px - ax) * dx + (py - ay) * dy) / max(dx * dx + dy * dy, 1e-18), 0.0), 1.0)
+        d = math.hypot(ax + u * dx - px, ay + u * dy - py)
+        segs.append((ax, ay, dx, dy, u))
+        if d < best:
+            k0, best = k, d
+    for k in range(k0, len(segs)):
+        ax, ay, dx, dy, u = segs[k]
+        start_u = u if k == k0 else 0.0
+        fx, fy = ax - px, ay - py
+        qa, qb, qc = dx * dx + dy * dy, 2 * (fx * dx + fy * dy), fx * fx + fy * fy - lookahead**2
         disc = qb * qb - 4 * qa * qc
         if qa > 0 and disc >= 0:
             t = (-qb + math.sqrt(disc)) / (2 * qa)  # where the segment leaves the circle
             if start_u - 1e-12 <= t <= 1.0:
-                return a[k] + t * d, False
-        if k + 1 < len(ab):  # the circle holds the vertex b[k]: may the carrot round it yet?
-            bend = abs(wrap_angle(math.atan2(ab[k + 1][1], ab[k + 1][0]) - math.atan2(d[1], d[0])))
+                return (ax + t * dx, ay + t * dy), False
+        if k + 1 < len(segs):  # the circle holds the vertex ahead: may the carrot round it yet?
+            bend = abs(wrap_angle(math.atan2(segs[k + 1][3], segs[k + 1][2]) - math.atan2(dy, dx)))
             radius = capture(bend) if callable(capture) else capture
-            if np.hypot(*(b[k] - p)) > radius:
-                return b[k].copy(), False
-    return path[-1], True
+            vx, vy = ax + dx, ay + dy
+            if math.hypot(vx - px, vy - py) > radius:
+                return (vx, vy), False
+    return pts[-1], True
 
 
 def corner_capture(bend: float) -> float:
