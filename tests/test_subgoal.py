@@ -140,6 +140,40 @@ def test_memory_rule_scores_ring_cells_with_h_not_only_the_goal_direction():
     assert paper(blocked, robot, goal).cell[1] < 14  # the paper's rule heads straight for the wall
 
 
+def test_memory_rule_prefers_the_way_round_outside_vd_to_a_longer_way_to_a_goal_inside_vd():
+    # A shelf between robot and goal; its near end lies inside VD, its far end just outside.
+    blocked = np.zeros((30, 20), dtype=bool)
+    blocked[10:18, 8] = True  # the shelf, along i, between the robot's row 10 and the goal's row 6
+    robot, goal = (13, 10), (17, 6)
+    h = DistanceField(blocked, goal)
+    v = view_of(blocked, robot, r=4)
+    s = memory_subgoal(v, goal, h, v.blocked, 8)
+    # Inside VD (i from 9 to 17) the goal is reached only round the shelf's end at i = 9; out of
+    # VD past its other end at i = 18 it is much closer: the rule must take that ring cell.
+    assert s.rule == "memory" and s.cell[0] == 13 + 4 + 1
+    _, _, length_inside = msac_length(v, goal)
+    _, _, length_to_ring = msac_length(v, s.cell)
+    assert length_to_ring + h.values(np.array([s.cell]))[0] < length_inside
+
+
+def msac_length(view, target):
+    from rna_bullet.planning.msac import msac_in_vd
+
+    res = msac_in_vd(view.blocked, view.origin, view.vd, view.robot, target, 8)
+    return res.path, res.meeting, res.length
+
+
+def test_memory_rule_does_not_oscillate_in_an_aisle_with_the_way_out_behind_the_shelves():
+    # Warehouse aisles: shelves (rows of blocked cells) with gaps only at their ends.
+    occ = np.zeros((40, 20), dtype=bool)
+    for j in (4, 5, 8, 9, 12, 13):
+        occ[6:34, j] = True
+    cfg = PlannerConfig(cell=0.5, shape=occ.shape, visual_range=6)
+    status, visited = _explore(RNAPlanner(cfg, memory=True), occ, (20, 11), (30, 7), 6, 300)
+    assert status == "arrived"
+    assert len(visited) <= len(set(visited)) + 2  # no cell walked again and again
+
+
 def test_memory_rule_enclosed_goal_is_reported_unreachable():
     occ = np.zeros((30, 30), dtype=bool)
     occ[20:25, 20] = occ[20:25, 24] = occ[20, 20:25] = occ[24, 20:25] = True

@@ -4,10 +4,18 @@
   sub-goal is the first cell outside VD. Off the field it moves to the nearest
   in-field ring cell; occupied or unreachable inside VD, it moves to the ring
   cell nearest in angle that works, alternating sides.
-* ``rna`` [beyond]: every ring cell c is scored octile(P_R, c) + h(c), with h the
-  shortest distance from c to g_end on the memory grid (unknown taken as free);
-  the best-scored reachable ring cell wins. :class:`DistanceField` keeps h and
-  repairs it incrementally where the map changed.
+* ``rna`` [beyond]: every ring cell c is scored d_VD(P_R, c) + h(c), with h the
+  shortest distance from c to g_end on the memory grid (unknown taken as free)
+  and d_VD the length of the shortest path to c inside VD; the best-scored
+  reachable ring cell wins. :class:`DistanceField` keeps h and repairs it
+  incrementally where the map changed. ALGORITHM.md scores octile(P_R, c) +
+  h(c); octile is only a lower bound of d_VD when obstacles stand in VD, and
+  with it the choice can flip between two cells from one step to the next (a
+  warehouse aisle with the way out behind the robot did exactly that). With
+  d_VD the score is the length of a real path to the goal, so the robot
+  follows the shortest path of its memory map, as D* Lite does. For the same
+  reason a goal inside VD is the target only when no way out of VD and round
+  is shorter than the way to it inside VD.
 
 The ring is the set of cells just outside VD (Chebyshev r + 1 for the square
 VD; for the circle, the cells outside VD that touch it). Every path leaving VD
@@ -25,8 +33,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
-from ..grid import SQRT2, Cell, allowed_moves, moves, octile
+from ..grid import SQRT2, Cell, allowed_moves, moves
 
 INF = math.inf
 
@@ -199,16 +209,44 @@ def paper_subgoal(view: LocalView, goal: Cell, r: int, vd_shape: str, blocked: n
     return Subgoal(None, "none", raw)
 
 
+def vd_distances(view: LocalView, blocked: np.ndarray, neighbourhood: int) -> np.ndarray:
+    """d_VD: the length of the shortest path from the robot to every cell of the window that stays
+    inside VD until its last step (so ring cells get their distance too; inf where none)."""
+    nx, ny = blocked.shape
+    inside = view.vd & ~blocked
+    enter = inside.copy()
+    ring_local = view.ring - np.asarray(view.origin)
+    enter[ring_local[:, 0], ring_local[:, 1]] |= ~blocked[ring_local[:, 0], ring_local[:, 1]]
+    idx = np.arange(nx * ny).reshape(nx, ny)
+    rows, cols, weights = [], [], []
+    for di, dj, cost, ok in allowed_moves(blocked, neighbourhood):
+        src = ok & inside
+        i0, i1 = max(0, -di), nx - max(0, di)
+        j0, j1 = max(0, -dj), ny - max(0, dj)
+        src_w = src[i0:i1, j0:j1] & enter[i0 + di : i1 + di, j0 + dj : j1 + dj]
+        a = idx[i0:i1, j0:j1][src_w]
+        rows.append(a)
+        cols.append(a + di * ny + dj)
+        weights.append(np.full(len(a), cost))
+    graph = csr_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(nx * ny, nx * ny))
+    robot = view.local(view.robot)
+    return dijkstra(graph, indices=int(idx[robot])).reshape(nx, ny)
+
+
 def memory_subgoal(view: LocalView, goal: Cell, h: DistanceField, blocked: np.ndarray,
                    neighbourhood: int) -> Subgoal:
-    """The memory rule (3.1 [beyond]): the reachable ring cell of least octile(P_R, c) + h(c)."""
+    """The memory rule (3.1 [beyond]): the reachable ring cell of least d_VD(P_R, c) + h(c)."""
     ring_ok, component = reachable(view, blocked, neighbourhood)
-    if view.in_vd(goal) and component[view.local(goal)]:
-        return Subgoal(goal, "goal", goal)
+    goal_seen = view.in_vd(goal) and component[view.local(goal)]
     if not ring_ok.any():
-        return Subgoal(None, "none")
+        return Subgoal(goal, "goal", goal) if goal_seen else Subgoal(None, "none")
     ring = view.ring[ring_ok]
-    score = h.values(ring) + np.array([octile(view.robot, (int(i), int(j))) for i, j in ring])
+    d_vd = vd_distances(view, blocked, neighbourhood)
+    local = ring - np.asarray(view.origin)
+    score = h.values(ring) + d_vd[local[:, 0], local[:, 1]]
+    # The goal in VD is the target unless a way out of VD and round is shorter (a shelf between).
+    if goal_seen and not (score.min() < d_vd[view.local(goal)] - 1e-9):
+        return Subgoal(goal, "goal", goal)
     if not np.isfinite(score).any():
         return Subgoal(None, "none")
     order = _angle_order(ring, view.robot, (goal[0] - view.robot[0], goal[1] - view.robot[1]))
