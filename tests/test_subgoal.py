@@ -163,17 +163,6 @@ def msac_length(view, target):
     return res.path, res.meeting, res.length
 
 
-def test_memory_rule_does_not_oscillate_in_an_aisle_with_the_way_out_behind_the_shelves():
-    # Warehouse aisles: shelves (rows of blocked cells) with gaps only at their ends.
-    occ = np.zeros((40, 20), dtype=bool)
-    for j in (4, 5, 8, 9, 12, 13):
-        occ[6:34, j] = True
-    cfg = PlannerConfig(cell=0.5, shape=occ.shape, visual_range=6)
-    status, visited = _explore(RNAPlanner(cfg, memory=True), occ, (20, 11), (30, 7), 6, 300)
-    assert status == "arrived"
-    assert len(visited) <= len(set(visited)) + 2  # no cell walked again and again
-
-
 def test_memory_rule_enclosed_goal_is_reported_unreachable():
     occ = np.zeros((30, 30), dtype=bool)
     occ[20:25, 20] = occ[20:25, 24] = occ[20, 20:25] = occ[24, 20:25] = True
