@@ -15,10 +15,12 @@ from rna_bullet.gridworld import run_gridworld
 from rna_bullet.planning.base import OCCUPIED, UNKNOWN, Decision
 from rna_bullet.result import RunResult, validate_result_dict
 from rna_bullet.robot_model import RobotGeometry
-from rna_bullet.world import load_world, resolve_world_path, static_occupancy, world_from_dict
+from rna_bullet.world import load_world, resolve_world_path, shipped_worlds, static_occupancy, world_from_dict
 
-STATIC_WORLDS = ["open_field", "clutter", "corridor", "maze", "rooms", "u_trap"]
-DYNAMIC_WORLDS = ["crossing", "default", "dynamic_dense"]
+SHIPPED = {p.stem: load_world(p) for p in shipped_worlds()}
+STATIC_WORLDS = sorted(n for n, w in SHIPPED.items() if not w.movers)
+DYNAMIC_WORLDS = sorted(n for n, w in SHIPPED.items() if w.movers)
+UNTRAPPED_STATIC_WORLDS = sorted(n for n in STATIC_WORLDS if "trap" not in SHIPPED[n].tags)
 
 
 def shipped(name):
@@ -202,7 +204,7 @@ def test_rna_arrives_on_static_worlds(name):
     assert run.path_length >= true_optimum_m(world) - 1e-9
 
 
-@pytest.mark.parametrize("name", ["open_field", "clutter"])
+@pytest.mark.parametrize("name", UNTRAPPED_STATIC_WORLDS)
 def test_rna_paper_arrives_where_there_is_no_trap(name):
     world = shipped(name)
     run = run_gridworld(world, "rna-paper")
