@@ -177,8 +177,8 @@ class GridSpec:
 
     def cell_of(self, xy) -> Cell:
         """The cell containing the point (x, y), clamped to the grid (Definition 1)."""
-        i = min(max(int(math.floor(xy[0] / self.cell)), 0), self.shape[0] - 1)
-        j = min(max(int(math.floor(xy[1] / self.cell)), 0), self.shape[1] - 1)
+        i = min(max(math.floor(xy[0] / self.cell), 0), self.shape[0] - 1)
+        j = min(max(math.floor(xy[1] / self.cell), 0), self.shape[1] - 1)
         return (i, j)
 
     def cells_of(self, xy: np.ndarray) -> np.ndarray:
@@ -217,7 +217,36 @@ class RayCells:
     last: np.ndarray
 
 
-def traverse_rays(grid: GridSpec, origin, ends) -> RayCells:
+_RAMP = np.arange(0)
+
+
+def _ramp(n: int) -> np.ndarray:
+    """``np.arange(n)``, as a view of one cached array."""
+    global _RAMP
+    if len(_RAMP) < n:
+        _RAMP = np.arange(max(n, 2 * len(_RAMP)))
+    return _RAMP[:n]
+
+
+@dataclass(frozen=True)
+class BoxCells:
+    """The walk of :func:`traverse_rays` (``in_box=True``) as flat indices into a box of cells.
+
+    The box is the bounding box of all the segments' cells, cells ``(i, j)``
+    with ``origin ≤ (i, j) < origin + shape``, and may reach beyond the grid;
+    ``flat[k] = (i − origin[0])·shape[1] + (j − origin[1])``. The cells come in
+    the same order as :class:`RayCells` (ray by ray, in visiting order), with
+    none left out: ray ``r``'s cells are ``flat[last[r − 1] + 1 : last[r] + 1]``
+    and ``flat[last[r]]`` is the cell of its end point.
+    """
+
+    flat: np.ndarray
+    last: np.ndarray
+    origin: tuple[int, int]
+    shape: tuple[int, int]
+
+
+def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayCells | BoxCells:
     """Every cell each segment origin → ends[k] passes through: the exact traversal of Amanatides & Woo.
 
     A. Amanatides, A. Woo, "A fast voxel traversal algorithm for ray tracing",
@@ -231,42 +260,68 @@ def traverse_rays(grid: GridSpec, origin, ends) -> RayCells:
     ``ends`` is (N, 2). A point on a boundary belongs to the cell above/right
     of it (``floor``), as in :meth:`GridSpec.cell_of` without clamping; callers
     that need the cell *behind* a hit point nudge the point along the ray.
+
+    The work is a fixed number of numpy calls on arrays of the crossings (a
+    lidar scan's few thousand), laid out axis-major: every ray's x crossings,
+    then every ray's y crossings, then each ray's origin cell.
+
+    ``in_box=True`` returns the same walk as :class:`BoxCells` instead: flat
+    indices into the bounding box of all the segments' cells, nothing left out
+    (one cumulative sum; no per-cell grid test).
     """
     ends = np.asarray(ends, dtype=float).reshape(-1, 2)
     n = len(ends)
-    origin = np.broadcast_to(np.asarray(origin, dtype=float), (n, 2))
     d = grid.cell
-    c0 = np.floor(origin / d).astype(np.int64)
-    c1 = np.floor(ends / d).astype(np.int64)
-    step = np.sign(c1 - c0)  # the direction the index moves in, per axis
-    counts = np.abs(c1 - c0)  # boundary crossings per axis
+    et = np.ascontiguousarray(ends.T)  # (2, n): the x row, the y row
+    o = np.asarray(origin, dtype=float).reshape(-1, 2).T  # (2, 1), or (2, n) for one origin per ray
+    c0 = np.floor(o / d).astype(np.int64)
+    c1 = np.floor(et / d).astype(np.int64)
+    diff = c1 - c0
+    step = np.sign(diff)  # the direction the index moves in, per axis
+    counts = np.abs(diff)  # boundary crossings per axis
+    cnt = counts.ravel()  # per ray its x crossings, then per ray its y crossings
+    start = np.cumsum(cnt)
+    m = int(start[-1]) if n else 0
+    nx_ = int(start[n - 1]) if n else 0  # the x crossings come first
+    start -= cnt
     with np.errstate(divide="ignore"):
-        inv = 1.0 / (ends - origin)  # only used where an axis has crossings, so never inf there
-    rays = np.arange(n)
-    keys, di, dj = [], [], []
-    for axis in (0, 1):
-        cnt = counts[:, axis]
-        r = np.repeat(rays, cnt)
-        m = np.arange(len(r)) - np.repeat(np.cumsum(cnt) - cnt, cnt) + 1  # m-th crossing, 1-based
-        s_ = step[r, axis]
-        # the m-th boundary: c0 + m when stepping +1, c0 − m + 1 when stepping −1
-        boundary = (c0[r, axis] + np.where(s_ > 0, m, 1 - m)) * d
-        t = np.clip((boundary - origin[r, axis]) * inv[r, axis], 0.0, 1.0)
-        keys.append(r * 4.0 + 1.0 + t + (1e-9 if axis else 0.0))  # at a corner, x first
-        di.append(s_ if axis == 0 else np.zeros_like(s_))
-        dj.append(s_ if axis == 1 else np.zeros_like(s_))
+        inv = 1.0 / (et - o)  # only used where an axis has crossings, so never inf there
+    srep = np.repeat(step.ravel(), cnt)
+    # the boundary index of the m-th crossing (0-based): c0 + 1 + m stepping +1, c0 − m stepping −1
+    k = np.repeat((c0 + (step > 0) - step * start.reshape(2, n)).ravel(), cnt) + srep * _ramp(m)
+    t = k * d
+    if o.shape[1] == 1:
+        t[:nx_] -= o[0, 0]
+        t[nx_:] -= o[1, 0]
+    else:
+        t -= np.repeat(np.broadcast_to(o, (2, n)).ravel(), cnt)
+    t *= np.repeat(inv.ravel(), cnt)
+    np.clip(t, 0.0, 1.0, out=t)
+    base = _ramp(n) * 4.0
+    keys = np.repeat(np.concatenate([base + 1.0, base + 1.0]), cnt) + t
+    keys[nx_:] += 1e-9  # at a corner, x first
+    order = np.argsort(np.concatenate([keys, base]), kind="stable")  # per ray: its origin, then its crossings
     # Each ray's first element is its origin's cell; its step is a jump from the previous ray's
     # last cell (c1 of the previous ray), so one cumulative sum yields absolute indices.
-    prev_end = np.vstack([np.zeros((1, 2), dtype=np.int64), c1[:-1]])
-    keys.append(rays * 4.0)
-    di.append(c0[:, 0] - prev_end[:, 0])
-    dj.append(c0[:, 1] - prev_end[:, 1])
-    order = np.argsort(np.concatenate(keys), kind="stable")
-    i = np.cumsum(np.concatenate(di)[order])
-    j = np.cumsum(np.concatenate(dj)[order])
-    per_ray = 1 + counts[:, 0] + counts[:, 1]
-    ray = np.repeat(rays, per_ray)
+    jump = np.empty((2, n), dtype=np.int64)
+    if n:
+        jump[:, 0] = c0[:, 0]
+        jump[:, 1:] = (c0 if c0.shape[1] == 1 else c0[:, 1:]) - c1[:, :-1]
+    per_ray = 1 + counts[0] + counts[1]
+    if in_box:  # one flat index (i − i0)·w + (j − j0): an x step moves it by ±w, a y step by ±1
+        if n == 0:
+            return BoxCells(flat=np.zeros(0, dtype=np.int64), last=np.zeros(0, dtype=np.int64), origin=(0, 0), shape=(0, 0))
+        lo = np.minimum(c1.min(axis=1), c0.min(axis=1))
+        hi = np.maximum(c1.max(axis=1), c0.max(axis=1))
+        h, w = int(hi[0] - lo[0]) + 1, int(hi[1] - lo[1]) + 1
+        jump[:, 0] -= lo
+        flat = np.cumsum(np.concatenate([srep[:nx_] * w, srep[nx_:], jump[0] * w + jump[1]])[order])
+        return BoxCells(flat=flat, last=np.cumsum(per_ray) - 1, origin=(int(lo[0]), int(lo[1])), shape=(h, w))
+    zeros = np.zeros(m, dtype=np.int64)
+    i = np.cumsum(np.concatenate([srep[:nx_], zeros[nx_:], jump[0]])[order])
+    j = np.cumsum(np.concatenate([zeros[:nx_], srep[nx_:], jump[1]])[order])
+    ray = np.repeat(_ramp(n), per_ray)
     last = np.zeros(len(i), dtype=bool)
     last[np.cumsum(per_ray) - 1] = True
-    inside = (i >= 0) & (i < grid.shape[0]) & (j >= 0) & (j < grid.shape[1])
+    inside = (i.view(np.uint64) < grid.shape[0]) & (j.view(np.uint64) < grid.shape[1])  # negatives wrap
     return RayCells(i=i[inside], j=j[inside], ray=ray[inside], last=last[inside])

@@ -88,7 +88,8 @@ class MemoryGrid:
         self.scans = 0
         self._ny = grid.shape[1]
         self._scratch = np.zeros(grid.shape[0] * grid.shape[1], dtype=bool)
-        self._nbr: np.ndarray | None = None
+        self._nbr: tuple[np.ndarray, np.ndarray] | None = None  # _nudges' padded hits and its window view
+        self._ring: np.ndarray | None = None  # (2, n): each ray's next and previous ray
 
     @classmethod
     def for_noise(cls, grid: GridSpec, range_sigma: float, **kwargs) -> MemoryGrid:
@@ -123,54 +124,74 @@ class MemoryGrid:
         to mark occupied, e.g. those on moving tracks; their rays still clear
         the cells they pass through before the hit. Dropped rays (NaN range)
         carry no information and are skipped.
+
+        The evidence update works on the box of cells the scan spans (see
+        :class:`rna_bullet.grid.BoxCells`): per cell of the box, how many of
+        the scan's cells it is, as a hit cell or not (``np.bincount``), then one
+        dense update of the part inside the grid.
         """
         ranges = np.asarray(scan.ranges, dtype=float)
         valid = np.isfinite(ranges)
         hit = np.asarray(scan.hit, dtype=bool) & valid
-        mark = hit.copy()
+        mark = hit
         if exclude is not None:
             ex = np.asarray(exclude)
             if ex.dtype == bool:
-                mark &= ~ex
+                mark = hit & ~ex
             elif ex.size:
+                mark = hit.copy()
                 mark[ex.astype(np.int64)] = False
-        idx = np.flatnonzero(valid)
-        if idx.size == 0:
+        all_valid = bool(valid.all())
+        if not all_valid and not valid.any():
             self.scans += 1
             return
         origin = np.asarray(scan.origin, dtype=float)
-        all_dirs = np.column_stack([np.cos(scan.angles), np.sin(scan.angles)])
-        ends = origin + ranges[idx, None] * all_dirs[idx]
-        nudge = self._nudges(np.asarray(scan.points, dtype=float), hit, ranges, all_dirs)[idx]
-        ends[hit[idx]] += nudge[hit[idx]]
-        cells = traverse_rays(self.grid, origin, ends)
-        flat = cells.i * self._ny + cells.j
-        hit_cell = cells.last & hit[idx][cells.ray]
-        is_mark = hit_cell & mark[idx][cells.ray]
-        hits = flat[is_mark]
-        passes = flat[~hit_cell]  # an excluded hit cell is neither passed nor marked
+        angles = np.asarray(scan.angles, dtype=float)
+        all_dirs = np.empty((len(angles), 2))
+        np.cos(angles, out=all_dirs[:, 0])
+        np.sin(angles, out=all_dirs[:, 1])
+        ends = origin + ranges[:, None] * all_dirs
+        nudge = self._nudges(np.asarray(scan.points, dtype=float), hit, ranges, all_dirs)
+        ends += np.where(hit[:, None], nudge, 0.0)  # only hit points move (x + 0.0 is x)
+        if not all_valid:
+            idx = np.flatnonzero(valid)
+            ends, hit, mark = ends[idx], hit[idx], mark[idx]
+        cells = traverse_rays(self.grid, origin, ends, in_box=True)
+        # the cells as flat indices into the bounding box of the scan's cells; the hit cells: the
+        # end cells of hit rays (an excluded hit cell is neither passed nor marked)
+        size = cells.shape[0] * cells.shape[1]
+        hit_at = cells.last[hit]
+        seen = np.bincount(cells.flat, minlength=size)
+        passed = seen > np.bincount(cells.flat[hit_at], minlength=size)  # passed through by some ray
+        hits = np.bincount(cells.flat[cells.last[mark]], minlength=size).reshape(cells.shape)
+        # the part of the box inside the grid (a ray ending outside the grid marks no cell)
+        (bi, bj), (nx, ny) = cells.origin, self.grid.shape
+        i0, j0 = max(bi, 0), max(bj, 0)
+        h, w = min(bi + cells.shape[0], nx) - i0, min(bj + cells.shape[1], ny) - j0
+        if h <= 0 or w <= 0:
+            self.scans += 1
+            return
+        inner = (slice(i0 - bi, i0 - bi + h), slice(j0 - bj, j0 - bj + w))
+        hits = hits[inner]
+        is_hit = hits > 0
+        passed = passed.reshape(cells.shape)[inner] & ~is_hit  # hits win within a scan
+        touched = is_hit | passed
 
-        ev = self.evidence.reshape(-1)
-        st = self.state.reshape(-1)
-        scratch = self._scratch
-        scratch[hits] = True
-        passes = passes[~scratch[passes]]
-        ev[passes] -= self.l_miss  # buffered fancy indexing: once per cell and scan
+        box = (slice(i0, i0 + h), slice(j0, j0 + w))
+        ev = self.evidence[box]
+        e = np.where(passed, ev - self.l_miss, ev)  # float32 arithmetic, as in-place updates
         if self.l_hit_single == self.l_hit:
-            ev[hits] += self.l_hit
-        else:
-            uniq, count = np.unique(hits, return_counts=True)
-            ev[uniq] += np.where(count >= 2, self.l_hit, self.l_hit_single)
-        scratch[hits] = False
-        hs_all = self.hit_scans.reshape(-1)
-        hs_all[hits] = np.minimum(hs_all[hits], 65534) + 1
-        touched = np.concatenate([hits, passes])
-        e = np.clip(ev[touched], self.l_min, self.l_max)
-        ev[touched] = e
+            e = np.where(is_hit, ev + self.l_hit, e)
+        else:  # a float64 increment, rounded back to float32
+            inc = np.where(hits >= 2, self.l_hit, self.l_hit_single)
+            e = np.where(is_hit, (ev + inc).astype(np.float32), e)
+        e = np.clip(e, self.l_min, self.l_max)
+        np.copyto(ev, e, where=touched)
         occ = e >= self.occ_threshold
-        st[touched] = np.where(occ, OCCUPIED, FREE)
-        hs = self.hit_scans.reshape(-1)
-        hs[touched[~occ]] = 0
+        np.copyto(self.state[box], np.where(occ, OCCUPIED, FREE).astype(np.uint8), where=touched)
+        hs = self.hit_scans[box]
+        np.copyto(hs, np.minimum(hs, 65534) + 1, where=is_hit)
+        np.copyto(hs, 0, where=touched & ~occ)
         self.scans += 1
 
     def _nudges(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray) -> np.ndarray:
@@ -187,31 +208,39 @@ class MemoryGrid:
         other passing behind, see :meth:`_silhouettes`) the hit also moves
         ``surface_nudge`` toward the close neighbour: a ray that touches a
         convex corner marks the obstacle's cell, not the free cell beyond.
+
+        Only the rows of hit rays are meaningful (:meth:`update` moves hits only).
         """
         n = len(points)
         out = self.hit_nudge * dirs
         if n < 5:
             return out
         pts = np.where(hit[:, None], points, np.nan)
-        w = min(self.normal_window if self.surface_normals else 1, (n - 1) // 2)
-        if self._nbr is None or self._nbr.shape != (n, 2 * w + 1):
-            offsets = np.arange(-w, w + 1)
-            self._nbr = (np.arange(n)[:, None] + offsets[None, :]) % n  # (n, 2w+1) neighbour ray indices
-        nbr = self._nbr
-        qx = pts[nbr, 0] - pts[:, 0, None]  # (n, 2w+1), NaN where either ray has no hit
-        qy = pts[nbr, 1] - pts[:, 1, None]
-        with np.errstate(invalid="ignore"):
-            d2 = qx * qx + qy * qy
-            ok = d2 < self.normal_radius**2
         if not self.surface_normals:
-            return self._silhouettes(out, hit, ranges, nbr, w, qx, qy, d2)
+            return self._silhouettes(out, hit, ranges, pts, self.neighbour_gap * self.neighbour_gap)
+        w = min(self.normal_window, (n - 1) // 2)
+        # (2, n, 2w+1): the hits of the rays within w either side (cyclic) less each ray's own hit,
+        # NaN where either ray has no hit; the window is a strided view of one padded buffer.
+        if self._nbr is None or self._nbr[0].shape != (2, n + 2 * w):
+            pad = np.empty((2, n + 2 * w))
+            s0, s1 = pad.strides
+            self._nbr = (pad, np.lib.stride_tricks.as_strided(pad, (2, n, 2 * w + 1), (s0, s1, s1), writeable=False))
+        pad, window = self._nbr
+        pad[:, w : w + n] = pts.T
+        pad[:, :w] = pad[:, n : n + w]
+        pad[:, n + w :] = pad[:, w : 2 * w]
+        q = window - pad[:, w : w + n, None]
+        with np.errstate(invalid="ignore"):
+            sq = q * q
+            d2 = sq[0] + sq[1]
+            ok = d2 < self.normal_radius**2
         # Total least squares over the neighbouring hits within ``normal_radius``: the normal is
         # the direction of least spread, noise-robust where rays are dense and noisy.
-        qx[~ok] = 0.0
-        qy[~ok] = 0.0
-        cnt = ok.sum(axis=1)
+        q = np.where(ok, q, 0.0)
+        qx, qy = q[0], q[1]
+        cnt = np.einsum("ij->i", ok.view(np.uint8))  # (an exact integer count, at most 2w + 1)
         c = np.maximum(cnt, 1)
-        mx, my = qx.sum(axis=1) / c, qy.sum(axis=1) / c
+        mx, my = q.sum(axis=2) / c
         cxx = np.einsum("ij,ij->i", qx, qx) / c - mx * mx
         cxy = np.einsum("ij,ij->i", qx, qy) / c - mx * my
         cyy = np.einsum("ij,ij->i", qy, qy) / c - my * my
@@ -223,31 +252,42 @@ class MemoryGrid:
         nx_ = np.where(diag, np.where(cxx <= cyy, 1.0, 0.0), nx_)
         ny_ = np.where(diag, np.where(cxx <= cyy, 0.0, 1.0), ny_)
         norm = np.hypot(nx_, ny_)
-        normal = np.column_stack([nx_, ny_]) / np.where(norm > 0, norm, 1.0)[:, None]
+        norm = np.where(norm > 0, norm, 1.0)
+        nx_, ny_ = nx_ / norm, ny_ / norm
         spread = 0.5 * (cxx + cyy) + root  # variance along the surface
-        have = hit & (cnt >= 3) & (spread > (2.0 * self.hit_nudge) ** 2 / 4)
-        normal *= np.where(np.sum(normal * dirs, axis=1) < 0, -1.0, 1.0)[:, None]  # away from the sensor
-        out[have] = self.hit_nudge * normal[have]
-        return self._silhouettes(out, hit, ranges, nbr, w, qx, qy, d2)
+        have = np.flatnonzero(hit & (cnt >= 3) & (spread > (2.0 * self.hit_nudge) ** 2 / 4))
+        flip = np.where(nx_[have] * dirs[have, 0] + ny_[have] * dirs[have, 1] < 0, -self.hit_nudge, self.hit_nudge)
+        out[have, 0] = flip * nx_[have]  # away from the sensor
+        out[have, 1] = flip * ny_[have]
+        # a neighbour beyond ``normal_radius`` was zeroed above: it makes no silhouette edge either
+        return self._silhouettes(out, hit, ranges, pts, min(self.neighbour_gap * self.neighbour_gap, self.normal_radius**2))
 
-    def _silhouettes(self, out, hit, ranges, nbr, w, qx, qy, d2) -> np.ndarray:
+    def _silhouettes(self, out, hit, ranges, pts, close2) -> np.ndarray:
         """Silhouette edges: one neighbour close on the surface, the other passing behind it.
 
         (A neighbour that met something nearer is not taken as an edge: at a
         concave corner seen at a grazing angle the close neighbour lies on the
-        other face, and a move toward it would leave the surface.)
+        other face, and a move toward it would leave the surface.) ``close2``:
+        the squared distance below which a neighbour's hit is close.
         """
-        gap = self.neighbour_gap
-        for s in (1, -1):
-            k = w + s
-            with np.errstate(invalid="ignore"):
-                close = hit & hit[nbr[:, k]] & (d2[:, k] < gap * gap)
-                other = hit[nbr[:, w - s]]
-                other_range = ranges[nbr[:, w - s]]
-                behind = (~other & np.isfinite(other_range)) | (other & (other_range > ranges + gap))
-            edge = close & behind
-            v = np.column_stack([qx[edge, k], qy[edge, k]])
-            out[edge] += self.surface_nudge * v / np.sqrt(d2[edge, k])[:, None]
+        n = len(pts)
+        if self._ring is None or self._ring.shape != (2, n):
+            k = np.arange(n)
+            self._ring = np.stack([(k + 1) % n, (k - 1) % n])  # each ray's neighbours: next, previous
+        side = self._ring  # side s: the close neighbour side[s], the other one side[1 - s]
+        px, py = pts[:, 0], pts[:, 1]
+        qx, qy = px[side] - px, py[side] - py  # (2, n)
+        d2 = qx * qx + qy * qy
+        other, other_range = hit[side[::-1]], ranges[side[::-1]]
+        with np.errstate(invalid="ignore"):
+            close = hit & hit[side] & (d2 < close2)
+            behind = (~other & np.isfinite(other_range)) | (other & (other_range > ranges + self.neighbour_gap))
+        edge = close & behind
+        for s in (0, 1):
+            e = np.flatnonzero(edge[s])
+            if e.size:
+                v = np.column_stack([qx[s, e], qy[s, e]])
+                out[e] += self.surface_nudge * v / np.sqrt(d2[s, e])[:, None]
         return out
 
     def scans_to_clear(self) -> int:
