@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import atomic_write_text, temporary_sibling
+from .io import atomic_write_text, publish, temporary_sibling
 from .planning import PLANNERS
 from .result import STATUSES, RunResult, planning_stats
 from .world import World, load_world, resolve_world_path, static_occupancy, world_from_dict
@@ -672,7 +672,7 @@ def write_summary_png(rows: Sequence[dict], planners: Sequence[str], path: str |
     tmp = temporary_sibling(path, ".png")
     try:
         iio.imwrite(tmp, summary_picture(rows, planners), extension=".png")
-        os.replace(tmp, path)
+        publish(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

@@ -313,3 +313,11 @@ def test_ctrl_c_on_the_command_line_stops_the_pool_and_leaves_only_whole_files(t
     assert not [p for p in out.rglob("*") if p.name.startswith(".")]  # no half-written file
     assert len((out / "results.csv").read_text().splitlines()) == len(runs) + 1
     assert sum(c["runs"] for c in _summary_counts((out / "summary.md").read_text()).values()) == len(runs)
+
+
+def test_outputs_have_the_usual_permissions(pool_bench):
+    out = pool_bench[0]
+    mask = os.umask(0)
+    os.umask(mask)
+    for name in ("results.csv", "summary.md", "summary.png", *(f"runs/{p.name}" for p in (out / "runs").glob("*.json"))):
+        assert (out / name).stat().st_mode & 0o777 == 0o666 & ~mask, name
