@@ -623,8 +623,9 @@ def summary_picture(rows: Sequence[dict], planners: Sequence[str]) -> np.ndarray
         x0, y0, x1, y1 = k * pw + 60, 60, (k + 1) * pw - 20, H - 50
         draw.text(img, x0, y0 - 22, title, (0, 0, 0), 2)
         values = [v for p in planners for v in stats[p][key]]
-        lo = 1.0 if key == "ratios" else 0.0
+        lo = min([1.0, *values]) if key == "ratios" else 0.0  # physics rounds corners: a ratio may be below 1
         hi = max(values) if values else lo + 1.0
+        lo = lo - 0.05 * (hi - lo) if key == "ratios" and lo < 1.0 else lo
         hi = lo + 1.0 if hi <= lo else hi + 0.05 * (hi - lo)
         draw.rect_outline(img, x0, y0, x1, y1, (0, 0, 0))
 
