@@ -218,6 +218,7 @@ class RayCells:
 
 
 _RAMP = np.arange(0)
+_KEY_BASES: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
 
 def _ramp(n: int) -> np.ndarray:
@@ -226,6 +227,16 @@ def _ramp(n: int) -> np.ndarray:
     if len(_RAMP) < n:
         _RAMP = np.arange(max(n, 2 * len(_RAMP)))
     return _RAMP[:n]
+
+
+def _key_bases(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The sort keys' per-ray offsets for n rays: 4r (origin cells), 4r + 1 (x, then y crossings)."""
+    if n not in _KEY_BASES:
+        if len(_KEY_BASES) > 16:
+            _KEY_BASES.clear()
+        base = np.arange(n) * 4.0
+        _KEY_BASES[n] = (base, np.concatenate([base + 1.0, base + 1.0]))
+    return _KEY_BASES[n]
 
 
 @dataclass(frozen=True)
@@ -280,27 +291,28 @@ def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayC
     step = np.sign(diff)  # the direction the index moves in, per axis
     counts = np.abs(diff)  # boundary crossings per axis
     cnt = counts.ravel()  # per ray its x crossings, then per ray its y crossings
-    start = np.cumsum(cnt)
+    start = cnt.cumsum()
     m = int(start[-1]) if n else 0
     nx_ = int(start[n - 1]) if n else 0  # the x crossings come first
     start -= cnt
     with np.errstate(divide="ignore"):
         inv = 1.0 / (et - o)  # only used where an axis has crossings, so never inf there
-    srep = np.repeat(step.ravel(), cnt)
+    srep = step.ravel().repeat(cnt)
     # the boundary index of the m-th crossing (0-based): c0 + 1 + m stepping +1, c0 − m stepping −1
-    k = np.repeat((c0 + (step > 0) - step * start.reshape(2, n)).ravel(), cnt) + srep * _ramp(m)
+    k = (c0 + (step > 0) - step * start.reshape(2, n)).ravel().repeat(cnt) + srep * _ramp(m)
     t = k * d
     if o.shape[1] == 1:
         t[:nx_] -= o[0, 0]
         t[nx_:] -= o[1, 0]
     else:
-        t -= np.repeat(np.broadcast_to(o, (2, n)).ravel(), cnt)
-    t *= np.repeat(inv.ravel(), cnt)
-    np.clip(t, 0.0, 1.0, out=t)
-    base = _ramp(n) * 4.0
-    keys = np.repeat(np.concatenate([base + 1.0, base + 1.0]), cnt) + t
+        t -= np.broadcast_to(o, (2, n)).ravel().repeat(cnt)
+    t *= inv.ravel().repeat(cnt)
+    np.maximum(t, 0.0, out=t)  # clipped to [0, 1]
+    np.minimum(t, 1.0, out=t)
+    base, crossing_base = _key_bases(n)
+    keys = crossing_base.repeat(cnt) + t
     keys[nx_:] += 1e-9  # at a corner, x first
-    order = np.argsort(np.concatenate([keys, base]), kind="stable")  # per ray: its origin, then its crossings
+    order = np.concatenate([keys, base]).argsort(kind="stable")  # per ray: its origin, then its crossings
     # Each ray's first element is its origin's cell; its step is a jump from the previous ray's
     # last cell (c1 of the previous ray), so one cumulative sum yields absolute indices.
     jump = np.empty((2, n), dtype=np.int64)
@@ -315,13 +327,13 @@ def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayC
         hi = np.maximum(c1.max(axis=1), c0.max(axis=1))
         h, w = int(hi[0] - lo[0]) + 1, int(hi[1] - lo[1]) + 1
         jump[:, 0] -= lo
-        flat = np.cumsum(np.concatenate([srep[:nx_] * w, srep[nx_:], jump[0] * w + jump[1]])[order])
-        return BoxCells(flat=flat, last=np.cumsum(per_ray) - 1, origin=(int(lo[0]), int(lo[1])), shape=(h, w))
+        flat = np.concatenate([srep[:nx_] * w, srep[nx_:], jump[0] * w + jump[1]])[order].cumsum()
+        return BoxCells(flat=flat, last=per_ray.cumsum() - 1, origin=(int(lo[0]), int(lo[1])), shape=(h, w))
     zeros = np.zeros(m, dtype=np.int64)
-    i = np.cumsum(np.concatenate([srep[:nx_], zeros[nx_:], jump[0]])[order])
-    j = np.cumsum(np.concatenate([zeros[:nx_], srep[nx_:], jump[1]])[order])
-    ray = np.repeat(_ramp(n), per_ray)
+    i = np.concatenate([srep[:nx_], zeros[nx_:], jump[0]])[order].cumsum()
+    j = np.concatenate([zeros[:nx_], srep[nx_:], jump[1]])[order].cumsum()
+    ray = _ramp(n).repeat(per_ray)
     last = np.zeros(len(i), dtype=bool)
-    last[np.cumsum(per_ray) - 1] = True
+    last[per_ray.cumsum() - 1] = True
     inside = (i.view(np.uint64) < grid.shape[0]) & (j.view(np.uint64) < grid.shape[1])  # negatives wrap
     return RayCells(i=i[inside], j=j[inside], ray=ray[inside], last=last[inside])

@@ -88,8 +88,8 @@ class MemoryGrid:
         self.scans = 0
         self._ny = grid.shape[1]
         self._scratch = np.zeros(grid.shape[0] * grid.shape[1], dtype=bool)
-        self._nbr: tuple[np.ndarray, np.ndarray] | None = None  # _nudges' padded hits and its window view
-        self._ring: np.ndarray | None = None  # (2, n): each ray's next and previous ray
+        self._nbr: tuple[np.ndarray, np.ndarray] | None = None  # _nudges' padded hits and windows
+        self._ring: np.ndarray | None = None  # (2, 2, n): each ray's neighbours, per side
 
     @classmethod
     def for_noise(cls, grid: GridSpec, range_sigma: float, **kwargs) -> MemoryGrid:
@@ -219,28 +219,31 @@ class MemoryGrid:
         if not self.surface_normals:
             return self._silhouettes(out, hit, ranges, pts, self.neighbour_gap * self.neighbour_gap)
         w = min(self.normal_window, (n - 1) // 2)
-        # (2, n, 2w+1): the hits of the rays within w either side (cyclic) less each ray's own hit,
-        # NaN where either ray has no hit; the window is a strided view of one padded buffer.
+        # For the hit rays only (no other ray moves): the hits of the rays within w either side
+        # (cyclic) less the ray's own hit, (k, 2w+1), NaN where the neighbour has no hit; gathered
+        # from one buffer of the hits padded by w at either end.
         if self._nbr is None or self._nbr[0].shape != (2, n + 2 * w):
             pad = np.empty((2, n + 2 * w))
             s0, s1 = pad.strides
-            self._nbr = (pad, np.lib.stride_tricks.as_strided(pad, (2, n, 2 * w + 1), (s0, s1, s1), writeable=False))
-        pad, window = self._nbr
+            windows = np.lib.stride_tricks.as_strided(pad, (2, n, 2 * w + 1), (s0, s1, s1), writeable=False)
+            self._nbr = (pad, windows)
+        pad, (wx, wy) = self._nbr
         pad[:, w : w + n] = pts.T
         pad[:, :w] = pad[:, n : n + w]
         pad[:, n + w :] = pad[:, w : 2 * w]
-        q = window - pad[:, w : w + n, None]
+        rows = np.flatnonzero(hit)
+        qx = wx[rows] - pad[0, w + rows, None]
+        qy = wy[rows] - pad[1, w + rows, None]
         with np.errstate(invalid="ignore"):
-            sq = q * q
-            d2 = sq[0] + sq[1]
+            d2 = qx * qx + qy * qy
             ok = d2 < self.normal_radius**2
         # Total least squares over the neighbouring hits within ``normal_radius``: the normal is
         # the direction of least spread, noise-robust where rays are dense and noisy.
-        q = np.where(ok, q, 0.0)
-        qx, qy = q[0], q[1]
+        qx = np.where(ok, qx, 0.0)
+        qy = np.where(ok, qy, 0.0)
         cnt = np.einsum("ij->i", ok.view(np.uint8))  # (an exact integer count, at most 2w + 1)
         c = np.maximum(cnt, 1)
-        mx, my = q.sum(axis=2) / c
+        mx, my = np.add.reduce(qx, axis=1) / c, np.add.reduce(qy, axis=1) / c
         cxx = np.einsum("ij,ij->i", qx, qx) / c - mx * mx
         cxy = np.einsum("ij,ij->i", qx, qy) / c - mx * my
         cyy = np.einsum("ij,ij->i", qy, qy) / c - my * my
@@ -249,16 +252,17 @@ class MemoryGrid:
         lam_small = 0.5 * (cxx + cyy) - root
         nx_, ny_ = cxy, lam_small - cxx  # eigenvector of the smaller eigenvalue
         diag = np.abs(nx_) + np.abs(ny_) < 1e-15
-        nx_ = np.where(diag, np.where(cxx <= cyy, 1.0, 0.0), nx_)
-        ny_ = np.where(diag, np.where(cxx <= cyy, 0.0, 1.0), ny_)
-        norm = np.hypot(nx_, ny_)
-        norm = np.where(norm > 0, norm, 1.0)
+        if diag.any():
+            nx_ = np.where(diag, np.where(cxx <= cyy, 1.0, 0.0), nx_)
+            ny_ = np.where(diag, np.where(cxx <= cyy, 0.0, 1.0), ny_)
+        norm = np.hypot(nx_, ny_)  # > 0: the rows are finite (zeros beyond the radius) and not diag
         nx_, ny_ = nx_ / norm, ny_ / norm
         spread = 0.5 * (cxx + cyy) + root  # variance along the surface
-        have = np.flatnonzero(hit & (cnt >= 3) & (spread > (2.0 * self.hit_nudge) ** 2 / 4))
-        flip = np.where(nx_[have] * dirs[have, 0] + ny_[have] * dirs[have, 1] < 0, -self.hit_nudge, self.hit_nudge)
-        out[have, 0] = flip * nx_[have]  # away from the sensor
-        out[have, 1] = flip * ny_[have]
+        have = np.flatnonzero((cnt >= 3) & (spread > (2.0 * self.hit_nudge) ** 2 / 4))
+        r = rows[have]
+        flip = np.where(nx_[have] * dirs[:, 0][r] + ny_[have] * dirs[:, 1][r] < 0, -self.hit_nudge, self.hit_nudge)
+        out[r, 0] = flip * nx_[have]  # away from the sensor
+        out[r, 1] = flip * ny_[have]
         # a neighbour beyond ``normal_radius`` was zeroed above: it makes no silhouette edge either
         return self._silhouettes(out, hit, ranges, pts, min(self.neighbour_gap * self.neighbour_gap, self.normal_radius**2))
 
@@ -271,23 +275,28 @@ class MemoryGrid:
         the squared distance below which a neighbour's hit is close.
         """
         n = len(pts)
-        if self._ring is None or self._ring.shape != (2, n):
+        if self._ring is None or self._ring.shape != (2, 2, n):
             k = np.arange(n)
-            self._ring = np.stack([(k + 1) % n, (k - 1) % n])  # each ray's neighbours: next, previous
-        side = self._ring  # side s: the close neighbour side[s], the other one side[1 - s]
+            nxt, prv = (k + 1) % n, (k - 1) % n
+            self._ring = np.array([[nxt, prv], [prv, nxt]])  # per side: the close neighbour, the other one
+        side, opposite = self._ring
         px, py = pts[:, 0], pts[:, 1]
-        qx, qy = px[side] - px, py[side] - py  # (2, n)
+        qx, qy = px[side] - px, py[side] - py  # (2, n): toward the next ray's hit, the previous one's
         d2 = qx * qx + qy * qy
-        other, other_range = hit[side[::-1]], ranges[side[::-1]]
+        other, other_range = hit[opposite], ranges[opposite]
         with np.errstate(invalid="ignore"):
             close = hit & hit[side] & (d2 < close2)
             behind = (~other & np.isfinite(other_range)) | (other & (other_range > ranges + self.neighbour_gap))
         edge = close & behind
-        for s in (0, 1):
-            e = np.flatnonzero(edge[s])
-            if e.size:
-                v = np.column_stack([qx[s, e], qy[s, e]])
-                out[e] += self.surface_nudge * v / np.sqrt(d2[s, e])[:, None]
+        if edge.any():
+            with np.errstate(invalid="ignore", divide="ignore"):
+                r = np.sqrt(d2)
+                sx = np.where(edge, self.surface_nudge * qx / r, 0.0)  # x + 0.0 is x
+                sy = np.where(edge, self.surface_nudge * qy / r, 0.0)
+            out[:, 0] += sx[0]  # the next ray's side first, then the previous one's
+            out[:, 0] += sx[1]
+            out[:, 1] += sy[0]
+            out[:, 1] += sy[1]
         return out
 
     def scans_to_clear(self) -> int:
