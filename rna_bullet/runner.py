@@ -13,18 +13,20 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-from dataclasses import dataclass, field
-from typing import Protocol, Sequence
+from typing import Protocol
 
 import numpy as np
 
-from .control.pure_pursuit import PurePursuitConfig, pure_pursuit
+from .control.pure_pursuit import ControllerState, PurePursuitConfig, heading_error, pure_pursuit
 from .grid import Cell
 from .perception.mapping import MemoryGrid
 from .perception.tracking import Tracker, TrackerConfig
 from .planning import make_planner
 from .planning.base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
+from .planning.prediction import Motion, predict
 from .result import RunResult, planning_stats
 from .sim.lidar import Lidar, LidarConfig, Scan
 from .sim.physics import PHYSICS_HZ, Contact, Simulation
@@ -46,6 +48,7 @@ class RunConfig:
     replan_radius: float = 0.1  # re-plan when this close to the next cell's centre (no stop per cell)
     hold_tolerance: float = 0.05  # while waiting, hold within this of the cell centre (at most 0.4·δ, inside the arrival radius)
     unreachable_patience: float = 2.0  # seconds the planner must keep saying "unreachable" before the run ends
+    map_hold: float = 3.0  # seconds a cleared cell still reads occupied to the planner (see perception.mapping)
     time_limit: float | None = None  # overrides the world's
     controller: PurePursuitConfig | None = None  # default: pure pursuit at the world's V_R
 
@@ -121,7 +124,10 @@ class _PhysicsEpisode:
         self.sim = Simulation(world)
         geom = self.sim.robot.geometry
         self.grid = world.grid
-        self.pcfg = PlannerConfig.for_world(world, geom.footprint_radius)
+        self.control = config.controller or PurePursuitConfig(speed=world.robot.speed)
+        # The planner's prediction counts the time the robot needs to turn (3.2 on a real robot).
+        self.pcfg = replace(PlannerConfig.for_world(world, geom.footprint_radius),
+                            turn_rate=self.control.max_yaw_rate, reverse=self.control.allow_reverse)
         truth = static_occupancy(world) if planner == "astar-oracle" else None  # the oracle's privilege, by definition
         self.planner = make_planner(planner, self.pcfg, true_static=truth)
         lidar_cfg = LidarConfig.for_world(
@@ -129,9 +135,8 @@ class _PhysicsEpisode:
             range_sigma=config.range_sigma, dropout=config.dropout,
         )
         self.lidar = Lidar(self.sim.client, self.sim.robot.body_id, lidar_cfg, self.rng)
-        self.memory = MemoryGrid.for_noise(self.grid, config.range_sigma)
+        self.memory = MemoryGrid.for_noise(self.grid, config.range_sigma, hold=config.map_hold)
         self.tracker = Tracker(TrackerConfig.for_noise(config.range_sigma))
-        self.control = config.controller or PurePursuitConfig(speed=world.robot.speed)
         self.goal_cell: Cell = world.goal_cell
         self.goal_xy = self.grid.center(self.goal_cell)
         self.tracks: tuple[MovingObstacle, ...] = ()
@@ -139,7 +144,7 @@ class _PhysicsEpisode:
         self.route: np.ndarray | None = None  # the polyline pure pursuit follows, metres
         self.route_cells: set[Cell] = set()
         self.target: Cell | None = None
-        self.turning = False  # the controller's turn-in-place state
+        self.controller_state = ControllerState()  # turning in place, driving backwards
         self.unreachable_since: float | None = None
         self.timing = _Timing()
         self.trajectory: list[tuple[float, float, float, float]] = []
@@ -155,7 +160,7 @@ class _PhysicsEpisode:
         status, message, contacts = "timeout", "", []
         try:
             status, message, contacts = self._loop()
-        except Exception as exc:  # a crash inside a run is a result, not a lost run
+        except Exception as exc:  # noqa: BLE001 - a crash inside a run is a result, not a lost run
             status, message = "error", f"{type(exc).__name__}: {exc}"
         finally:
             self._sample(force=True)
@@ -225,9 +230,28 @@ class _PhysicsEpisode:
             return False
         if cell not in self.route_cells:
             return True  # pushed off the planned cells
-        if self.tracks:
-            return True  # moving obstacles about: check the prediction with every scan
-        return any(self.memory.state[c] == OCCUPIED for c in self.route_cells)  # the path ahead was found blocked
+        if self.tracks and not self._route_is_safe(pose):
+            return True  # a moving obstacle will cut the way being driven: plan again now (3.2)
+        return any(self.memory.planning_state[c] == OCCUPIED for c in self.route_cells)  # the path ahead was found blocked
+
+    def _route_is_safe(self, pose) -> bool:
+        """Collision prediction (3.2) for the rest of the route as the robot will really drive it:
+        from where it stands, after turning toward the route if it must, at V_R."""
+        route = self.route
+        here = np.asarray(pose[:2], dtype=float)
+        seg = route[1:] - route[:-1]
+        u = np.clip(np.einsum("ij,ij->i", here - route[:-1], seg) / np.maximum(np.einsum("ij,ij->i", seg, seg), 1e-12), 0, 1)
+        k0 = int(np.argmin(np.hypot(*(route[:-1] + u[:, None] * seg - here).T)))
+        points = np.vstack([here[None, :], route[k0 + 1 :]])
+        legs = np.hypot(*np.diff(points, axis=0).T)
+        turn = abs(heading_error(pose, points[1], self.control, self.controller_state.reverse)[0]) if legs[0] > 1e-6 else 0.0
+        delay = turn / self.control.max_yaw_rate if turn > self.control.turn_in_place_angle else 0.0
+        times = self.sim.t + delay + np.concatenate([[0.0], np.cumsum(legs)]) / self.pcfg.speed
+        if delay:  # standing while it turns
+            points, times = np.vstack([here[None, :], points]), np.concatenate([[self.sim.t], times])
+        cells = tuple(self.grid.cell_of(q) for q in points)
+        motion = Motion(cells, points, times)
+        return not predict(motion, self.tracks, self.pcfg.robot_radius, self.pcfg.safety_margin)
 
     def _to_go(self, pose) -> float:
         """Distance still to go along the route's first leg to its end (lateral offset ignored)."""
@@ -242,7 +266,7 @@ class _PhysicsEpisode:
         """Plan (3.3 steps 2–5) from the cell the robot is in; returns a final status or None."""
         cell = self.grid.cell_of(pose)
         t0 = time.perf_counter()
-        decision = self.planner.decide(self.memory.state, cell, self.goal_cell, self.tracks, self.sim.t)
+        decision = self.planner.decide(self.memory.planning_state, cell, self.goal_cell, self.tracks, self.sim.t, heading=pose[2])
         dt = time.perf_counter() - t0
         self.timing.planning += dt
         self.timing.planning_ms.append(dt * 1e3)
@@ -291,7 +315,7 @@ class _PhysicsEpisode:
         if self.target is None and math.dist(pose[:2], self.route[-1]) < min(self.config.hold_tolerance, 0.4 * self.world.cell):
             robot.drive(0.0, 0.0)
             return
-        v, omega, self.turning = pure_pursuit(pose, self.route, self.control, self.turning)
+        v, omega, self.controller_state = pure_pursuit(pose, self.route, self.control, self.controller_state)
         robot.drive(v, omega)
 
     # ------------------------------------------------------------------ records

@@ -108,8 +108,8 @@ def u_trap() -> World:
         name="u_trap",
         description="A U-shaped trap 9 m across and 5 m deep, open toward the robot: wider than the 6.5 m visual domain.",
         tags=("trap",),
-        size=(20.0, 17.0),
-        start=(18.75, 8.25),
+        size=(22.0, 17.0),
+        start=(20.75, 8.25),
         goal=(1.75, 8.25),
         boxes=boxes,
     )

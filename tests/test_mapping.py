@@ -110,3 +110,45 @@ def test_dropped_rays_carry_no_information():
     m.update(_scan((1.25, 1.25), [0.0], [2.0], [True]))
     m.update(_scan((1.25, 1.25), [0.0], [np.nan], [False]))
     assert m.state[6, 2] == OCCUPIED and m.evidence[6, 2] == pytest.approx(m.l_hit)
+
+
+def _timed(scan, t):
+    scan.t = t
+    return scan
+
+
+def test_planning_state_holds_a_cleared_cell_occupied_for_the_hold_and_then_frees_it():
+    grid = GridSpec(cell=0.5, shape=(10, 10))
+    m = MemoryGrid(grid, hold=1.0)
+    hit, miss = ([0.0], [2.0], [True]), ([0.0], [3.5], [False])  # the hit cell is (6, 2)
+    m.update(_timed(_scan((1.25, 1.25), *hit), 0.0))
+    assert m.state[6, 2] == OCCUPIED and m.planning_state[6, 2] == OCCUPIED
+    t = 0.0
+    while m.state[6, 2] == OCCUPIED:  # rays pass through: the map clears at once ...
+        t += 0.1
+        m.update(_timed(_scan((1.25, 1.25), *miss), t))
+    cleared = t
+    assert m.planning_state[6, 2] == OCCUPIED  # ... the planner still sees it
+    while t < cleared + 1.0 - 1e-9:
+        assert m.planning_state[6, 2] == OCCUPIED, t
+        t += 0.1
+        m.update(_timed(_scan((1.25, 1.25), *miss), t))
+    assert m.planning_state[6, 2] == FREE  # a hold after it was last occupied
+    assert m.planning_state[5, 2] == FREE and m.planning_state[0, 0] == UNKNOWN  # elsewhere it follows the map
+
+
+def test_a_flickering_cell_stays_blocked_for_the_planner_while_it_keeps_being_hit():
+    grid = GridSpec(cell=0.5, shape=(10, 10))
+    m = MemoryGrid(grid, hold=1.0)
+    hit, miss = ([0.0], [2.0], [True]), ([0.0], [3.5], [False])
+    for k in range(60):  # hit from one pose every 0.8 s, grazed (passed) from the others in between
+        scan = hit if k % 8 == 0 else miss
+        m.update(_timed(_scan((1.25, 1.25), *scan), 0.1 * k))
+        if k >= 1:
+            assert m.planning_state[6, 2] == OCCUPIED, k
+    assert m.state[6, 2] == FREE  # the map itself did flicker
+
+
+def test_without_a_hold_the_planning_state_is_the_state():
+    m = MemoryGrid(GridSpec(cell=0.5, shape=(4, 4)))
+    assert m.planning_state is m.state

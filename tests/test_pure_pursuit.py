@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from rna_bullet.control.pure_pursuit import PurePursuitConfig, lookahead_point, pure_pursuit
+from rna_bullet.control.pure_pursuit import ControllerState, PurePursuitConfig, lookahead_point, pure_pursuit
 
 CFG = PurePursuitConfig(speed=0.5, lookahead=0.3)
+FORWARD_ONLY = PurePursuitConfig(speed=0.5, lookahead=0.3, allow_reverse=False)
 
 
 def test_lookahead_point_lies_on_the_path_at_distance_ld():
@@ -47,19 +48,38 @@ def test_curvature_is_two_sin_alpha_over_ld(alpha_deg):
 
 def test_large_heading_error_turns_in_place_toward_the_path():
     path = np.array([[0.0, 0.0], [0.0, 2.0]])  # the path goes up (+y), the robot faces −x
-    v, omega, turning = pure_pursuit((0.0, 0.0, math.pi), path, CFG)
-    assert v == 0.0 and omega < 0 and turning  # turning clockwise from π toward π/2
-    v, omega, turning = pure_pursuit((0.0, 0.0, 0.0), path, CFG)
-    assert v == 0.0 and omega > 0 and turning
+    v, omega, state = pure_pursuit((0.0, 0.0, math.pi * 0.9), path, FORWARD_ONLY)
+    assert v == 0.0 and omega < 0 and state.turning  # turning clockwise from 0.9π toward π/2
+    v, omega, state = pure_pursuit((0.0, 0.0, 0.0), path, CFG)
+    assert v == 0.0 and omega > 0 and state.turning
 
 
 def test_turning_in_place_continues_below_the_start_angle_until_nearly_aligned():
     a = math.radians(20)  # between the done angle (6°) and the start angle (30°)
     path = np.array([[0.0, 0.0], [2 * math.cos(a), 2 * math.sin(a)]])
-    v, _, turning = pure_pursuit((0.0, 0.0, 0.0), path, CFG, turning=True)
-    assert v == 0.0 and turning
-    v, _, turning = pure_pursuit((0.0, 0.0, 0.0), path, CFG, turning=False)
-    assert v > 0 and not turning
+    v, _, state = pure_pursuit((0.0, 0.0, 0.0), path, CFG, ControllerState(turning=True))
+    assert v == 0.0 and state.turning
+    v, _, state = pure_pursuit((0.0, 0.0, 0.0), path, CFG, ControllerState(turning=False))
+    assert v > 0 and not state.turning
+
+
+def test_a_path_behind_is_driven_in_reverse_and_its_curvature_law_holds_backwards():
+    a = math.radians(8)  # the path leaves behind the robot, 8° off its tail
+    path = np.array([[0.0, 0.0], [-2 * math.cos(a), 2 * math.sin(a)]])
+    v, omega, state = pure_pursuit((0.0, 0.0, 0.0), path, CFG)
+    assert state.reverse and v == pytest.approx(-0.5)
+    # seen from the tail the target lies 8° to the right (clockwise): the tail must swing that way
+    assert omega / abs(v) == pytest.approx(2 * math.sin(-a) / 0.3, rel=1e-6)
+    v, _, state = pure_pursuit((0.0, 0.0, 0.0), path, FORWARD_ONLY)
+    assert v == 0.0 and state.turning and not state.reverse
+
+
+def test_driving_direction_changes_only_past_the_hysteresis():
+    sideways = np.array([[0.0, 0.0], [0.0, 2.0]])  # 90° either way
+    _, _, state = pure_pursuit((0.0, 0.0, 0.0), sideways, CFG, ControllerState(reverse=True))
+    assert state.reverse
+    _, _, state = pure_pursuit((0.0, 0.0, 0.0), sideways, CFG, ControllerState(reverse=False))
+    assert not state.reverse
 
 
 def test_speed_falls_as_heading_error_grows():
@@ -83,9 +103,9 @@ def test_simulated_unicycle_follows_an_l_shaped_path_closely():
     x, y, yaw = 0.0, 0.0, 0.0
     worst = 0.0
     dt = 1 / 60
-    turning = False
+    state = ControllerState()
     for _ in range(60 * 20):
-        v, w, turning = pure_pursuit((x, y, yaw), path, CFG, turning)
+        v, w, state = pure_pursuit((x, y, yaw), path, CFG, state)
         x += v * math.cos(yaw) * dt
         y += v * math.sin(yaw) * dt
         yaw += w * dt

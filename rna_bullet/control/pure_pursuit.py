@@ -4,11 +4,16 @@ The look-ahead point is where a circle of radius L_d about the robot first
 leaves the path polyline; the curvature that reaches it is κ = 2·sin(α)/L_d
 with α the bearing of that point in the robot's frame (Coulter 1992). The
 robot drives at V_R, slows as |α| grows and turns in place when |α| is large
-(ALGORITHM.md, "Controller and physics"). numpy only.
+(ALGORITHM.md, "Controller and physics"). A differential drive drives as well
+backwards as forwards: when the path lies behind, the robot reverses along it
+rather than turning round (as Nav2's regulated pure pursuit may), which halves
+the worst turn in place and keeps it from dawdling on the spot when a moving
+obstacle makes it step back. numpy only.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -23,8 +28,35 @@ class PurePursuitConfig:
     turn_in_place_angle: float = math.radians(30)  # ... above this the robot turns on the spot ...
     turn_done_angle: float = math.radians(6)  # ... until the heading error is below this (hysteresis)
     max_yaw_rate: float = 2.0  # rad/s
-    turn_gain: float = 3.0  # ω = gain·α when turning in place
+    turn_gain: float = 4.0  # ω = gain·α when turning in place
     arrive_slow_radius: float = 0.4  # metres: slow down toward the end of the path
+    allow_reverse: bool = True  # drive backwards when the path lies behind
+    reverse_hysteresis: float = math.radians(30)  # change direction only for this much less heading error
+
+
+@dataclass(frozen=True)
+class ControllerState:
+    """The controller's memory between calls: turning on the spot, and driving backwards."""
+
+    turning: bool = False
+    reverse: bool = False
+
+
+def heading_error(pose, target, cfg: PurePursuitConfig, reverse: bool) -> tuple[float, bool]:
+    """The bearing α of the target from the robot's driving direction, and whether that is backwards.
+
+    The direction changes only when the other one is better by ``reverse_hysteresis``.
+    """
+    forward = wrap_angle(math.atan2(target[1] - pose[1], target[0] - pose[0]) - pose[2])
+    backward = wrap_angle(forward + math.pi)
+    if cfg.allow_reverse:
+        if reverse and abs(forward) < abs(backward) - cfg.reverse_hysteresis:
+            reverse = False
+        elif not reverse and abs(backward) < abs(forward) - cfg.reverse_hysteresis:
+            reverse = True
+    else:
+        reverse = False
+    return (backward if reverse else forward), reverse
 
 
 def lookahead_point(path, position, lookahead: float, capture=math.inf) -> tuple[tuple[float, float], bool]:
@@ -43,7 +75,7 @@ def lookahead_point(path, position, lookahead: float, capture=math.inf) -> tuple
         return pts[0], True
     segs = []  # (ax, ay, dx, dy, u of the closest point)
     k0, best = 0, math.inf
-    for k, ((ax, ay), (bx, by)) in enumerate(zip(pts, pts[1:])):
+    for k, ((ax, ay), (bx, by)) in enumerate(itertools.pairwise(pts)):
         dx, dy = bx - ax, by - ay
         u = min(max(((px - ax) * dx + (py - ay) * dy) / max(dx * dx + dy * dy, 1e-18), 0.0), 1.0)
         d = math.hypot(ax + u * dx - px, ay + u * dy - py)
@@ -78,22 +110,23 @@ def wrap_angle(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-def pure_pursuit(pose, path: np.ndarray, cfg: PurePursuitConfig, turning: bool = False) -> tuple[float, float, bool]:
-    """(v, ω, turning) that steer the robot at ``pose`` = (x, y, yaw) along ``path`` ((N, 2) metres).
+def pure_pursuit(pose, path: np.ndarray, cfg: PurePursuitConfig, state: ControllerState = ControllerState()
+                 ) -> tuple[float, float, ControllerState]:
+    """(v, ω, state) that steer the robot at ``pose`` = (x, y, yaw) along ``path`` ((N, 2) metres).
 
-    ``turning`` is the controller's one bit of state: whether it is turning in
-    place; pass back what the previous call returned.
+    ``state`` is what the previous call returned (turning in place; reversing).
+    v < 0 drives backwards; α is then measured from the robot's rear.
     """
-    x, y, yaw = pose
+    x, y, _ = pose
     target, at_end = lookahead_point(path, (x, y), cfg.lookahead, corner_capture)
-    dx, dy = target[0] - x, target[1] - y
-    dist = math.hypot(dx, dy)
+    dist = math.hypot(target[0] - x, target[1] - y)
     if dist < 1e-6:
-        return 0.0, 0.0, False
-    alpha = wrap_angle(math.atan2(dy, dx) - yaw)
-    turning = abs(alpha) >= (cfg.turn_done_angle if turning else cfg.turn_in_place_angle)
+        return 0.0, 0.0, ControllerState(False, state.reverse)
+    alpha, reverse = heading_error(pose, target, cfg, state.reverse)
+    turning = abs(alpha) >= (cfg.turn_done_angle if state.turning else cfg.turn_in_place_angle)
     if turning:
-        return 0.0, float(np.clip(cfg.turn_gain * alpha, -cfg.max_yaw_rate, cfg.max_yaw_rate)), True
+        omega = float(np.clip(cfg.turn_gain * alpha, -cfg.max_yaw_rate, cfg.max_yaw_rate))
+        return 0.0, omega, ControllerState(True, reverse)
     v = cfg.speed
     if abs(alpha) > cfg.slow_angle:  # linearly down to 30 % at the turn-in-place angle
         v *= 1.0 - 0.7 * (abs(alpha) - cfg.slow_angle) / (cfg.turn_in_place_angle - cfg.slow_angle)
@@ -101,8 +134,8 @@ def pure_pursuit(pose, path: np.ndarray, cfg: PurePursuitConfig, turning: bool =
         v = min(v, cfg.speed * max(0.25, dist / cfg.arrive_slow_radius))
     ld = max(dist, 1e-3)
     kappa = 2.0 * math.sin(alpha) / ld
-    omega = kappa * v
+    omega = kappa * v  # the yaw rate that bends the driving direction toward the target, either way round
     if abs(omega) > cfg.max_yaw_rate:  # keep the curvature, lower the speed
         v *= cfg.max_yaw_rate / abs(omega)
         omega = math.copysign(cfg.max_yaw_rate, omega)
-    return v, omega, False
+    return (-v if reverse else v), omega, ControllerState(False, reverse)

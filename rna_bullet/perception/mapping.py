@@ -14,7 +14,16 @@ With the defaults a static obstacle is occupied on first sight (``l_hit`` ≥
 ``occ_threshold``), and a cell left by a moving obstacle is cleared after at
 most ``floor((l_max − occ_threshold) / l_miss) + 1`` scans whose rays pass through
 it (4 with the defaults: 0.4 s at 10 Hz). Cells no ray has reached stay
-UNKNOWN; the planner reads :attr:`MemoryGrid.state`.
+UNKNOWN.
+
+The planner reads :attr:`MemoryGrid.planning_state`: the state, except that a
+cell seen occupied (occupied, or the hit cell of a ray; of two rays with a
+noisy sensor) less than ``hold`` seconds ago reads OCCUPIED. A cell that a static obstacle covers only in part is hit from
+some poses and only grazed from others, so its state flickers as the robot
+moves; a planner fed that flicker can walk back and forth between two cells
+for ever (seen in physics on cluttered worlds). The hold keeps such a cell
+blocked while it keeps being re-hit, and a cell a mover left still frees a
+``hold`` later (moving tracks' hits are kept out of the map altogether).
 
 numpy only; scans are duck-typed (``origin``, ``angles``, ``ranges``, ``hit``,
 ``points``, as :class:`rna_bullet.sim.lidar.Scan`).
@@ -65,6 +74,7 @@ class MemoryGrid:
         normal_window: int = 15,
         surface_normals: bool = False,
         l_hit_single: float | None = None,
+        hold: float = 0.0,
     ):
         if not (l_hit >= occ_threshold > 0 and l_miss > 0 and l_min < 0 < l_max):
             raise ValueError("need l_hit >= occ_threshold > 0, l_miss > 0 and l_min < 0 < l_max")
@@ -85,6 +95,11 @@ class MemoryGrid:
         #: scans with a hit in each cell since it last became occupied (0 while free): how
         #: established an occupied cell is (tracking's "long-standing static" test).
         self.hit_scans = np.zeros(grid.shape, dtype=np.uint16)
+        #: the state with cells cleared less than ``hold`` s after they were last occupied still OCCUPIED.
+        self.hold = float(hold)
+        self.planning_state = self.state.copy() if self.hold > 0 else self.state
+        self.last_occupied = np.full(grid.shape, -np.inf)  # scan time each cell was last occupied
+        self._held: list[tuple[float, np.ndarray]] = []  # (release time, flat cells), oldest first
         self.scans = 0
         self._ny = grid.shape[1]
         self._scratch = np.zeros(grid.shape[0] * grid.shape[1], dtype=bool)
@@ -192,7 +207,32 @@ class MemoryGrid:
         hs = self.hit_scans[box]
         np.copyto(hs, np.minimum(hs, 65534) + 1, where=is_hit)
         np.copyto(hs, 0, where=touched & ~occ)
+        t = float(getattr(scan, "t", 0.0))
+        # seen occupied: occupied now, or hit by enough rays of this scan to be trusted on its own
+        seen = occ | (hits >= (1 if self.l_hit_single == self.l_hit else 2))
+        np.copyto(self.last_occupied[box], t, where=touched & seen)
+        if self.hold > 0:
+            self._update_planning_state(box, touched, seen, t)
         self.scans += 1
+
+    def _update_planning_state(self, box, touched: np.ndarray, seen: np.ndarray, t: float) -> None:
+        """Follow the state in the cells this scan touched, blocking those seen occupied and holding the
+        ones just cleared; release the holds that ran out."""
+        ps = self.planning_state[box]
+        was = ps == OCCUPIED
+        hold = touched & ~seen & was
+        np.copyto(ps, self.state[box], where=touched & ~hold & ~seen)
+        np.copyto(ps, OCCUPIED, where=touched & seen)
+        if hold.any():
+            ii, jj = np.nonzero(hold)
+            flat = (ii + box[0].start) * self._ny + (jj + box[1].start)
+            self._held.append((t + self.hold, flat))
+        flat_ps, flat_state = self.planning_state.reshape(-1), self.state.reshape(-1)
+        flat_last = self.last_occupied.reshape(-1)
+        while self._held and self._held[0][0] <= t + 1e-9:
+            _, flat = self._held.pop(0)
+            done = flat[(flat_state[flat] != OCCUPIED) & (flat_last[flat] <= t - self.hold + 1e-9)]
+            flat_ps[done] = flat_state[done]
 
     def _nudges(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray) -> np.ndarray:
         """Per ray, the displacement that moves its hit point just inside the obstacle it hit.

@@ -132,6 +132,7 @@ class AStarOraclePlanner:
         goal_cell: Cell,
         movers: Sequence[MovingObstacle],
         t: float,
+        heading: float | None = None,
     ) -> Decision:
         robot_cell, goal_cell = tuple(robot_cell), tuple(goal_cell)
         if robot_cell == goal_cell:
@@ -146,4 +147,4 @@ class AStarOraclePlanner:
                 break
         blocked = self.blocked.copy()
         blocked[robot_cell] = False
-        return avoid_movers(self.config, blocked, tuple(local), movers, t)
+        return avoid_movers(self.config, blocked, tuple(local), movers, t, heading)

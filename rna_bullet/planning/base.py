@@ -7,6 +7,7 @@ returned :class:`Decision`; recordings and logs read the rest of it.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -49,6 +50,8 @@ class PlannerConfig:
     robot_radius: float = 0.17  # footprint radius ρ, metres
     safety_margin: float = 0.05  # metres, for inflation and collision prediction
     max_replans: int = 3  # 3.2: re-plan a few times at most
+    turn_rate: float = math.inf  # rad/s the robot turns on the spot (inf: at once, as in the grid world)
+    reverse: bool = True  # the robot may drive backwards (then it never turns more than 90°)
 
     @classmethod
     def for_world(cls, world, robot_radius: float) -> PlannerConfig:
@@ -108,4 +111,5 @@ class Planner(Protocol):
         goal_cell: Cell,
         movers: Sequence[MovingObstacle],
         t: float,
+        heading: float | None = None,  # the robot's yaw (radians), for the time it needs to turn
     ) -> Decision: ...

@@ -387,6 +387,7 @@ class DStarLitePlanner:
         goal_cell: Cell,
         movers: Sequence[MovingObstacle],
         t: float,
+        heading: float | None = None,
     ) -> Decision:
         robot_cell, goal_cell = tuple(robot_cell), tuple(goal_cell)
         if robot_cell == goal_cell:
@@ -396,7 +397,7 @@ class DStarLitePlanner:
             return Decision(status="unreachable", next_cell=None, path=(robot_cell,), subgoal=goal_cell)
         cfg = self.config
         path = self.search.path(robot_cell, keep=lambda c: in_vd(c, robot_cell, cfg.visual_range, cfg.vd_shape))
-        return avoid_movers(cfg, blocked, tuple(path), movers, t)
+        return avoid_movers(cfg, blocked, tuple(path), movers, t, heading)
 
 
 def avoid_movers(
@@ -405,6 +406,7 @@ def avoid_movers(
     path: tuple[Cell, ...],
     movers: Sequence[MovingObstacle],
     t: float,
+    heading: float | None = None,
 ) -> Decision:
     """The baselines' mover handling: :func:`~rna_bullet.planning.prediction.avoid` on a local static path.
 
@@ -423,4 +425,4 @@ def avoid_movers(
         return msac_in_vd(b, lo, vd, robot, target, c.neighbourhood).path
 
     grid = GridSpec(cell=c.cell, shape=tuple(blocked.shape))
-    return avoid(c, grid, static, lo, robot, path, movers, t, replan).decision(target)
+    return avoid(c, grid, static, lo, robot, path, movers, t, replan, heading).decision(target)

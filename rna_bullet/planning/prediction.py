@@ -5,8 +5,11 @@ at constant velocity, p + v·t [paper]. The robot walks the planned path at V_R
 (δ or δ√2 per step) from its cell centre at time t. On each path segment the
 relative motion of robot and obstacle is linear, so their closest approach has
 a closed form; a collision is predicted where it falls below
-robot_radius + obstacle radius + safety_margin [spec]. Any number of obstacles
-is handled [beyond].
+robot_radius + obstacle radius + safety_margin [spec], plus the way the
+obstacle covers in TIMING_SLACK seconds [beyond]: a physical robot runs off
+its V_R schedule (it turns in place, accelerates, re-plans), and without that
+slack a prediction that just passes lets a mover clip it. Any number of
+obstacles is handled [beyond].
 
 :func:`avoid` is the one avoidance loop every planner runs on its static local
 path: predict → temporary obstacles → re-plan (a few times at most) → wait
@@ -27,6 +30,15 @@ from ..grid import Cell, GridSpec, move_allowed, move_cost, moves
 from .base import Decision, MovingObstacle, PlannerConfig, PredictedCollision
 
 WAIT_HORIZON_STEPS = 2  # waiting is safe when no collision is predicted over this many robot steps
+#: Seconds by which the robot may run off its V_R schedule (turning in place, accelerating, re-planning);
+#: a mover covers speed × this much more, so its collision distance grows by that.
+TIMING_SLACK = 0.5
+
+
+def collision_distance(mover: MovingObstacle, robot_radius: float, safety_margin: float) -> float:
+    """Centre distance below which the robot and a mover are predicted to collide (3.2): the sum of
+    their radii, the safety margin, and the way the mover covers in the robot's timing slack."""
+    return robot_radius + mover.radius + safety_margin + math.hypot(*mover.velocity) * TIMING_SLACK
 
 
 @dataclass(frozen=True)
@@ -38,10 +50,24 @@ class Motion:
     times: np.ndarray  # (n,) absolute times
 
 
-def path_motion(path: Sequence[Cell], t0: float, grid: GridSpec, speed: float) -> Motion:
-    """The robot's times along the path: one step of δ (straight) or δ√2 (diagonal) at V_R (3.2)."""
+def turn_time(config: PlannerConfig, heading: float | None, a: Cell, b: Cell) -> float:
+    """Seconds the robot stands in cell a turning before it can drive to b (0 without a heading)."""
+    if heading is None or not math.isfinite(config.turn_rate) or a == b:
+        return 0.0
+    angle = abs((math.atan2(b[1] - a[1], b[0] - a[0]) - heading + math.pi) % (2 * math.pi) - math.pi)
+    if config.reverse:
+        angle = min(angle, math.pi - angle)
+    return angle / config.turn_rate
+
+
+def path_motion(path: Sequence[Cell], t0: float, grid: GridSpec, speed: float, delay: float = 0.0) -> Motion:
+    """The robot's times along the path: ``delay`` seconds in its cell (turning), then one step of δ
+    (straight) or δ√2 (diagonal) at V_R (3.2)."""
     cells = tuple((int(i), int(j)) for i, j in path)
     steps = [move_cost(b[0] - a[0], b[1] - a[1]) * grid.cell / speed for a, b in itertools.pairwise(cells)]
+    if delay > 0 and len(cells) > 1:
+        cells = cells[:1] + cells
+        steps = [delay, *steps]
     times = t0 + np.concatenate([[0.0], np.cumsum(steps)])
     return Motion(cells, grid.centers(np.array(cells).reshape(-1, 2)), times)
 
@@ -72,7 +98,7 @@ def predict(motion: Motion, movers: Sequence[MovingObstacle], robot_radius: floa
     found = []
     for k, m in enumerate(movers):
         dist, when = closest_approach(a, b, ta, tb, m)
-        hit = np.flatnonzero(dist < robot_radius + m.radius + safety_margin)
+        hit = np.flatnonzero(dist < collision_distance(m, robot_radius, safety_margin))
         if len(hit):
             s = int(hit[0])
             t = float(when[s])
@@ -85,7 +111,7 @@ def temporary_obstacles(collision: PredictedCollision, mover: MovingObstacle, gr
                         safety_margin: float, robot_cell: Cell) -> set[Cell]:
     """Cells blocked for this decision (3.2): the predicted collision cell and every cell whose centre
     lies within collision distance of the mover's predicted centre, never the robot's own cell."""
-    reach = robot_radius + mover.radius + safety_margin
+    reach = collision_distance(mover, robot_radius, safety_margin)
     cx, cy = collision.position
     lo = grid.cell_of((cx - reach, cy - reach))
     hi = grid.cell_of((cx + reach, cy + reach))
@@ -100,19 +126,20 @@ def temporary_obstacles(collision: PredictedCollision, mover: MovingObstacle, gr
 
 
 def clearance_of(start: tuple[float, float], end: tuple[float, float], t0: float, duration: float, dwell: float,
-                 movers: Sequence[MovingObstacle], robot_radius: float, safety_margin: float) -> float:
-    """The least predicted margin (distance − collision distance) of a move start → end then a dwell.
+                 movers: Sequence[MovingObstacle], robot_radius: float, safety_margin: float, delay: float = 0.0) -> float:
+    """The least predicted margin (distance − collision distance) of ``delay`` seconds standing at
+    start (turning), a move start → end, then a dwell.
 
-    Positive: no collision predicted over the move and the dwell after it.
+    Positive: no collision predicted over any of it.
     """
-    a = np.array([start, end], dtype=float)
-    b = np.array([end, end], dtype=float)
-    ta = np.array([t0, t0 + duration])
-    tb = np.array([t0 + duration, t0 + duration + dwell])
+    a = np.array([start, start, end], dtype=float)
+    b = np.array([start, end, end], dtype=float)
+    ta = np.array([t0, t0 + delay, t0 + delay + duration])
+    tb = np.array([t0 + delay, t0 + delay + duration, t0 + delay + duration + dwell])
     worst = math.inf
     for m in movers:
         dist, _ = closest_approach(a, b, ta, tb, m)
-        worst = min(worst, float(dist.min()) - (robot_radius + m.radius + safety_margin))
+        worst = min(worst, float(dist.min()) - collision_distance(m, robot_radius, safety_margin))
     return worst
 
 
@@ -124,13 +151,16 @@ def waiting_is_safe(robot_cell: Cell, t: float, horizon: float, movers: Sequence
 
 
 def evasion_step(robot_cell: Cell, candidates: Sequence[Cell], t: float, step_time: float, movers: Sequence[MovingObstacle],
-                 grid: GridSpec, robot_radius: float, safety_margin: float) -> tuple[Cell, float]:
-    """The cell (a neighbour, or the robot's own for waiting) keeping the largest predicted distance (3.2)."""
+                 grid: GridSpec, robot_radius: float, safety_margin: float,
+                 delay: Callable[[Cell], float] = lambda c: 0.0) -> tuple[Cell, float]:
+    """The cell (a neighbour, or the robot's own for waiting) keeping the largest predicted distance (3.2);
+    ``delay(c)``: how long the robot turns before it can drive to c."""
     start = grid.center(robot_cell)
     best, best_margin = robot_cell, -math.inf
     for c in candidates:
         duration = 0.0 if c == robot_cell else move_cost(c[0] - robot_cell[0], c[1] - robot_cell[1]) * step_time
-        margin = clearance_of(start, grid.center(c), t, duration, step_time, movers, robot_radius, safety_margin)
+        margin = clearance_of(start, grid.center(c), t, duration, step_time, movers, robot_radius, safety_margin,
+                              0.0 if c == robot_cell else delay(c))
         if margin > best_margin:
             best, best_margin = c, margin
     return best, best_margin
@@ -156,7 +186,8 @@ class Avoidance:
 
 
 def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cell, robot: Cell, path: Sequence[Cell],
-          movers: Sequence[MovingObstacle], t: float, replan: Callable[[np.ndarray], Sequence[Cell]]) -> Avoidance:
+          movers: Sequence[MovingObstacle], t: float, replan: Callable[[np.ndarray], Sequence[Cell]],
+          heading: float | None = None) -> Avoidance:
     """The collision-avoidance loop of one decision (paper 3.2), shared by every planner.
 
     ``static`` is the static blocked grid of a window of the field whose cell (0, 0)
@@ -170,7 +201,9 @@ def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cel
     first path with no predicted collision is taken. With none left the robot
     waits when waiting is predicted safe for WAIT_HORIZON_STEPS steps, else it
     takes the neighbouring cell (or its own) that keeps the largest predicted
-    distance from the movers.
+    distance from the movers. With the robot's ``heading`` (and a finite
+    ``config.turn_rate``), every prediction counts the time it first stands
+    turning toward its first step.
     """
     c = config
     current = tuple(path)
@@ -180,7 +213,8 @@ def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cel
     collisions: list[PredictedCollision] = []
     replans = 0
     while current:
-        found = predict(path_motion(current, t, grid, c.speed), movers, c.robot_radius, c.safety_margin)
+        delay = turn_time(c, heading, current[0], current[1]) if len(current) > 1 else 0.0
+        found = predict(path_motion(current, t, grid, c.speed, delay), movers, c.robot_radius, c.safety_margin)
         if not found:
             return Avoidance("move", current[1], current, tuple(sorted(temporary)), tuple(collisions), replans, False)
         collisions.extend(found)
@@ -204,7 +238,8 @@ def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cel
     local = (robot[0] - origin[0], robot[1] - origin[1])
     options = [robot] + [(robot[0] + di, robot[1] + dj) for di, dj in moves(c.neighbourhood)
                          if move_allowed(static, local, di, dj)]
-    best, _ = evasion_step(robot, options, t, step_time, movers, grid, c.robot_radius, c.safety_margin)
+    best, _ = evasion_step(robot, options, t, step_time, movers, grid, c.robot_radius, c.safety_margin,
+                           lambda cell: turn_time(c, heading, robot, cell))
     if best == robot:
         return Avoidance("wait", None, (robot,), *seen, True)
     return Avoidance("move", best, (robot, best), *seen, True)
