@@ -39,7 +39,7 @@ from rna_bullet.world import (
 )
 
 BENCH_DIR = SHIPPED_WORLDS / "bench"
-FIELD_MAX = 20.0  # every world fits in 20 x 20 m
+FIELD_MAX = 22.0  # every world fits in 22 x 22 m (the shipped U-trap is 22 m wide)
 
 
 # --------------------------------------------------------------------------- transforms
