@@ -39,7 +39,7 @@ from rna_bullet.world import (
 )
 
 BENCH_DIR = SHIPPED_WORLDS / "bench"
-FIELD_MAX = 22.0  # every world fits in 22 x 22 m (the shipped U-trap is 22 m wide)
+FIELD_MAX = 24.0  # every world fits in 24 x 24 m (the shipped U-trap is 24 m wide)
 
 
 # --------------------------------------------------------------------------- transforms

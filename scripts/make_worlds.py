@@ -101,15 +101,15 @@ def u_trap() -> World:
     """A U-shaped wall open toward the robot, wider and deeper than the visual domain, between it and the goal."""
     boxes = (
         rect(5.0, 4.0, 5.5, 13.0),  # the bottom of the U, facing the start
-        rect(5.5, 4.0, 10.0, 4.5),
-        rect(5.5, 12.5, 10.0, 13.0),
+        rect(5.5, 4.0, 9.5, 4.5),
+        rect(5.5, 12.5, 9.5, 13.0),
     )
     return World(
         name="u_trap",
-        description="A U-shaped trap 9 m across and 5 m deep, open toward the robot: wider than the 6.5 m visual domain.",
+        description="A U-shaped trap 9 m across and 4.5 m deep, open toward the robot: wider than the 6.5 m visual domain.",
         tags=("trap",),
-        size=(22.0, 17.0),
-        start=(20.75, 8.25),
+        size=(24.0, 17.0),
+        start=(22.75, 8.25),
         goal=(1.75, 8.25),
         boxes=boxes,
     )

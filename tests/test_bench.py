@@ -250,7 +250,7 @@ def test_the_suite_has_at_least_40_worlds_of_every_category_all_reachable():
     cats = {w.tags[0] for w in worlds}
     assert {"clutter", "u_trap", "rooms", "maze", "dynamic"} <= cats
     for w in worlds:
-        assert w.size[0] <= 22.0 and w.size[1] <= 22.0, w.name
+        assert w.size[0] <= 24.0 and w.size[1] <= 24.0, w.name
         assert math.isfinite(bench.oracle_length(w)), f"{w.name}: goal not reachable"
     dynamic = [w for w in worlds if w.tags[0] == "dynamic"]
     assert all(1 <= len(w.movers) <= 6 for w in dynamic)
