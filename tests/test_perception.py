@@ -14,7 +14,7 @@ import pytest
 
 from rna_bullet.grid import shifted
 from rna_bullet.perception.mapping import MemoryGrid
-from rna_bullet.perception.tracking import Tracker, TrackerConfig
+from rna_bullet.perception.tracking import Tracker, TrackerConfig, cluster_scan
 from rna_bullet.planning.base import OCCUPIED
 from rna_bullet.sim.lidar import Lidar, LidarConfig
 from rna_bullet.sim.physics import Simulation
@@ -313,3 +313,63 @@ def test_static_boxes_walls_and_cylinders_are_never_reported_moving_while_the_ro
         sim.close()
     assert not reports, f"static structure reported moving: {reports[:5]}"
     assert candidates > 100  # the cylinders did enter tracks (the filter was exercised, not skipped)
+
+
+def _pass_by_world(obstacle):
+    # the robot at (2.25, 4.25); a mover of radius 0.3 walks straight at it along y = 4.25 at 0.4 m/s and
+    # passes 0.15 m from a static box or cylinder beside its lane at x = 4.9: seen side by side at about
+    # the same range, their hits join into one cluster (the rays between them reach nothing in range)
+    d = {"size": [10.0, 8.0], "start": [2.25, 4.25], "goal": [9.25, 4.25], "start_yaw": 0.0,
+         "mover": [{"radius": 0.3, "path": [[8.0, 4.25], [3.5, 4.25]], "speed": 0.4}]}
+    if obstacle == "box":
+        d["box"] = [{"center": [4.9, 4.95], "size": [1.5, 0.5]}]  # lower face at y = 4.7, x = 4.15 .. 5.65
+    else:
+        d["cylinder"] = [{"center": [4.9, 4.9], "radius": 0.2}]
+    return world_from_dict(d)
+
+
+def _gap_to_static(world, pts, radius=0.0):
+    """Per point (N, 2): distance from a disc of ``radius`` there to the nearest box or cylinder."""
+    pts = np.atleast_2d(np.asarray(pts, dtype=float))
+    gaps = [np.hypot(*(pts - c.center).T) - c.radius for c in world.cylinders]
+    for box in world.boxes:  # axis-aligned here
+        half = np.asarray(box.size) / 2
+        gaps.append(np.hypot(*np.maximum(np.abs(pts - box.center) - half, 0.0).T))
+    return np.min(gaps, axis=0) - radius
+
+
+@pytest.mark.parametrize("obstacle", ["box", "cylinder"])
+@pytest.mark.parametrize("sensor", SENSORS)
+def test_a_moving_track_is_kept_while_the_mover_passes_close_by_a_static_box_or_cylinder(sensor, obstacle):
+    """The mover's hits merge with the static object's into one cluster, rejected as a whole (too wide, not
+    round); the confirmed track is followed into it (hits on its circle), reported on every scan of the pass
+    within 0.15 m, and the static object is never reported moving."""
+    world = _pass_by_world(obstacle)
+    sim, lidar, memory = _make(world, sensor)
+    tracker = Tracker(TrackerConfig.for_noise(sensor["range_sigma"]))
+    mover = world.movers[0]
+    passing, merged = 0, 0
+    try:
+        for _ in range(100):  # 10 s: from x = 8 to 4
+            sim.step(SCAN_STEPS)
+            scan = lidar.scan(sim.robot.pose(), sim.t)
+            found = tracker.update(scan, memory)
+            memory.update(scan, exclude=tracker.moving_indices)
+            true_p = np.asarray(mover.position(sim.t))
+            for m in found:
+                assert math.dist(m.position, true_p) < 0.5, f"t = {sim.t:.1f}: a moving obstacle reported at {m.position}"
+            gap = float(_gap_to_static(world, true_p, mover.radius)[0])
+            if gap > 0.3:
+                continue
+            passing += 1
+            assert len(found) == 1, f"t = {sim.t:.1f}: the mover {gap:.2f} m from the {obstacle} is not reported"
+            err = math.dist(found[0].position, true_p)
+            assert err < 0.15, f"t = {sim.t:.1f}: reported {err:.3f} m from the mover"
+            for c in cluster_scan(scan, tracker.config.cluster_gap):
+                pts = scan.points[c]
+                if (np.abs(np.hypot(*(pts - true_p).T) - mover.radius) < 0.03).any() and (_gap_to_static(world, pts) < 0.03).any():
+                    merged += 1
+    finally:
+        sim.close()
+    assert passing >= 10  # the pass was long enough to lose the track without following it
+    assert merged >= 5  # and the hits really did merge into one cluster

@@ -55,11 +55,16 @@ class TrackerConfig:
     established_scans: int = 15  # hit-scans of an occupied cell that make it long-standing static
     established_fraction: float = 0.5
     range_margin: float = 0.3  # metres: clusters reaching this close to the max range are not fitted
+    # following a moving track through merges (its hits joined to other objects' in one rejected cluster)
+    follow_gate: float = 0.3  # metres the followed centre may lie from the track's prediction
+    follow_tol: float = 0.04  # metres: radial residual of a hit on the track's circle (add ~2σ with noise)
+    follow_coverage: float = 0.5  # fraction of the circle's visible bearing span its hits must cover
 
     @classmethod
     def for_noise(cls, range_sigma: float, **kwargs) -> TrackerConfig:
         kwargs.setdefault("max_circle_rms", 0.025 + 1.5 * range_sigma)
         kwargs.setdefault("max_fit_rms", 0.06 + range_sigma)
+        kwargs.setdefault("follow_tol", 0.04 + 2.0 * range_sigma)
         if range_sigma > 0:
             kwargs.setdefault("confirm", 5)
             kwargs.setdefault("speed_threshold", 0.15)
@@ -169,16 +174,70 @@ class Tracker:
             return None  # a concave arc: the inside of a corner, not a cylinder
         return centre, r
 
+    # ------------------------------------------------------------------ per track
+
+    def _follow(self, scan, tr: Track, t: float, free: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """(centre, ray indices) of a moving track's hits among the rays ``free``, or None.
+
+        For a track whose cluster merged with other objects' hits (and so was
+        rejected as a whole): the hits near the track's predicted circle, kept
+        when, with the track's radius, they lie on one circle (robustly
+        refined from the prediction, radial RMS within ``max_circle_rms``)
+        that is convex towards the sensor, covers ``follow_coverage`` of the
+        circle's visible bearing span and is clearly curved (a flat face or a
+        corner matches only a short chord of a circle, nearly straight).
+        """
+        cfg = self.config
+        radius = tr.radius
+        pred = tr.predict(t)
+        pts = scan.points[free]
+        d = np.hypot(pts[:, 0] - pred[0], pts[:, 1] - pred[1])
+        near = d <= radius + cfg.follow_gate
+        if np.count_nonzero(near) < cfg.min_points:
+            return None
+        idx, pts = free[near], pts[near]
+        res = np.abs(d[near] - radius)
+        c = pred
+        for tol in (max(0.5 * cfg.follow_gate, 2.0 * cfg.follow_tol), 2.0 * cfg.follow_tol, cfg.follow_tol):
+            inl = res <= tol
+            if np.count_nonzero(inl) < cfg.min_points:
+                return None
+            c = refine_centre(pts[inl], c, radius, iterations=5)
+            res = np.abs(np.hypot(pts[:, 0] - c[0], pts[:, 1] - c[1]) - radius)
+        inl = res <= cfg.follow_tol
+        n = int(np.count_nonzero(inl))
+        if n < cfg.min_points or math.hypot(*(c - pred)) > cfg.follow_gate:
+            return None
+        q = pts[inl]
+        rms = float(np.sqrt(np.mean(res[inl] ** 2)))
+        if rms > cfg.max_circle_rms:
+            return None
+        origin = np.asarray(scan.origin, dtype=float)
+        mean = q.mean(axis=0)
+        dc = math.hypot(*(c - origin))
+        if dc <= radius or dc <= math.hypot(*(mean - origin)):
+            return None  # the sensor inside the circle, or a concave arc
+        rel = np.arctan2(q[:, 1] - origin[1], q[:, 0] - origin[0]) - math.atan2(c[1] - origin[1], c[0] - origin[0])
+        rel = (rel + math.pi) % (2 * math.pi) - math.pi
+        if rel.max() - rel.min() < cfg.follow_coverage * 2.0 * math.asin(radius / dc):
+            return None
+        line_rms = float(np.linalg.svd(q - mean, compute_uv=False)[-1]) / math.sqrt(n)
+        if line_rms < 1.5 * rms:
+            return None  # as well fitted by a line: a flat face
+        return c, idx[inl]
+
     # ------------------------------------------------------------------ per scan
 
     def update(self, scan, memory=None) -> list[MovingObstacle]:
         cfg = self.config
         t = float(scan.t)
-        cands = []
+        cands, rejected = [], []
         for ray_idx in cluster_scan(scan, cfg.cluster_gap):
             c = self._candidate(scan, ray_idx, memory)
             if c is not None:
                 cands.append((ray_idx, c[0], c[1]))
+            elif len(ray_idx) >= cfg.min_points:
+                rejected.append(ray_idx)
         live = [tr for tr in self.tracks if t - tr.t[-1] <= cfg.max_coast]
         # gated nearest neighbour, best pairs first
         pairs = []
@@ -197,6 +256,17 @@ class Tracker:
             used_t.add(a)
             used_c.add(b)
             matched.append((live[a], b))
+        # moving tracks without a candidate: follow them into the clusters rejected as static
+        followed: list[tuple[Track, np.ndarray, np.ndarray]] = []
+        if rejected:
+            free = np.concatenate(rejected)
+            for a, tr in enumerate(live):
+                if a in used_t or not tr.moving or free.size < cfg.min_points:
+                    continue
+                f = self._follow(scan, tr, t, free)
+                if f is not None:
+                    followed.append((tr, f[0], f[1]))
+                    free = free[~np.isin(free, f[1])]
         for b in range(len(cands)):
             if b not in used_c:
                 tr = Track(id=self._next_id)
@@ -208,14 +278,9 @@ class Tracker:
             tr.radii.append(min(max(r, cfg.r_min), cfg.r_max))
             tr.radii = tr.radii[-20:]
             pts = scan.points[ray_idx]
-            centre = refine_centre(pts, centre, tr.radius)
-            tr.t.append(t)
-            tr.xy.append((float(centre[0]), float(centre[1])))
-            while tr.t[0] < t - cfg.window - 1e-9:
-                tr.t.pop(0)
-                tr.xy.pop(0)
-            tr.indices = ray_idx
-            self._fit(tr)
+            self._add(tr, t, refine_centre(pts, centre, tr.radius), ray_idx)
+        for tr, centre, ray_idx in followed:
+            self._add(tr, t, centre, ray_idx)
         self.tracks = live
         out, moving_idx = [], []
         for tr in live:
@@ -224,6 +289,16 @@ class Tracker:
                 moving_idx.append(tr.indices)
         self.moving_indices = np.concatenate(moving_idx) if moving_idx else np.zeros(0, dtype=np.int64)
         return out
+
+    def _add(self, tr: Track, t: float, centre: np.ndarray, ray_idx: np.ndarray) -> None:
+        """One more time-stamped centre (and this scan's rays) for the track; refit its motion."""
+        tr.t.append(t)
+        tr.xy.append((float(centre[0]), float(centre[1])))
+        while tr.t[0] < t - self.config.window - 1e-9:
+            tr.t.pop(0)
+            tr.xy.pop(0)
+        tr.indices = ray_idx
+        self._fit(tr)
 
     def _fit(self, tr: Track) -> None:
         cfg = self.config
