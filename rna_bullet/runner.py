@@ -40,6 +40,7 @@ class RunConfig:
     """How a run is carried out; the defaults are the project's standard setting."""
 
     lidar_rays: int = 360
+    lidar_threads: int = 0  # rayTestBatch threads (0: all cores; rays are independent, so results do not change)
     lidar_rate: float = 10.0  # scans per second
     range_sigma: float = 0.0  # lidar range noise, metres
     dropout: float = 0.0  # fraction of dropped rays
@@ -132,7 +133,7 @@ class _PhysicsEpisode:
         self.planner = make_planner(planner, self.pcfg, true_static=truth)
         lidar_cfg = LidarConfig.for_world(
             world, footprint_radius=geom.footprint_radius, n_rays=config.lidar_rays, rate_hz=config.lidar_rate,
-            range_sigma=config.range_sigma, dropout=config.dropout,
+            range_sigma=config.range_sigma, dropout=config.dropout, num_threads=config.lidar_threads,
         )
         self.lidar = Lidar(self.sim.client, self.sim.robot.body_id, lidar_cfg, self.rng)
         self.memory = MemoryGrid.for_noise(self.grid, config.range_sigma, hold=config.map_hold)
