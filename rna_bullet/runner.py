@@ -268,6 +268,9 @@ class _PhysicsEpisode:
         cell = self.grid.cell_of(pose)
         t0 = time.perf_counter()
         decision = self.planner.decide(self.memory.planning_state, cell, self.goal_cell, self.tracks, self.sim.t, heading=pose[2])
+        if decision.status == "unreachable" and self.memory.planning_state is not self.memory.state:
+            # Held cells only steady the plan; that the goal is enclosed must follow from the evidence itself.
+            decision = self.planner.decide(self.memory.state, cell, self.goal_cell, self.tracks, self.sim.t, heading=pose[2])
         dt = time.perf_counter() - t0
         self.timing.planning += dt
         self.timing.planning_ms.append(dt * 1e3)

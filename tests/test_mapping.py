@@ -141,12 +141,14 @@ def test_a_flickering_cell_stays_blocked_for_the_planner_while_it_keeps_being_hi
     grid = GridSpec(cell=0.5, shape=(10, 10))
     m = MemoryGrid(grid, hold=1.0)
     hit, miss = ([0.0], [2.0], [True]), ([0.0], [3.5], [False])
-    for k in range(60):  # hit from one pose every 0.8 s, grazed (passed) from the others in between
-        scan = hit if k % 8 == 0 else miss
+    flickered = False
+    for k in range(60):  # hit in 3 scans of every 8 (from one pose), grazed (passed) from the others
+        scan = hit if k % 8 < 3 else miss
         m.update(_timed(_scan((1.25, 1.25), *scan), 0.1 * k))
-        if k >= 1:
+        if k >= 3:
             assert m.planning_state[6, 2] == OCCUPIED, k
-    assert m.state[6, 2] == FREE  # the map itself did flicker
+        flickered = flickered or (k >= 3 and m.state[6, 2] == FREE)
+    assert flickered  # the map itself did flicker
 
 
 def test_without_a_hold_the_planning_state_is_the_state():

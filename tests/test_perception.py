@@ -373,3 +373,37 @@ def test_a_moving_track_is_kept_while_the_mover_passes_close_by_a_static_box_or_
         sim.close()
     assert passing >= 10  # the pass was long enough to lose the track without following it
     assert merged >= 5  # and the hits really did merge into one cluster
+
+
+def _heading_after_a_corner(config: TrackerConfig) -> list[float]:
+    """Heading errors (degrees) of the track in the 0.6 s after a mover turns a 90° corner."""
+    world = world_from_dict({
+        "size": [10.0, 8.0], "start": [2.25, 4.25], "goal": [9.25, 4.25], "start_yaw": 0.0,
+        # up x = 5.5 until (5.5, 4.0), then right along y = 4.0 (3.25 m from the robot, well in view)
+        "mover": [{"radius": 0.3, "path": [[5.5, 1.0], [5.5, 4.0], [8.0, 4.0]], "speed": 0.4}],
+    })
+    sim, lidar, memory = _make(world, CLEAN)
+    tracker = Tracker(config)
+    mover = world.movers[0]
+    corner_t = 3.0 / 0.4
+    errors = []
+    try:
+        while sim.t < corner_t + 0.6:
+            sim.step(SCAN_STEPS)
+            scan = lidar.scan(sim.robot.pose(), sim.t)
+            found = tracker.update(scan, memory)
+            memory.update(scan, exclude=tracker.moving_indices)
+            if sim.t > corner_t + 0.25 and found:
+                errors.append(_heading_error_deg(found[0].velocity, mover.velocity(sim.t)))
+    finally:
+        sim.close()
+    return errors
+
+
+def test_a_mover_turning_a_corner_is_followed_to_its_new_heading_within_half_a_second():
+    errors = _heading_after_a_corner(TrackerConfig())
+    assert len(errors) >= 3
+    assert max(errors[-2:]) <= 20.0, errors
+    # the whole-window fit alone is still far off then: the refit on the newest half is what helps
+    lagging = _heading_after_a_corner(TrackerConfig(turn_residual=math.inf))
+    assert max(lagging[-2:]) > 25.0, lagging

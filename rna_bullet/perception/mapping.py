@@ -17,8 +17,7 @@ it (4 with the defaults: 0.4 s at 10 Hz). Cells no ray has reached stay
 UNKNOWN.
 
 The planner reads :attr:`MemoryGrid.planning_state`: the state, except that a
-cell seen occupied (occupied, or the hit cell of a ray; of two rays with a
-noisy sensor) less than ``hold`` seconds ago reads OCCUPIED. A cell that a static obstacle covers only in part is hit from
+cell occupied less than ``hold`` seconds ago reads OCCUPIED. A cell that a static obstacle covers only in part is hit from
 some poses and only grazed from others, so its state flickers as the robot
 moves; a planner fed that flicker can walk back and forth between two cells
 for ever (seen in physics on cluttered worlds). The hold keeps such a cell
@@ -208,8 +207,7 @@ class MemoryGrid:
         np.copyto(hs, np.minimum(hs, 65534) + 1, where=is_hit)
         np.copyto(hs, 0, where=touched & ~occ)
         t = float(getattr(scan, "t", 0.0))
-        # seen occupied: occupied now, or hit by enough rays of this scan to be trusted on its own
-        seen = occ | (hits >= (1 if self.l_hit_single == self.l_hit else 2))
+        seen = occ  # held cells are those the evidence made occupied, not every stray hit
         np.copyto(self.last_occupied[box], t, where=touched & seen)
         if self.hold > 0:
             self._update_planning_state(box, touched, seen, t)

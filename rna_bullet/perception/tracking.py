@@ -59,12 +59,14 @@ class TrackerConfig:
     follow_gate: float = 0.3  # metres the followed centre may lie from the track's prediction
     follow_tol: float = 0.04  # metres: radial residual of a hit on the track's circle (add ~2σ with noise)
     follow_coverage: float = 0.5  # fraction of the circle's visible bearing span its hits must cover
+    turn_residual: float = 0.04  # metres: the newest centre this far off the fit means the mover turned
 
     @classmethod
     def for_noise(cls, range_sigma: float, **kwargs) -> TrackerConfig:
         kwargs.setdefault("max_circle_rms", 0.025 + 1.5 * range_sigma)
         kwargs.setdefault("max_fit_rms", 0.06 + range_sigma)
         kwargs.setdefault("follow_tol", 0.04 + 2.0 * range_sigma)
+        kwargs.setdefault("turn_residual", 0.04 + 2.0 * range_sigma)
         if range_sigma > 0:
             kwargs.setdefault("confirm", 5)
             kwargs.setdefault("speed_threshold", 0.15)
@@ -307,14 +309,13 @@ class Tracker:
         if len(ts) < 2:
             tr.position, tr.velocity, tr.fit_rms = tr.xy[-1], (0.0, 0.0), math.inf
             return
-        tm = ts.mean()
-        dt = ts - tm
-        den = float(dt @ dt)
-        v = (dt @ (xy - xy.mean(axis=0))) / den if den > 0 else np.zeros(2)
-        p0 = xy.mean(axis=0)
-        resid = xy - (p0 + dt[:, None] * v)
+        v, pos, resid = _constant_velocity_fit(ts, xy)
+        recent = ts >= ts[-1] - cfg.window / 2
+        if np.hypot(*resid[-1]) > cfg.turn_residual and recent.sum() >= 3:
+            # The mover turned (a corner of its path, a reversal): the whole window would average
+            # the old heading in for a second more; its newest half says where it goes now.
+            v, pos, resid = _constant_velocity_fit(ts[recent], xy[recent])
         tr.fit_rms = float(np.sqrt(np.mean(np.sum(resid**2, axis=1))))
-        pos = p0 + v * (ts[-1] - tm)
         tr.position = (float(pos[0]), float(pos[1]))
         tr.velocity = (float(v[0]), float(v[1]))
         speed = float(np.hypot(*v))
@@ -329,3 +330,14 @@ class Tracker:
             tr.moving = True
         elif tr.moving and tr.below >= cfg.confirm:
             tr.moving = False
+
+
+def _constant_velocity_fit(ts: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Least squares p(t) = p0 + v·(t − t̄): the velocity, the position at the newest time, the residuals."""
+    tm = ts.mean()
+    dt = ts - tm
+    den = float(dt @ dt)
+    p0 = xy.mean(axis=0)
+    v = (dt @ (xy - p0)) / den if den > 0 else np.zeros(2)
+    resid = xy - (p0 + dt[:, None] * v)
+    return v, p0 + v * (ts[-1] - tm), resid
