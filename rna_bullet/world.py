@@ -8,6 +8,7 @@ navigator never sees it (it learns obstacles from its own scans).
 from __future__ import annotations
 
 import bisect
+import itertools
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -86,7 +87,7 @@ class Mover:
         """The walked polyline (closed for "loop") and the arc length at each of its vertices."""
         pts = list(self.path) + ([self.path[0]] if self.mode == "loop" else [])
         ends = [0.0]
-        for a, b in zip(pts, pts[1:]):
+        for a, b in itertools.pairwise(pts):
             ends.append(ends[-1] + math.hypot(b[0] - a[0], b[1] - a[1]))
         return tuple(pts), tuple(ends)
 

@@ -101,7 +101,7 @@ def test_cli_run_prints_a_summary_writes_json_and_exits_0_on_arrival(tmp_path):
     out = tmp_path / "sub" / "r.json"
     res = subprocess.run(
         [sys.executable, "-m", "rna_bullet.cli", "run", str(WORLDS["open_field"]), "--out", str(out)],
-        capture_output=True, text=True, timeout=300,
+        capture_output=True, text=True, check=False, timeout=300,
     )
     assert res.returncode == 0, res.stderr
     assert "arrived" in res.stdout and len(res.stdout.strip().splitlines()) == 1
@@ -112,11 +112,11 @@ def test_cli_run_prints_a_summary_writes_json_and_exits_0_on_arrival(tmp_path):
 
 def test_cli_run_refuses_an_unknown_planner_and_a_bad_world_with_exit_2(tmp_path):
     exe = [sys.executable, "-m", "rna_bullet.cli", "run"]
-    res = subprocess.run(exe + [str(WORLDS["open_field"]), "--planner", "bug2"], capture_output=True, text=True)
+    res = subprocess.run(exe + [str(WORLDS["open_field"]), "--planner", "bug2"], capture_output=True, text=True, check=False)
     assert res.returncode == 2 and "rna, rna-paper, dstar-lite, astar-oracle" in res.stderr
     bad = tmp_path / "bad.toml"
     bad.write_text("size = [5.0, 5.0]\nstart = [1.0, 1.0]\n")
-    res = subprocess.run(exe + [str(bad), "--out", str(tmp_path / "x.json")], capture_output=True, text=True)
+    res = subprocess.run(exe + [str(bad), "--out", str(tmp_path / "x.json")], capture_output=True, text=True, check=False)
     assert res.returncode == 2 and "goal: required" in res.stderr and "Traceback" not in res.stderr
     assert not (tmp_path / "x.json").exists()
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -89,7 +90,7 @@ def test_speed_falls_as_heading_error_grows():
         path = np.array([[0.0, 0.0], [2 * math.cos(a), 2 * math.sin(a)]])
         speeds.append(pure_pursuit((0.0, 0.0, 0.0), path, CFG)[0])
     assert speeds[0] == pytest.approx(0.5)
-    assert all(a > b for a, b in zip(speeds[1:], speeds[2:])) and speeds[-1] < 0.2
+    assert all(a > b for a, b in itertools.pairwise(speeds[1:])) and speeds[-1] < 0.2
 
 
 def segment_distance(p, a, b) -> float:
@@ -109,6 +110,6 @@ def test_simulated_unicycle_follows_an_l_shaped_path_closely():
         x += v * math.cos(yaw) * dt
         y += v * math.sin(yaw) * dt
         yaw += w * dt
-        worst = max(worst, min(segment_distance((x, y), a, b) for a, b in zip(path[:-1], path[1:])))
+        worst = max(worst, min(segment_distance((x, y), a, b) for a, b in itertools.pairwise(path)))
     assert math.dist((x, y), (3, 3)) < 0.1
     assert worst < 0.1  # corner cut of a 90° turn with L_d = 0.3 m stays under 10 cm

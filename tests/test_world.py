@@ -138,7 +138,7 @@ def test_shipped_world_loads_round_trips_and_has_free_start_and_goal(path, tmp_p
 def test_shipped_worlds_cover_the_mission():
     names = {p.stem for p in shipped_worlds()}
     assert {"default", "open_field", "clutter", "corridor", "u_trap", "rooms", "maze", "crossing", "dynamic_dense"} <= names
-    u = load_world([p for p in shipped_worlds() if p.stem == "u_trap"][0])
+    u = load_world(next(p for p in shipped_worlds() if p.stem == "u_trap"))
     # The trap is larger than the visual domain (2r+1 cells) in its opening.
     occ = static_occupancy(u)
     cols = np.nonzero(occ.any(axis=1))[0]
@@ -180,7 +180,7 @@ def test_static_occupancy_marks_cells_a_box_overlaps_and_not_its_neighbours():
 
 def test_cli_check_exits_0_on_shipped_worlds_and_2_on_bad_ones(tmp_path):
     exe = [sys.executable, "-m", "rna_bullet.cli", "check"]
-    ok = subprocess.run(exe + [str(p) for p in shipped_worlds()], capture_output=True, text=True)
+    ok = subprocess.run(exe + [str(p) for p in shipped_worlds()], capture_output=True, text=True, check=False)
     assert ok.returncode == 0, ok.stderr
     assert len(ok.stdout.strip().splitlines()) == len(shipped_worlds())
     assert "cells of 0.5 m" in ok.stdout
@@ -188,7 +188,7 @@ def test_cli_check_exits_0_on_shipped_worlds_and_2_on_bad_ones(tmp_path):
     garbage = tmp_path / "garbage.toml"
     garbage.write_bytes(bytes(range(256)) * 8)
     for path, field in ((bad, "mover[0].radius"), (garbage, "not valid TOML")):
-        res = subprocess.run(exe + [str(path)], capture_output=True, text=True)
+        res = subprocess.run(exe + [str(path)], capture_output=True, text=True, check=False)
         assert res.returncode == 2
         assert res.stdout == ""
         lines = res.stderr.strip().splitlines()

@@ -12,7 +12,7 @@ def _import_pybullet_quietly():
     try:
         fd = sys.stderr.fileno()
     except (AttributeError, OSError, ValueError):  # no real stderr (e.g. captured): import as is
-        import pybullet  # noqa: F401
+        import pybullet
 
         return
     sys.stderr.flush()

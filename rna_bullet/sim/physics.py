@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Self
 
 import numpy as np
 import pybullet as p
@@ -216,7 +217,7 @@ class Simulation:
                 pass
             self.client = -1
 
-    def __enter__(self) -> Simulation:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -225,7 +226,7 @@ class Simulation:
     def __del__(self):
         try:
             self.close()
-        except Exception:
+        except Exception:  # noqa: BLE001, S110 - nothing to report to from a finaliser
             pass
 
 
