@@ -30,7 +30,7 @@ from .planning.prediction import Motion, predict
 from .result import RunResult, planning_stats
 from .sim.lidar import Lidar, LidarConfig, Scan
 from .sim.physics import PHYSICS_HZ, Contact, Simulation
-from .world import World, load_world, static_occupancy
+from .world import World, disc_cells, load_world, static_occupancy
 
 MODES = ("physics", "grid")
 
@@ -49,7 +49,7 @@ class RunConfig:
     replan_radius: float = 0.1  # re-plan when this close to the next cell's centre (no stop per cell)
     hold_tolerance: float = 0.05  # while waiting, hold within this of the cell centre (at most 0.4·δ, inside the arrival radius)
     unreachable_patience: float = 2.0  # seconds the planner must keep saying "unreachable" before the run ends
-    map_hold: float = 3.0  # seconds a cleared cell still reads occupied to the planner (see perception.mapping)
+    map_hold: float = 0.5  # seconds per occupied scan a cleared cell still reads occupied to the planner (perception.mapping)
     time_limit: float | None = None  # overrides the world's
     controller: PurePursuitConfig | None = None  # default: pure pursuit at the world's V_R
 
@@ -217,6 +217,8 @@ class _PhysicsEpisode:
         t1 = time.perf_counter()
         self.tracks = tuple(self.tracker.update(scan, self.memory))
         self.memory.update(scan, exclude=self.tracker.moving_indices)
+        for track in self.tracks:  # the cells under a mover held its hits, not a static obstacle's
+            self.memory.release(disc_cells(track.position, track.radius + self.world.cell / 2, self.grid))
         t2 = time.perf_counter()
         self.timing.sensing += t1 - t0
         self.timing.perception += t2 - t1

@@ -216,18 +216,25 @@ def box_cell_overlap(box: Box, grid: GridSpec) -> np.ndarray:
     return out
 
 
-def disc_cell_overlap(center, radius: float, grid: GridSpec) -> np.ndarray:
-    """Bool grid of the cells whose square overlaps the open disc."""
-    out = np.zeros(grid.shape, dtype=bool)
+def disc_cells(center, radius: float, grid: GridSpec) -> np.ndarray:
+    """(N, 2) indices of the cells whose square overlaps the open disc."""
     lo = np.maximum(np.floor((np.asarray(center) - radius) / grid.cell).astype(int), 0)
     hi = np.minimum(np.ceil((np.asarray(center) + radius) / grid.cell).astype(int), grid.shape)
     if np.any(hi <= lo):
-        return out
+        return np.zeros((0, 2), dtype=np.int64)
     ii, jj = np.meshgrid(np.arange(lo[0], hi[0]), np.arange(lo[1], hi[1]), indexing="ij")
     h = grid.cell / 2
     dx = np.maximum(np.abs((ii + 0.5) * grid.cell - center[0]) - h, 0.0)
     dy = np.maximum(np.abs((jj + 0.5) * grid.cell - center[1]) - h, 0.0)
-    out[lo[0] : hi[0], lo[1] : hi[1]] = np.hypot(dx, dy) < radius - 1e-9
+    inside = np.hypot(dx, dy) < radius - 1e-9
+    return np.stack([ii[inside], jj[inside]], axis=1)
+
+
+def disc_cell_overlap(center, radius: float, grid: GridSpec) -> np.ndarray:
+    """Bool grid of the cells whose square overlaps the open disc."""
+    out = np.zeros(grid.shape, dtype=bool)
+    cells = disc_cells(center, radius, grid)
+    out[cells[:, 0], cells[:, 1]] = True
     return out
 
 

@@ -117,29 +117,39 @@ def _timed(scan, t):
     return scan
 
 
-def test_planning_state_holds_a_cleared_cell_occupied_for_the_hold_and_then_frees_it():
+def test_planning_state_holds_a_cleared_cell_for_the_hold_per_occupied_scan_and_then_frees_it():
     grid = GridSpec(cell=0.5, shape=(10, 10))
-    m = MemoryGrid(grid, hold=1.0)
+    m = MemoryGrid(grid, hold=0.5, hold_max=20.0)
     hit, miss = ([0.0], [2.0], [True]), ([0.0], [3.5], [False])  # the hit cell is (6, 2)
-    m.update(_timed(_scan((1.25, 1.25), *hit), 0.0))
-    assert m.state[6, 2] == OCCUPIED and m.planning_state[6, 2] == OCCUPIED
-    t = 0.0
-    while m.state[6, 2] == OCCUPIED:  # rays pass through: the map clears at once ...
+    occupied_in, last, t = 0, None, 0.0
+    for k in range(60):  # hit in 4 scans, then only passed through
+        m.update(_timed(_scan((1.25, 1.25), *(hit if k < 4 else miss)), t))
+        if m.state[6, 2] == OCCUPIED:
+            occupied_in, last = occupied_in + 1, t
+        elif last is not None:
+            held = t < last + 0.5 * occupied_in - 1e-9  # 0.5 s for every scan it was occupied in
+            assert m.planning_state[6, 2] == (OCCUPIED if held else FREE), (t, occupied_in)
         t += 0.1
-        m.update(_timed(_scan((1.25, 1.25), *miss), t))
-    cleared = t
-    assert m.planning_state[6, 2] == OCCUPIED  # ... the planner still sees it
-    while t < cleared + 1.0 - 1e-9:
-        assert m.planning_state[6, 2] == OCCUPIED, t
-        t += 0.1
-        m.update(_timed(_scan((1.25, 1.25), *miss), t))
-    assert m.planning_state[6, 2] == FREE  # a hold after it was last occupied
+    assert 4 <= occupied_in < 20 and m.planning_state[6, 2] == FREE  # it was held, then freed
     assert m.planning_state[5, 2] == FREE and m.planning_state[0, 0] == UNKNOWN  # elsewhere it follows the map
+
+
+def test_a_released_cell_frees_at_once_for_the_planner():
+    grid = GridSpec(cell=0.5, shape=(10, 10))
+    m = MemoryGrid(grid, hold=0.5)
+    hit, miss = ([0.0], [2.0], [True]), ([0.0], [3.5], [False])
+    for k in range(10):
+        m.update(_timed(_scan((1.25, 1.25), *hit), 0.1 * k))
+    for k in range(10, 16):
+        m.update(_timed(_scan((1.25, 1.25), *miss), 0.1 * k))
+    assert m.state[6, 2] == FREE and m.planning_state[6, 2] == OCCUPIED
+    m.release(np.array([[6, 2]]))  # a tracked mover stands there
+    assert m.planning_state[6, 2] == FREE
 
 
 def test_a_flickering_cell_stays_blocked_for_the_planner_while_it_keeps_being_hit():
     grid = GridSpec(cell=0.5, shape=(10, 10))
-    m = MemoryGrid(grid, hold=1.0)
+    m = MemoryGrid(grid, hold=0.5)
     hit, miss = ([0.0], [2.0], [True]), ([0.0], [3.5], [False])
     flickered = False
     for k in range(60):  # hit in 3 scans of every 8 (from one pose), grazed (passed) from the others

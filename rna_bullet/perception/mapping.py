@@ -17,12 +17,15 @@ it (4 with the defaults: 0.4 s at 10 Hz). Cells no ray has reached stay
 UNKNOWN.
 
 The planner reads :attr:`MemoryGrid.planning_state`: the state, except that a
-cell occupied less than ``hold`` seconds ago reads OCCUPIED. A cell that a static obstacle covers only in part is hit from
-some poses and only grazed from others, so its state flickers as the robot
-moves; a planner fed that flicker can walk back and forth between two cells
-for ever (seen in physics on cluttered worlds). The hold keeps such a cell
-blocked while it keeps being re-hit, and a cell a mover left still frees a
-``hold`` later (moving tracks' hits are kept out of the map altogether).
+cell cleared by passing rays still reads OCCUPIED for a while — ``hold`` seconds
+for every scan in which it was occupied, up to ``hold_max``. A cell that a
+static obstacle covers only in part is hit from some poses and only grazed
+from others, so its state flickers as the robot moves; a planner fed that
+flicker walks back and forth between two routes for ever (seen in physics on
+cluttered worlds). A cell seen occupied in many scans is held long; a stray
+hit at a corner (one or two scans) is held briefly; the cells under a tracked
+mover are released at once (:meth:`release`), and moving tracks' hits are kept
+out of the map altogether.
 
 numpy only; scans are duck-typed (``origin``, ``angles``, ``ranges``, ``hit``,
 ``points``, as :class:`rna_bullet.sim.lidar.Scan`).
@@ -74,6 +77,7 @@ class MemoryGrid:
         surface_normals: bool = False,
         l_hit_single: float | None = None,
         hold: float = 0.0,
+        hold_max: float = 20.0,
     ):
         if not (l_hit >= occ_threshold > 0 and l_miss > 0 and l_min < 0 < l_max):
             raise ValueError("need l_hit >= occ_threshold > 0, l_miss > 0 and l_min < 0 < l_max")
@@ -94,11 +98,12 @@ class MemoryGrid:
         #: scans with a hit in each cell since it last became occupied (0 while free): how
         #: established an occupied cell is (tracking's "long-standing static" test).
         self.hit_scans = np.zeros(grid.shape, dtype=np.uint16)
-        #: the state with cells cleared less than ``hold`` s after they were last occupied still OCCUPIED.
-        self.hold = float(hold)
+        #: the state, with cleared cells still OCCUPIED for ``hold`` s per scan they were occupied in.
+        self.hold, self.hold_max = float(hold), float(hold_max)
         self.planning_state = self.state.copy() if self.hold > 0 else self.state
-        self.last_occupied = np.full(grid.shape, -np.inf)  # scan time each cell was last occupied
-        self._held: list[tuple[float, np.ndarray]] = []  # (release time, flat cells), oldest first
+        self.occupied_scans = np.zeros(grid.shape, dtype=np.uint16)  # scans each cell was occupied in
+        self.hold_until = np.full(grid.shape, -np.inf)  # when each cell's hold ends
+        self._held = np.zeros(0, dtype=np.int64)  # flat cells held now
         self.scans = 0
         self._ny = grid.shape[1]
         self._scratch = np.zeros(grid.shape[0] * grid.shape[1], dtype=bool)
@@ -207,30 +212,42 @@ class MemoryGrid:
         np.copyto(hs, np.minimum(hs, 65534) + 1, where=is_hit)
         np.copyto(hs, 0, where=touched & ~occ)
         t = float(getattr(scan, "t", 0.0))
-        seen = occ  # held cells are those the evidence made occupied, not every stray hit
-        np.copyto(self.last_occupied[box], t, where=touched & seen)
         if self.hold > 0:
-            self._update_planning_state(box, touched, seen, t)
+            self._update_planning_state(box, touched, occ, t)
         self.scans += 1
 
-    def _update_planning_state(self, box, touched: np.ndarray, seen: np.ndarray, t: float) -> None:
-        """Follow the state in the cells this scan touched, blocking those seen occupied and holding the
-        ones just cleared; release the holds that ran out."""
-        ps = self.planning_state[box]
-        was = ps == OCCUPIED
-        hold = touched & ~seen & was
-        np.copyto(ps, self.state[box], where=touched & ~hold & ~seen)
-        np.copyto(ps, OCCUPIED, where=touched & seen)
+    def _update_planning_state(self, box, touched: np.ndarray, occ: np.ndarray, t: float) -> None:
+        """Follow the state in the cells this scan touched, holding those just cleared; end the holds that ran out."""
+        ps, count, until = self.planning_state[box], self.occupied_scans[box], self.hold_until[box]
+        now_occ = touched & occ
+        np.copyto(count, np.minimum(count, 65534) + 1, where=now_occ)
+        np.copyto(until, t + np.minimum(self.hold * count, self.hold_max), where=now_occ)
+        hold = touched & ~occ & (ps == OCCUPIED) & (until > t)
+        np.copyto(ps, self.state[box], where=touched & ~hold)
         if hold.any():
             ii, jj = np.nonzero(hold)
-            flat = (ii + box[0].start) * self._ny + (jj + box[1].start)
-            self._held.append((t + self.hold, flat))
+            self._held = np.union1d(self._held, (ii + box[0].start) * self._ny + (jj + box[1].start))
+        if len(self._held):
+            flat_until = self.hold_until.reshape(-1)
+            done = self._held[flat_until[self._held] <= t + 1e-9]
+            if len(done):
+                self._free_holds(done)
+
+    def _free_holds(self, flat: np.ndarray) -> None:
         flat_ps, flat_state = self.planning_state.reshape(-1), self.state.reshape(-1)
-        flat_last = self.last_occupied.reshape(-1)
-        while self._held and self._held[0][0] <= t + 1e-9:
-            _, flat = self._held.pop(0)
-            done = flat[(flat_state[flat] != OCCUPIED) & (flat_last[flat] <= t - self.hold + 1e-9)]
-            flat_ps[done] = flat_state[done]
+        flat_ps[flat] = flat_state[flat]
+        self._held = np.setdiff1d(self._held, flat)
+
+    def release(self, cells: np.ndarray) -> None:
+        """End the hold of these cells ((N, 2) indices) and forget how often they were occupied:
+        a tracked mover stands on them, so their hits were the mover's, not a static obstacle's."""
+        if self.hold <= 0 or len(cells) == 0:
+            return
+        cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        flat = cells[:, 0] * self._ny + cells[:, 1]
+        self.occupied_scans.reshape(-1)[flat] = 0
+        self.hold_until.reshape(-1)[flat] = -np.inf
+        self._free_holds(flat)
 
     def _nudges(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray) -> np.ndarray:
         """Per ray, the displacement that moves its hit point just inside the obstacle it hit.
