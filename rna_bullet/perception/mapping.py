@@ -247,7 +247,10 @@ class MemoryGrid:
         flat = cells[:, 0] * self._ny + cells[:, 1]
         self.occupied_scans.reshape(-1)[flat] = 0
         self.hold_until.reshape(-1)[flat] = -np.inf
-        self._free_holds(flat)
+        if len(self._held):
+            held = flat[np.isin(flat, self._held, assume_unique=False)]
+            if len(held):
+                self._free_holds(held)
 
     def _nudges(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray) -> np.ndarray:
         """Per ray, the displacement that moves its hit point just inside the obstacle it hit.
