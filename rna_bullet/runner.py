@@ -28,6 +28,7 @@ from .planning import make_planner
 from .planning.base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
 from .planning.prediction import Motion, predict
 from .result import RunResult, planning_stats
+from .robot_model import RobotGeometry
 from .sim.lidar import Lidar, LidarConfig, Scan
 from .sim.physics import PHYSICS_HZ, Contact, Simulation
 from .world import World, disc_cells, load_world, static_occupancy
@@ -122,15 +123,15 @@ class _PhysicsEpisode:
         self.world, self.planner_name, self.seed, self.config = world, planner, seed, config
         self.observers = tuple(observers)
         self.rng = np.random.default_rng(seed)
-        self.sim = Simulation(world)
-        geom = self.sim.robot.geometry
+        geom = RobotGeometry.from_urdf()
         self.grid = world.grid
         self.control = config.controller or PurePursuitConfig(speed=world.robot.speed)
         # The planner's prediction counts the time the robot needs to turn (3.2 on a real robot).
         self.pcfg = replace(PlannerConfig.for_world(world, geom.footprint_radius),
                             turn_rate=self.control.max_yaw_rate, reverse=self.control.allow_reverse)
         truth = static_occupancy(world) if planner == "astar-oracle" else None  # the oracle's privilege, by definition
-        self.planner = make_planner(planner, self.pcfg, true_static=truth)
+        self.planner = make_planner(planner, self.pcfg, true_static=truth)  # bad names fail before PyBullet starts
+        self.sim = Simulation(world, geom)
         lidar_cfg = LidarConfig.for_world(
             world, footprint_radius=geom.footprint_radius, n_rays=config.lidar_rays, rate_hz=config.lidar_rate,
             range_sigma=config.range_sigma, dropout=config.dropout, num_threads=config.lidar_threads,
