@@ -10,7 +10,7 @@ Conventions used everywhere in rna_bullet:
   move is admissible only when both cells it passes between are free
   (no corner cutting).
 
-numpy only: the planner core and the perception maps build on this module.
+numpy (and scipy.sparse for :func:`move_graph`): the planner core and the perception maps build on this module.
 """
 
 from __future__ import annotations
@@ -95,6 +95,27 @@ def allowed_moves(blocked: np.ndarray, neighbourhood: int) -> list[tuple[int, in
             ok &= at(di, 0) & at(0, dj)
         out.append((di, dj, move_cost(di, dj), ok))
     return out
+
+
+def move_graph(blocked: np.ndarray, neighbourhood: int, source: np.ndarray | None = None,
+               target: np.ndarray | None = None):
+    """The grid as a sparse graph for ``scipy.sparse.csgraph``: node i·ny + j per cell, an edge per
+    allowed move (cost 1 or √2), kept only from ``source`` cells into ``target`` cells when given."""
+    from scipy.sparse import csr_matrix
+
+    nx, ny = blocked.shape
+    index = np.arange(nx * ny).reshape(nx, ny)
+    rows, cols, costs = [], [], []
+    for di, dj, cost, ok in allowed_moves(blocked, neighbourhood):
+        if source is not None:
+            ok = ok & source
+        if target is not None:
+            ok = ok & shifted(target, di, dj, False)
+        src = index[ok]
+        rows.append(src)
+        cols.append(src + di * ny + dj)
+        costs.append(np.full(src.size, cost))
+    return csr_matrix((np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))), shape=(nx * ny,) * 2)
 
 
 def inflation_cells(footprint_radius: float, safety_margin: float, cell: float) -> int:

@@ -20,7 +20,7 @@ from typing import Protocol
 
 import numpy as np
 
-from .control.pure_pursuit import ControllerState, PurePursuitConfig, heading_error, pure_pursuit
+from .control.pure_pursuit import ControllerState, PurePursuitConfig, closest_segment, heading_error, pure_pursuit
 from .grid import Cell
 from .perception.mapping import MemoryGrid
 from .perception.tracking import Tracker, TrackerConfig
@@ -243,9 +243,7 @@ class _PhysicsEpisode:
         from where it stands, after turning toward the route if it must, at V_R."""
         route = self.route
         here = np.asarray(pose[:2], dtype=float)
-        seg = route[1:] - route[:-1]
-        u = np.clip(np.einsum("ij,ij->i", here - route[:-1], seg) / np.maximum(np.einsum("ij,ij->i", seg, seg), 1e-12), 0, 1)
-        k0 = int(np.argmin(np.hypot(*(route[:-1] + u[:, None] * seg - here).T)))
+        k0, _ = closest_segment(route, here)
         points = np.vstack([here[None, :], route[k0 + 1 :]])
         legs = np.hypot(*np.diff(points, axis=0).T)
         turn = abs(heading_error(pose, points[1], self.control, self.controller_state.reverse)[0]) if legs[0] > 1e-6 else 0.0

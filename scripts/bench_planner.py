@@ -18,25 +18,18 @@ import statistics
 import time
 
 import numpy as np
-from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from rna_bullet.grid import allowed_moves
+from rna_bullet.grid import move_graph
 from rna_bullet.planning import PLANNERS, make_planner
 from rna_bullet.planning.base import FREE, OCCUPIED, PlannerConfig
 from rna_bullet.planning.msac import msac
 
 
 def scipy_length(blocked: np.ndarray, start, goal, neighbourhood: int = 8) -> float:
-    nx, ny = blocked.shape
-    index = np.arange(nx * ny).reshape(nx, ny)
-    rows, cols, w = [], [], []
-    for di, dj, cost, ok in allowed_moves(blocked, neighbourhood):
-        src = index[ok]
-        rows.append(src)
-        cols.append(src + di * ny + dj)
-        w.append(np.full(src.size, cost))
-    graph = csr_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(nx * ny,) * 2)
+    """The baseline: build the grid's graph and run scipy's Dijkstra on it (construction included)."""
+    ny = blocked.shape[1]
+    graph = move_graph(blocked, neighbourhood)
     return float(dijkstra(graph, indices=start[0] * ny + start[1])[goal[0] * ny + goal[1]])
 
 

@@ -73,15 +73,7 @@ def lookahead_point(path, position, lookahead: float, capture=math.inf) -> tuple
     px, py = float(position[0]), float(position[1])
     if len(pts) == 1:
         return pts[0], True
-    segs = []  # (ax, ay, dx, dy, u of the closest point)
-    k0, best = 0, math.inf
-    for k, ((ax, ay), (bx, by)) in enumerate(itertools.pairwise(pts)):
-        dx, dy = bx - ax, by - ay
-        u = min(max(((px - ax) * dx + (py - ay) * dy) / max(dx * dx + dy * dy, 1e-18), 0.0), 1.0)
-        d = math.hypot(ax + u * dx - px, ay + u * dy - py)
-        segs.append((ax, ay, dx, dy, u))
-        if d < best:
-            k0, best = k, d
+    k0, segs = closest_segment(pts, (px, py))
     for k in range(k0, len(segs)):
         ax, ay, dx, dy, u = segs[k]
         start_u = u if k == k0 else 0.0
@@ -99,6 +91,23 @@ def lookahead_point(path, position, lookahead: float, capture=math.inf) -> tuple
             if math.hypot(vx - px, vy - py) > radius:
                 return (vx, vy), False
     return pts[-1], True
+
+
+def closest_segment(path, position) -> tuple[int, list[tuple[float, float, float, float, float]]]:
+    """The index of the polyline segment nearest to the point, and every segment as
+    (ax, ay, dx, dy, u): its start, its direction vector, and where along it (0..1) the point projects."""
+    px, py = float(position[0]), float(position[1])
+    pts = [(float(q[0]), float(q[1])) for q in path]
+    segs = []
+    k0, best = 0, math.inf
+    for k, ((ax, ay), (bx, by)) in enumerate(itertools.pairwise(pts)):
+        dx, dy = bx - ax, by - ay
+        u = min(max(((px - ax) * dx + (py - ay) * dy) / max(dx * dx + dy * dy, 1e-18), 0.0), 1.0)
+        d = math.hypot(ax + u * dx - px, ay + u * dy - py)
+        segs.append((ax, ay, dx, dy, u))
+        if d < best:
+            k0, best = k, d
+    return k0, segs
 
 
 def corner_capture(bend: float) -> float:

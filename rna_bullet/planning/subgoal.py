@@ -33,10 +33,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
-from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from ..grid import SQRT2, Cell, allowed_moves, moves
+from ..grid import SQRT2, Cell, move_graph, moves
 
 INF = math.inf
 
@@ -217,20 +216,9 @@ def vd_distances(view: LocalView, blocked: np.ndarray, neighbourhood: int) -> np
     enter = inside.copy()
     ring_local = view.ring - np.asarray(view.origin)
     enter[ring_local[:, 0], ring_local[:, 1]] |= ~blocked[ring_local[:, 0], ring_local[:, 1]]
-    idx = np.arange(nx * ny).reshape(nx, ny)
-    rows, cols, weights = [], [], []
-    for di, dj, cost, ok in allowed_moves(blocked, neighbourhood):
-        src = ok & inside
-        i0, i1 = max(0, -di), nx - max(0, di)
-        j0, j1 = max(0, -dj), ny - max(0, dj)
-        src_w = src[i0:i1, j0:j1] & enter[i0 + di : i1 + di, j0 + dj : j1 + dj]
-        a = idx[i0:i1, j0:j1][src_w]
-        rows.append(a)
-        cols.append(a + di * ny + dj)
-        weights.append(np.full(len(a), cost))
-    graph = csr_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(nx * ny, nx * ny))
+    graph = move_graph(blocked, neighbourhood, source=inside, target=enter)
     robot = view.local(view.robot)
-    return dijkstra(graph, indices=int(idx[robot])).reshape(nx, ny)
+    return dijkstra(graph, indices=robot[0] * ny + robot[1]).reshape(nx, ny)
 
 
 def memory_subgoal(view: LocalView, goal: Cell, h: DistanceField, blocked: np.ndarray,
@@ -319,18 +307,8 @@ class DistanceField:
 
     def _rebuild(self, blocked: np.ndarray) -> None:
         """From scratch, with scipy's Dijkstra from the goal (used for big batches of changes)."""
-        from scipy.sparse import csr_matrix
-        from scipy.sparse.csgraph import dijkstra
-
         nx, ny = self.shape
-        index = np.arange(nx * ny).reshape(nx, ny)
-        rows, cols, costs = [], [], []
-        for di, dj, cost, ok in allowed_moves(blocked, self.neighbourhood):
-            src = index[ok]
-            rows.append(src)
-            cols.append(src + di * ny + dj)
-            costs.append(np.full(src.size, cost))
-        graph = csr_matrix((np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))), shape=(nx * ny,) * 2)
+        graph = move_graph(blocked, self.neighbourhood)
         dist = np.full((nx + 2, ny + 2), INF)
         parent = np.full((nx + 2, ny + 2), -1, dtype=np.int64)
         if not blocked[self.goal]:

@@ -242,7 +242,6 @@ class _StaticGeometry:
         self.box_cos, self.box_sin = np.cos(yaw), np.sin(yaw)
         self.cyl_c = np.array([x.center for x in world.cylinders], dtype=float).reshape(-1, 2)
         self.cyl_r = np.array([x.radius for x in world.cylinders], dtype=float)
-        self.mover_radii = np.array([m.radius for m in world.movers], dtype=float)
 
     def distance(self, xy) -> float:
         x, y = xy
