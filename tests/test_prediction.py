@@ -5,10 +5,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from oracles import MOVE_RULES, least_margin, robot_segments
 
-from rna_bullet.grid import GridSpec, allowed_moves
 from rna_bullet.planning.base import FREE, OCCUPIED, MovingObstacle, PlannerConfig
-from rna_bullet.planning.prediction import WAIT_HORIZON_STEPS, clearance_of, path_motion, predict, waiting_is_safe
+from rna_bullet.planning.prediction import WAIT_HORIZON_STEPS
 from rna_bullet.planning.rna import RNAPlanner
 
 CELL, SPEED, RHO, MARGIN = 0.5, 0.5, 0.17, 0.05  # one step of δ takes 1 s
@@ -27,8 +27,8 @@ def centre(cell):
 
 
 def path_is_safe(path, t, movers):
-    grid = GridSpec(cell=CELL, shape=(1000, 1000))
-    return predict(path_motion(path, t, grid, SPEED), movers, RHO, MARGIN) == ()
+    """No mover within collision distance along the path, by the closed form of tests/oracles.py."""
+    return least_margin(robot_segments(path, t, CELL, SPEED), movers, RHO, MARGIN) > 0
 
 
 def test_mover_crossing_the_path_ahead_changes_the_plan_or_makes_the_robot_wait():
@@ -77,17 +77,16 @@ def test_head_on_mover_in_open_space_is_side_stepped():
         d = planner.decide(memory, robot, goal, [head_on], t)
         if d.status == "move":
             step = math.hypot(d.next_cell[0] - robot[0], d.next_cell[1] - robot[1]) * CELL / SPEED
-            worst = min(worst, clearance_of(centre(robot), centre(d.next_cell), t, step, 0.0, [head_on], RHO, MARGIN))
+            worst = min(worst, least_margin(robot_segments([robot, d.next_cell], t, CELL, SPEED), [head_on], RHO, MARGIN))
             robot, t = d.next_cell, t + step
         else:
-            worst = min(worst, clearance_of(centre(robot), centre(robot), t, 0.0, 1.0, [head_on], RHO, MARGIN))
+            worst = min(worst, least_margin(robot_segments([robot], t, CELL, SPEED, dwell=1.0), [head_on], RHO, MARGIN))
             t += 1.0
     assert worst > 0.0
 
 
 def test_next_cell_is_never_one_the_prediction_says_will_be_hit_random_scenes():
     rng = np.random.default_rng(314)
-    grid = GridSpec(cell=CELL, shape=(1000, 1000))
     checked = {"move": 0, "wait": 0, "evaded": 0}
     for _ in range(120):
         shape = (int(rng.integers(12, 30)), int(rng.integers(12, 30)))
@@ -107,19 +106,22 @@ def test_next_cell_is_never_one_the_prediction_says_will_be_hit_random_scenes():
         if d.status == "move" and not d.evaded:
             checked["move"] += 1
             assert d.path[0] == robot and d.path[1] == d.next_cell
-            assert predict(path_motion(d.path, t, grid, SPEED), movers, RHO, MARGIN) == ()
+            assert path_is_safe(d.path, t, movers)
         elif d.status == "wait" and not d.evaded:
             checked["wait"] += 1
-            assert waiting_is_safe(robot, t, WAIT_HORIZON_STEPS * CELL / SPEED, movers, grid, RHO, MARGIN)
+            stay = robot_segments([robot], t, CELL, SPEED, dwell=WAIT_HORIZON_STEPS * CELL / SPEED)
+            assert least_margin(stay, movers, RHO, MARGIN) > 0
         elif d.evaded:
             checked["evaded"] += 1
-            # the choice keeps the largest predicted margin over waiting and every admissible neighbour
-            blocked = occ.copy()
-            options = [robot] + [(robot[0] + di, robot[1] + dj) for di, dj, _, ok in allowed_moves(blocked, 8) if ok[robot]]
+            # the choice keeps the largest closed-form margin over waiting and every legal neighbour
+            options = [robot] + [(robot[0] + di, robot[1] + dj) for di, dj in MOVE_RULES[8]
+                                 if 0 <= robot[0] + di < shape[0] and 0 <= robot[1] + dj < shape[1]
+                                 and not occ[robot[0] + di, robot[1] + dj]
+                                 and not (di and dj and (occ[robot[0] + di, robot[1]] or occ[robot[0], robot[1] + dj]))]
 
             def margin(c, robot=robot, t=t, movers=movers):
-                dur = math.hypot(c[0] - robot[0], c[1] - robot[1]) * CELL / SPEED
-                return clearance_of(centre(robot), centre(c), t, dur, CELL / SPEED, movers, RHO, MARGIN)
+                cells = [robot] if c == robot else [robot, c]
+                return least_margin(robot_segments(cells, t, CELL, SPEED, dwell=CELL / SPEED), movers, RHO, MARGIN)
 
             chosen = d.next_cell if d.status == "move" else robot
             assert margin(chosen) >= max(margin(c) for c in options) - 1e-9
