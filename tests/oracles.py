@@ -181,3 +181,22 @@ def least_margin(segments, movers, robot_radius: float, safety_margin: float) ->
         thr = collision_threshold(m, robot_radius, safety_margin)
         worst = min([worst] + [d - thr for _, d in approaches(segments, m)])
     return worst
+
+
+def move_is_legal(blocked: np.ndarray, a, b, neighbourhood: int = 8) -> bool:
+    """Whether the step a → b is one of the move table's and legal on the grid (free cells, no corner cut)."""
+    di, dj = b[0] - a[0], b[1] - a[1]
+    nx, ny = np.shape(blocked)
+    if (di, dj) not in MOVE_RULES[neighbourhood] or not (0 <= b[0] < nx and 0 <= b[1] < ny):
+        return False
+    if blocked[tuple(a)] or blocked[tuple(b)]:
+        return False
+    return not (di and dj) or not (blocked[b[0], a[1]] or blocked[a[0], b[1]])
+
+
+def footprint_cells(reach: float, cell: float) -> int:
+    """How many cells one occupied cell blocks once inflated (itself included)."""
+    m = math.ceil(reach / cell) + 1
+    one = np.zeros((2 * m + 1, 2 * m + 1), dtype=bool)
+    one[m, m] = True
+    return int(inflate_disc(one, reach, cell).sum())

@@ -1,8 +1,8 @@
 """The D* Lite and A* oracle baselines against an independent shortest-path oracle.
 
-The oracle is scipy.sparse.csgraph.dijkstra on the grid graph built from
-grid.allowed_moves (the shared move semantics: no corner cutting, √2
-diagonals), so it shares nothing with the planners' own flat-index searches.
+The oracle (tests/oracles.py) is scipy.sparse.csgraph.dijkstra on a grid graph built from a move
+table written in the test (straight 1, diagonal √2, no corner cutting), on occupancy inflated by
+disc-versus-square geometry: it shares no code with the planners' grid, inflation or searches.
 """
 
 from __future__ import annotations
@@ -11,28 +11,18 @@ import itertools
 
 import numpy as np
 import pytest
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
+from oracles import footprint_cells, least_margin, move_is_legal, robot_segments, shortest_length
+from oracles import planning_blocked as oracle_planning_blocked
 
-from rna_bullet.grid import GridSpec, allowed_moves, inflate, inflation_offsets, move_allowed
 from rna_bullet.planning.astar import AStarOraclePlanner
 from rna_bullet.planning.base import FREE, OCCUPIED, UNKNOWN, MovingObstacle, PlannerConfig
 from rna_bullet.planning.dstar_lite import DStarLite, DStarLitePlanner, path_length
-from rna_bullet.planning.prediction import path_motion, predict, waiting_is_safe
+from rna_bullet.planning.prediction import WAIT_HORIZON_STEPS
 
 
 def dijkstra_distance(blocked: np.ndarray, start, goal, neighbourhood: int) -> float:
-    """Shortest path length in cells from start to goal, inf when there is none."""
-    nx, ny = blocked.shape
-    idx = np.arange(nx * ny).reshape(nx, ny)
-    rows, cols, w = [], [], []
-    for di, dj, cost, ok in allowed_moves(blocked, neighbourhood):
-        ii, jj = np.nonzero(ok)
-        rows.append(idx[ii, jj])
-        cols.append(idx[ii + di, jj + dj])
-        w.append(np.full(len(ii), cost))
-    graph = csr_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(nx * ny, nx * ny))
-    return float(dijkstra(graph, indices=idx[goal])[idx[start]])
+    """Shortest path length in cells from start to goal, inf when there is none (the independent oracle)."""
+    return shortest_length(blocked, start, goal, neighbourhood)
 
 
 def assert_valid_path(path, blocked, start, goal, neighbourhood):
@@ -40,7 +30,7 @@ def assert_valid_path(path, blocked, start, goal, neighbourhood):
     for a, b in itertools.pairwise(path):
         di, dj = b[0] - a[0], b[1] - a[1]
         assert max(abs(di), abs(dj)) == 1 and (neighbourhood == 8 or abs(di) + abs(dj) == 1)
-        assert move_allowed(blocked, a, di, dj), (a, b)
+        assert move_is_legal(blocked, a, b, neighbourhood), (a, b)
 
 
 def random_memory(rng, shape, density):
@@ -52,15 +42,10 @@ def random_memory(rng, shape, density):
     return mem
 
 
-def planning_blocked(memory, robot, goal, offsets):
-    """Unknown = free; occupied dilated except within k cells of the goal; the robot's own cell never blocked."""
-    occ = memory == OCCUPIED
-    b = inflate(occ, offsets)
-    k = int(np.abs(offsets).max())
-    gi, gj = slice(max(goal[0] - k, 0), goal[0] + k + 1), slice(max(goal[1] - k, 0), goal[1] + k + 1)
-    b[gi, gj] = occ[gi, gj]
-    b[robot] = False
-    return b
+def planning_blocked(memory, robot, goal, reach, cell):
+    """Unknown = free; occupied inflated by ρ + margin (disc against square) except within k cells of the
+    goal; the robot's own cell never blocked."""
+    return oracle_planning_blocked(memory == OCCUPIED, robot, goal, reach, cell)
 
 
 def test_dstar_lite_core_equals_dijkstra_under_incremental_changes_and_moves():
@@ -107,19 +92,19 @@ def test_dstar_lite_core_equals_dijkstra_under_incremental_changes_and_moves():
 @pytest.mark.parametrize("radius, cell", [(0.17, 0.5), (0.17, 0.2), (0.25, 0.1)])
 def test_dstar_lite_planner_distance_equals_dijkstra_on_inflated_memory(radius, cell):
     rng = np.random.default_rng(int(radius * 1000 + cell * 100))
-    offsets = inflation_offsets(radius, 0.05, cell)
+    footprint = footprint_cells(radius + 0.05, cell)
     checked = 0
     for _ in range(8):
         shape = tuple(int(v) for v in rng.integers(12, 30, size=2))
         cfg = PlannerConfig(cell=cell, shape=shape, visual_range=4, robot_radius=radius, safety_margin=0.05)
         planner = DStarLitePlanner(cfg)
-        memory = random_memory(rng, shape, 0.1 / len(offsets))
+        memory = random_memory(rng, shape, 0.1 / footprint)
         goal = tuple(int(v) for v in rng.integers(0, shape))
         robot = tuple(int(v) for v in rng.integers(0, shape))
         memory[goal] = FREE
         for _step in range(5):
             d = planner.decide(memory, robot, goal, [], 0.0)
-            blocked = planning_blocked(memory, robot, goal, offsets)
+            blocked = planning_blocked(memory, robot, goal, radius + 0.05, cell)
             expected = dijkstra_distance(blocked, robot, goal, cfg.neighbourhood)
             if robot == goal:
                 assert d.status == "arrived"
@@ -194,7 +179,7 @@ def test_dstar_lite_reports_unreachable_for_an_enclosed_goal():
     d = planner.decide(memory, (2, 2), goal, [], 0.0)
     assert d.status == "move"
     assert planner.search.distance == pytest.approx(
-        dijkstra_distance(planning_blocked(memory, (2, 2), goal, np.zeros((1, 2), int)), (2, 2), goal, 8)
+        dijkstra_distance(planning_blocked(memory, (2, 2), goal, cfg.robot_radius + cfg.safety_margin, cfg.cell), (2, 2), goal, 8)
     )
 
 
@@ -213,19 +198,19 @@ def test_dstar_lite_does_not_strand_a_robot_whose_cell_the_map_marks_occupied():
 @pytest.mark.parametrize("radius, cell", [(0.17, 0.5), (0.17, 0.2)])
 def test_astar_oracle_path_is_optimal_on_the_true_inflated_grid(radius, cell):
     rng = np.random.default_rng(int(radius * 100 + cell * 10))
-    offsets = inflation_offsets(radius, 0.05, cell)
+    footprint = footprint_cells(radius + 0.05, cell)
     checked = 0
     for _ in range(60):
         shape = tuple(int(v) for v in rng.integers(5, 30, size=2))
         nb = int(rng.choice([4, 8]))
-        true = rng.random(shape) < rng.uniform(0.0, 0.35) / len(offsets)
+        true = rng.random(shape) < rng.uniform(0.0, 0.35) / footprint
         robot = tuple(int(v) for v in rng.integers(0, shape))
         goal = tuple(int(v) for v in rng.integers(0, shape))
         cfg = PlannerConfig(cell=cell, shape=shape, neighbourhood=nb, robot_radius=radius, visual_range=5)
         planner = AStarOraclePlanner(cfg, true)
         memory = np.full(shape, UNKNOWN, dtype=np.uint8)  # the oracle ignores the robot's memory
         d = planner.decide(memory, robot, goal, [], 0.0)
-        blocked = planning_blocked(np.where(true, OCCUPIED, FREE), robot, goal, offsets)
+        blocked = planning_blocked(np.where(true, OCCUPIED, FREE), robot, goal, radius + 0.05, cell)
         expected = dijkstra_distance(blocked, robot, goal, nb)
         if robot == goal:
             assert d.status == "arrived"
@@ -258,7 +243,7 @@ def test_astar_oracle_follows_its_cached_path_without_searching_again():
         walked.append(robot)
     assert d.status == "arrived"
     assert planner.searches == 1
-    expected = dijkstra_distance(planning_blocked(np.where(true, OCCUPIED, FREE), (1, 1), goal, np.zeros((1, 2), int)), (1, 1), goal, 8)
+    expected = dijkstra_distance(planning_blocked(np.where(true, OCCUPIED, FREE), (1, 1), goal, 0.22, 0.5), (1, 1), goal, 8)
     assert path_length(walked) == pytest.approx(expected)
 
 
@@ -277,10 +262,10 @@ def test_astar_oracle_reports_unreachable_for_an_enclosed_goal():
 
 @pytest.mark.parametrize("make", ["dstar-lite", "astar-oracle"])
 def test_baselines_replan_around_a_predicted_collision_with_a_mover(make):
-    """A mover crossing the straight path is predicted; the chosen path is predicted collision-free."""
+    """A mover crossing the straight path is predicted; the chosen path keeps it beyond collision distance
+    (judged by the closed form of tests/oracles.py), or waiting does."""
     shape = (24, 11)
     cfg = PlannerConfig(cell=0.5, shape=shape, visual_range=6, speed=0.5)
-    grid = GridSpec(cell=0.5, shape=shape)
     robot, goal = (2, 5), (21, 5)
     memory = np.full(shape, FREE, dtype=np.uint8)
     planner = DStarLitePlanner(cfg) if make == "dstar-lite" else AStarOraclePlanner(cfg, np.zeros(shape, dtype=bool))
@@ -289,12 +274,15 @@ def test_baselines_replan_around_a_predicted_collision_with_a_mover(make):
     assert all(c[1] == 5 for c in plain.path)
     # A mover comes down across that line and reaches it at (3.25, 2.75) when the robot does (t ≈ 3 s).
     mover = MovingObstacle(position=(3.25, 2.75 + 0.4 * 3.0), velocity=(0.0, -0.4), radius=0.3, t=0.0)
-    assert predict(path_motion(plain.path, 0.0, grid, cfg.speed), [mover], cfg.robot_radius, cfg.safety_margin)
+    def margin(cells, dwell=0.0):
+        return least_margin(robot_segments(cells, 0.0, cfg.cell, cfg.speed, dwell=dwell), [mover], cfg.robot_radius, cfg.safety_margin)
+
+    assert margin(plain.path) < 0
     d = planner.decide(memory, robot, goal, [mover], 0.0)
     assert d.predicted_collisions and d.predicted_collisions[0].mover == 0
     if d.status == "move" and not d.evaded:
         assert d.path[0] == robot and d.path != plain.path
-        assert predict(path_motion(d.path, 0.0, grid, cfg.speed), [mover], cfg.robot_radius, cfg.safety_margin) == ()
+        assert margin(d.path) > 0
     else:
-        assert d.status == "wait"
-        assert waiting_is_safe(robot, 0.0, 2 * cfg.cell / cfg.speed, [mover], grid, cfg.robot_radius, cfg.safety_margin)
+        assert d.status == "wait" and not d.evaded
+        assert margin([robot], dwell=WAIT_HORIZON_STEPS * cfg.cell / cfg.speed) > 0

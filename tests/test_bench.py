@@ -18,7 +18,7 @@ import pytest
 from rna_bullet import bench
 from rna_bullet.cli import main
 from rna_bullet.result import STATUSES, validate_result_dict
-from rna_bullet.world import SHIPPED_WORLDS, load_world
+from rna_bullet.world import SHIPPED_WORLDS, load_world, static_occupancy
 
 BENCH_DIR = SHIPPED_WORLDS / "bench"
 WORLDS = [BENCH_DIR / f"{n}.toml" for n in ("maze_0", "clutter_d05_0", "dynamic_open_2")]
@@ -265,12 +265,12 @@ def test_the_suite_has_at_least_40_worlds_of_every_category_all_reachable():
 
 
 def test_the_oracle_length_matches_an_independent_optimum():
-    sys.path.insert(0, str(Path(__file__).parent))
-    from test_loop import optimal_grid_length  # scipy dijkstra, built independently of the planners
+    from oracles import shortest_length  # scipy dijkstra on a move table of the tests, independent of the planners
 
     for p in SUITE[::5]:
         w = load_world(p)
-        assert bench.oracle_length(w) == pytest.approx(optimal_grid_length(w), rel=1e-9), w.name
+        optimum = shortest_length(static_occupancy(w), w.start_cell, w.goal_cell, w.robot.neighbourhood) * w.cell
+        assert bench.oracle_length(w) == pytest.approx(optimum, rel=1e-9), w.name
 
 
 def test_the_suite_is_what_the_seeded_script_writes(tmp_path):

@@ -7,10 +7,8 @@ import math
 
 import numpy as np
 import pytest
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
+from oracles import shortest_length
 
-from rna_bullet.grid import allowed_moves
 from rna_bullet.gridworld import run_gridworld
 from rna_bullet.planning.base import OCCUPIED, UNKNOWN, Decision
 from rna_bullet.result import RunResult, validate_result_dict
@@ -28,18 +26,41 @@ def shipped(name):
 
 
 def true_optimum_m(world) -> float:
-    """Shortest path start → goal on the true static grid (scipy dijkstra), in metres."""
-    blocked = static_occupancy(world)
-    nx, ny = blocked.shape
-    idx = np.arange(nx * ny).reshape(nx, ny)
-    rows, cols, w = [], [], []
-    for di, dj, cost, ok in allowed_moves(blocked, world.robot.neighbourhood):
-        ii, jj = np.nonzero(ok)
-        rows.append(idx[ii, jj])
-        cols.append(idx[ii + di, jj + dj])
-        w.append(np.full(len(ii), cost))
-    graph = csr_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(nx * ny, nx * ny))
-    return float(dijkstra(graph, indices=idx[world.start_cell])[idx[world.goal_cell]]) * world.cell
+    """Shortest path start → goal on the true static grid, in metres (the independent oracle of tests/oracles.py)."""
+    return shortest_length(static_occupancy(world), world.start_cell, world.goal_cell, world.robot.neighbourhood) * world.cell
+
+
+# Upper bounds on the length walked in grid mode, as a ratio to the true static optimum. No constant bound
+# exists for a navigator in an unknown world (D* Lite's free-space assumption, or RNA's VD, can lead it into
+# any dead end it has not seen), and a mover may force a detour; but grid mode is deterministic, so each
+# world's walk is pinned: the ratio measured when this table was written (below) plus LENGTH_SLACK, room for
+# a legitimate change in how exploration breaks ties and none for a planner that starts to wander. A shorter
+# walk is welcome; a longer one fails and must be explained (and the table updated) in its commit.
+MEASURED_RATIO = {
+    "clutter": {"dstar-lite": 1.000, "rna": 1.000, "rna-paper": 1.000},
+    "corridor": {"dstar-lite": 1.000, "rna": 1.000},
+    "maze": {"dstar-lite": 1.000, "rna": 1.000},
+    "open_field": {"dstar-lite": 1.000, "rna": 1.000, "rna-paper": 1.000},
+    "rooms": {"dstar-lite": 1.038, "rna": 1.038, "rna-paper": 1.038},
+    "u_trap": {"dstar-lite": 1.303, "rna": 1.342},
+    "crossing": {"astar-oracle": 1.000, "dstar-lite": 1.000, "rna": 1.061, "rna-paper": 1.061},
+    "default": {"astar-oracle": 1.013, "dstar-lite": 1.101, "rna": 1.101, "rna-paper": 1.101},
+    "dynamic_dense": {"astar-oracle": 1.033, "dstar-lite": 1.033, "rna": 1.049, "rna-paper": 1.033},
+}
+LENGTH_SLACK = 0.05
+#: For a world or planner added after the table: the physics tests' bound (tests/test_loop.py). Pin it here.
+UNPINNED_RATIO = 1.3
+
+
+def assert_length_bounded(world, run, planner):
+    """The walk is no longer than its pinned bound (see MEASURED_RATIO) times the true static optimum."""
+    optimum = true_optimum_m(world)
+    pinned = MEASURED_RATIO.get(world.name, {}).get(planner)
+    bound = UNPINNED_RATIO if pinned is None else pinned + LENGTH_SLACK
+    assert run.path_length <= bound * optimum + 1e-9, (
+        f"{planner} on {world.name}: {run.path_length:.2f} m walked = {run.path_length / optimum:.3f} x the optimum "
+        f"{optimum:.2f} m, bound {bound:.3f} x"
+    )
 
 
 def assert_walk_is_legal(world, result):
@@ -186,22 +207,22 @@ def test_astar_oracle_arrives_along_the_true_shortest_path(name):
 
 
 @pytest.mark.parametrize("name", STATIC_WORLDS)
-def test_dstar_lite_arrives_on_static_worlds_no_shorter_than_the_oracle(name):
+def test_dstar_lite_arrives_on_static_worlds_within_the_pinned_length_bound(name):
     world = shipped(name)
     run = run_gridworld(world, "dstar-lite")
     assert run.status == "arrived", run.message
     assert_walk_is_legal(world, run)
-    assert run.path_length >= true_optimum_m(world) - 1e-9
+    assert_length_bounded(world, run, "dstar-lite")
     assert run.min_clearance > 0
 
 
 @pytest.mark.parametrize("name", STATIC_WORLDS)
-def test_rna_arrives_on_static_worlds(name):
+def test_rna_arrives_on_static_worlds_within_the_pinned_length_bound(name):
     world = shipped(name)
     run = run_gridworld(world, "rna")
     assert run.status == "arrived", run.message
     assert_walk_is_legal(world, run)
-    assert run.path_length >= true_optimum_m(world) - 1e-9
+    assert_length_bounded(world, run, "rna")
 
 
 @pytest.mark.parametrize("name", UNTRAPPED_STATIC_WORLDS)
@@ -210,6 +231,7 @@ def test_rna_paper_arrives_where_there_is_no_trap(name):
     run = run_gridworld(world, "rna-paper")
     assert run.status == "arrived", run.message
     assert_walk_is_legal(world, run)
+    assert_length_bounded(world, run, "rna-paper")
 
 
 def test_rna_paper_is_caught_by_a_u_trap_larger_than_its_visual_domain_and_times_out():
@@ -251,10 +273,11 @@ DYNAMIC_PLANNERS = ["dstar-lite", "astar-oracle", "rna", "rna-paper"]
 
 @pytest.mark.parametrize("planner", DYNAMIC_PLANNERS)
 @pytest.mark.parametrize("name", DYNAMIC_WORLDS)
-def test_no_planners_robot_ever_overlaps_a_mover(name, planner):
+def test_every_planner_arrives_on_dynamic_worlds_never_overlapping_a_mover(name, planner):
     world = shipped(name)
     run = run_gridworld(world, planner)
     assert run.status != "collision", run.collisions
-    assert run.status in ("arrived", "timeout"), (run.status, run.message)
+    assert run.status == "arrived", (run.status, run.message)
     assert run.min_mover_distance >= 0.0
     assert_walk_is_legal(world, run)
+    assert_length_bounded(world, run, planner)

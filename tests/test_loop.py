@@ -3,14 +3,12 @@
 from __future__ import annotations
 
 import json
-import math
 import subprocess
 import sys
 
 import numpy as np
 import pytest
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
+from oracles import shortest_length
 
 from rna_bullet.result import RunResult, validate_result_dict
 from rna_bullet.runner import run
@@ -21,26 +19,8 @@ WORLDS = {p.stem: p for p in shipped_worlds()}
 
 def optimal_grid_length(world) -> float:
     """Shortest start→goal length in metres on the true static grid (8-connected, √2 diagonals, no
-    corner cutting), built here independently of the project's planners and solved by scipy."""
-    occ = static_occupancy(world)
-    nx, ny = occ.shape
-    idx = np.arange(nx * ny).reshape(nx, ny)
-    rows, cols, w = [], [], []
-    for di in (-1, 0, 1):
-        for dj in (-1, 0, 1):
-            if di == dj == 0:
-                continue
-            for i in range(max(0, -di), min(nx, nx - di)):
-                for j in range(max(0, -dj), min(ny, ny - dj)):
-                    a, b = (i, j), (i + di, j + dj)
-                    if occ[a] or occ[b] or (di and dj and (occ[i + di, j] or occ[i, j + dj])):
-                        continue
-                    rows.append(idx[a])
-                    cols.append(idx[b])
-                    w.append(math.sqrt(2) if di and dj else 1.0)
-    g = coo_matrix((w, (rows, cols)), shape=(nx * ny, nx * ny)).tocsr()
-    d = dijkstra(g, indices=idx[world.start_cell])
-    return float(d[idx[world.goal_cell]]) * world.cell
+    corner cutting): the independent oracle of tests/oracles.py, solved by scipy."""
+    return shortest_length(static_occupancy(world), world.start_cell, world.goal_cell, world.robot.neighbourhood) * world.cell
 
 
 _cache: dict = {}

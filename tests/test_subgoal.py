@@ -4,10 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
+from oracles import distances_from
 
-from rna_bullet.grid import allowed_moves
 from rna_bullet.planning.base import FREE, OCCUPIED, PlannerConfig
 from rna_bullet.planning.rna import RNAPlanner
 from rna_bullet.planning.subgoal import DistanceField, local_view, memory_subgoal, paper_subgoal, window
@@ -26,18 +24,8 @@ def paper(blocked, robot, goal, r=R, vd_shape="square"):
 
 
 def reference_h(blocked: np.ndarray, goal, neighbourhood=8) -> np.ndarray:
-    nx, ny = blocked.shape
-    index = np.arange(nx * ny).reshape(nx, ny)
-    rows, cols, w = [], [], []
-    for di, dj, cost, ok in allowed_moves(blocked, neighbourhood):
-        src = index[ok]
-        rows.append(src)
-        cols.append(src + di * ny + dj)
-        w.append(np.full(src.size, cost))
-    graph = csr_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(nx * ny,) * 2)
-    if blocked[goal]:
-        return np.full((nx, ny), np.inf)
-    return dijkstra(graph, indices=goal[0] * ny + goal[1]).reshape(nx, ny)
+    """h from scratch by the independent oracle (tests/oracles.py: its own move table, scipy's Dijkstra)."""
+    return distances_from(blocked, goal, neighbourhood)
 
 
 def test_paper_rule_goal_inside_vd_is_the_target():
