@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import re
 import subprocess
 import sys
@@ -21,14 +22,14 @@ from rna_bullet.planning.base import PlannerConfig
 from rna_bullet.world import World, WorldError, load_world, static_occupancy
 
 BENCH = Path(__file__).resolve().parents[2] / "shared" / "benchmarks"
-needs_bench = pytest.mark.skipif(not BENCH.is_dir(), reason=f"benchmark maps not found at {BENCH} (../shared/benchmarks from the repo)")
+needs_bench = pytest.mark.needs_data(BENCH)  # skipped without the data, failed when CI=true (tests/conftest.py)
 
 PROBLEMS_PER_MAP = 20
 
 
 def _movingai_maps() -> list[Path]:
-    if not BENCH.is_dir():
-        return []
+    if not BENCH.is_dir():  # one placeholder, so that needs_bench skips it (or fails it under CI=true)
+        return [BENCH / "movingai" / "missing.map"]
     return sorted((BENCH / "movingai" / "mapf").glob("*.map")) + sorted((BENCH / "movingai" / "street").glob("*.map"))
 
 
@@ -82,7 +83,6 @@ def test_movingai_oracle_matches_scen_optimal_lengths(map_path: Path):
         assert abs(length * w.cell - p.optimal_length) < 1e-6, (k, p, length)
 
 
-@needs_bench
 def test_movingai_row_zero_is_top_and_cells_centred(tmp_path: Path):
     m = tmp_path / "tiny.map"
     m.write_text("type octile\nheight 3\nwidth 4\nmap\n@...\n....\n..T.\n")
@@ -303,13 +303,51 @@ def test_barn_geometry_and_placement():
     assert not occ[:, 64:].any()
 
 
+def _barn_occupancy(grid: np.ndarray, world: World) -> np.ndarray:
+    """The world's cells from the BARN grid itself: BARN cell (r, c) is world cell (r, 34 + c), the corridor
+    walls below it (as test_barn_geometry_and_placement establishes)."""
+    occ = np.zeros(world.grid.shape, dtype=bool)
+    occ[:, 34:34 + grid.shape[1]] = grid.astype(bool)
+    occ[0, :34] = occ[-1, :34] = True
+    return occ
+
+
+def _barn_reachable(occ: np.ndarray, world: World, margin: float) -> bool:
+    """Start → goal on the grid inflated by footprint + margin (disc against square, the field's edge a
+    wall), 8-connected without corner cutting: the independent oracles of tests/oracles.py."""
+    from oracles import inflate_disc, shortest_length
+
+    from rna_bullet.importers import robot_footprint
+
+    walled = np.pad(occ, 1, constant_values=True)
+    blocked = inflate_disc(walled, robot_footprint() + margin, world.cell)[1:-1, 1:-1]
+    return math.isfinite(shortest_length(blocked, world.start_cell, world.goal_cell))
+
+
 @needs_bench
-def test_all_barn_worlds_import_with_connected_endpoints():
+def test_all_barn_worlds_import_with_connected_endpoints_and_a_wider_margin_is_refused_where_it_disconnects():
+    """Every BARN world at the default margin, and every 10th at 0.25 m: the importer accepts exactly the
+    worlds whose start and goal the independent oracle finds connected, and refuses the others in one line."""
     grids = sorted((BENCH / "barn" / "grid_files").glob("grid_*.npy"), key=lambda p: int(p.stem.split("_")[1]))
     assert len(grids) >= 20
     for g in grids:
         imp = import_map(g)
         assert imp.world.robot.safety_margin == 0.05
+        assert _barn_reachable(_barn_occupancy(np.load(g), imp.world), imp.world, 0.05), g.stem
+    accepted = refused = 0
+    for g in grids[::10]:
+        world = import_map(g).world
+        occ = _barn_occupancy(np.load(g), world)
+        assert np.array_equal(static_occupancy(world), occ), g.stem  # what the robot drives in is that grid
+        if _barn_reachable(occ, world, 0.25):
+            assert import_map(g, margin=0.25).world.robot.safety_margin == 0.25
+            accepted += 1
+        else:
+            with pytest.raises(WorldError) as exc:
+                import_map(g, margin=0.25)
+            assert "\n" not in str(exc.value) and g.name in str(exc.value)
+            refused += 1
+    assert accepted >= 3 and refused >= 3, (accepted, refused)  # both answers occur
 
 
 # --------------------------------------------------------------------------- errors

@@ -19,7 +19,7 @@ MAPF = Path(__file__).resolve().parents[2] / "shared" / "benchmarks" / "movingai
 NAME = "warehouse-10-20-10-2-1"
 
 
-@pytest.mark.skipif(not (MAPF / f"{NAME}.map").exists(), reason=f"benchmark maps not found at {MAPF}")
+@pytest.mark.needs_data(MAPF / f"{NAME}.map")  # skipped without the data, failed when CI=true (tests/conftest.py)
 @pytest.mark.parametrize("problem", [2, 555])
 def test_rna_crosses_the_warehouse_without_walking_back_and_forth(problem):
     world = import_map(MAPF / f"{NAME}.map", scen=MAPF / f"{NAME}-random-1.scen", problem=problem).world
