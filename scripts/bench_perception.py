@@ -7,16 +7,22 @@ weaving through it, scanning at the lidar rate, and times per scan:
   track   Tracker.update,
 then prints medians, 95th percentiles and the ratios to the cast time.
 
-    .venv/bin/python scripts/bench_perception.py [--world default] [--scans 400] [--rays 360] [--noise 0.0]
+Target (printed "met" / "NOT met"; exit 1 when missed, unless --no-verdict):
+a scan updates the map in less time than PyBullet takes to cast its rays
+(median map update / median cast < 1).
+
+    .venv/bin/python scripts/bench_perception.py [--world default] [--scans 400] [--rays 360] [--noise 0.0] [--no-verdict]
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 
 import numpy as np
+from verdict import Verdicts, add_verdict_flag
 
 from rna_bullet.perception.mapping import MemoryGrid
 from rna_bullet.perception.tracking import Tracker, TrackerConfig
@@ -25,13 +31,14 @@ from rna_bullet.sim.physics import PHYSICS_HZ, Simulation
 from rna_bullet.world import load_world, resolve_world_path
 
 
-def main() -> None:
+def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--world", default="default")
     ap.add_argument("--scans", type=int, default=400)
     ap.add_argument("--rays", type=int, default=360)
     ap.add_argument("--noise", type=float, default=0.0, help="range sigma, metres (dropout 5%% when > 0)")
-    args = ap.parse_args()
+    add_verdict_flag(ap)
+    args = ap.parse_args(argv)
 
     world = load_world(resolve_world_path(args.world))
     sim = Simulation(world)
@@ -65,7 +72,11 @@ def main() -> None:
     for name, xs in (("rayTestBatch", cast), ("map update", mapping), ("tracking", tracking),
                      ("map+tracking", np.add(mapping, tracking))):
         print(f"{name:14s}{np.median(xs) * 1e3:10.3f}{np.percentile(xs, 95) * 1e3:10.3f}{np.median(xs) / c:15.2f}")
+    verdicts = Verdicts(enforce=not args.no_verdict)
+    ratio = float(np.median(mapping) / c)
+    verdicts.check("map update faster than the ray cast (median update / median cast < 1)", ratio < 1.0, f"{ratio:.2f}")
+    return verdicts.report()
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -7,7 +7,10 @@ frame and in total, and checks the target
     (wall_with − wall_without) ≤ 1.2 × total renderer time
 
 Runs alternate (without, with, without, with, …) and the minimum of each is
-used, to damp the noise of a shared machine. Usage:
+used, to damp the noise of a shared machine. The target is printed "met" or
+"NOT met" (exit 1 when missed, unless --no-verdict). A recorded run whose
+trajectory differs from the plain run's is an error (exit 2): the recorder is
+an observer and must not change the run. Usage:
 
     .venv/bin/python scripts/bench_record.py [--world worlds/default.toml] [--repeat 2] [--width 320 --height 240 --fps 10]
 """
@@ -21,6 +24,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from verdict import Verdicts, add_verdict_flag
 
 from rna_bullet.record.plot import plot_run
 from rna_bullet.record.video import VideoConfig, VideoRecorder
@@ -39,7 +44,9 @@ def main(argv=None) -> int:
     ap.add_argument("--view", default="follow", choices=("follow", "world"))
     ap.add_argument("--unthreaded", action="store_true", help="write to ffmpeg from the loop's thread")
     ap.add_argument("--json", metavar="FILE", help="also write the numbers here")
+    add_verdict_flag(ap)
     args = ap.parse_args(argv)
+    verdicts = Verdicts(enforce=not args.no_verdict)
 
     world = load_world(resolve_world_path(args.world))
     config = VideoConfig(fps=args.fps, width=args.width, height=args.height, view=args.view, threaded=not args.unthreaded)
@@ -54,7 +61,8 @@ def main(argv=None) -> int:
             r1 = run(world, planner=args.planner, seed=0, observers=[rec])
             recorded.append((time.perf_counter() - t0, r1, rec, (Path(tmp) / f"run{k}.mp4").stat().st_size))
             if r1.trajectory != r0.trajectory:
-                print("WARNING: the recorded run's trajectory differs from the plain run's", file=sys.stderr)
+                verdicts.error(f"run {k + 1}: the recorded run's trajectory differs from the plain run's "
+                               "(the recorder must only observe)")
         t0 = time.perf_counter()
         plot_run(world, recorded[0][1], Path(tmp) / "run.png")
         plot_s = time.perf_counter() - t0
@@ -93,12 +101,14 @@ def main(argv=None) -> int:
     print(f"encoder pipe writes (send): {st['encoder']:.2f} s total, {numbers['encoder_ms_per_frame']:.2f} ms/frame "
           f"({'writer thread' if config.threaded else 'loop thread'})")
     print(f"load average (1 min) at the end: {numbers['load_average_1min']}")
-    print(f"overhead {overhead:.2f} s = {numbers['overhead_over_render']}x the renderer's time "
-          f"(target ≤ 1.2x: {'met' if numbers['target_met'] else 'NOT met'})")
+    print(f"overhead {overhead:.2f} s = {numbers['overhead_over_render']}x the renderer's time")
     print(f"plot_run: {plot_s:.3f} s")
+    numbers["trajectories_equal"] = not verdicts.errors
     if args.json:
         Path(args.json).write_text(json.dumps(numbers, indent=2) + "\n")
-    return 0
+    verdicts.check("recording overhead ≤ 1.2x the renderer's own time", numbers["target_met"],
+                   f"{numbers['overhead_over_render']}x")
+    return verdicts.report()
 
 
 if __name__ == "__main__":
