@@ -40,8 +40,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import atomic_write_text, publish, temporary_sibling
+from .io import atomic_write_text
 from .planning import PLANNERS
+from .record.summary import write_summary_png
 from .result import STATUSES, RunResult, planning_stats
 from .world import World, load_world, resolve_world_path, static_occupancy, world_from_dict
 
@@ -600,84 +601,6 @@ def summary_markdown(rows: Sequence[dict], planners: Sequence[str], expected: in
          "T the run's simulated time (at most 0.5). Planning times: the median over runs of each run's p50 / p95 per decision."),
     ]
     return "\n".join(lines) + "\n"
-
-
-# --------------------------------------------------------------------------- the picture
-
-PNG_SIZE = (960, 420)  # width, height
-_COLOURS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75)]
-
-
-def summary_picture(rows: Sequence[dict], planners: Sequence[str]) -> np.ndarray:
-    """Two box charts (min-q1-median-q3-max) per planner: length ratio to the optimum, planning time p50 per run."""
-    from .record import draw
-
-    W, H = PNG_SIZE
-    img = np.full((H, W, 3), 255, dtype=np.uint8)
-    stats = {p: planner_stats(rows, p) for p in planners}
-    modes = ", ".join(sorted({r["mode"] for r in rows})) or "-"
-    draw.text(img, 10, 8, f"rna-bullet bench: {len(rows)} runs, {len({r['world'] for r in rows})} worlds, {modes}", (0, 0, 0), 2)
-    panels = [("length ratio (arrived runs)", "ratios", 0), ("planning ms, p50 per run", "p50s", 1)]
-    pw = W // 2
-    for title, key, k in panels:
-        x0, y0, x1, y1 = k * pw + 60, 60, (k + 1) * pw - 20, H - 50
-        draw.text(img, x0, y0 - 22, title, (0, 0, 0), 2)
-        values = [v for p in planners for v in stats[p][key]]
-        lo = min([1.0, *values]) if key == "ratios" else 0.0  # physics rounds corners: a ratio may be below 1
-        hi = max(values) if values else lo + 1.0
-        lo = lo - 0.05 * (hi - lo) if key == "ratios" and lo < 1.0 else lo
-        hi = lo + 1.0 if hi <= lo else hi + 0.05 * (hi - lo)
-        draw.rect_outline(img, x0, y0, x1, y1, (0, 0, 0))
-
-        def ypix(v, y0=y0, y1=y1, lo=lo, hi=hi):
-            return y1 - (v - lo) / (hi - lo) * (y1 - y0)
-
-        for q in range(5):  # axis ticks
-            v = lo + q * (hi - lo) / 4
-            yy = ypix(v)
-            draw.fill_rect(img, x0 - 4, yy, x0, yy + 1, (0, 0, 0))
-            draw.fill_rect(img, x0 + 1, yy, x1 - 1, yy + 1, (225, 225, 225))
-            label = f"{v:.{max(0, math.ceil(-math.log10((hi - lo) / 4)) + 1)}f}"
-            tw, th = draw.text_size(label)
-            draw.text(img, x0 - 6 - tw, int(yy) - th // 2, label, (0, 0, 0))
-        n = max(len(planners), 1)
-        slot = (x1 - x0) / n
-        for i, p in enumerate(planners):
-            c = _COLOURS[i % len(_COLOURS)]
-            cx = x0 + slot * (i + 0.5)
-            vals = np.asarray(stats[p][key], dtype=float)
-            label = p if len(p) * 6 < slot else p[: max(int(slot // 6) - 1, 1)]
-            tw, _ = draw.text_size(label)
-            draw.text(img, int(cx - tw / 2), y1 + 8, label, (0, 0, 0))
-            cnt = f"n={len(vals)}"
-            tw, _ = draw.text_size(cnt)
-            draw.text(img, int(cx - tw / 2), y1 + 20, cnt, (90, 90, 90))
-            if not len(vals):
-                continue
-            mn, q1, md, q3, mx = np.percentile(vals, [0, 25, 50, 75, 100])
-            half = min(slot * 0.3, 40)
-            draw.fill_rect(img, cx - 1, ypix(mx), cx + 1, ypix(mn) + 1, c)  # whisker
-            draw.fill_rect(img, cx - half / 2, ypix(mx), cx + half / 2, ypix(mx) + 1, c)
-            draw.fill_rect(img, cx - half / 2, ypix(mn), cx + half / 2, ypix(mn) + 1, c)
-            top, bot = ypix(q3), ypix(q1)
-            draw.fill_rect(img, cx - half, top, cx + half, max(bot, top + 1), tuple(int(255 - (255 - v) * 0.45) for v in c))
-            draw.rect_outline(img, cx - half, top, cx + half, max(bot, top + 2), c)
-            draw.fill_rect(img, cx - half, ypix(md) - 1, cx + half, ypix(md) + 1, (0, 0, 0))
-    return img
-
-
-def write_summary_png(rows: Sequence[dict], planners: Sequence[str], path: str | Path) -> Path:
-    import imageio.v3 as iio
-
-    path = Path(path)
-    tmp = temporary_sibling(path, ".png")
-    try:
-        iio.imwrite(tmp, summary_picture(rows, planners), extension=".png")
-        publish(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
 
 
 # --------------------------------------------------------------------------- the command

@@ -38,12 +38,13 @@ def cmd_check(args) -> int:
     return status
 
 
-def _out_path(value: str | None, suffix: str, option: str) -> Path | None:
+def _out_path(value: str | None, suffix: str | tuple[str, ...], option: str) -> Path | None:
     if value is None:
         return None
     path = Path(value)
-    if path.suffix.lower() != suffix:
-        raise UsageError(f"{option} {value}: the file must end in {suffix}")
+    suffixes = (suffix,) if isinstance(suffix, str) else suffix
+    if path.suffix.lower() not in suffixes:
+        raise UsageError(f"{option} {value}: the file must end in {' or '.join(suffixes)}")
     if path.exists() and path.is_dir():
         raise UsageError(f"{option} {value}: is a directory")
     return path
@@ -57,7 +58,7 @@ def cmd_run(args) -> int:
         raise UsageError(f"--planner {args.planner}: unknown planner (known: {', '.join(PLANNERS)})")
     out = _out_path(args.out, ".json", "--out")
     record = _out_path(args.record, ".mp4", "--record")
-    plot = _out_path(args.plot, ".png", "--plot")
+    plot = _out_path(args.plot, (".png", ".svg", ".pdf"), "--plot")
     if args.mode == "grid" and (record or plot):
         raise UsageError("--record and --plot need --mode physics (the grid world has no camera)")
     world = load_world(resolve_world_path(args.world))
@@ -66,7 +67,7 @@ def cmd_run(args) -> int:
         from .record.video import VideoConfig, VideoRecorder
 
         try:
-            video = VideoConfig(fps=args.fps, width=args.width, height=args.height, view=args.view)
+            video = VideoConfig(fps=args.fps, width=args.width, height=args.height, view=args.view, text_size=args.text_size)
         except ValueError as exc:
             raise UsageError(f"--record: {exc}") from None
         observers.append(VideoRecorder(record, world, video))
@@ -140,12 +141,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", choices=("physics", "grid"), default="physics", help="PyBullet physics (default) or the paper's grid world")
     p.add_argument("--out", metavar="FILE.json", help="write the run result (FORMATS.md) here")
     p.add_argument("--record", metavar="FILE.mp4", help="write an MP4 recording of the run")
-    p.add_argument("--plot", metavar="FILE.png", help="write a picture of the whole run")
+    p.add_argument("--plot", metavar="FILE.png", help="write a picture of the whole run: .png, or vector .svg / .pdf")
     p.add_argument("--fps", type=float, default=10.0, help="recording frames per simulated second (default 10)")
-    p.add_argument("--width", type=int, default=320, help="width of each recording panel in pixels, even (default 320; the frame is twice as wide)")
-    p.add_argument("--height", type=int, default=240, help="height of the recording in pixels, even (default 240)")
-    p.add_argument("--plot-width", type=int, default=900, help="width of the --plot picture in pixels (default 900; height follows the field)")
-    p.add_argument("--view", choices=("follow", "world"), default="follow", help="3-D camera: follow the robot or show the world")
+    p.add_argument("--width", type=int, default=640, help="width of each recording panel in pixels, even (default 640; the frame is twice as wide)")
+    p.add_argument("--height", type=int, default=480, help="height of the recording in pixels, even (default 480)")
+    p.add_argument("--text-size", type=int, default=15, help="recording caption and legend text in pixels (default 15)")
+    p.add_argument("--plot-width", type=int, default=1000, help="width of the --plot picture in pixels (default 1000; height follows the field)")
+    p.add_argument("--view", choices=("auto", "world", "follow"), default="auto",
+                   help="recording's 3-D camera: the whole field, following the robot, or auto (default): the whole field when it fits")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     p.set_defaults(func=cmd_run)
 

@@ -1,90 +1,78 @@
-"""Tiny numpy raster primitives for the recordings: rectangles, thick polylines, discs, text.
+"""Tiny numpy raster primitives for the recordings: rectangles, thick polylines, discs, polygons, text.
 
 Images are ``(H, W, 3)`` uint8 arrays, indexed ``img[row, col]``; points are
 ``(x, y)`` in pixels with x to the right and y **down** (image convention);
 the callers convert metres to pixels. Everything clips to the image, so a
 shape partly or wholly outside it is drawn partly or not at all.
 
-The text uses a built-in 5×7 bitmap font (the classic column-encoded one),
-so no PIL or matplotlib is needed.
+Text is drawn with Pillow in DejaVu Sans (the TrueType font that matplotlib
+ships), anti-aliased and blended into the image; without that file, Pillow's
+own scalable default font.
 """
 
 from __future__ import annotations
+
+import functools
+import importlib.util
+from pathlib import Path
 
 import numpy as np
 
 Colour = tuple[int, int, int]
 
-# 5×7 glyphs, one byte per column, bit 0 = top row.
-_FONT: dict[str, tuple[int, int, int, int, int]] = {
-    " ": (0x00, 0x00, 0x00, 0x00, 0x00), "!": (0x00, 0x00, 0x5F, 0x00, 0x00), '"': (0x00, 0x07, 0x00, 0x07, 0x00),
-    "#": (0x14, 0x7F, 0x14, 0x7F, 0x14), "%": (0x23, 0x13, 0x08, 0x64, 0x62), "'": (0x00, 0x05, 0x03, 0x00, 0x00),
-    "(": (0x00, 0x1C, 0x22, 0x41, 0x00), ")": (0x00, 0x41, 0x22, 0x1C, 0x00), "*": (0x14, 0x08, 0x3E, 0x08, 0x14),
-    "+": (0x08, 0x08, 0x3E, 0x08, 0x08), ",": (0x00, 0x50, 0x30, 0x00, 0x00), "-": (0x08, 0x08, 0x08, 0x08, 0x08),
-    ".": (0x00, 0x60, 0x60, 0x00, 0x00), "/": (0x20, 0x10, 0x08, 0x04, 0x02), ":": (0x00, 0x36, 0x36, 0x00, 0x00),
-    "<": (0x08, 0x14, 0x22, 0x41, 0x00), "=": (0x14, 0x14, 0x14, 0x14, 0x14), ">": (0x00, 0x41, 0x22, 0x14, 0x08),
-    "?": (0x02, 0x01, 0x51, 0x09, 0x06), "[": (0x00, 0x7F, 0x41, 0x41, 0x00), "]": (0x00, 0x41, 0x41, 0x7F, 0x00),
-    "_": (0x40, 0x40, 0x40, 0x40, 0x40), "|": (0x00, 0x00, 0x7F, 0x00, 0x00),
-    "0": (0x3E, 0x51, 0x49, 0x45, 0x3E), "1": (0x00, 0x42, 0x7F, 0x40, 0x00), "2": (0x42, 0x61, 0x51, 0x49, 0x46),
-    "3": (0x21, 0x41, 0x45, 0x4B, 0x31), "4": (0x18, 0x14, 0x12, 0x7F, 0x10), "5": (0x27, 0x45, 0x45, 0x45, 0x39),
-    "6": (0x3C, 0x4A, 0x49, 0x49, 0x30), "7": (0x01, 0x71, 0x09, 0x05, 0x03), "8": (0x36, 0x49, 0x49, 0x49, 0x36),
-    "9": (0x06, 0x49, 0x49, 0x29, 0x1E),
-    "A": (0x7E, 0x11, 0x11, 0x11, 0x7E), "B": (0x7F, 0x49, 0x49, 0x49, 0x36), "C": (0x3E, 0x41, 0x41, 0x41, 0x22),
-    "D": (0x7F, 0x41, 0x41, 0x22, 0x1C), "E": (0x7F, 0x49, 0x49, 0x49, 0x41), "F": (0x7F, 0x09, 0x09, 0x09, 0x01),
-    "G": (0x3E, 0x41, 0x49, 0x49, 0x7A), "H": (0x7F, 0x08, 0x08, 0x08, 0x7F), "I": (0x00, 0x41, 0x7F, 0x41, 0x00),
-    "J": (0x20, 0x40, 0x41, 0x3F, 0x01), "K": (0x7F, 0x08, 0x14, 0x22, 0x41), "L": (0x7F, 0x40, 0x40, 0x40, 0x40),
-    "M": (0x7F, 0x02, 0x0C, 0x02, 0x7F), "N": (0x7F, 0x04, 0x08, 0x10, 0x7F), "O": (0x3E, 0x41, 0x41, 0x41, 0x3E),
-    "P": (0x7F, 0x09, 0x09, 0x09, 0x06), "Q": (0x3E, 0x41, 0x51, 0x21, 0x5E), "R": (0x7F, 0x09, 0x19, 0x29, 0x46),
-    "S": (0x46, 0x49, 0x49, 0x49, 0x31), "T": (0x01, 0x01, 0x7F, 0x01, 0x01), "U": (0x3F, 0x40, 0x40, 0x40, 0x3F),
-    "V": (0x1F, 0x20, 0x40, 0x20, 0x1F), "W": (0x3F, 0x40, 0x38, 0x40, 0x3F), "X": (0x63, 0x14, 0x08, 0x14, 0x63),
-    "Y": (0x07, 0x08, 0x70, 0x08, 0x07), "Z": (0x61, 0x51, 0x49, 0x45, 0x43),
-    "a": (0x20, 0x54, 0x54, 0x54, 0x78), "b": (0x7F, 0x48, 0x44, 0x44, 0x38), "c": (0x38, 0x44, 0x44, 0x44, 0x20),
-    "d": (0x38, 0x44, 0x44, 0x48, 0x7F), "e": (0x38, 0x54, 0x54, 0x54, 0x18), "f": (0x08, 0x7E, 0x09, 0x01, 0x02),
-    "g": (0x0C, 0x52, 0x52, 0x52, 0x3E), "h": (0x7F, 0x08, 0x04, 0x04, 0x78), "i": (0x00, 0x44, 0x7D, 0x40, 0x00),
-    "j": (0x20, 0x40, 0x44, 0x3D, 0x00), "k": (0x7F, 0x10, 0x28, 0x44, 0x00), "l": (0x00, 0x41, 0x7F, 0x40, 0x00),
-    "m": (0x7C, 0x04, 0x18, 0x04, 0x78), "n": (0x7C, 0x08, 0x04, 0x04, 0x78), "o": (0x38, 0x44, 0x44, 0x44, 0x38),
-    "p": (0x7C, 0x14, 0x14, 0x14, 0x08), "q": (0x08, 0x14, 0x14, 0x18, 0x7C), "r": (0x7C, 0x08, 0x04, 0x04, 0x08),
-    "s": (0x48, 0x54, 0x54, 0x54, 0x20), "t": (0x04, 0x3F, 0x44, 0x40, 0x20), "u": (0x3C, 0x40, 0x40, 0x20, 0x7C),
-    "v": (0x1C, 0x20, 0x40, 0x20, 0x1C), "w": (0x3C, 0x40, 0x30, 0x40, 0x3C), "x": (0x44, 0x28, 0x10, 0x28, 0x44),
-    "y": (0x0C, 0x50, 0x50, 0x50, 0x3C), "z": (0x44, 0x64, 0x54, 0x4C, 0x44),
-}
-GLYPH_W, GLYPH_H = 5, 7
-ADVANCE = GLYPH_W + 1  # pixels per character at scale 1
+TEXT_SIZE = 15  # pixels: the font's em size, readable in a 1280 × 480 frame
 
 
-def _glyph_masks() -> dict[str, np.ndarray]:
-    rows = np.arange(GLYPH_H)[:, None]
-    return {ch: ((np.asarray(cols)[None, :] >> rows) & 1).astype(bool) for ch, cols in _FONT.items()}
+@functools.lru_cache(maxsize=16)
+def font(size: int = TEXT_SIZE):
+    """The recordings' font at ``size`` pixels (cached)."""
+    from PIL import ImageFont
+
+    spec = importlib.util.find_spec("matplotlib")
+    if spec is not None and spec.origin:
+        path = Path(spec.origin).parent / "mpl-data" / "fonts" / "ttf" / "DejaVuSans.ttf"
+        if path.is_file():
+            return ImageFont.truetype(str(path), size)
+    return ImageFont.load_default(size)
 
 
-_GLYPHS = _glyph_masks()
+def line_height(size: int = TEXT_SIZE) -> int:
+    """Pixels from the top of the tallest letter to the bottom of the lowest descender."""
+    ascent, descent = font(size).getmetrics()
+    return ascent + descent
 
 
-def text_size(s: str, scale: int = 1) -> tuple[int, int]:
+def text_size(s: str, size: int = TEXT_SIZE) -> tuple[int, int]:
     """(width, height) in pixels of ``s`` drawn by :func:`text`."""
-    return (max(len(s) * ADVANCE - 1, 0) * scale, GLYPH_H * scale)
+    return (int(np.ceil(font(size).getlength(s))) if s else 0, line_height(size))
 
 
-def text(img: np.ndarray, x: int, y: int, s: str, colour: Colour, scale: int = 1) -> None:
-    """Draw ``s`` with its top-left corner at pixel (x, y); unknown characters show as '?'."""
-    if not s:
-        return
-    mask = np.zeros((GLYPH_H, len(s) * ADVANCE), dtype=bool)
-    for k, ch in enumerate(s):
-        mask[:, k * ADVANCE:k * ADVANCE + GLYPH_W] = _GLYPHS.get(ch, _GLYPHS["?"])
-    if scale > 1:
-        mask = mask.repeat(scale, axis=0).repeat(scale, axis=1)
-    _paint_mask(img, x, y, mask, colour)
+def text_mask(s: str, size: int = TEXT_SIZE) -> np.ndarray:
+    """The coverage (0…1, float32) of ``s`` in a box of :func:`text_size`."""
+    from PIL import Image, ImageDraw
+
+    w, h = text_size(s, size)
+    im = Image.new("L", (max(w, 1), h))
+    ImageDraw.Draw(im).text((0, 0), s, font=font(size), fill=255)
+    return np.asarray(im, dtype=np.float32) / 255.0
 
 
-def _paint_mask(img: np.ndarray, x: int, y: int, mask: np.ndarray, colour: Colour) -> None:
+def text(img: np.ndarray, x: int, y: int, s: str, colour: Colour, size: int = TEXT_SIZE) -> None:
+    """Draw ``s`` with the top-left corner of its :func:`text_size` box at pixel (x, y)."""
+    if s:
+        paint_alpha(img, int(x), int(y), text_mask(s, size), colour)
+
+
+def paint_alpha(img: np.ndarray, x: int, y: int, alpha: np.ndarray, colour: Colour) -> None:
+    """Blend ``colour`` into ``img`` with the weights ``alpha`` (h, w) placed at (x, y)."""
     h, w = img.shape[:2]
-    mh, mw = mask.shape
+    mh, mw = alpha.shape
     x0, y0, x1, y1 = max(x, 0), max(y, 0), min(x + mw, w), min(y + mh, h)
     if x0 >= x1 or y0 >= y1:
         return
-    sub = mask[y0 - y:y1 - y, x0 - x:x1 - x]
-    img[y0:y1, x0:x1][sub] = colour
+    a = alpha[y0 - y:y1 - y, x0 - x:x1 - x, None]
+    region = img[y0:y1, x0:x1].astype(np.float32)
+    img[y0:y1, x0:x1] = (region + (np.asarray(colour, np.float32) - region) * a + 0.5).astype(np.uint8)
 
 
 def fill_rect(img: np.ndarray, x0: float, y0: float, x1: float, y1: float, colour: Colour) -> None:
@@ -184,3 +172,70 @@ def blend(img: np.ndarray, mask: np.ndarray, colour: Colour, alpha: float) -> No
     if mask.any():
         px = img[mask].astype(np.float32)
         img[mask] = np.clip(px * (1.0 - alpha) + np.asarray(colour, np.float32) * alpha + 0.5, 0, 255).astype(np.uint8)
+
+
+def fill_polygon(img: np.ndarray, points, colour: Colour) -> None:
+    """Fill the pixels whose centres lie inside the polygon (N, 2) of (x, y) pixel points (even–odd rule)."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    h, w = img.shape[:2]
+    c0, r0 = max(int(np.floor(pts[:, 0].min())), 0), max(int(np.floor(pts[:, 1].min())), 0)
+    c1, r1 = min(int(np.ceil(pts[:, 0].max())) + 1, w), min(int(np.ceil(pts[:, 1].max())) + 1, h)
+    if len(pts) < 3 or c0 >= c1 or r0 >= r1:
+        return
+    px = np.arange(c0, c1) + 0.5
+    py = (np.arange(r0, r1) + 0.5)[:, None]
+    inside = np.zeros((r1 - r0, c1 - c0), dtype=bool)
+    for (xa, ya), (xb, yb) in zip(pts, np.roll(pts, -1, axis=0)):
+        if ya == yb:
+            continue
+        crosses = (ya <= py) != (yb <= py)
+        x_at = xa + (py - ya) * (xb - xa) / (yb - ya)
+        inside ^= crosses & (px < x_at)
+    img[r0:r1, c0:c1][inside] = colour
+
+
+def legend_layout(labels, width: int, size: int = TEXT_SIZE) -> list[list[int]]:
+    """The entries (indices into ``labels``) of each row of a legend ``width`` pixels wide: as many per row as fit."""
+    pad, side = legend_metrics(size)
+    rows: list[list[int]] = [[]]
+    x = pad
+    for k, label in enumerate(labels):
+        w = side + pad // 2 + text_size(label, size)[0]
+        if rows[-1] and x + w > width - pad:
+            rows.append([])
+            x = pad
+        rows[-1].append(k)
+        x += w + 2 * pad
+    return rows if rows[0] else []
+
+
+def legend_metrics(size: int = TEXT_SIZE) -> tuple[int, int]:
+    """(padding, swatch side) in pixels of a legend in text of ``size`` pixels."""
+    return max(4, size // 2), line_height(size) - 2
+
+
+def legend_height(labels, width: int, size: int = TEXT_SIZE) -> int:
+    """Pixels of a legend strip ``width`` wide (see :func:`legend_strip`)."""
+    n = len(legend_layout(labels, width, size))
+    return n * (line_height(size) + 4) + 4 if n else 0
+
+
+def legend_strip(items, width: int, swatch, size: int = TEXT_SIZE, bg: Colour = (20, 20, 24), fg: Colour = (240, 240, 240)) -> np.ndarray:
+    """A legend: ``items`` (kind, colour, label) in rows across ``width`` pixels, each entry a swatch and its label.
+
+    ``swatch(img, kind, colour, x0, y0, side)`` draws the entry's sample in the square of ``side`` pixels at (x0, y0).
+    """
+    labels = [label for _, _, label in items]
+    img = np.empty((legend_height(labels, width, size), width, 3), dtype=np.uint8)
+    img[:] = bg
+    pad, side = legend_metrics(size)
+    lh = line_height(size)
+    for r, row in enumerate(legend_layout(labels, width, size)):
+        y = 4 + r * (lh + 4)
+        x = pad
+        for k in row:
+            kind, colour, label = items[k]
+            swatch(img, kind, colour, x, y + (lh - side) // 2, side)
+            text(img, x + side + pad // 2, y, label, fg, size)
+            x += side + pad // 2 + text_size(label, size)[0] + 2 * pad
+    return img

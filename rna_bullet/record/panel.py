@@ -4,7 +4,9 @@ What it shows, bottom layer first: the memory grid (unknown / free /
 occupied), the cells the scout ants marked (tinted), the temporary obstacles
 of a predicted collision, the visual domain's outline, the trajectory so far,
 the MSAC path and its sub-goal, the goal, the tracked movers with velocity
-arrows (1 s of motion), the predicted collision points, and the robot.
+arrows (1 s of motion), the predicted collision points, and the robot (a
+disc of its footprint, at least :data:`ROBOT_MIN_PX` in radius, with a white
+notched arrowhead along its heading). :data:`LEGEND` names the colours.
 
 Geometry (the contract tests and readers rely on): for a panel of ``W × H``
 pixels and a grid of ``nx × ny`` cells,
@@ -36,15 +38,25 @@ OCCUPIED_C = (25, 25, 25)
 MARKED = (255, 205, 0)  # blended into the cells the ants marked
 MARKED_ALPHA = 0.35
 TEMPORARY = (235, 125, 0)
-VD = (0, 150, 255)
+VD = (0, 160, 160)
 TRAJECTORY = (40, 100, 230)
 PATH = (225, 0, 205)
 SUBGOAL = (0, 170, 0)
-GOAL = (210, 0, 0)
-TRACK = (255, 50, 50)
+GOAL = (123, 44, 191)
+TRACK = (220, 30, 30)  # the movers' red of the 3-D scene
 PREDICTED = (255, 150, 0)
 ROBOT = (10, 40, 120)
 HEADING = (255, 255, 255)
+ROBOT_MIN_PX = 8.0  # the robot's drawn radius at least, so its heading shows at any scale
+
+# The legend strip under the panel, in drawing order: (swatch, colour, label); swatches as in draw.legend_strip.
+LEGEND = (
+    ("cell", FREE_C, "free"), ("cell", OCCUPIED_C, "occupied"), ("cell", UNKNOWN_C, "unknown"),
+    ("cell", tuple(round(f * (1 - MARKED_ALPHA) + m * MARKED_ALPHA) for f, m in zip(FREE_C, MARKED)), "marked by the ants"),
+    ("cell", TEMPORARY, "temporary obstacle"), ("outline", VD, "visual domain"), ("line", TRAJECTORY, "trajectory"),
+    ("path", PATH, "MSAC path"), ("outline", SUBGOAL, "sub-goal"), ("cross", GOAL, "goal"),
+    ("track", TRACK, "mover seen, 1 s ahead"), ("cross", PREDICTED, "predicted collision"), ("robot", ROBOT, "robot, heading"),
+)
 
 _STATE_LUT = np.array([UNKNOWN_C, FREE_C, OCCUPIED_C], dtype=np.uint8)
 
@@ -202,7 +214,46 @@ class PlannerPanel:
         x, y, yaw = view.pose
         c = g.to_px((x, y))
         footprint = getattr(getattr(getattr(view.sim, "robot", None), "geometry", None), "footprint_radius", 0.17)
-        rad = max(footprint / g.cell * s, 2.5)
-        draw.disc(img, c[0], c[1], rad, ROBOT)
-        draw.polyline(img, np.array([c, c + rad * np.array([math.cos(yaw), -math.sin(yaw)])]), HEADING, max(1, self.line))
+        robot(img, c[0], c[1], max(footprint / g.cell * s, ROBOT_MIN_PX), yaw)
         return img
+
+
+def robot(img: np.ndarray, cx: float, cy: float, radius: float, yaw: float, colour=ROBOT) -> None:
+    """The robot seen from above: a disc with a white notched arrowhead pointing along ``yaw`` (radians, counter-clockwise from +x)."""
+    draw.disc(img, cx, cy, radius, colour)
+    d = np.array([math.cos(yaw), -math.sin(yaw)])  # image y is down
+    n = np.array([-d[1], d[0]])
+    c = np.array([cx, cy])
+    r = radius
+    draw.fill_polygon(img, [c + 0.95 * r * d, c - 0.55 * r * d + 0.55 * r * n, c - 0.15 * r * d, c - 0.55 * r * d - 0.55 * r * n], HEADING)
+
+
+def swatch(img: np.ndarray, kind: str, colour, x0: int, y0: int, side: int) -> None:
+    """A legend sample of one of the panel's layers in the square of ``side`` pixels at (x0, y0)."""
+    x1, y1 = x0 + side, y0 + side
+    cx, cy, h = x0 + side / 2, y0 + side / 2, side / 2
+    if kind == "cell":
+        draw.fill_rect(img, x0, y0, x1, y1, colour)
+        draw.rect_outline(img, x0, y0, x1, y1, (130, 130, 130))
+    elif kind == "outline":
+        draw.rect_outline(img, x0 + 1, y0 + 1, x1 - 1, y1 - 1, colour, 2)
+    elif kind == "line":
+        draw.polyline(img, np.array([[x0, cy], [x1, cy]]), colour, 3)
+    elif kind == "path":
+        draw.polyline(img, np.array([[x0, cy], [x1, cy]]), colour, 2)
+        for px in (x0 + side * 0.2, x0 + side * 0.8):
+            draw.fill_rect(img, px - 2, cy - 2, px + 2, cy + 2, colour)
+    elif kind == "cross":
+        draw.cross(img, cx, cy, h * 0.7, colour, 3)
+    elif kind == "track":
+        draw.circle(img, x0 + h * 0.7, cy, h * 0.6, colour, 2)
+        draw.arrow(img, x0 + h * 0.7, cy, x1, cy, colour, 2, head=h * 0.6)
+    elif kind == "robot":
+        robot(img, cx, cy, h, 0.0, colour)
+    else:
+        raise ValueError(f"unknown legend swatch {kind!r}")
+
+
+def legend(width: int, size: int = draw.TEXT_SIZE) -> np.ndarray:
+    """The strip that names the panel's colours (:data:`LEGEND`), ``width`` pixels wide."""
+    return draw.legend_strip(LEGEND, width, swatch, size, bg=BACKGROUND)

@@ -1,163 +1,243 @@
-"""One picture of a whole run over the true map, written as a PNG (numpy + imageio only).
+"""One picture of a whole run over the true map, drawn with matplotlib: PNG, SVG or PDF by the file name.
 
-Layers: the true static occupancy (cells, :func:`~rna_bullet.world.static_occupancy`)
-with the exact outlines of the boxes and cylinders and the field's walls; the
-movers' paths over the run (their scripted positions from t = 0 to the run's
-end); the robot's trajectory; the start, the goal and the final pose; the
-sub-goals (``result.subgoals``), the predicted collision points
-(``result.predicted_points``) and the contacts (``result.collisions``). A
-caption on top (world, planner, status, times) and a legend below.
+What it shows, in metres (axes ``x (m)``, ``y (m)``), bottom layer first:
 
-The map uses the geometry of :class:`~rna_bullet.record.panel.PanelGeometry`
-(integer pixels per cell when it is at least one, centred).
+* the static obstacles as the world file gives them (boxes, cylinders, grey)
+  and the field's walls (dark grey, :data:`~rna_bullet.sim.physics.WALL_THICKNESS` thick);
+* each mover's swept area over the run (the ground its disc covered from
+  t = 0 to the run's end, light red) and the path of its centre;
+* the robot's trajectory coloured by time (the colour bar, seconds);
+* the start (white disc), the goal (purple star), the final pose (the
+  robot's footprint with an arrow along its heading);
+* the sub-goals (``result.subgoals``, green squares) and the predicted
+  collision points (``result.predicted_points``, orange plus signs);
+* each contact (``result.collisions``) as a black cross, with the robot's
+  footprint and, for a mover, the mover's disc at that moment.
+
+A title names the world, planner, status and times; a legend below names
+every layer. Written atomically (:func:`~rna_bullet.record.figures.save_figure`).
 """
 
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..io import publish, temporary_sibling
-from ..world import static_occupancy
-from . import draw
-from .panel import PanelGeometry
+from .figures import figure_rgb, new_figure, save_figure
 
-STRIP = 14  # caption and legend strips, pixels
-BG = (45, 45, 48)
-STRIP_BG = (20, 20, 24)
-STRIP_FG = (240, 240, 240)
-FREE_C = (246, 246, 246)
-STATIC_C = (185, 185, 185)
-OUTLINE = (60, 60, 60)
-MOVER_PATH = (245, 130, 130)
-MOVER_END = (200, 30, 30)
-TRAJECTORY = (40, 100, 230)
-START = (0, 150, 60)
-GOAL = (210, 0, 0)
-SUBGOAL = (0, 170, 0)
-PREDICTED = (255, 150, 0)
-CONTACT = (230, 0, 0)
-ROBOT = (10, 40, 120)
+TRAJECTORY_CMAP = "viridis"  # time along the trajectory: dark purple at t = 0 to yellow at the end
+STATIC_C = "#a0a0a0"
+STATIC_EDGE = "#505050"
+WALL_C = "#404040"
+MOVER_C = "#d62728"  # the movers' red of the 3-D scene
+GOAL_C = "#7b2cbf"
+START_C = "white"
+SUBGOAL_C = "#2ca02c"
+PREDICTED_C = "#ff8c00"
+CONTACT_C = "black"
+ROBOT_C = "#0a2878"
+SWEEP_RES = 0.05  # metres per pixel of the movers' swept-area raster
+_MOVER_BODY = re.compile(r"^mover\[(\d+)\]$")
 
 
 @dataclass(frozen=True)
 class PlotConfig:
-    """The picture's size in pixels; ``height=None`` follows the field's aspect ratio."""
+    """The picture's size in pixels (a vector file has the same size in points × 72/DPI); ``height=None`` follows the field."""
 
-    width: int = 900
+    width: int = 1000
     height: int | None = None
 
     def __post_init__(self):
-        if not isinstance(self.width, int) or self.width < 64:
-            raise ValueError(f"width must be at least 64 pixels, got {self.width!r}")
-        if self.height is not None and (not isinstance(self.height, int) or self.height < 2 * STRIP + 32):
-            raise ValueError(f"height must be at least {2 * STRIP + 32} pixels, got {self.height!r}")
+        if not isinstance(self.width, int) or self.width < 320:
+            raise ValueError(f"width must be at least 320 pixels, got {self.width!r}")
+        if self.height is not None and (not isinstance(self.height, int) or self.height < 240):
+            raise ValueError(f"height must be at least 240 pixels, got {self.height!r}")
 
     def size_for(self, world) -> tuple[int, int]:
-        """(width, height) of the picture for this world."""
+        """(width, height) of the picture for this world: the map takes about 80 % of the width, at the field's aspect."""
         if self.height is not None:
             return self.width, self.height
         sx, sy = world.size
-        return self.width, round(self.width * sy / sx) + 2 * STRIP
+        return self.width, round(0.8 * self.width * sy / sx) + 190
+
+
+def _swept(mover, t_end: float, extent: tuple[float, float, float, float]) -> np.ndarray:
+    """Boolean raster (rows from the top) of the ground the mover's disc covered over [0, t_end]."""
+    x0, x1, y0, y1 = extent
+    nx, ny = math.ceil((x1 - x0) / SWEEP_RES), math.ceil((y1 - y0) / SWEEP_RES)
+    mask = np.zeros((ny, nx), dtype=bool)
+    step = max(min(mover.radius / max(mover.speed, 1e-9) / 4, 0.05), 1e-3)
+    ts = np.linspace(0.0, t_end, max(math.ceil(t_end / step), 1) + 1)
+    pts = np.array([mover.position(t) for t in ts])
+    k = math.ceil(mover.radius / SWEEP_RES)
+    offs = np.arange(-k, k + 1)
+    dc, dr = np.meshgrid(offs, offs)
+    for x, y in pts:
+        c = math.floor((x - x0) / SWEEP_RES)
+        r = math.floor((y1 - y) / SWEEP_RES)
+        cc, rr = c + dc, r + dr
+        inside = (((cc + 0.5) * SWEEP_RES + x0 - x) ** 2 + (y1 - (rr + 0.5) * SWEEP_RES - y) ** 2 <= mover.radius ** 2)
+        inside &= (cc >= 0) & (cc < nx) & (rr >= 0) & (rr < ny)
+        mask[rr[inside], cc[inside]] = True
+    return mask
+
+
+def _pose_at(trajectory, t: float) -> tuple[float, float, float]:
+    """(x, y, yaw degrees) of the trajectory sample nearest to time t."""
+    ts = np.array([s[0] for s in trajectory])
+    k = int(np.argmin(np.abs(ts - t)))
+    return tuple(trajectory[k][1:4])
+
+
+def run_figure(world, result, config: PlotConfig | None = None):
+    """The picture as a matplotlib :class:`~matplotlib.figure.Figure` (module docstring)."""
+    from matplotlib import patches
+    from matplotlib.collections import LineCollection
+    from matplotlib.colors import ListedColormap
+    from matplotlib.lines import Line2D
+
+    from ..sim.physics import WALL_THICKNESS
+
+    config = config or PlotConfig()
+    width, height = config.size_for(world)
+    fig = new_figure(width, height)
+    fig.set_layout_engine("constrained")
+    ax = fig.add_subplot()
+    sx, sy = world.size
+    wall = WALL_THICKNESS if world.walls else 0.0
+    pad = wall + 0.1
+    extent = (-pad, sx + pad, -pad, sy + pad)
+    ax.set_xlim(extent[0], extent[1])
+    ax.set_ylim(extent[2], extent[3])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_facecolor("white")
+    ax.grid(True, color="#e6e6e6", linewidth=0.6, zorder=0)
+    ax.set_axisbelow(True)
+    handles = []
+
+    # the static world
+    for b in world.boxes:
+        ax.add_patch(patches.Polygon(b.corners(), closed=True, facecolor=STATIC_C, edgecolor=STATIC_EDGE, linewidth=0.8, zorder=2))
+    for c in world.cylinders:
+        ax.add_patch(patches.Circle(c.center, c.radius, facecolor=STATIC_C, edgecolor=STATIC_EDGE, linewidth=0.8, zorder=2))
+    if world.boxes or world.cylinders:
+        handles.append(patches.Patch(facecolor=STATIC_C, edgecolor=STATIC_EDGE, label="static obstacle"))
+    if world.walls:
+        for xy, w, h in (((-wall, -wall), sx + 2 * wall, wall), ((-wall, sy), sx + 2 * wall, wall),
+                         ((-wall, 0.0), wall, sy), ((sx, 0.0), wall, sy)):
+            ax.add_patch(patches.Rectangle(xy, w, h, facecolor=WALL_C, edgecolor="none", zorder=2))
+        handles.append(patches.Patch(facecolor=WALL_C, label="wall"))
+    else:
+        ax.add_patch(patches.Rectangle((0, 0), sx, sy, fill=False, edgecolor=WALL_C, linestyle=":", linewidth=1.0, zorder=2))
+
+    # the movers over the run
+    t_end = max(float(result.sim_time), 0.0)
+    if world.movers:
+        swept = np.zeros((math.ceil((extent[3] - extent[2]) / SWEEP_RES), math.ceil((extent[1] - extent[0]) / SWEEP_RES)), dtype=bool)
+        for m in world.movers:
+            swept |= _swept(m, t_end, extent)
+            ts = np.linspace(0.0, t_end, max(math.ceil(t_end / 0.05), 1) + 1)
+            centre = np.array([m.position(t) for t in ts])
+            ax.plot(centre[:, 0], centre[:, 1], color=MOVER_C, linewidth=0.8, linestyle="--", alpha=0.8, zorder=3)
+        x1 = extent[0] + swept.shape[1] * SWEEP_RES
+        y0 = extent[3] - swept.shape[0] * SWEEP_RES
+        ax.imshow(swept.astype(float), extent=(extent[0], x1, y0, extent[3]), origin="upper", interpolation="nearest",
+                  cmap=ListedColormap([(1, 1, 1, 0), (*_rgb(MOVER_C), 0.22)]), vmin=0, vmax=1, zorder=1)
+        ax.set_xlim(extent[0], extent[1])  # imshow resets the limits
+        ax.set_ylim(extent[2], extent[3])
+        handles.append(patches.Patch(facecolor=(*_rgb(MOVER_C), 0.22), edgecolor=MOVER_C, linestyle="--", label="mover: area swept, centre path"))
+
+    # the trajectory, coloured by time
+    traj = np.asarray([s[:3] for s in result.trajectory], dtype=float).reshape(-1, 3)
+    if len(traj) >= 2:
+        segs = np.stack([traj[:-1, 1:3], traj[1:, 1:3]], axis=1)
+        lc = LineCollection(segs, cmap=TRAJECTORY_CMAP, linewidths=2.4, zorder=5, capstyle="round", label="trajectory")
+        lc.set_array((traj[:-1, 0] + traj[1:, 0]) / 2)
+        lc.set_clim(0.0, max(traj[-1, 0], 1e-6))
+        ax.add_collection(lc)
+        bar = fig.colorbar(lc, ax=ax, shrink=0.85, pad=0.02)
+        bar.set_label("time along the trajectory (s)")
+        handles.append(Line2D([], [], color=lc.cmap(0.6), linewidth=2.4, label="trajectory (colour: time)"))
+
+    # sub-goals and predicted collisions
+    if result.subgoals:
+        centres = np.array([world.grid.center((i, j)) for _, i, j in result.subgoals])
+        ax.scatter(centres[:, 0], centres[:, 1], marker="s", s=28, facecolors="none", edgecolors=SUBGOAL_C, linewidths=1.4, zorder=6)
+        handles.append(Line2D([], [], marker="s", linestyle="none", markerfacecolor="none", markeredgecolor=SUBGOAL_C,
+                              markeredgewidth=1.4, label=f"sub-goal ({len(result.subgoals)})"))
+    if result.predicted_points:
+        pp = np.array([(x, y) for _, x, y in result.predicted_points])
+        ax.scatter(pp[:, 0], pp[:, 1], marker="+", s=40, color=PREDICTED_C, linewidths=1.4, zorder=6)
+        handles.append(Line2D([], [], marker="+", linestyle="none", color=PREDICTED_C, markeredgewidth=1.4,
+                              label=f"predicted collision ({len(result.predicted_points)})"))
+
+    # start, goal, final pose
+    r = float(result.robot_radius) if result.robot_radius else 0.17
+    ax.scatter(*world.spawn_point, marker="o", s=70, facecolors=START_C, edgecolors="black", linewidths=1.2, zorder=8)
+    handles.append(Line2D([], [], marker="o", linestyle="none", markerfacecolor=START_C, markeredgecolor="black", label="start"))
+    gx, gy = world.grid.center(world.goal_cell)
+    ax.scatter(gx, gy, marker="*", s=260, color=GOAL_C, edgecolors="black", linewidths=0.8, zorder=8)
+    handles.append(Line2D([], [], marker="*", linestyle="none", markersize=13, markerfacecolor=GOAL_C, markeredgecolor="black",
+                          label="goal"))
+    if len(result.trajectory):
+        _robot(ax, *result.trajectory[-1][1:4], r, ROBOT_C, zorder=9)
+        handles.append(Line2D([], [], marker=r"$\rightarrow$", linestyle="none", markersize=12, color=ROBOT_C,
+                              label=f"robot at the end ({result.status})"))
+
+    # contacts: where, and who was where at that moment
+    for c in result.collisions:
+        t = float(c["t"])
+        if len(result.trajectory):
+            _robot(ax, *_pose_at(result.trajectory, t), r, CONTACT_C, zorder=9, dashed=True)
+        m = _MOVER_BODY.match(str(c["body"]))
+        if m and int(m.group(1)) < len(world.movers):
+            mover = world.movers[int(m.group(1))]
+            ax.add_patch(patches.Circle(mover.position(t), mover.radius, facecolor=MOVER_C, alpha=0.75, edgecolor="black",
+                                        linewidth=1.0, zorder=9))
+        x, y = c["position"][:2]
+        ax.scatter(x, y, marker="X", s=150, color=CONTACT_C, edgecolors="white", linewidths=1.0, zorder=10)
+        ax.annotate(f"{c['body']}, t = {t:.2f} s", (x, y), xytext=(8, 8), textcoords="offset points", fontsize=9, zorder=10,
+                    bbox={"boxstyle": "round,pad=0.2", "facecolor": "white", "edgecolor": "none", "alpha": 0.85})
+    if result.collisions:
+        handles.append(Line2D([], [], marker="X", linestyle="none", markersize=11, markerfacecolor=CONTACT_C, markeredgecolor="white",
+                              label="contact (robot dashed, mover filled, at that moment)"))
+
+    fig.suptitle(f"{result.world} · {result.planner} · {result.status} after {result.sim_time:.2f} s", fontsize=13)
+    ax.set_title(f"path {result.path_length:.2f} m · least clearance {result.min_clearance:.3f} m · "
+                 f"{result.predicted_collisions} predicted collisions · {len(result.collisions)} contacts · "
+                 f"{result.decisions} decisions", fontsize=9, color="#404040")
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(4, len(handles)), fontsize=9, frameon=False)
+    return fig
+
+
+def _rgb(colour: str) -> tuple[float, float, float]:
+    from matplotlib.colors import to_rgb
+
+    return to_rgb(colour)
+
+
+def _robot(ax, x: float, y: float, yaw_deg: float, radius: float, colour, zorder: int, dashed: bool = False) -> None:
+    """The robot's footprint at (x, y) with an arrow along its heading."""
+    from matplotlib import patches
+
+    ax.add_patch(patches.Circle((x, y), radius, fill=False, edgecolor=colour, linewidth=1.6, linestyle="--" if dashed else "-",
+                                zorder=zorder))
+    a = math.radians(yaw_deg)
+    ax.annotate("", xy=(x + 2.2 * radius * math.cos(a), y + 2.2 * radius * math.sin(a)), xytext=(x, y), zorder=zorder,
+                arrowprops={"arrowstyle": "-|>", "color": colour, "linewidth": 1.6, "shrinkA": 0, "shrinkB": 0})
 
 
 def run_picture(world, result, config: PlotConfig | None = None) -> np.ndarray:
     """The picture as an ``(height, width, 3)`` uint8 array."""
-    config = config or PlotConfig()
-    width, height = config.size_for(world)
-    img = np.empty((height, width, 3), dtype=np.uint8)
-    img[:] = BG
-    map_img = img[STRIP:height - STRIP]  # a view: drawing on it draws on the picture
-    grid = world.grid
-    g = PanelGeometry.fit(grid.shape, world.cell, width, height - 2 * STRIP)
-    s = g.scale
-    line = max(1, round(s / 8))
-
-    cols, rows = g.pixel_cells()
-    inside = (rows[:, None] >= 0) & (cols[None, :] >= 0)
-    occ = static_occupancy(world)
-    lut = np.array([FREE_C, STATIC_C], dtype=np.uint8)
-    cells = lut[occ[np.maximum(cols, 0)[None, :], np.maximum(rows, 0)[:, None]].astype(np.int64)]
-    map_img[inside] = cells[inside]
-
-    for b in world.boxes:
-        corners = g.to_px(b.corners())
-        draw.polyline(map_img, np.vstack([corners, corners[:1]]), OUTLINE, line)
-    for c in world.cylinders:
-        cx, cy = g.to_px(c.center)
-        draw.circle(map_img, cx, cy, c.radius / g.cell * s, OUTLINE, line)
-    x0, y0 = g.to_px((0.0, world.size[1]))
-    x1, y1 = g.to_px((world.size[0], 0.0))
-    draw.rect_outline(map_img, x0 - line, y0 - line, x1 + line, y1 + line, OUTLINE if world.walls else STATIC_C, line + 1)
-
-    t_end = max(float(result.sim_time), 0.0)
-    for m in world.movers:
-        ts = np.linspace(0.0, t_end, max(math.ceil(t_end / 0.05), 1) + 1)
-        pts = g.to_px(np.array([m.position(t) for t in ts]))
-        draw.polyline(map_img, pts, MOVER_PATH, line)
-        draw.circle(map_img, pts[-1, 0], pts[-1, 1], m.radius / g.cell * s, MOVER_END, line)
-
-    traj = np.asarray([row[1:3] for row in result.trajectory], dtype=float).reshape(-1, 2)
-    if len(traj):
-        draw.polyline(map_img, g.to_px(traj), TRAJECTORY, line + 1)
-
-    half = max(s * 0.3, 2.0)
-    for _, i, j in result.subgoals:
-        cx, cy = g.cell_center_px((i, j))
-        draw.rect_outline(map_img, cx - half, cy - half, cx + half, cy + half, SUBGOAL, line)
-    for _, x, y in result.predicted_points:
-        cx, cy = g.to_px((x, y))
-        draw.cross(map_img, cx, cy, half, PREDICTED, line)
-
-    sx, sy = g.to_px(world.spawn_point)
-    draw.disc(map_img, sx, sy, max(s * 0.35, 3.0), START)
-    gx, gy = g.cell_center_px(world.goal_cell)
-    draw.cross(map_img, gx, gy, max(s * 0.45, 3.0), GOAL, line + 1)
-    if len(result.trajectory):
-        _, x, y, yaw = result.trajectory[-1]
-        cx, cy = g.to_px((x, y))
-        r = max(result.robot_radius / g.cell * s, 2.5)
-        draw.disc(map_img, cx, cy, r, ROBOT)
-        draw.polyline(map_img, np.array([[cx, cy], [cx + r * math.cos(math.radians(yaw)), cy - r * math.sin(math.radians(yaw))]]),
-                      (255, 255, 255), 1)
-    for c in result.collisions:
-        cx, cy = g.to_px(c["position"])
-        draw.circle(map_img, cx, cy, max(s * 0.6, 5.0), CONTACT, line + 1)
-
-    img[:STRIP] = STRIP_BG
-    img[height - STRIP:] = STRIP_BG
-    title = (f"{result.world} | {result.planner} | {result.status} in {result.sim_time:.2f} s | path {result.path_length:.2f} m | "
-             f"min clearance {result.min_clearance:.3f} m | {result.predicted_collisions} predicted | {len(result.collisions)} contacts")
-    draw.text(img, 4, (STRIP - draw.GLYPH_H) // 2, title, STRIP_FG)
-    _legend(img, height - STRIP)
-    return img
-
-
-def _legend(img: np.ndarray, top: int) -> None:
-    x = 4
-    y = top + (STRIP - draw.GLYPH_H) // 2
-    for colour, label in ((TRAJECTORY, "trajectory"), (MOVER_PATH, "movers"), (SUBGOAL, "sub-goals"),
-                          (PREDICTED, "predicted collisions"), (CONTACT, "contacts"), (START, "start"), (GOAL, "goal"),
-                          (STATIC_C, "static map")):
-        draw.fill_rect(img, x, y, x + 7, y + 7, colour)
-        draw.text(img, x + 10, y, label, STRIP_FG)
-        x += 10 + draw.text_size(label)[0] + 10
+    return figure_rgb(run_figure(world, result, config))
 
 
 def plot_run(world, result, path: str | Path, config: PlotConfig | None = None) -> Path:
-    """Write :func:`run_picture` as a PNG at ``path`` (atomically; folders created as needed)."""
-    import imageio.v2 as iio
-
-    path = Path(path)
-    img = run_picture(world, result, config)
-    tmp = temporary_sibling(path, suffix=".png")
-    try:
-        iio.imwrite(tmp, img, format="png")
-        publish(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    """Write :func:`run_figure` at ``path`` as PNG, SVG or PDF by its suffix (atomically; folders created as needed)."""
+    return save_figure(run_figure(world, result, config), path)

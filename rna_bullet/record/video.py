@@ -1,11 +1,15 @@
 """Offscreen MP4 recordings of a run: an observer of the runner's loop.
 
-Each frame, ``2·width × height`` pixels, is a caption strip of
-:data:`CAPTION_HEIGHT` pixels (time, planner, status, world) above two panels
-of ``width × (height − CAPTION_HEIGHT)``: on the left the 3-D scene rendered by
-PyBullet's TinyRenderer (the only renderer in DIRECT mode), the camera
-following the robot (``view="follow"``) or showing the whole field
-(``view="world"``); on the right the planner's view (:mod:`.panel`).
+Each frame, ``2·width × height`` pixels (1280 × 480 by default), is a caption
+strip (time, world, camera; planner, status, the robot's position) above two
+panels of ``width`` pixels (:class:`FrameLayout`): on the left the 3-D scene
+rendered by PyBullet's TinyRenderer (the only renderer in DIRECT mode), with
+the robot's heading drawn over it as a yellow arrow, the camera showing the
+whole field (``view="world"``) or following the robot (``view="follow"``);
+on the right the planner's view (:mod:`.panel`). Under each panel a legend
+strip names its colours. ``view="auto"`` (the default) takes the whole field
+when the robot, seen whole, is at least :data:`MIN_ROBOT_PX` pixels across,
+and follows the robot otherwise. Text is drawn with Pillow (:mod:`.draw`).
 
 Frames are taken at a fixed rate of *simulated* time: frame k shows the first
 control tick at or after k / fps, except the last frame, which shows the
@@ -38,13 +42,41 @@ import numpy as np
 import pybullet as p
 
 from ..io import publish, temporary_sibling
+from ..sim.physics import _COLOURS as SCENE_COLOURS
 from . import draw
+from . import panel as planner_panel
 from .panel import BACKGROUND, PlannerPanel
 
-CAPTION_HEIGHT = 12  # pixels: the caption strip across the top of each frame
 CAPTION_BG = (20, 20, 24)
 CAPTION_FG = (240, 240, 240)
-VIEWS = ("follow", "world")
+HEADING_ARROW = (255, 215, 0)  # over the 3-D scene
+VIEWS = ("auto", "world", "follow")
+VIEW_NAMES = {"world": "whole field", "follow": "following the robot"}
+MIN_ROBOT_PX = 6.0  # view="auto" shows the whole field when the robot is then at least this many pixels across
+HEADING_LENGTH = 0.45  # metres: the heading arrow drawn over the 3-D scene, from the robot's centre
+
+# The 3-D panel's legend: the colours sim/physics.py gives the bodies.
+SCENE_LEGEND = tuple(("cell", tuple(round(255 * v) for v in SCENE_COLOURS[kind][:3]), label)
+                     for kind, label in (("wall", "wall"), ("box", "box"), ("cylinder", "cylinder"), ("mover", "mover"))) + (
+    ("cell", (38, 115, 217), "robot"), ("arrow", HEADING_ARROW, "heading"),  # the robot: the URDF's body material
+)
+
+
+@dataclass(frozen=True)
+class FrameLayout:
+    """Rows of a frame, top to bottom: the caption, the two panels, their legend strips (pixels)."""
+
+    caption: int
+    panel: int
+    legend: int
+
+    @property
+    def panel_top(self) -> int:
+        return self.caption
+
+    @property
+    def legend_top(self) -> int:
+        return self.caption + self.panel
 
 
 @dataclass(frozen=True)
@@ -52,9 +84,11 @@ class VideoConfig:
     """How a run is recorded. ``width`` is each panel's, ``height`` the whole frame's (both even)."""
 
     fps: float = 10.0  # frames per simulated second
-    width: int = 320
-    height: int = 240
-    view: str = "follow"  # "follow" the robot, or the whole "world"
+    width: int = 640
+    height: int = 480
+    view: str = "auto"  # the whole "world", "follow" the robot, or "auto": the whole field when it fits (module docstring)
+    text_size: int = draw.TEXT_SIZE  # pixels: the caption's and legends' font size
+    legend: bool = True  # legend strips under the panels
     crf: int = 20  # x264 quality: lower is better and bigger
     preset: str = "veryfast"  # x264 speed/size trade-off
     follow_distance: float = 4.0  # metres from the robot to the camera
@@ -70,10 +104,24 @@ class VideoConfig:
             v = getattr(self, name)
             if not isinstance(v, int) or v < 16 or v % 2:
                 raise ValueError(f"{name} must be an even number of pixels ≥ 16 (H.264 needs even sizes), got {v!r}")
-        if self.height < CAPTION_HEIGHT + 16:
-            raise ValueError(f"height must be at least {CAPTION_HEIGHT + 16} pixels, got {self.height}")
         if self.view not in VIEWS:
             raise ValueError(f"view must be one of {', '.join(VIEWS)}, got {self.view!r}")
+        if not isinstance(self.text_size, int) or not 6 <= self.text_size <= 64:
+            raise ValueError(f"text_size must be a whole number of pixels from 6 to 64, got {self.text_size!r}")
+        lay = self.layout
+        if lay.panel < 16:
+            raise ValueError(f"height {self.height} leaves {lay.panel} pixels for the panels under the caption ({lay.caption}) "
+                             f"and legends ({lay.legend}); at least 16 are needed: make it taller or the text smaller")
+
+    @property
+    def layout(self) -> FrameLayout:
+        """Where the caption, the panels and the legends fall (depends on the text size and the panel width)."""
+        caption = draw.line_height(self.text_size) + 8
+        legend = 0
+        if self.legend:
+            legend = max(draw.legend_height([label for *_, label in items], self.width, self.text_size)
+                         for items in (SCENE_LEGEND, planner_panel.LEGEND))
+        return FrameLayout(caption, self.height - caption - legend, legend)
 
     @property
     def frame_size(self) -> tuple[int, int]:
@@ -83,7 +131,7 @@ class VideoConfig:
     @property
     def panel_size(self) -> tuple[int, int]:
         """(width, height) of each of the two panels."""
-        return (self.width, self.height - CAPTION_HEIGHT)
+        return (self.width, self.layout.panel)
 
 
 class Mp4Stream:
@@ -204,13 +252,41 @@ class Mp4Stream:
             self.tmp.unlink(missing_ok=True)
 
 
+def resolve_view(world, config: VideoConfig) -> str:
+    """The camera of ``config.view``, with "auto" made "world" or "follow" (module docstring)."""
+    if config.view != "auto":
+        return config.view
+    from ..robot_model import RobotGeometry
+
+    robot_px = 2 * RobotGeometry.from_urdf().footprint_radius * SceneCamera(world, config, "world").pixels_per_metre()
+    return "world" if robot_px >= MIN_ROBOT_PX else "follow"
+
+
 class SceneCamera:
     """The 3-D panel: view and projection matrices for the follow or world camera, rendered by TinyRenderer."""
 
-    def __init__(self, world, config: VideoConfig):
+    WORLD_PITCH = -70.0  # degrees: the whole-field camera's tilt
+
+    def __init__(self, world, config: VideoConfig, view: str | None = None):
         self.world, self.config = world, config
+        self.view = view or resolve_view(world, config)
         self.w, self.h = config.panel_size
         self._proj: dict[int, tuple] = {}
+        self._last: tuple[tuple, tuple] | None = None  # the (view, projection) matrices of the latest render
+
+    def _world_distance(self) -> float:
+        """How far the whole-field camera stands from the field's centre to see all of it, walls included."""
+        sx, sy = self.world.size
+        half_fov = math.radians(self.config.fov) / 2
+        aspect = self.w / self.h
+        # fit the field's depth (foreshortened by the tilt) and width, with a margin for the walls
+        need = max(sy * math.sin(math.radians(-self.WORLD_PITCH)) / 2 / math.tan(half_fov), sx / 2 / (math.tan(half_fov) * aspect))
+        return 1.12 * need + 1.0
+
+    def pixels_per_metre(self) -> float:
+        """Pixels per metre at the camera's target, across the line of sight."""
+        distance = self.config.follow_distance if self.view == "follow" else self._world_distance()
+        return (self.h / 2) / (distance * math.tan(math.radians(self.config.fov) / 2))
 
     def _projection(self, client: int):
         if client not in self._proj:
@@ -221,41 +297,69 @@ class SceneCamera:
 
     def _view(self, client: int, pose):
         c = self.config
-        if c.view == "follow":
+        if self.view == "follow":
             target, distance, yaw, pitch = (pose[0], pose[1], 0.0), c.follow_distance, c.follow_yaw, c.follow_pitch
         else:
             sx, sy = self.world.size
-            pitch = -70.0
-            aspect = self.w / self.h
-            half_fov = math.radians(c.fov) / 2
-            # fit the field's depth (foreshortened by the tilt) and width, with a margin for the walls
-            need = max(sy * math.sin(math.radians(-pitch)) / 2 / math.tan(half_fov), sx / 2 / (math.tan(half_fov) * aspect))
-            target, distance, yaw = (sx / 2, sy / 2, 0.0), 1.12 * need + 1.0, 0.0
+            target, distance, yaw, pitch = (sx / 2, sy / 2, 0.0), self._world_distance(), 0.0, self.WORLD_PITCH
         return p.computeViewMatrixFromYawPitchRoll(
             cameraTargetPosition=target, distance=distance, yaw=yaw, pitch=pitch, roll=0.0, upAxisIndex=2, physicsClientId=client
         )
 
     def render(self, client: int, pose) -> np.ndarray:
+        view, proj = self._view(client, pose), self._projection(client)
+        self._last = (view, proj)
         _, _, rgba, _, _ = p.getCameraImage(
-            self.w, self.h, self._view(client, pose), self._projection(client), renderer=p.ER_TINY_RENDERER,
+            self.w, self.h, view, proj, renderer=p.ER_TINY_RENDERER,
             flags=p.ER_NO_SEGMENTATION_MASK, shadow=0, physicsClientId=client,
         )
         return np.asarray(rgba, dtype=np.uint8).reshape(self.h, self.w, 4)[..., :3]
 
+    def project(self, points) -> np.ndarray:
+        """World points (…, 3) in metres → pixel (column, row) floats (…, 2) in the latest render."""
+        view, proj = (np.asarray(m, dtype=float).reshape(4, 4).T for m in self._last)  # pybullet's are column-major
+        pts = np.asarray(points, dtype=float)
+        clip = np.concatenate([pts, np.ones(pts.shape[:-1] + (1,))], axis=-1) @ (proj @ view).T
+        ndc = clip[..., :2] / clip[..., 3:4]
+        return np.stack([(ndc[..., 0] + 1) / 2 * self.w, (1 - ndc[..., 1]) / 2 * self.h], axis=-1)
 
-def caption(view) -> str:
-    """The caption strip's text for one view."""
+    def draw_heading(self, img: np.ndarray, pose) -> None:
+        """The robot's heading over the latest render: an arrow from its centre, :data:`HEADING_LENGTH` ahead."""
+        x, y, yaw = pose
+        z = 0.12  # just above the robot's top
+        (x0, y0), (x1, y1) = self.project([(x, y, z), (x + HEADING_LENGTH * math.cos(yaw), y + HEADING_LENGTH * math.sin(yaw), z)])
+        ppm = self.pixels_per_metre()
+        width = max(2, round(ppm * 0.04))
+        draw.arrow(img, x0, y0, x1, y1, (0, 0, 0), width + 2, head=max(4.0, 0.18 * ppm))
+        draw.arrow(img, x0, y0, x1, y1, HEADING_ARROW, width, head=max(4.0, 0.18 * ppm))
+
+
+def scene_swatch(img: np.ndarray, kind: str, colour, x0: int, y0: int, side: int) -> None:
+    """A legend sample of the 3-D scene: a body's colour, or the heading arrow."""
+    if kind == "arrow":
+        cy = y0 + side / 2
+        draw.arrow(img, x0, cy, x0 + side, cy, (0, 0, 0), 4, head=side / 2)
+        draw.arrow(img, x0, cy, x0 + side, cy, colour, 2, head=side / 2)
+    else:
+        planner_panel.swatch(img, kind, colour, x0, y0, side)
+
+
+def caption(view, camera: str = "") -> tuple[str, str]:
+    """The caption's text over the 3-D panel and over the planner panel, for one view."""
     world = getattr(view.sim, "world", None)
     name = getattr(world, "name", "")
     x, y, _ = view.pose
-    return f"t {view.t:7.2f} s   planner {view.planner}   status {view.status}   {name}   ({x:.2f}, {y:.2f})"
+    left = f"t = {view.t:6.2f} s    world {name}" + (f"    3-D: {VIEW_NAMES.get(camera, camera)}" if camera else "")
+    right = f"planner {view.planner}: its map    {view.status}    robot at ({x:5.2f}, {y:5.2f}) m"
+    return left, right
 
 
 class VideoRecorder:
     """An :class:`~rna_bullet.runner.Observer` that writes the run to an MP4 (module docstring).
 
     ``stats`` holds the seconds the loop spent rendering (``render``:
-    getCameraImage), drawing the planner panel and caption (``panel``) and
+    getCameraImage), drawing the heading arrow, the planner panel, the caption
+    and the legends (``panel``) and
     handing frames to the encoder (``encode``: queueing them, and finishing
     the file at the end), the seconds of the pipe writes to ffmpeg themselves
     (``encoder``, on the writer thread; known once the file is finished), and
@@ -268,8 +372,11 @@ class VideoRecorder:
         self.world = world
         self.config = config or VideoConfig()
         self.camera = SceneCamera(world, self.config)
+        self.view = self.camera.view  # "world" or "follow"
+        self.layout = self.config.layout
         pw, ph = self.config.panel_size
         self.panel = PlannerPanel(world, pw, ph)
+        self._legends = (self._legend_strips() if self.config.legend else None)
         self._stream: Mp4Stream | None = None
         self._held: tuple[np.ndarray, int] | None = None  # the latest frame and how many times it is due
         self._scheduled = 0  # frames taken so far (written or held)
@@ -318,17 +425,35 @@ class VideoRecorder:
         """Frames whose time k/fps has come at time t and are not yet taken."""
         return math.floor(t * self.config.fps + 1e-9) + 1 - self._scheduled
 
+    def _legend_strips(self) -> np.ndarray:
+        """The two legend strips side by side, drawn once: the 3-D scene's on the left, the planner panel's on the right."""
+        c, lay = self.config, self.layout
+        out = np.empty((lay.legend, 2 * c.width, 3), dtype=np.uint8)
+        out[:] = BACKGROUND
+        for k, strip in enumerate((draw.legend_strip(SCENE_LEGEND, c.width, scene_swatch, c.text_size, bg=BACKGROUND),
+                                   planner_panel.legend(c.width, c.text_size))):
+            out[:len(strip), k * c.width:(k + 1) * c.width] = strip
+        return out
+
     def frame(self, view) -> np.ndarray:
         """One whole frame for a view (also usable without writing a file)."""
-        pw = self.config.width
-        out = np.empty((self.config.height, 2 * pw, 3), dtype=np.uint8)
+        c, lay = self.config, self.layout
+        pw = c.width
+        out = np.empty((c.height, 2 * pw, 3), dtype=np.uint8)
+        panels = out[lay.panel_top:lay.legend_top]
         t0 = time.perf_counter()
-        out[CAPTION_HEIGHT:, :pw] = self.camera.render(view.sim.client, view.pose)
+        panels[:, :pw] = self.camera.render(view.sim.client, view.pose)
         t1 = time.perf_counter()
-        out[CAPTION_HEIGHT:, pw:] = self.panel.render(view)
-        out[:CAPTION_HEIGHT] = CAPTION_BG
-        draw.text(out, 4, (CAPTION_HEIGHT - draw.GLYPH_H) // 2, caption(view), CAPTION_FG)
-        out[CAPTION_HEIGHT:, pw - 1] = BACKGROUND  # a thin divider between the panels
+        self.camera.draw_heading(panels[:, :pw], view.pose)
+        panels[:, pw:] = self.panel.render(view)
+        out[:lay.caption] = CAPTION_BG
+        left, right = caption(view, self.view)
+        ty = (lay.caption - draw.line_height(c.text_size)) // 2
+        draw.text(out, 6, ty, left, CAPTION_FG, c.text_size)
+        draw.text(out, pw + 6, ty, right, CAPTION_FG, c.text_size)
+        if self._legends is not None:
+            out[lay.legend_top:] = self._legends
+        out[:, pw - 1] = BACKGROUND  # a thin divider between the panels
         t2 = time.perf_counter()
         self.stats["render"] += t1 - t0
         self.stats["panel"] += t2 - t1

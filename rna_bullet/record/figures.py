@@ -1,0 +1,61 @@
+"""Matplotlib figures for the pictures (``--plot``, ``summary.png``): made without pyplot, saved atomically.
+
+A :class:`matplotlib.figure.Figure` made directly (no pyplot, so no global
+figure manager and no display) draws with the Agg rasteriser; its format
+follows the file name: ``.png`` (RGB, exactly the figure's pixel size),
+``.svg`` or ``.pdf`` (vector; the same size in points at :data:`DPI`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..io import publish, temporary_sibling
+
+DPI = 100  # pixels per inch of a PNG; a vector file of W × H pixels is W·72/DPI × H·72/DPI points
+FORMATS = (".png", ".svg", ".pdf")
+
+
+def new_figure(width_px: int, height_px: int):
+    """A figure of ``width_px × height_px`` pixels (at :data:`DPI`), white, with no pyplot state."""
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width_px / DPI, height_px / DPI), dpi=DPI, facecolor="white")
+
+
+def figure_rgb(fig) -> np.ndarray:
+    """The figure rasterised by Agg, ``(height, width, 3)`` uint8."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
+def save_figure(fig, path: str | Path) -> Path:
+    """Write the figure in the format of ``path``'s suffix (one of :data:`FORMATS`), atomically; folders created as needed."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in FORMATS:
+        raise ValueError(f"{path}: the picture's file name must end in {', '.join(FORMATS)}")
+    tmp = temporary_sibling(path, suffix=suffix)
+    try:
+        if suffix == ".png":
+            from PIL import Image
+
+            Image.fromarray(figure_rgb(fig)).save(tmp, format="PNG", optimize=False)
+        else:
+            import matplotlib
+            from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+            FigureCanvasAgg(fig)  # attach a canvas: Figure.savefig needs one to pick the vector backend
+            undated = {"Date": None} if suffix == ".svg" else {"CreationDate": None}  # the same run gives the same file
+            with matplotlib.rc_context({"svg.hashsalt": "rna_bullet"}):
+                fig.savefig(tmp, format=suffix[1:], dpi=DPI, metadata=undated)
+        publish(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
