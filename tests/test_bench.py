@@ -17,6 +17,7 @@ import pytest
 
 from rna_bullet import bench
 from rna_bullet.cli import main
+from rna_bullet.record import summary
 from rna_bullet.result import STATUSES, validate_result_dict
 from rna_bullet.world import SHIPPED_WORLDS, load_world
 
@@ -92,7 +93,7 @@ def test_bench_writes_one_json_per_run_the_csv_the_summary_and_the_picture(pool_
         for s in STATUSES:
             assert counts[p][s] == sum(d["status"] == s for d in mine), (p, s)
     img = iio.imread(out / "summary.png")
-    assert img.shape == (bench.PNG_SIZE[1], bench.PNG_SIZE[0], 3)
+    assert img.shape == (summary.SIZE[1], summary.SIZE[0], 3)
     assert len({tuple(px) for px in img.reshape(-1, 3)[::97]}) > 3  # something is drawn
     assert not [p for p in out.rglob("*") if p.name.startswith(".")]  # no temporary file left
 

@@ -10,6 +10,7 @@ import xml.etree.ElementTree as ET
 from types import SimpleNamespace
 
 import imageio.v2 as iio
+import matplotlib.text
 import numpy as np
 import pytest
 from matplotlib.colors import to_rgb
@@ -369,7 +370,7 @@ def test_summary_png_shows_outcomes_in_proportion_and_planning_time_on_a_log_sca
     face = np.round(255 * (np.asarray(colour[:3]) * 0.35 + 0.65)).astype(int)  # the box's face: 35 % over white
     col = int(planning.transData.transform((0, 0.2))[0])
     assert near(img[:, col - 3:col + 4], face, 3).sum() > 7 * 20  # and it is drawn: a column of the box's colour
-    captions = " ".join(t.get_text() for t in fig.texts)
+    captions = " ".join(t.get_text() for t in fig.findobj(matplotlib.text.Text))
     assert "whiskers" in captions and "median" in captions
 
 

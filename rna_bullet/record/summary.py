@@ -27,10 +27,12 @@ from .figures import new_figure, save_figure
 SIZE = (1400, 1000)  # pixels of summary.png
 STATUS_COLOURS = {"arrived": "#2ca02c", "collision": "#d62728", "timeout": "#ff7f0e", "unreachable": "#8c8c8c", "error": "#202020"}
 WHISKER = 1.5  # Tukey's: whiskers reach the furthest run within WHISKER × the box's height beyond the box
-CAPTION = (f"Boxes: the middle half of the runs (25th to 75th percentile), the line in a box: the median; whiskers reach the "
-           f"furthest run within {WHISKER:g} × the box's height beyond it; every run is a dot; n: runs in the box.\n"
-           "Length ratio: metres driven / the A* optimum on the true static grid; time ratio: simulated time / "
-           "(the optimum / the robot's speed); both for arrived runs only. Planning time: the median time per decision of each run.")
+CAPTION = (f"Boxes: the middle half of the runs (25th to 75th percentile); the line in a box: the median; whiskers: the furthest run "
+           f"within {WHISKER:g} × the box's height beyond the box.\n"
+           "Dots: every run; n: the runs counted in the boxes above it. Length ratio: metres driven / the A* optimum on the true "
+           "static grid (below 1: the robot cut a corner the grid path goes around);\n"
+           "time ratio: simulated time / (that optimum / the robot's speed); both for arrived runs only. "
+           "Planning time: the median time per decision of each run (errors left out).")
 
 
 PLANNER_TAB10 = (0, 4, 9, 6, 5, 8, 7)  # tab10's blue, purple, cyan, pink, brown, olive, grey: none an outcome's colour
@@ -135,15 +137,19 @@ def summary_figure(rows: Sequence[dict], planners: Sequence[str]):
     seeds = len({r["seed"] for r in rows})
     fig.suptitle(f"rna-bullet bench: {len(rows)} runs of {len(planners)} planners on {len({r['world'] for r in rows})} worlds "
                  f"({seeds} seed{'s' if seeds != 1 else ''}, mode {modes})", fontsize=14)
-    (a, b), (c, d) = fig.subplots(2, 2)
+    grid = fig.add_gridspec(3, 2, height_ratios=(1.0, 1.0, 0.3))
+    a, b, c, d = (fig.add_subplot(grid[r, k]) for r in (0, 1) for k in (0, 1))
     _outcomes(a, rows, planners)
     _planning(b, rows, planners, colours)
     _per_category(c, rows, planners, colours, "length_ratio", "Path length / the optimum, per world category", "length ratio (1 = optimum)")
     _per_category(d, rows, planners, colours, "time_ratio", "Time / the optimum's time, per world category", "time ratio (1 = T_opt)")
-    fig.legend(handles=[Patch(facecolor=(*colours[p][:3], 0.35), edgecolor=colours[p], label=p) for p in planners],
-               loc="outside lower center", ncol=len(planners), frameon=False, title="planner (box colours, lower charts)")
-    fig.text(0.5, 0.0, CAPTION, ha="center", va="bottom", fontsize=9, color="#404040", wrap=True)
-    fig.get_layout_engine().set(h_pad=0.08, rect=(0, 0.05, 1, 0.95))
+    foot = fig.add_subplot(grid[2, :])  # the planners' colours and the caption
+    foot.axis("off")
+    foot.legend(handles=[Patch(facecolor=(*colours[p][:3], 0.35), edgecolor=colours[p], label=p) for p in planners],
+                loc="upper center", ncol=len(planners), frameon=False, fontsize=10, title="planners", title_fontsize=10)
+    foot.text(0.5, 0.0, CAPTION, transform=foot.transAxes, ha="center", va="bottom", fontsize=9, color="#404040",
+              linespacing=1.5).set_in_layout(False)  # as wide as the figure: it must not squeeze the charts
+    fig.get_layout_engine().set(h_pad=0.06)
     return fig
 
 
