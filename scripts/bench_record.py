@@ -1,15 +1,17 @@
 """What recording costs: the default world's run with and without the MP4 recorder.
 
 Reports the wall time of each run, the recorder's own times (TinyRenderer's
-getCameraImage, the numpy planner panel + caption, the pipe to ffmpeg), per
-frame and in total, and checks the target
+getCameraImage; the heading arrow, numpy planner panel, Pillow caption and
+legends; the pipe to ffmpeg), per frame and in total, and checks the target
 
     (wall_with − wall_without) ≤ 1.2 × total renderer time
 
 Runs alternate (without, with, without, with, …) and the minimum of each is
 used, to damp the noise of a shared machine. Usage:
 
-    .venv/bin/python scripts/bench_record.py [--world worlds/default.toml] [--repeat 2] [--width 320 --height 240 --fps 10]
+    .venv/bin/python scripts/bench_record.py [--world worlds/default.toml] [--repeat 2] [--width 640 --height 480 --fps 10 --view auto]
+
+The defaults are the recorder's own (VideoConfig: a 1280 × 480 frame, the camera chosen by view="auto").
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import time
 from pathlib import Path
 
 from rna_bullet.record.plot import plot_run
-from rna_bullet.record.video import VideoConfig, VideoRecorder
+from rna_bullet.record.video import VIEWS, VideoConfig, VideoRecorder
 from rna_bullet.runner import run
 from rna_bullet.world import load_world, resolve_world_path
 
@@ -33,10 +35,11 @@ def main(argv=None) -> int:
     ap.add_argument("--world", default="worlds/default.toml")
     ap.add_argument("--planner", default="rna")
     ap.add_argument("--repeat", type=int, default=2)
-    ap.add_argument("--fps", type=float, default=10.0)
-    ap.add_argument("--width", type=int, default=320)
-    ap.add_argument("--height", type=int, default=240)
-    ap.add_argument("--view", default="follow", choices=("follow", "world"))
+    defaults = VideoConfig()
+    ap.add_argument("--fps", type=float, default=defaults.fps)
+    ap.add_argument("--width", type=int, default=defaults.width, help="each panel's width")
+    ap.add_argument("--height", type=int, default=defaults.height)
+    ap.add_argument("--view", default=defaults.view, choices=VIEWS)
     ap.add_argument("--unthreaded", action="store_true", help="write to ffmpeg from the loop's thread")
     ap.add_argument("--json", metavar="FILE", help="also write the numbers here")
     args = ap.parse_args(argv)
@@ -67,7 +70,7 @@ def main(argv=None) -> int:
     overhead = wall_with - wall_without
     numbers = {
         "world": world.name, "status": result.status, "sim_time": result.sim_time,
-        "frame_size": list(config.frame_size), "fps": config.fps, "frames": frames, "rendered": rendered,
+        "frame_size": list(config.frame_size), "fps": config.fps, "view": rec.view, "frames": frames, "rendered": rendered,
         "mp4_bytes": size,
         "wall_without_s": [round(w, 3) for w, _ in plain], "wall_with_s": [round(x[0], 3) for x in recorded],
         "overhead_s": round(overhead, 3),
@@ -84,11 +87,11 @@ def main(argv=None) -> int:
     }
     numbers["target_met"] = numbers["overhead_over_render"] is not None and numbers["overhead_over_render"] <= 1.2
     print(f"{world.name}: {result.status} after {result.sim_time:.2f} s simulated; {frames} frames "
-          f"{config.frame_size[0]}x{config.frame_size[1]} at {config.fps:g} fps, {size / 1e6:.2f} MB")
+          f"{config.frame_size[0]}x{config.frame_size[1]} at {config.fps:g} fps, camera {rec.view}, {size / 1e6:.2f} MB")
     print(f"wall without recording: {', '.join(f'{w:.2f}' for w, _ in plain)} s (min {wall_without:.2f})")
     print(f"wall with recording:    {', '.join(f'{x[0]:.2f}' for x in recorded)} s (min {wall_with:.2f})")
     print(f"renderer (getCameraImage): {st['render']:.2f} s total, {numbers['render_ms_per_frame']:.2f} ms/frame")
-    print(f"panel + caption (numpy):   {st['panel']:.2f} s total, {numbers['panel_ms_per_frame']:.2f} ms/frame")
+    print(f"panel, caption, legends:   {st['panel']:.2f} s total, {numbers['panel_ms_per_frame']:.2f} ms/frame")
     print(f"loop's wait on the encoder: {st['encode']:.2f} s total, {numbers['encode_ms_per_frame']:.2f} ms/frame")
     print(f"encoder pipe writes (send): {st['encoder']:.2f} s total, {numbers['encoder_ms_per_frame']:.2f} ms/frame "
           f"({'writer thread' if config.threaded else 'loop thread'})")

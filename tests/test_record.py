@@ -536,3 +536,4 @@ def test_video_config_is_validated():
                 {"width": 64, "height": 48}):  # the default legends and caption leave no room at that size
         with pytest.raises(ValueError):
             VideoConfig(**bad)
+

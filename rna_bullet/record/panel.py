@@ -187,8 +187,9 @@ class PlannerPanel:
             c = g.cell_center_px(robot_cell)
             draw.circle(img, c[0], c[1], (r + 0.5) * s, VD, self.line)
         else:
-            x0, y0, _, _ = g.cell_rect(ci - r, cj + r)
-            _, _, x1, y1 = g.cell_rect(ci + r, cj - r)
+            nx, ny = self.grid.shape  # the square, clipped to the field (no cells beyond it to see)
+            x0, y0, _, _ = g.cell_rect(max(ci - r, 0), min(cj + r, ny - 1))
+            _, _, x1, y1 = g.cell_rect(min(ci + r, nx - 1), max(cj - r, 0))
             draw.rect_outline(img, x0, y0, x1, y1, VD, self.line)
         self._update_trajectory(view.trajectory)
         img[self._traj_mask] = TRAJECTORY

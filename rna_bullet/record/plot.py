@@ -5,14 +5,16 @@ What it shows, in metres (axes ``x (m)``, ``y (m)``), bottom layer first:
 * the static obstacles as the world file gives them (boxes, cylinders, grey)
   and the field's walls (dark grey, :data:`~rna_bullet.sim.physics.WALL_THICKNESS` thick);
 * each mover's swept area over the run (the ground its disc covered from
-  t = 0 to the run's end, light red) and the path of its centre;
+  t = 0 to the run's end, light red), the path of its centre, and a ring
+  where it stood at t = 0, named as contacts name it (``mover[k]``);
 * the robot's trajectory coloured by time (the colour bar, seconds);
 * the start (white disc), the goal (purple star), the final pose (the
   robot's footprint with an arrow along its heading);
 * the sub-goals (``result.subgoals``, green squares) and the predicted
   collision points (``result.predicted_points``, orange plus signs);
-* each contact (``result.collisions``) as a black cross, with the robot's
-  footprint and, for a mover, the mover's disc at that moment.
+* each contact (``result.collisions``) as a black cross, labelled with the
+  body and the time, with the mover's disc at that moment when it was a
+  mover, and the robot's footprint then (dashed) unless that was the end.
 
 A title names the world, planner, status and times; a legend below names
 every layer. Written atomically (:func:`~rna_bullet.record.figures.save_figure`).
@@ -140,18 +142,22 @@ def run_figure(world, result, config: PlotConfig | None = None):
     t_end = max(float(result.sim_time), 0.0)
     if world.movers:
         swept = np.zeros((math.ceil((extent[3] - extent[2]) / SWEEP_RES), math.ceil((extent[1] - extent[0]) / SWEEP_RES)), dtype=bool)
-        for m in world.movers:
+        for k, m in enumerate(world.movers):
             swept |= _swept(m, t_end, extent)
             ts = np.linspace(0.0, t_end, max(math.ceil(t_end / 0.05), 1) + 1)
             centre = np.array([m.position(t) for t in ts])
             ax.plot(centre[:, 0], centre[:, 1], color=MOVER_C, linewidth=0.8, linestyle="--", alpha=0.8, zorder=3)
+            x, y = m.position(0.0)
+            ax.add_patch(patches.Circle((x, y), m.radius, fill=False, edgecolor=MOVER_C, linewidth=1.2, zorder=4))
+            ax.text(x, y - m.radius - 0.05, f"mover[{k}] at t = 0", ha="center", va="top", fontsize=8, color=MOVER_C,
+                    zorder=4)  # the name a contact gives it
         x1 = extent[0] + swept.shape[1] * SWEEP_RES
         y0 = extent[3] - swept.shape[0] * SWEEP_RES
         ax.imshow(swept.astype(float), extent=(extent[0], x1, y0, extent[3]), origin="upper", interpolation="nearest",
                   cmap=ListedColormap([(1, 1, 1, 0), (*_rgb(MOVER_C), 0.22)]), vmin=0, vmax=1, zorder=1)
         ax.set_xlim(extent[0], extent[1])  # imshow resets the limits
         ax.set_ylim(extent[2], extent[3])
-        handles.append(patches.Patch(facecolor=(*_rgb(MOVER_C), 0.22), edgecolor=MOVER_C, linestyle="--", label="mover: area swept, centre path"))
+        handles.append(patches.Patch(facecolor=(*_rgb(MOVER_C), 0.22), edgecolor=MOVER_C, linestyle="--", label="mover: area swept, centre path, ring at t = 0"))
 
     # the trajectory, coloured by time
     traj = np.asarray([s[:3] for s in result.trajectory], dtype=float).reshape(-1, 3)
@@ -193,7 +199,7 @@ def run_figure(world, result, config: PlotConfig | None = None):
     # contacts: where, and who was where at that moment
     for c in result.collisions:
         t = float(c["t"])
-        if len(result.trajectory):
+        if len(result.trajectory) and t < result.trajectory[-1][0] - 0.1:  # at the end, the final pose shows the robot
             _robot(ax, *_pose_at(result.trajectory, t), r, CONTACT_C, zorder=9, dashed=True)
         m = _MOVER_BODY.match(str(c["body"]))
         if m and int(m.group(1)) < len(world.movers):
@@ -206,14 +212,18 @@ def run_figure(world, result, config: PlotConfig | None = None):
                     bbox={"boxstyle": "round,pad=0.2", "facecolor": "white", "edgecolor": "none", "alpha": 0.85})
     if result.collisions:
         handles.append(Line2D([], [], marker="X", linestyle="none", markersize=11, markerfacecolor=CONTACT_C, markeredgecolor="white",
-                              label="contact (robot dashed, mover filled, at that moment)"))
+                              label="contact, with the mover where it was then"))
 
     fig.suptitle(f"{result.world} · {result.planner} · {result.status} after {result.sim_time:.2f} s", fontsize=13)
     ax.set_title(f"path {result.path_length:.2f} m · least clearance {result.min_clearance:.3f} m · "
-                 f"{result.predicted_collisions} predicted collisions · {len(result.collisions)} contacts · "
-                 f"{result.decisions} decisions", fontsize=9, color="#404040")
+                 f"{_count(result.predicted_collisions, 'predicted collision')} · {_count(len(result.collisions), 'contact')} · "
+                 f"{_count(result.decisions, 'decision')}", fontsize=9, color="#404040")
     fig.legend(handles=handles, loc="outside lower center", ncol=min(4, len(handles)), fontsize=9, frameon=False)
     return fig
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
 
 
 def _rgb(colour: str) -> tuple[float, float, float]:
