@@ -145,7 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=float, default=10.0, help="recording frames per simulated second (default 10)")
     p.add_argument("--width", type=int, default=640, help="width of each recording panel in pixels, even (default 640; the frame is twice as wide)")
     p.add_argument("--height", type=int, default=480, help="height of the recording in pixels, even (default 480)")
-    p.add_argument("--text-size", type=int, default=15, help="recording caption and legend text in pixels (default 15)")
+    p.add_argument("--text-size", type=int, help="recording caption and legend text in pixels (default 15 at --height 480, less below)")
     p.add_argument("--plot-width", type=int, default=1000, help="width of the --plot picture in pixels (default 1000; height follows the field)")
     p.add_argument("--view", choices=("auto", "world", "follow"), default="auto",
                    help="recording's 3-D camera: the whole field, following the robot, or auto (default): the whole field when it fits")

@@ -101,7 +101,7 @@ def recorded_run(tmp_path_factory):
     world = small_world()
     out = tmp_path_factory.mktemp("rec") / "nested" / "run.mp4"
     spy = Spy()
-    config = VideoConfig(fps=FPS, width=WIDTH, height=HEIGHT, view="follow")
+    config = VideoConfig(fps=FPS, width=WIDTH, height=HEIGHT, view="follow", text_size=15, legend=True)  # the default's text
     rec = VideoRecorder(out, world, config)
     result = run(world, planner="rna", seed=0, observers=[spy, rec])
     return SimpleNamespace(world=world, out=out, spy=spy, rec=rec, result=result, layout=config.layout, frames=read_frames(out))
@@ -130,7 +130,10 @@ def test_the_default_frame_is_at_least_1280_by_480_with_room_for_the_panels():
     w, h = config.frame_size
     assert w >= 1280 and h >= 480
     lay = config.layout
+    assert config.text_px == 15 and lay.legend > 0  # readable text, and room for the legends
     assert lay.caption + lay.panel + lay.legend == h and lay.panel >= 0.75 * h  # the legends and caption leave the pictures most room
+    small = VideoConfig(width=96, height=64)  # a thumbnail: smaller text, no legends, the pictures keep most of the frame
+    assert small.text_px < config.text_px and small.layout.legend == 0 and small.layout.panel >= 0.6 * 64
 
 
 def _tick_of_frame(spy, k):
@@ -241,6 +244,10 @@ def test_plot_png_has_its_size_and_the_trajectory_where_the_robot_went(recorded_
     palette = np.asarray([lc.cmap(v)[:3] for v in np.linspace(0, 1, 64)]) * 255
     pix = img[fp[:, 1], fp[:, 0], :3].astype(int)
     assert np.mean(np.abs(pix[:, None] - palette[None]).max(axis=2).min(axis=1) <= 25) < 0.05
+    # a small picture is the same one scaled down, at exactly the size asked for
+    plot_run(world, result, tmp_path / "small.png", PlotConfig(width=200))
+    with Image.open(tmp_path / "small.png") as im:
+        assert im.size == PlotConfig(width=200).size_for(world) and im.size[0] == 200
     # default height follows the field's aspect
     assert PlotConfig(width=600).size_for(world)[1] > PlotConfig(width=600).size_for(small_world(size=[6.0, 2.0], goal=[5.25, 1.25], box=[]))[1]
 
@@ -271,11 +278,11 @@ def test_plot_marks_a_contact_and_the_mover_where_it_was_at_that_moment(recorded
 @pytest.mark.parametrize("suffix", [".svg", ".pdf"])
 def test_plot_vector_output_when_the_file_name_asks(recorded_run, tmp_path, suffix):
     world, result = recorded_run.world, recorded_run.result
-    config = PlotConfig(width=720, height=540)
+    config = PlotConfig(width=1200, height=800)
     target = tmp_path / f"run{suffix}"
     plot_run(world, result, target, config)
     data = target.read_bytes()
-    points = (720 * 72 / DPI, 540 * 72 / DPI)
+    points = (1200 * 72 / DPI, 800 * 72 / DPI)
     if suffix == ".svg":
         root = ET.fromstring(data)
         assert root.tag.endswith("svg")
@@ -533,7 +540,7 @@ def test_interrupted_or_abandoned_recordings_leave_no_file(fake, tmp_path):
 
 def test_video_config_is_validated():
     for bad in ({"width": 321}, {"height": 10}, {"fps": 0}, {"view": "top"}, {"text_size": 2},
-                {"width": 64, "height": 48}):  # the default legends and caption leave no room at that size
+                {"width": 64, "height": 48, "legend": True}):  # legends asked for where they leave no room
         with pytest.raises(ValueError):
             VideoConfig(**bad)
 

@@ -18,11 +18,17 @@ DPI = 100  # pixels per inch of a PNG; a vector file of W × H pixels is W·72/D
 FORMATS = (".png", ".svg", ".pdf")
 
 
-def new_figure(width_px: int, height_px: int):
-    """A figure of ``width_px × height_px`` pixels (at :data:`DPI`), white, with no pyplot state."""
+def new_figure(width_px: int, height_px: int, layout_width: int = 0):
+    """A figure of ``width_px × height_px`` pixels, white, with no pyplot state.
+
+    Narrower than ``layout_width`` pixels, the figure is laid out at that width and drawn smaller (a lower
+    dpi: text, lines and markers shrink with it) instead of crowding its text into the space; a vector file
+    then has the laid-out size, ``width_px · s`` with ``s = layout_width / width_px``, times 72/DPI points.
+    """
     from matplotlib.figure import Figure
 
-    return Figure(figsize=(width_px / DPI, height_px / DPI), dpi=DPI, facecolor="white")
+    dpi = DPI * min(1.0, width_px / layout_width) if layout_width else DPI
+    return Figure(figsize=(width_px / dpi, height_px / dpi), dpi=dpi, facecolor="white")
 
 
 def figure_rgb(fig) -> np.ndarray:

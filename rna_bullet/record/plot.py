@@ -46,25 +46,31 @@ SWEEP_RES = 0.05  # metres per pixel of the movers' swept-area raster
 _MOVER_BODY = re.compile(r"^mover\[(\d+)\]$")
 
 
+LAYOUT_WIDTH = 1000  # pixels: a narrower picture is this one drawn smaller (figures.new_figure), text and all
+
+
 @dataclass(frozen=True)
 class PlotConfig:
-    """The picture's size in pixels (a vector file has the same size in points × 72/DPI); ``height=None`` follows the field."""
+    """The picture's size in pixels (a vector file: the same × 72/DPI points); ``height=None`` follows the field.
+
+    Below :data:`LAYOUT_WIDTH` pixels wide, the picture is the one of that width scaled down.
+    """
 
     width: int = 1000
     height: int | None = None
 
     def __post_init__(self):
-        if not isinstance(self.width, int) or self.width < 320:
-            raise ValueError(f"width must be at least 320 pixels, got {self.width!r}")
-        if self.height is not None and (not isinstance(self.height, int) or self.height < 240):
-            raise ValueError(f"height must be at least 240 pixels, got {self.height!r}")
+        if not isinstance(self.width, int) or self.width < 100:
+            raise ValueError(f"width must be at least 100 pixels, got {self.width!r}")
+        if self.height is not None and (not isinstance(self.height, int) or self.height < 100):
+            raise ValueError(f"height must be at least 100 pixels, got {self.height!r}")
 
     def size_for(self, world) -> tuple[int, int]:
         """(width, height) of the picture for this world: the map takes about 80 % of the width, at the field's aspect."""
         if self.height is not None:
             return self.width, self.height
         sx, sy = world.size
-        return self.width, round(0.8 * self.width * sy / sx) + 190
+        return self.width, round(self.width * (0.8 * sy / sx + 190 / max(self.width, LAYOUT_WIDTH)))
 
 
 def _swept(mover, t_end: float, extent: tuple[float, float, float, float]) -> np.ndarray:
@@ -106,7 +112,7 @@ def run_figure(world, result, config: PlotConfig | None = None):
 
     config = config or PlotConfig()
     width, height = config.size_for(world)
-    fig = new_figure(width, height)
+    fig = new_figure(width, height, LAYOUT_WIDTH)
     fig.set_layout_engine("constrained")
     ax = fig.add_subplot()
     sx, sy = world.size

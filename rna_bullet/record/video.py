@@ -7,7 +7,8 @@ rendered by PyBullet's TinyRenderer (the only renderer in DIRECT mode), with
 the robot's heading drawn over it as a yellow arrow, the camera showing the
 whole field (``view="world"``) or following the robot (``view="follow"``);
 on the right the planner's view (:mod:`.panel`). Under each panel a legend
-strip names its colours. ``view="auto"`` (the default) takes the whole field
+strip names its colours (left out of a small frame, where they would take
+more than a third of its height). ``view="auto"`` (the default) takes the whole field
 when the robot, seen whole, is at least :data:`MIN_ROBOT_PX` pixels across,
 and follows the robot otherwise. Text is drawn with Pillow (:mod:`.draw`).
 
@@ -87,8 +88,8 @@ class VideoConfig:
     width: int = 640
     height: int = 480
     view: str = "auto"  # the whole "world", "follow" the robot, or "auto": the whole field when it fits (module docstring)
-    text_size: int = draw.TEXT_SIZE  # pixels: the caption's and legends' font size
-    legend: bool = True  # legend strips under the panels
+    text_size: int | None = None  # pixels: the caption's and legends' font size; None: text_px (15 in a 480-row frame)
+    legend: bool | None = None  # legend strips under the panels; None: when they leave the panels 2/3 of the height
     crf: int = 20  # x264 quality: lower is better and bigger
     preset: str = "veryfast"  # x264 speed/size trade-off
     follow_distance: float = 4.0  # metres from the robot to the camera
@@ -106,7 +107,7 @@ class VideoConfig:
                 raise ValueError(f"{name} must be an even number of pixels ≥ 16 (H.264 needs even sizes), got {v!r}")
         if self.view not in VIEWS:
             raise ValueError(f"view must be one of {', '.join(VIEWS)}, got {self.view!r}")
-        if not isinstance(self.text_size, int) or not 6 <= self.text_size <= 64:
+        if self.text_size is not None and (not isinstance(self.text_size, int) or not 6 <= self.text_size <= 64):
             raise ValueError(f"text_size must be a whole number of pixels from 6 to 64, got {self.text_size!r}")
         lay = self.layout
         if lay.panel < 16:
@@ -114,13 +115,22 @@ class VideoConfig:
                              f"and legends ({lay.legend}); at least 16 are needed: make it taller or the text smaller")
 
     @property
+    def text_px(self) -> int:
+        """The text size in pixels: ``text_size``, or :data:`~.draw.TEXT_SIZE` scaled to the frame's height (8 at least)."""
+        if self.text_size is not None:
+            return self.text_size
+        return max(8, min(draw.TEXT_SIZE, round(draw.TEXT_SIZE * self.height / 480)))
+
+    @property
     def layout(self) -> FrameLayout:
         """Where the caption, the panels and the legends fall (depends on the text size and the panel width)."""
-        caption = draw.line_height(self.text_size) + 8
+        caption = draw.line_height(self.text_px) + 8
         legend = 0
-        if self.legend:
-            legend = max(draw.legend_height([label for *_, label in items], self.width, self.text_size)
+        if self.legend is not False:
+            legend = max(draw.legend_height([label for *_, label in items], self.width, self.text_px)
                          for items in (SCENE_LEGEND, planner_panel.LEGEND))
+            if self.legend is None and self.height - caption - legend < 2 * self.height / 3:
+                legend = 0  # a small frame: the pictures matter more
         return FrameLayout(caption, self.height - caption - legend, legend)
 
     @property
@@ -376,7 +386,7 @@ class VideoRecorder:
         self.layout = self.config.layout
         pw, ph = self.config.panel_size
         self.panel = PlannerPanel(world, pw, ph)
-        self._legends = (self._legend_strips() if self.config.legend else None)
+        self._legends = self._legend_strips() if self.layout.legend else None
         self._stream: Mp4Stream | None = None
         self._held: tuple[np.ndarray, int] | None = None  # the latest frame and how many times it is due
         self._scheduled = 0  # frames taken so far (written or held)
@@ -430,8 +440,8 @@ class VideoRecorder:
         c, lay = self.config, self.layout
         out = np.empty((lay.legend, 2 * c.width, 3), dtype=np.uint8)
         out[:] = BACKGROUND
-        for k, strip in enumerate((draw.legend_strip(SCENE_LEGEND, c.width, scene_swatch, c.text_size, bg=BACKGROUND),
-                                   planner_panel.legend(c.width, c.text_size))):
+        for k, strip in enumerate((draw.legend_strip(SCENE_LEGEND, c.width, scene_swatch, c.text_px, bg=BACKGROUND),
+                                   planner_panel.legend(c.width, c.text_px))):
             out[:len(strip), k * c.width:(k + 1) * c.width] = strip
         return out
 
@@ -448,9 +458,9 @@ class VideoRecorder:
         panels[:, pw:] = self.panel.render(view)
         out[:lay.caption] = CAPTION_BG
         left, right = caption(view, self.view)
-        ty = (lay.caption - draw.line_height(c.text_size)) // 2
-        draw.text(out, 6, ty, left, CAPTION_FG, c.text_size)
-        draw.text(out, pw + 6, ty, right, CAPTION_FG, c.text_size)
+        ty = (lay.caption - draw.line_height(c.text_px)) // 2
+        draw.text(out[:, :pw - 1], 6, ty, left, CAPTION_FG, c.text_px)  # each caption clipped to its panel
+        draw.text(out[:, pw:], 6, ty, right, CAPTION_FG, c.text_px)
         if self._legends is not None:
             out[lay.legend_top:] = self._legends
         out[:, pw - 1] = BACKGROUND  # a thin divider between the panels
