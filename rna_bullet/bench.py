@@ -32,6 +32,7 @@ import multiprocessing
 import os
 import signal
 import sys
+import threading
 import time
 import tomllib
 from collections.abc import Callable, Iterable, Sequence
@@ -40,9 +41,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import atomic_write_text, publish, temporary_sibling
+from .io import atomic_write_text, own_temporaries_removed, prepare_output, publish, temporary_sibling, write_problem
 from .planning import PLANNERS
-from .result import STATUSES, RunResult, planning_stats
+from .result import STATUSES, RunResult
 from .world import World, load_world, resolve_world_path, static_occupancy, world_from_dict
 
 MODES = ("physics", "grid")
@@ -80,21 +81,14 @@ class Job:
 
 def error_result(job: Job, message: str, world: World | None = None, wall_time: float = 0.0) -> RunResult:
     """A FORMATS.md result of status "error" for a job that produced none (it raised, or its process died)."""
-    from .robot_model import RobotGeometry
+    from .result import error_result as make_error
 
     if world is None:
         try:
             world = job.load()
         except Exception:  # noqa: BLE001 - the message already says what went wrong
             world = None
-    x, y = world.spawn_point if world is not None else (0.0, 0.0)
-    yaw = world.spawn_yaw if world is not None else 0.0
-    return RunResult(
-        world=job.world, world_file=job.world_file, planner=job.planner, seed=job.seed, status="error",
-        sim_time=0.0, wall_time=wall_time, decisions=0, path_length=0.0, min_clearance=0.0,  # none measured: see status
-        robot_radius=RobotGeometry.from_urdf().footprint_radius, collisions=(), planning_ms=planning_stats([]),
-        predicted_collisions=0, trajectory=((0.0, float(x), float(y), float(yaw)),), mode=job.mode, message=message,
-    )
+    return make_error(world, job.planner, job.seed, job.mode, message, wall_time, world_name=job.world, world_file=job.world_file)
 
 
 def run_job(job: Job) -> dict:
@@ -237,8 +231,17 @@ class InlineExecutor(_Executor):
         return fut
 
 
-def _ignore_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's to handle
+def _worker_init(parent: int) -> None:
+    """Each local worker: Ctrl-C is the main process's to handle, and the worker dies with the main process."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_exit_with_parent, args=(parent,), name="exit-with-parent", daemon=True).start()
+
+
+def _exit_with_parent(parent: int, every: float = 0.5) -> None:
+    """Parent-death check: when the main process is gone (even by SIGKILL) this worker is re-parented; then exit."""
+    while os.getppid() == parent:
+        time.sleep(every)
+    os._exit(1)
 
 
 class PoolExecutor(_Executor):
@@ -251,7 +254,8 @@ class PoolExecutor(_Executor):
 
     @staticmethod
     def _new(workers: int) -> cf.ProcessPoolExecutor:
-        return cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"), initializer=_ignore_sigint)
+        return cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                                      initializer=_worker_init, initargs=(os.getpid(),))
 
     def submit(self, fn, job):
         return self._pool.submit(fn, job)
@@ -700,6 +704,11 @@ def bench_command(
         raise BenchError(f"--out {out}: exists and is not a folder")
     paths = find_worlds(worlds)
     jobs, loaded = make_jobs(paths, names, seeds, mode)  # WorldError on a bad world file
+    for folder in (out_path, out_path / "runs"):  # writable before any run; temporaries of killed benches removed
+        try:
+            prepare_output(folder, folder=True)
+        except OSError as exc:
+            raise BenchError(f"--out {out}: {write_problem(exc, folder)}") from None
     if scheduler is not None:
         executor: _Executor = DaskExecutor(scheduler)
     elif workers == 0:
@@ -707,7 +716,8 @@ def bench_command(
     else:
         executor = PoolExecutor(workers or os.cpu_count() or 1)
     try:
-        return run_bench(jobs, loaded, out_path, executor, progress=progress, retry_errors=retry_errors)
+        with own_temporaries_removed([out_path, out_path / "runs"]):
+            return run_bench(jobs, loaded, out_path, executor, progress=progress, retry_errors=retry_errors)
     finally:
         executor.close()
 

@@ -1,28 +1,46 @@
 """The command line: ``rna-bullet check | run | bench | import``.
 
-Exit codes: 0 success (a run arrived), 1 a run that did not arrive, 2 bad input.
-Errors are one line on stderr, never a traceback.
+Exit codes: 0 success (a run arrived), 1 a run that did not arrive, 2 bad input,
+130 interrupted (Ctrl-C), 143 terminated (SIGTERM, handled as Ctrl-C is).
+Errors are one line on stderr, never a traceback. Every output is checked
+before any work starts: its folder is created and proven writable
+(:func:`rna_bullet.io.prepare_output`).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import re
+import signal
 import sys
+import threading
 from pathlib import Path
 
-from .world import WorldError, load_world, resolve_world_path
+from .io import own_temporaries_removed, prepare_output, write_problem
+from .world import WorldError, load_world, printable, resolve_world_path
 
 
 class UsageError(Exception):
     """Bad input found by the command line itself (exit 2)."""
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM: raised in the main thread so that it unwinds exactly as Ctrl-C does (exit 143)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors as one line (``error: ...``) instead of the usage text and a second line."""
+
+    def error(self, message):
+        self.exit(2, f"error: {self.prog}: {printable(message, 300)} (see {self.prog} --help)\n")
+
+
 def _world_summary(path: Path) -> str:
     w = load_world(path)
     nx, ny = w.grid.shape
     return (
-        f"{path}: {w.name}: {w.size[0]:g} x {w.size[1]:g} m, {nx} x {ny} cells of {w.cell:g} m, "
+        f"{printable(str(path), 200)}: {printable(w.name)}: {w.size[0]:g} x {w.size[1]:g} m, {nx} x {ny} cells of {w.cell:g} m, "
         f"{len(w.boxes)} boxes, {len(w.cylinders)} cylinders, {len(w.movers)} movers"
     )
 
@@ -49,10 +67,47 @@ def _out_path(value: str | None, suffix: str, option: str) -> Path | None:
     return path
 
 
+def _prepare(path: Path | None, option: str) -> None:
+    """The output's folder created and proven writable now, before any work (exit 2 otherwise)."""
+    if path is None:
+        return
+    try:
+        prepare_output(path)
+    except OSError as exc:
+        raise UsageError(f"{option} {path}: {write_problem(exc, path.parent)}") from None
+
+
+def _seed(text: str) -> int:
+    """--seed: a whole number ≥ 0 (numpy's generators take no negative seeds)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def _import_pybullet_quietly() -> None:
+    """PyBullet writes its build time to stderr when first imported; stderr is kept for our one-line messages."""
+    if "pybullet" in sys.modules:
+        return
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+            import pybullet  # noqa: F401
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 def cmd_run(args) -> int:
     from .planning import PLANNERS
-    from .runner import run
 
+    if args.mode == "physics":
+        _import_pybullet_quietly()
     if args.planner not in PLANNERS:
         raise UsageError(f"--planner {args.planner}: unknown planner (known: {', '.join(PLANNERS)})")
     out = _out_path(args.out, ".json", "--out")
@@ -60,27 +115,43 @@ def cmd_run(args) -> int:
     plot = _out_path(args.plot, ".png", "--plot")
     if args.mode == "grid" and (record or plot):
         raise UsageError("--record and --plot need --mode physics (the grid world has no camera)")
-    world = load_world(resolve_world_path(args.world))
-    observers = []
+    video = plot_config = None
     if record is not None:
-        from .record.video import VideoConfig, VideoRecorder
+        from .record.video import VideoConfig
 
         try:
             video = VideoConfig(fps=args.fps, width=args.width, height=args.height, view=args.view)
         except ValueError as exc:
             raise UsageError(f"--record: {exc}") from None
-        observers.append(VideoRecorder(record, world, video))
     if plot is not None:
-        from .record.plot import PlotConfig, plot_run
+        from .record.plot import PlotConfig
 
         try:
             plot_config = PlotConfig(width=args.plot_width)
         except ValueError as exc:
             raise UsageError(f"--plot-width: {exc}") from None
+    world = load_world(resolve_world_path(args.world))
+    for path, option in ((out, "--out"), (record, "--record"), (plot, "--plot")):
+        _prepare(path, option)
+    with own_temporaries_removed(p.parent for p in (out, record, plot) if p is not None):
+        return _run(args, world, out, record, video, plot, plot_config)
+
+
+def _run(args, world, out, record, video, plot, plot_config) -> int:
+    """The run itself, once every input is checked and every output folder proven writable."""
+    from .runner import run
+
+    observers = []
+    if record is not None:
+        from .record.video import VideoRecorder
+
+        observers.append(VideoRecorder(record, world, video))
     result = run(world, planner=args.planner, seed=args.seed, mode=args.mode, observers=observers)
     if out is not None:
         result.save(out)
     if plot is not None:
+        from .record.plot import plot_run
+
         plot_run(world, result, plot, plot_config)
     if not args.quiet:
         print(result.summary_line())
@@ -99,13 +170,15 @@ def cmd_import(args) -> int:
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     out = _out_path(args.out, ".toml", "-o") or Path(Path(args.source).stem + ".toml")
-    imported = import_map(
-        args.source, cell=args.cell, start=start, goal=goal, scen=args.scen, problem=args.problem,
-        unknown=args.unknown, margin=args.margin, resolution=args.resolution, name=args.name,
-    )
-    save_world(imported.world, out)
+    _prepare(out, "-o")
+    with own_temporaries_removed([out.parent]):
+        imported = import_map(
+            args.source, cell=args.cell, start=start, goal=goal, scen=args.scen, problem=args.problem,
+            unknown=args.unknown, margin=args.margin, resolution=args.resolution, name=args.name,
+        )
+        save_world(imported.world, out)
     if not args.quiet:
-        print(f"{out}: {imported.summary()}")
+        print(f"{printable(str(out), 200)}: {printable(imported.summary(), 400)}")
     return 0
 
 
@@ -126,8 +199,8 @@ def cmd_bench(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="rna-bullet", description="The RNA navigator in PyBullet: check worlds, run, benchmark, import maps.")
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = _Parser(prog="rna-bullet", description="The RNA navigator in PyBullet: check worlds, run, benchmark, import maps.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("check", help="validate world files and print a one-line summary of each")
     p.add_argument("worlds", nargs="+", metavar="WORLD", help="world files (.toml) or names of shipped worlds")
@@ -136,7 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="navigate one world and print a one-line summary (exit 0 on arrival, 1 otherwise)")
     p.add_argument("world", metavar="WORLD", help="a world file (.toml) or the name of a shipped world")
     p.add_argument("--planner", default="rna", help="rna (default), rna-paper, dstar-lite or astar-oracle")
-    p.add_argument("--seed", type=int, default=0, help="seed of the run's random generator (sensor noise); default 0")
+    p.add_argument("--seed", type=_seed, default=0, help="seed of the run's random generator (sensor noise), >= 0; default 0")
     p.add_argument("--mode", choices=("physics", "grid"), default="physics", help="PyBullet physics (default) or the paper's grid world")
     p.add_argument("--out", metavar="FILE.json", help="write the run result (FORMATS.md) here")
     p.add_argument("--record", metavar="FILE.mp4", help="write an MP4 recording of the run")
@@ -180,20 +253,36 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _on_sigterm(signum, frame):
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # once: the cleanup that follows is not cut short
+    raise Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
+    for stream in (sys.stdout, sys.stderr):  # a name the terminal cannot show is escaped, not a crash
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-    except SystemExit as exc:  # argparse has printed its usage message
+    except SystemExit as exc:  # argparse has printed its one-line error (or the help)
         return 2 if exc.code else 0
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main_thread else None
     try:
         return args.func(args)
     except (WorldError, UsageError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {printable(str(exc), 800)}", file=sys.stderr)
         return 2
+    except Terminated:
+        print("terminated", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -33,7 +33,7 @@ from .planning.base import FREE, OCCUPIED, UNKNOWN, MovingObstacle, Planner, Pla
 from .planning.subgoal import in_vd, vd_mask, window
 from .result import RunResult, planning_stats
 from .robot_model import RobotGeometry
-from .world import World, box_cell_overlap, disc_cell_overlap
+from .world import World, field_edge_distance, static_labels
 
 #: Collision sampling: the robot and a mover move at most this far relative to each other between samples.
 SAMPLE_RELATIVE_STEP = 0.01  # metres
@@ -48,15 +48,7 @@ def _contact(t: float, body: str, position: tuple[float, float]) -> dict:
 
 def _obstacle_labels(world: World) -> tuple[np.ndarray, list[str]]:
     """Per cell: −1 when free, else the index into the names of the static obstacle covering it."""
-    grid = world.grid
-    labels = np.full(grid.shape, -1, dtype=np.int32)
-    names: list[str] = []
-    shapes = [(f"box[{k}]", box_cell_overlap(b, grid)) for k, b in enumerate(world.boxes)]
-    shapes += [(f"cylinder[{k}]", disc_cell_overlap(c.center, c.radius, grid)) for k, c in enumerate(world.cylinders)]
-    for name, occ in shapes:
-        labels[occ & (labels < 0)] = len(names)
-        names.append(name)
-    return labels, names
+    return static_labels(world)  # one grid, each shape filled in its own window (no grid per obstacle)
 
 
 def _static_clearance(points: np.ndarray, occupied: np.ndarray, grid: GridSpec, walls: bool, size) -> float:
@@ -235,6 +227,8 @@ def run_gridworld(
                 status = "collision"
                 break
 
+    if not math.isfinite(min_clear):  # nothing to measure against (no walls, obstacles or movers): the field's edge
+        min_clear = field_edge_distance(world, [s[1:3] for s in trajectory]) - robot_radius
     return RunResult(
         world=world.name,
         world_file=world.source,

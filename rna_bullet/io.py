@@ -1,17 +1,32 @@
-"""Atomic file output: write to a temporary name in the target folder, then rename."""
+"""File output: atomic writes, recognisable temporaries, and output folders checked before a run.
+
+Every file is written to a temporary name in its target folder, then renamed
+(:func:`publish`), so a target holds its old content or all of the new, never a
+part. Temporaries are named ``.rna-tmp-<pid>-<random>-<target name><suffix>``:
+the process id says whose they are, so the process itself removes what it left
+when it is interrupted (:func:`own_temporaries_removed`), and the next command
+writing into the folder removes what a killed process left
+(:func:`remove_temporaries`, called by :func:`prepare_output`).
+"""
 
 from __future__ import annotations
 
 import os
+import re
 import tempfile
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
+
+TEMP_PREFIX = ".rna-tmp-"
+_TEMP_NAME = re.compile(re.escape(TEMP_PREFIX) + r"(\d+)-")
 
 
 def temporary_sibling(path: str | Path, suffix: str | None = None) -> Path:
     """A fresh temporary file next to ``path`` (same folder, so the final rename is atomic)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or ".part", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-", suffix=f"-{path.name[:80]}{suffix or '.part'}", dir=path.parent)
     os.close(fd)
     return Path(tmp)
 
@@ -36,3 +51,84 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, ValueError):
+        return True  # someone else's process (or not a pid we can ask about): leave its files alone
+    return True
+
+
+def remove_temporaries(folder: str | Path, pid: int | None = None) -> list[Path]:
+    """Delete the temporaries in ``folder`` of process ``pid``, or (None) of every process no longer running.
+
+    Returns what was removed. Other files, and temporaries of running processes, are left alone.
+    """
+    removed = []
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return removed
+    for name in names:
+        m = _TEMP_NAME.match(name)
+        if m is None:
+            continue
+        owner = int(m.group(1))
+        if (owner == pid) if pid is not None else not _alive(owner):
+            p = Path(folder) / name
+            try:
+                p.unlink()
+                removed.append(p)
+            except OSError:
+                pass
+    return removed
+
+
+def prepare_output(path: str | Path, folder: bool = False) -> Path:
+    """Make sure ``path`` (a file, or with ``folder`` a folder) can be written before any work starts.
+
+    Creates the folder, removes temporaries killed processes left there, and proves it writable
+    by creating and deleting a temporary. Raises OSError (with the path concerned) otherwise.
+    """
+    path = Path(path)
+    target = path if folder else path.parent
+    if not folder and path.is_dir():
+        raise IsADirectoryError(21, "is a directory", str(path))
+    target.mkdir(parents=True, exist_ok=True)
+    if not target.is_dir():
+        raise NotADirectoryError(20, "not a directory", str(target))
+    remove_temporaries(target)
+    try:
+        Path(temporary_sibling(target / "probe")).unlink()
+    except OSError as exc:
+        raise type(exc)(exc.errno, exc.strerror, str(target)) from None
+    return path
+
+
+def write_problem(exc: OSError, path: str | Path) -> str:
+    """Why an output cannot be written to ``path`` (the folder :func:`prepare_output` tried), for a one-line message."""
+    where = exc.filename or path
+    if isinstance(exc, (FileExistsError, NotADirectoryError)):
+        return f"cannot create the folder {where}: a file is in the way"
+    return f"cannot write in {where} ({exc.strerror or type(exc).__name__})"
+
+
+@contextmanager
+def own_temporaries_removed(folders: Iterable[str | Path]) -> Iterator[None]:
+    """On leaving (normally, on an error or on Ctrl-C / SIGTERM) delete this process's temporaries in ``folders``.
+
+    Each writer removes its own temporary as it fails; this catches one cut short between
+    creating its temporary and guarding it.
+    """
+    folders = list(dict.fromkeys(Path(f) for f in folders))
+    try:
+        yield
+    finally:
+        for f in folders:
+            remove_temporaries(f, os.getpid())

@@ -60,6 +60,10 @@ class RunResult:
     min_mover_distance: float | None = None  # m: least gap between the robot's disc and a mover's (inf: no movers)
     format: int = FORMAT_VERSION
 
+    def __post_init__(self):
+        if len(self.trajectory) == 1:  # a run of no duration (start = goal, an error at t = 0): its one pose, at start and end
+            object.__setattr__(self, "trajectory", (tuple(self.trajectory[0]),) * 2)
+
     def to_dict(self) -> dict:
         d = asdict(self)
         d["collisions"] = [dict(c) for c in self.collisions]
@@ -116,6 +120,23 @@ class RunResult:
         )
 
 
+def error_result(world, planner: str, seed: int, mode: str, message: str, wall_time: float = 0.0,
+                 world_name: str | None = None, world_file: str | None = None) -> RunResult:
+    """A FORMATS.md result of status "error" for a run that produced none (it could not start, it raised,
+    or its process died): the robot at its spawn pose (the origin when ``world`` is None), nothing measured
+    (``min_clearance`` 0). The one place that makes such results, for the runner and the bench alike."""
+    from .robot_model import RobotGeometry
+
+    x, y = world.spawn_point if world is not None else (0.0, 0.0)
+    yaw = world.spawn_yaw if world is not None else 0.0
+    return RunResult(
+        world=world_name if world_name is not None else world.name, world_file=world_file if world_file is not None else world.source,
+        planner=planner, seed=seed, status="error", sim_time=0.0, wall_time=wall_time, decisions=0, path_length=0.0,
+        min_clearance=0.0, robot_radius=RobotGeometry.from_urdf().footprint_radius, collisions=(), planning_ms=planning_stats([]),
+        predicted_collisions=0, trajectory=((0.0, float(x), float(y), float(yaw)),) * 2, mode=mode, message=message,
+    )
+
+
 def validate_result_dict(d: dict) -> list[str]:
     """Problems of a run-result dict against FORMATS.md (empty when it conforms); for tests and checkers."""
     problems = []
@@ -140,6 +161,10 @@ def validate_result_dict(d: dict) -> list[str]:
         if set(c) < {"t", "body", "position"} or not isinstance(c["body"], str) or len(c["position"]) != 2:
             problems.append(f"collisions[{k}]: needs t, body, position [x, y]")
     traj = d["trajectory"]
+    if not isinstance(d["min_clearance"], (int, float)) or not math.isfinite(d["min_clearance"]):
+        problems.append("min_clearance: must be a finite number")
+    if len(traj) < 2:
+        problems.append("trajectory: needs at least two samples (the start and the end)")
     if not traj or any(len(s) != 4 or not all(isinstance(v, (int, float)) for v in s) for s in traj):
         problems.append("trajectory: needs [t, x, y, yaw_degrees] samples")
     else:

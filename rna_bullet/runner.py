@@ -27,11 +27,11 @@ from .perception.tracking import Tracker, TrackerConfig
 from .planning import make_planner
 from .planning.base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
 from .planning.prediction import Motion, predict
-from .result import RunResult, planning_stats
+from .result import RunResult, error_result, planning_stats
 from .robot_model import RobotGeometry
 from .sim.lidar import Lidar, LidarConfig, Scan
 from .sim.physics import PHYSICS_HZ, Contact, Simulation
-from .world import World, disc_cells, load_world, static_occupancy
+from .world import World, disc_cells, field_edge_distance, load_world, static_occupancy
 
 MODES = ("physics", "grid")
 
@@ -108,12 +108,20 @@ def run(
         world = load_world(world)
     if mode not in MODES:
         raise ValueError(f"unknown mode {mode!r}; known: {', '.join(MODES)}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be a whole number >= 0, got {seed!r}")
     config = config or RunConfig()
     if mode == "grid":
         from .gridworld import run_gridworld
 
         return run_gridworld(world, planner=planner, seed=seed)  # the robot's footprint from the URDF, as in physics
-    return _PhysicsEpisode(world, planner, seed, config, observers).run()
+    wall0 = time.perf_counter()
+    try:
+        episode = _PhysicsEpisode(world, planner, seed, config, observers)
+    except Exception as exc:  # noqa: BLE001 - as in grid mode, a run that cannot start is an "error" result
+        # (a half-built episode's Simulation is closed by its finaliser once the exception is dropped)
+        return error_result(world, planner, seed, "physics", f"{type(exc).__name__}: {exc}", time.perf_counter() - wall0)
+    return episode.run()
 
 
 class _PhysicsEpisode:
@@ -343,6 +351,10 @@ class _PhysicsEpisode:
     def _result(self, status: str, message: str, contacts: list[Contact], wall: float) -> RunResult:
         traj = np.asarray([s[1:3] for s in self.trajectory], dtype=float).reshape(-1, 2)
         length = float(np.sum(np.hypot(*np.diff(traj, axis=0).T))) if len(traj) > 1 else 0.0
+        radius = self.sim.robot.geometry.footprint_radius
+        clearance = self.sim.min_clearance
+        if not math.isfinite(clearance):  # nothing to measure against (no walls, obstacles or movers): the field's edge
+            clearance = field_edge_distance(self.world, traj) - radius
         t = self.timing
         return RunResult(
             world=self.world.name,
@@ -354,8 +366,8 @@ class _PhysicsEpisode:
             wall_time=wall,
             decisions=self.decisions,
             path_length=length,
-            min_clearance=self.sim.min_clearance,
-            robot_radius=self.sim.robot.geometry.footprint_radius,
+            min_clearance=clearance,
+            robot_radius=radius,
             collisions=tuple(c.to_json() for c in contacts),
             planning_ms=planning_stats(t.planning_ms),
             predicted_collisions=self.predicted,

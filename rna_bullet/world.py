@@ -9,8 +9,12 @@ from __future__ import annotations
 
 import bisect
 import itertools
+import json
 import math
+import reprlib
+import stat
 import tomllib
+import unicodedata
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -28,13 +32,48 @@ DEFAULT_VISUAL_RANGE = 6
 DEFAULT_SAFETY_MARGIN = 0.05
 
 
+# --------------------------------------------------------------------------- limits
+# Documented in docs/world-format.md, "Limits": each keeps a run's memory and time bounded
+# (a run on the largest grid stays under 600 MB; see the section for the measurements).
+
+MAX_FILE_BYTES = 8 * 2**20  # a world file
+MAX_GRID_CELLS = 2_000_000  # nx · ny of the δ-grid
+MIN_CELL, MAX_CELL = 0.01, 10.0  # δ, metres
+MIN_LENGTH, MAX_LENGTH = 0.001, 100_000.0  # sizes, radii: at least; every length and coordinate: at most (metres)
+MAX_HEIGHT = 100.0  # metres
+MIN_ROBOT_SPEED, MAX_ROBOT_SPEED = 0.05, 2.0  # V_R, m/s
+MAX_MOVER_SPEED = 5.0  # m/s
+MAX_SAFETY_MARGIN = 1.0  # metres
+MAX_INFLATION_CELLS = 20  # (footprint + safety_margin) / δ: the planners' inflation radius in cells
+MIN_TIME_LIMIT, MAX_TIME_LIMIT = 0.1, 36_000.0  # simulated seconds (also caps the default)
+MAX_OBSTACLES = 100_000  # boxes + cylinders
+MAX_MOVERS = 200
+MAX_WAYPOINTS = 1000  # per mover
+MAX_NAME = 200  # characters of the name and of each tag
+MAX_TAGS = 64
+MAX_DESCRIPTION = 10_000  # characters
+
+
+def printable(text: str, limit: int = 120) -> str:
+    """``text`` for a one-line message: unprintable characters escaped (a newline as ``\\n``), shortened in the middle."""
+    out = "".join(ch if ch.isprintable() else ch.encode("unicode_escape", "backslashreplace").decode("ascii") for ch in str(text))
+    if len(out) > limit:
+        head = (limit - 3) * 2 // 3
+        out = out[:head] + "..." + out[len(out) - (limit - 3 - head):]
+    return out
+
+
 class WorldError(ValueError):
-    """A world file that cannot be used; the message is one line: file: field: problem."""
+    """A world file that cannot be used; the message is one line: file: field: problem.
+
+    The parts are made printable and shortened (:func:`printable`), so an odd file name or a
+    100,000-character key still gives one short line.
+    """
 
     def __init__(self, file: str, fieldname: str, problem: str):
         self.file, self.field, self.problem = file, fieldname, problem
-        where = f"{file}: {fieldname}: " if fieldname else f"{file}: "
-        super().__init__(where + problem)
+        where = f"{printable(file, 200)}: " + (f"{printable(fieldname, 80)}: " if fieldname else "")
+        super().__init__(where + printable(problem, 400))
 
 
 @dataclass(frozen=True)
@@ -176,10 +215,11 @@ class World:
 
     @property
     def effective_time_limit(self) -> float:
-        """time_limit, or by default four times the field's perimeter walk at V_R, at least 60 s."""
+        """time_limit, or by default four times the field's perimeter walk at V_R, at least 60 s
+        and at most :data:`MAX_TIME_LIMIT`."""
         if self.time_limit is not None:
             return self.time_limit
-        return max(60.0, 4.0 * (self.size[0] + self.size[1]) / self.robot.speed)
+        return min(MAX_TIME_LIMIT, max(60.0, 4.0 * (self.size[0] + self.size[1]) / self.robot.speed))
 
     @property
     def is_dynamic(self) -> bool:
@@ -189,17 +229,35 @@ class World:
 # --------------------------------------------------------------------------- geometry
 
 
-def box_cell_overlap(box: Box, grid: GridSpec) -> np.ndarray:
-    """Bool grid of the cells whose square overlaps the (possibly rotated) box with positive area."""
-    out = np.zeros(grid.shape, dtype=bool)
+Window = tuple[tuple[int, int], tuple[int, int]]  # a half-open cell range [lo, hi) per axis
+
+
+def _window(lo_xy, hi_xy, grid: GridSpec, within: Window | None) -> Window | None:
+    """The cells [lo, hi) whose squares the box [lo_xy, hi_xy] (metres) may overlap, clipped to the grid
+    (and to ``within``); None when empty. Clipped in floats first, so any coordinate is safe."""
+    (a0, b0), (a1, b1) = ((0, 0), grid.shape) if within is None else within
+    bounds = ((max(a0, 0), min(a1, grid.shape[0])), (max(b0, 0), min(b1, grid.shape[1])))
+    lo, hi = [], []
+    for v0, v1, (m, n) in zip(lo_xy, hi_xy, bounds):
+        q0, q1 = v0 / grid.cell, v1 / grid.cell
+        if not (q0 <= q1):  # NaN
+            return None
+        lo.append(math.floor(min(max(q0, m), n)))
+        hi.append(math.ceil(min(max(q1, m), n)))
+    if hi[0] <= lo[0] or hi[1] <= lo[1]:
+        return None
+    return (lo[0], lo[1]), (hi[0], hi[1])
+
+
+def box_mask(box: Box, grid: GridSpec, within: Window | None = None) -> tuple[Window, np.ndarray] | None:
+    """The cells whose square overlaps the (possibly rotated) box with positive area, as a bool mask of the
+    box's bounding window (clipped to the grid, or to ``within``); None when it overlaps none."""
     corners = box.corners()
-    lo = np.floor(corners.min(axis=0) / grid.cell).astype(int)
-    hi = np.ceil(corners.max(axis=0) / grid.cell).astype(int)
-    lo = np.maximum(lo, 0)
-    hi = np.minimum(hi, grid.shape)
-    if np.any(hi <= lo):
-        return out
-    ii, jj = np.meshgrid(np.arange(lo[0], hi[0]), np.arange(lo[1], hi[1]), indexing="ij")
+    win = _window(corners.min(axis=0), corners.max(axis=0), grid, within)
+    if win is None:
+        return None
+    (i0, j0), (i1, j1) = win
+    ii, jj = np.meshgrid(np.arange(i0, i1), np.arange(j0, j1), indexing="ij")
     cx = (ii + 0.5) * grid.cell
     cy = (jj + 0.5) * grid.cell
     h = grid.cell / 2
@@ -212,30 +270,70 @@ def box_cell_overlap(box: Box, grid: GridSpec) -> np.ndarray:
         centre_proj = (cx - box.center[0]) * ax[0] + (cy - box.center[1]) * ax[1]
         cell_half = h * (abs(ax[0]) + abs(ax[1]))
         sep |= np.abs(centre_proj) >= half + cell_half - eps
-    out[lo[0] : hi[0], lo[1] : hi[1]] = ~sep
+    return win, ~sep
+
+
+def disc_mask(center, radius: float, grid: GridSpec, within: Window | None = None) -> tuple[Window, np.ndarray] | None:
+    """The cells whose square overlaps the open disc, as a bool mask of its bounding window (as :func:`box_mask`)."""
+    win = _window((center[0] - radius, center[1] - radius), (center[0] + radius, center[1] + radius), grid, within)
+    if win is None:
+        return None
+    (i0, j0), (i1, j1) = win
+    ii, jj = np.meshgrid(np.arange(i0, i1), np.arange(j0, j1), indexing="ij")
+    h = grid.cell / 2
+    dx = np.maximum(np.abs((ii + 0.5) * grid.cell - center[0]) - h, 0.0)
+    dy = np.maximum(np.abs((jj + 0.5) * grid.cell - center[1]) - h, 0.0)
+    return win, np.hypot(dx, dy) < radius - 1e-9
+
+
+def _as_grid(found: tuple[Window, np.ndarray] | None, grid: GridSpec) -> np.ndarray:
+    out = np.zeros(grid.shape, dtype=bool)
+    if found is not None:
+        ((i0, j0), (i1, j1)), mask = found
+        out[i0:i1, j0:j1] = mask
     return out
+
+
+def box_cell_overlap(box: Box, grid: GridSpec) -> np.ndarray:
+    """Bool grid of the cells whose square overlaps the (possibly rotated) box with positive area."""
+    return _as_grid(box_mask(box, grid), grid)
 
 
 def disc_cells(center, radius: float, grid: GridSpec) -> np.ndarray:
     """(N, 2) indices of the cells whose square overlaps the open disc."""
-    lo = np.maximum(np.floor((np.asarray(center) - radius) / grid.cell).astype(int), 0)
-    hi = np.minimum(np.ceil((np.asarray(center) + radius) / grid.cell).astype(int), grid.shape)
-    if np.any(hi <= lo):
+    found = disc_mask(center, radius, grid)
+    if found is None:
         return np.zeros((0, 2), dtype=np.int64)
-    ii, jj = np.meshgrid(np.arange(lo[0], hi[0]), np.arange(lo[1], hi[1]), indexing="ij")
-    h = grid.cell / 2
-    dx = np.maximum(np.abs((ii + 0.5) * grid.cell - center[0]) - h, 0.0)
-    dy = np.maximum(np.abs((jj + 0.5) * grid.cell - center[1]) - h, 0.0)
-    inside = np.hypot(dx, dy) < radius - 1e-9
-    return np.stack([ii[inside], jj[inside]], axis=1)
+    (lo, _), mask = found
+    return np.argwhere(mask) + np.asarray(lo, dtype=np.int64)
 
 
 def disc_cell_overlap(center, radius: float, grid: GridSpec) -> np.ndarray:
     """Bool grid of the cells whose square overlaps the open disc."""
-    out = np.zeros(grid.shape, dtype=bool)
-    cells = disc_cells(center, radius, grid)
-    out[cells[:, 0], cells[:, 1]] = True
-    return out
+    return _as_grid(disc_mask(center, radius, grid), grid)
+
+
+def _shape_masks(world: World, grid: GridSpec, within: Window | None = None):
+    """(name, window mask or None) of every static obstacle, boxes first, in file order."""
+    for k, b in enumerate(world.boxes):
+        yield f"box[{k}]", box_mask(b, grid, within)
+    for k, c in enumerate(world.cylinders):
+        yield f"cylinder[{k}]", disc_mask(c.center, c.radius, grid, within)
+
+
+def static_labels(world: World) -> tuple[np.ndarray, list[str]]:
+    """Per cell: −1 when free, else the index into the names ("box[3]", ...) of the first static obstacle
+    covering it. One grid in all, each shape filled within its own window."""
+    grid = world.grid
+    labels = np.full(grid.shape, -1, dtype=np.int32)
+    names: list[str] = []
+    for name, found in _shape_masks(world, grid):
+        if found is not None:
+            ((i0, j0), (i1, j1)), mask = found
+            view = labels[i0:i1, j0:j1]
+            view[mask & (view < 0)] = len(names)
+        names.append(name)
+    return labels, names
 
 
 def static_occupancy(world: World) -> np.ndarray:
@@ -246,11 +344,22 @@ def static_occupancy(world: World) -> np.ndarray:
     """
     grid = world.grid
     occ = np.zeros(grid.shape, dtype=bool)
-    for b in world.boxes:
-        occ |= box_cell_overlap(b, grid)
-    for c in world.cylinders:
-        occ |= disc_cell_overlap(c.center, c.radius, grid)
+    for _, found in _shape_masks(world, grid):
+        if found is not None:
+            ((i0, j0), (i1, j1)), mask = found
+            occ[i0:i1, j0:j1] |= mask
     return occ
+
+
+def field_edge_distance(world: World, points) -> float:
+    """Smallest distance from the points (N, 2) to the edge of the field [0, size_x] x [0, size_y]."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if not len(pts):
+        return math.inf
+    inside = np.minimum.reduce([pts[:, 0], pts[:, 1], world.size[0] - pts[:, 0], world.size[1] - pts[:, 1]])
+    outside = np.hypot(np.maximum.reduce([-pts[:, 0], pts[:, 0] - world.size[0], np.zeros(len(pts))]),
+                       np.maximum.reduce([-pts[:, 1], pts[:, 1] - world.size[1], np.zeros(len(pts))]))
+    return float(np.min(np.where(inside >= 0, inside, outside)))
 
 
 def point_in_box(p, box: Box) -> bool:
@@ -286,56 +395,116 @@ class _Reader:
             if key not in data:
                 self.fail(f"{name}.{key}" if name else key, "required field is missing")
 
-    def number(self, value, name: str, positive: bool = False, nonnegative: bool = False) -> float:
+    def number(self, value, name: str, positive: bool = False, nonnegative: bool = False,
+               lo: float | None = None, hi: float | None = None, unit: str = "m") -> float:
+        """A finite float; ``lo``/``hi`` are limits of docs/world-format.md (named in the message)."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(name, f"must be a number, got {_show(value)}")
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:
+            self.fail(name, f"must be a finite number, got an integer of {int(value.bit_length() * math.log10(2)) + 1} digits")
         if not math.isfinite(value):
             self.fail(name, f"must be a finite number, got {value}")
         if positive and value <= 0:
             self.fail(name, f"must be positive, got {_show(value)}")
         if nonnegative and value < 0:
             self.fail(name, f"must not be negative, got {_show(value)}")
+        if lo is not None and value < lo:
+            self.fail(name, f"{value:g} {unit} is below the limit of {lo:g} {unit}")
+        if hi is not None and value > hi:
+            self.fail(name, f"{value:g} {unit} exceeds the limit of {hi:g} {unit}")
         return value
+
+    def length(self, value, name: str, positive: bool = False) -> float:
+        """A length (at least MIN_LENGTH when ``positive``) or a coordinate, at most MAX_LENGTH in size."""
+        return self.number(value, name, positive, lo=MIN_LENGTH if positive else -MAX_LENGTH, hi=MAX_LENGTH)
 
     def point(self, value, name: str, positive: bool = False) -> tuple[float, float]:
         if not isinstance(value, list) or len(value) != 2:
             self.fail(name, f"must be a pair of numbers [x, y], got {_show(value)}")
-        return (self.number(value[0], f"{name}[0]", positive), self.number(value[1], f"{name}[1]", positive))
+        return (self.length(value[0], f"{name}[0]", positive), self.length(value[1], f"{name}[1]", positive))
 
-    def entries(self, data: dict, key: str) -> list:
+    def entries(self, data: dict, key: str, limit: int) -> list:
         value = data.get(key, [])
         if not isinstance(value, list) or not all(isinstance(e, dict) for e in value):
             self.fail(key, f"must be an array of tables ([[{key}]]), got {_show(value)}")
+        if len(value) > limit:
+            self.fail(key, f"{len(value)} entries exceed the limit of {limit}")
+        return value
+
+    def text(self, value, name: str, limit: int, one_line: bool = True) -> str:
+        """A string of at most ``limit`` characters; ``one_line``: no control characters or line breaks."""
+        if not isinstance(value, str):
+            self.fail(name, f"must be a string, got {_show(value)}")
+        if len(value) > limit:
+            self.fail(name, f"{len(value)} characters exceed the limit of {limit}")
+        if one_line and any(unicodedata.category(ch) in ("Cc", "Cs", "Zl", "Zp") for ch in value):
+            self.fail(name, f"must be one line without control characters, got {_show(value)}")
         return value
 
 
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxstring, _REPR.maxother, _REPR.maxlist, _REPR.maxdict = 2, 36, 36, 4, 4
+
+
 def _show(value) -> str:
-    text = repr(value)
+    """A short repr of a value for a message: nesting, long strings and long lists cut (reprlib)."""
+    text = _REPR.repr(value)
     return text if len(text) <= 40 else text[:37] + "..."
 
 
 def load_world(path: str | Path) -> World:
     """Read and validate a world file (FORMATS.md); raises :class:`WorldError` with a one-line message."""
     path = Path(path)
+    raw = read_input(path, MAX_FILE_BYTES, "world file")
+    return world_from_dict(parse_toml(raw, str(path)), file=str(path), default_name=path.stem)
+
+
+def read_input(path: str | Path, limit: int, what: str) -> bytes:
+    """The bytes of an input file, checked before it is read: it exists, is a regular file (not a folder,
+    a FIFO or a device, which could block or never end) and holds at most ``limit`` bytes.
+    Every failure is a one-line :class:`WorldError`; the world loader and the importers all read through here."""
+    path = Path(path)
     file = str(path)
     try:
-        raw = path.read_bytes()
+        st = path.stat()
     except FileNotFoundError:
         raise WorldError(file, "", "no such file") from None
-    except IsADirectoryError:
-        raise WorldError(file, "", "is a directory, not a world file") from None
     except OSError as exc:
-        raise WorldError(file, "", f"cannot be read ({exc.strerror})") from None
+        raise WorldError(file, "", f"cannot be read ({exc.strerror or type(exc).__name__})") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise WorldError(file, "", f"is a directory, not a {what}")
+    if not stat.S_ISREG(st.st_mode):
+        raise WorldError(file, "", f"is not a regular file (a {what} is expected)")
+    if st.st_size > limit:
+        raise WorldError(file, "", f"{st.st_size:,} bytes exceed the limit of {limit:,} bytes for a {what}")
     try:
-        text = raw.decode("utf-8")
+        with open(path, "rb") as fh:
+            raw = fh.read(limit + 1)
+    except OSError as exc:
+        raise WorldError(file, "", f"cannot be read ({exc.strerror or type(exc).__name__})") from None
+    if len(raw) > limit:
+        raise WorldError(file, "", f"more than the limit of {limit:,} bytes for a {what}")
+    return raw
+
+
+def parse_toml(raw: bytes | str, file: str) -> dict:
+    """TOML text → dict; every way the parser can fail (syntax, encoding, an integer of more than
+    4300 digits, nesting too deep for the parser) becomes a one-line :class:`WorldError`."""
+    try:
+        text = raw.decode("utf-8") if isinstance(raw, bytes) else raw
     except UnicodeDecodeError:
         raise WorldError(file, "", "not valid TOML (not UTF-8 text)") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise WorldError(file, "", f"not valid TOML ({exc})") from None
-    return world_from_dict(data, file=file, default_name=path.stem)
+    except ValueError as exc:  # int("1" * 5000): the interpreter's digit limit for integers
+        why = "an integer of more than 4300 digits" if "digits" in str(exc) else str(exc)
+        raise WorldError(file, "", f"not valid TOML for a world ({why})") from None
+    except RecursionError:
+        raise WorldError(file, "", "not valid TOML for a world (arrays or tables nested too deeply)") from None
 
 
 def world_from_dict(data: dict, file: str = "<memory>", default_name: str = "world") -> World:
@@ -343,17 +512,18 @@ def world_from_dict(data: dict, file: str = "<memory>", default_name: str = "wor
     r = _Reader(file)
     r.table(data, "", _TOP_FIELDS, ("size", "start", "goal"))
 
-    name = data.get("name", default_name)
-    if not isinstance(name, str) or not name.strip():
+    name = r.text(data["name"], "name", MAX_NAME) if "name" in data else printable(default_name, MAX_NAME)
+    if not name.strip():
         r.fail("name", f"must be a non-empty string, got {_show(name)}")
-    description = data.get("description", "")
-    if not isinstance(description, str):
-        r.fail("description", f"must be a string, got {_show(description)}")
+    description = r.text(data.get("description", ""), "description", MAX_DESCRIPTION, one_line=False)
     tags = data.get("tags", [])
     if not isinstance(tags, list) or not all(isinstance(x, str) for x in tags):
         r.fail("tags", f"must be a list of strings, got {_show(tags)}")
+    if len(tags) > MAX_TAGS:
+        r.fail("tags", f"{len(tags)} tags exceed the limit of {MAX_TAGS}")
+    tags = [r.text(x, f"tags[{k}]", MAX_NAME) for k, x in enumerate(tags)]
     size = r.point(data["size"], "size", positive=True)
-    cell = r.number(data.get("cell", DEFAULT_CELL), "cell", positive=True)
+    cell = r.number(data.get("cell", DEFAULT_CELL), "cell", positive=True, lo=MIN_CELL, hi=MAX_CELL)
     if cell > min(size):
         r.fail("cell", f"must not exceed the field's smaller side {min(size)}, got {cell}")
     start = r.point(data["start"], "start")
@@ -362,13 +532,14 @@ def world_from_dict(data: dict, file: str = "<memory>", default_name: str = "wor
     walls = data.get("walls", True)
     if not isinstance(walls, bool):
         r.fail("walls", f"must be true or false, got {_show(walls)}")
-    time_limit = None if "time_limit" not in data else r.number(data["time_limit"], "time_limit", positive=True)
+    time_limit = None if "time_limit" not in data else r.number(
+        data["time_limit"], "time_limit", positive=True, lo=MIN_TIME_LIMIT, hi=MAX_TIME_LIMIT, unit="s")
 
     robot_data = data.get("robot", {})
     if not isinstance(robot_data, dict):
         r.fail("robot", f"must be a table ([robot]), got {_show(robot_data)}")
     r.table(robot_data, "robot", _ROBOT_FIELDS)
-    speed = r.number(robot_data.get("speed", DEFAULT_SPEED), "robot.speed", positive=True)
+    speed = r.number(robot_data.get("speed", DEFAULT_SPEED), "robot.speed", positive=True, lo=MIN_ROBOT_SPEED, hi=MAX_ROBOT_SPEED, unit="m/s")
     vr = robot_data.get("visual_range", DEFAULT_VISUAL_RANGE)
     if isinstance(vr, bool) or not isinstance(vr, int) or vr < 1:
         r.fail("robot.visual_range", f"must be a positive whole number of cells, got {_show(vr)}")
@@ -378,11 +549,14 @@ def world_from_dict(data: dict, file: str = "<memory>", default_name: str = "wor
     nb = robot_data.get("neighbourhood", 8)
     if isinstance(nb, bool) or nb not in (4, 8):
         r.fail("robot.neighbourhood", f"must be 4 or 8, got {_show(nb)}")
-    margin = r.number(robot_data.get("safety_margin", DEFAULT_SAFETY_MARGIN), "robot.safety_margin", nonnegative=True)
+    margin = r.number(robot_data.get("safety_margin", DEFAULT_SAFETY_MARGIN), "robot.safety_margin", nonnegative=True, hi=MAX_SAFETY_MARGIN)
     robot = RobotConfig(speed=speed, visual_range=vr, vd_shape=vd_shape, neighbourhood=int(nb), safety_margin=margin)
 
     boxes = []
-    for k, e in enumerate(r.entries(data, "box")):
+    box_entries, cyl_entries = r.entries(data, "box", MAX_OBSTACLES), r.entries(data, "cylinder", MAX_OBSTACLES)
+    if len(box_entries) + len(cyl_entries) > MAX_OBSTACLES:
+        r.fail("cylinder", f"{len(box_entries)} boxes and {len(cyl_entries)} cylinders exceed the limit of {MAX_OBSTACLES} static obstacles")
+    for k, e in enumerate(box_entries):
         n = f"box[{k}]"
         r.table(e, n, _BOX_FIELDS, ("center", "size"))
         boxes.append(
@@ -390,38 +564,40 @@ def world_from_dict(data: dict, file: str = "<memory>", default_name: str = "wor
                 center=r.point(e["center"], f"{n}.center"),
                 size=r.point(e["size"], f"{n}.size", positive=True),
                 yaw=r.number(e.get("yaw", 0.0), f"{n}.yaw"),
-                height=r.number(e.get("height", DEFAULT_HEIGHT), f"{n}.height", positive=True),
+                height=r.number(e.get("height", DEFAULT_HEIGHT), f"{n}.height", positive=True, lo=MIN_LENGTH, hi=MAX_HEIGHT),
             )
         )
     cylinders = []
-    for k, e in enumerate(r.entries(data, "cylinder")):
+    for k, e in enumerate(cyl_entries):
         n = f"cylinder[{k}]"
         r.table(e, n, _CYL_FIELDS, ("center", "radius"))
         cylinders.append(
             Cylinder(
                 center=r.point(e["center"], f"{n}.center"),
-                radius=r.number(e["radius"], f"{n}.radius", positive=True),
-                height=r.number(e.get("height", DEFAULT_HEIGHT), f"{n}.height", positive=True),
+                radius=r.length(e["radius"], f"{n}.radius", positive=True),
+                height=r.number(e.get("height", DEFAULT_HEIGHT), f"{n}.height", positive=True, lo=MIN_LENGTH, hi=MAX_HEIGHT),
             )
         )
     movers = []
-    for k, e in enumerate(r.entries(data, "mover")):
+    for k, e in enumerate(r.entries(data, "mover", MAX_MOVERS)):
         n = f"mover[{k}]"
         r.table(e, n, _MOVER_FIELDS, ("radius", "path", "speed"))
         path = e["path"]
         if not isinstance(path, list) or len(path) < 2:
             r.fail(f"{n}.path", f"must list two or more waypoints [[x, y], ...], got {_show(path)}")
+        if len(path) > MAX_WAYPOINTS:
+            r.fail(f"{n}.path", f"{len(path)} waypoints exceed the limit of {MAX_WAYPOINTS}")
         pts = tuple(r.point(p, f"{n}.path[{q}]") for q, p in enumerate(path))
         mode = e.get("mode", "pingpong")
         if mode not in ("pingpong", "loop"):
             r.fail(f"{n}.mode", f'must be "pingpong" or "loop", got {_show(mode)}')
         mover = Mover(
-            radius=r.number(e["radius"], f"{n}.radius", positive=True),
+            radius=r.length(e["radius"], f"{n}.radius", positive=True),
             path=pts,
-            speed=r.number(e["speed"], f"{n}.speed", positive=True),
+            speed=r.number(e["speed"], f"{n}.speed", positive=True, hi=MAX_MOVER_SPEED, unit="m/s"),
             mode=mode,
-            phase=r.number(e.get("phase", 0.0), f"{n}.phase"),
-            height=r.number(e.get("height", DEFAULT_HEIGHT), f"{n}.height", positive=True),
+            phase=r.length(e.get("phase", 0.0), f"{n}.phase"),
+            height=r.number(e.get("height", DEFAULT_HEIGHT), f"{n}.height", positive=True, lo=MIN_LENGTH, hi=MAX_HEIGHT),
         )
         if mover.length <= 0:
             r.fail(f"{n}.path", "waypoints must not all coincide (the path has zero length)")
@@ -447,23 +623,52 @@ def world_from_dict(data: dict, file: str = "<memory>", default_name: str = "wor
         description=description,
         tags=tuple(tags),
     )
+    check_limits(world, file)
     _check_endpoints(world, r)
     return world
 
 
+def check_limits(world: World, file: str | None = None) -> None:
+    """The limits of docs/world-format.md on the world as a whole: grid size, obstacle counts, the
+    visual range against the grid and the planners' inflation radius in cells (WorldError otherwise).
+
+    :func:`world_from_dict` checks the per-field limits as it reads; the importers, which build a
+    :class:`World` themselves, call this too.
+    """
+    from .robot_model import RobotGeometry
+
+    r = _Reader(file or world.source)
+    cells = (world.size[0] / world.cell) * (world.size[1] / world.cell)
+    if not (math.isfinite(cells) and cells <= 2 * MAX_GRID_CELLS):  # a quick bound before the exact shape
+        r.fail("cell", f"the grid of about {cells:.3g} cells ({world.size[0]:g} x {world.size[1]:g} m in cells of {world.cell:g} m) "
+                       f"exceeds the limit of {MAX_GRID_CELLS:,} cells (a coarser cell or a smaller field)")
+    nx, ny = world.grid.shape
+    if nx * ny > MAX_GRID_CELLS:
+        r.fail("cell", f"the grid of {nx} x {ny} = {nx * ny:,} cells exceeds the limit of {MAX_GRID_CELLS:,} cells (a coarser cell or a smaller field)")
+    if len(world.boxes) + len(world.cylinders) > MAX_OBSTACLES:
+        r.fail("box", f"{len(world.boxes)} boxes and {len(world.cylinders)} cylinders exceed the limit of {MAX_OBSTACLES} static obstacles")
+    if len(world.movers) > MAX_MOVERS:
+        r.fail("mover", f"{len(world.movers)} movers exceed the limit of {MAX_MOVERS}")
+    if world.robot.visual_range > max(nx, ny, DEFAULT_VISUAL_RANGE):  # a larger VD sees nothing more, but its lidar reaches far
+        r.fail("robot.visual_range", f"{world.robot.visual_range} cells exceeds the limit of the grid's larger side ({max(nx, ny)} cells"
+                                     f"{f', or the default {DEFAULT_VISUAL_RANGE}' if max(nx, ny) < DEFAULT_VISUAL_RANGE else ''})")
+    reach = RobotGeometry.from_urdf().footprint_radius + world.robot.safety_margin
+    if reach / world.cell > MAX_INFLATION_CELLS:
+        r.fail("cell", f"the planners' inflation radius (footprint + safety_margin = {reach:g} m) spans {reach / world.cell:.1f} cells "
+                       f"of {world.cell:g} m, over the limit of {MAX_INFLATION_CELLS} (a coarser cell or a smaller robot.safety_margin)")
+
+
 def _check_endpoints(world: World, r: _Reader) -> None:
-    """Start and goal inside the field, and their cells free of static obstacles."""
+    """Start and goal inside the field, and their cells free of static obstacles (each shape tested on that one cell)."""
     grid = world.grid
     for key, p in (("start", world.start), ("goal", world.goal)):
         if not (0 <= p[0] < world.size[0] and 0 <= p[1] < world.size[1]):
             r.fail(key, f"{list(p)} lies outside the field [0, {world.size[0]}) x [0, {world.size[1]})")
         cell = grid.cell_of(p)
-        for k, b in enumerate(world.boxes):
-            if point_in_box(p, b) or box_cell_overlap(b, grid)[cell]:
-                r.fail(key, f"{list(p)} (cell {cell}) lies inside box[{k}]")
-        for k, c in enumerate(world.cylinders):
-            if math.dist(p, c.center) < c.radius or disc_cell_overlap(c.center, c.radius, grid)[cell]:
-                r.fail(key, f"{list(p)} (cell {cell}) lies inside cylinder[{k}]")
+        inside = [point_in_box(p, b) for b in world.boxes] + [math.dist(p, c.center) < c.radius for c in world.cylinders]
+        for k, (name, found) in enumerate(_shape_masks(world, grid, (cell, (cell[0] + 1, cell[1] + 1)))):
+            if inside[k] or (found is not None and found[1].any()):
+                r.fail(key, f"{list(p)} (cell {cell}) lies inside {name}")
     for k, m in enumerate(world.movers):
         if math.dist(world.spawn_point, m.position(0.0)) < m.radius:
             r.fail("start", f"{list(world.start)} lies inside mover[{k}] at t = 0")
@@ -539,7 +744,8 @@ def dump_world(world: World) -> str:
 
 
 def _quote(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    """A TOML basic string (JSON's escapes are TOML's, and DEL must be escaped too)."""
+    return json.dumps(text, ensure_ascii=False).replace("\x7f", "\\u007f")
 
 
 def save_world(world: World, path: str | Path) -> Path:

@@ -38,10 +38,28 @@ from pathlib import Path
 
 import numpy as np
 
-from ..world import DEFAULT_SAFETY_MARGIN, RobotConfig, World, WorldError
+from ..world import (
+    DEFAULT_SAFETY_MARGIN,
+    MAX_CELL,
+    MAX_GRID_CELLS,
+    MAX_SAFETY_MARGIN,
+    MIN_CELL,
+    RobotConfig,
+    World,
+    WorldError,
+    check_limits,
+)
 from .boxes import boxes_from_occupancy, check_endpoints, resample
 
 UNKNOWN_CHOICES = ("free", "occupied")
+
+# Limits on the importers' inputs (docs/world-format.md, "Limits"), checked before anything is allocated.
+MAX_MAP_PIXELS = 16_000_000  # pixels or map cells of a source map (e.g. 4000 x 4000)
+MAX_P2_PIXELS = 4_000_000  # an ASCII (P2) PGM is parsed as text: smaller
+MAX_MAP_BYTES = 64 * 2**20  # a map image, a MovingAI .map or .scen file
+MAX_YAML_BYTES = 2**20  # a map.yaml
+MAX_NPY_BYTES = 2**20  # a BARN grid_N.npy (30 x 30)
+MIN_RESOLUTION = 1e-4  # metres per pixel or map cell (resample to a world cell of at least MIN_CELL with --cell)
 
 
 @dataclass(frozen=True)
@@ -77,23 +95,42 @@ def coarse_shape(fine_shape: tuple[int, int], fine: float, cell: float) -> tuple
     return (max(1, math.ceil(fine_shape[0] * fine / cell - 1e-9)), max(1, math.ceil(fine_shape[1] * fine / cell - 1e-9)))
 
 
-def check_cell(cell: float | None, native: float, file: str) -> float:
-    """``--cell``: default the native cell; otherwise not finer than it."""
+def check_resolution(res, file: str, fieldname: str) -> float:
+    """A map's own metres per pixel (or map cell): finite, within [MIN_RESOLUTION, MAX_CELL]."""
+    if isinstance(res, bool) or not isinstance(res, (int, float)) or not math.isfinite(res) or res <= 0:
+        raise WorldError(file, fieldname, f"must be a positive number of metres, got {res!r}")
+    if not MIN_RESOLUTION <= res <= MAX_CELL:
+        raise WorldError(file, fieldname, f"{res:g} m lies outside the limits [{MIN_RESOLUTION:g}, {MAX_CELL:g}] m")
+    return float(res)
+
+
+def check_cell(cell: float | None, native: float, file: str, native_field: str = "resolution") -> float:
+    """``--cell``: default the native cell; otherwise not finer than it. The world's cell lies within [MIN_CELL, MAX_CELL]."""
     if cell is None:
+        if native < MIN_CELL:
+            raise WorldError(file, native_field, f"{native:g} m is finer than the world's smallest cell of {MIN_CELL:g} m (give a coarser --cell)")
         return native
-    if not (isinstance(cell, (int, float)) and math.isfinite(cell) and cell > 0):
+    if isinstance(cell, bool) or not (isinstance(cell, (int, float)) and math.isfinite(cell) and cell > 0):
         raise WorldError(file, "--cell", f"must be a positive number of metres, got {cell!r}")
     if cell < native * (1 - 1e-9):
         raise WorldError(file, "--cell", f"{cell:g} m is finer than the map's own cell of {native:g} m (only coarser resampling is supported)")
+    if not MIN_CELL <= cell <= MAX_CELL:
+        raise WorldError(file, "--cell", f"{cell:g} m lies outside the limits [{MIN_CELL:g}, {MAX_CELL:g}] m")
     return float(cell)
 
 
 def check_margin(margin: float | None, file: str) -> float:
     if margin is None:
         return DEFAULT_SAFETY_MARGIN
-    if not (math.isfinite(margin) and margin >= 0):
-        raise WorldError(file, "--margin", f"must be a non-negative number of metres, got {margin!r}")
+    if not (math.isfinite(margin) and 0 <= margin <= MAX_SAFETY_MARGIN):
+        raise WorldError(file, "--margin", f"must be a number of metres within [0, {MAX_SAFETY_MARGIN:g}], got {margin!r}")
     return float(margin)
+
+
+def check_map_shape(rows: int, cols: int, file: str, fieldname: str, limit: int = MAX_MAP_PIXELS, unit: str = "pixels") -> None:
+    """A source map's declared size, refused before anything of that size is allocated or read."""
+    if rows * cols > limit:
+        raise WorldError(file, fieldname, f"{cols} x {rows} = {rows * cols:,} {unit} exceed the limit of {limit:,}")
 
 
 def grid_world(
@@ -119,6 +156,9 @@ def grid_world(
 ) -> Imported:
     """A world of boxes from a fine occupancy grid (origin at the field's origin), start and goal in world metres."""
     shape = coarse_shape(occ_fine.shape, fine, cell)
+    if shape[0] * shape[1] > MAX_GRID_CELLS:  # before the resampled grid is allocated
+        raise WorldError(file, "--cell", f"the world's grid of {shape[0]} x {shape[1]} = {shape[0] * shape[1]:,} cells of {cell:g} m "
+                                         f"exceeds the limit of {MAX_GRID_CELLS:,} cells (give a coarser --cell)")
     need = (math.ceil(shape[0] * cell / fine - 1e-9), math.ceil(shape[1] * cell / fine - 1e-9))
     if need != occ_fine.shape:
         padded = np.full((max(need[0], occ_fine.shape[0]), max(need[1], occ_fine.shape[1])), pad_occupied, dtype=bool)
@@ -152,6 +192,7 @@ def grid_world(
 
 def finish(world, occ, file, shift, fine, margin, start_field, goal_field, describe_source, notes, robot_radius=None) -> Imported:
     """Check start and goal on the inflated grid (see the module docstring) and package the result."""
+    check_limits(world, file)  # the world file's limits (obstacle count, inflation in cells, ...) hold for imports too
     grid = world.grid
     radius = robot_footprint() if robot_radius is None else robot_radius
 
@@ -185,6 +226,8 @@ def import_map(
         raise WorldError(file, "", "no such file")
     if path.is_dir():
         raise WorldError(file, "", "is a directory, not a map file")
+    if not path.is_file():
+        raise WorldError(file, "", "is not a regular file (a map file is expected)")
     suffix = path.suffix.lower()
     if (scen is not None or problem is not None) and suffix != ".map":
         raise WorldError(file, "--scen", "scenario files are for MovingAI .map files only")

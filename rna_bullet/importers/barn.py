@@ -21,13 +21,14 @@ BARN's robot (a Jackal) is larger than ours: the planners inflate the
 
 from __future__ import annotations
 
+import io
 import re
 from pathlib import Path
 
 import numpy as np
 
-from ..world import Box, Cylinder, RobotConfig, World, WorldError, static_occupancy
-from . import check_cell, check_margin, finish
+from ..world import Box, Cylinder, RobotConfig, World, WorldError, read_input, static_occupancy
+from . import MAX_NPY_BYTES, check_cell, check_margin, finish
 
 BARN_CELL = 0.15
 CYLINDER_RADIUS = 0.075
@@ -45,16 +46,26 @@ def cylinder_center(r: int, c: int) -> tuple[float, float]:
 
 
 def read_grid(path: Path) -> np.ndarray:
+    """The 30 x 30 grid of a grid_N.npy. The .npy header (shape, dtype) is read and checked first, so a
+    file that claims a huge shape or holds objects is refused before its data is read; never unpickled."""
     file = str(path)
+    raw = read_input(path, MAX_NPY_BYTES, "BARN grid_N.npy file")
+    fh = io.BytesIO(raw)
     try:
-        grid = np.load(path, allow_pickle=False)
-    except FileNotFoundError:
-        raise WorldError(file, "", "no such file") from None
+        version = np.lib.format.read_magic(fh)
+        read_header = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+        shape, _fortran, dtype = read_header(fh)
+    except (ValueError, OSError, EOFError, SyntaxError, RecursionError, TypeError) as exc:
+        raise WorldError(file, "", f"not a numpy .npy array ({str(exc)[:60]})") from None
+    if tuple(shape) != GRID_SHAPE:
+        raise WorldError(file, "shape", f"a BARN grid is {GRID_SHAPE[0]} x {GRID_SHAPE[1]}, got {tuple(shape)}")
+    if dtype.hasobject or dtype.kind not in "biu":
+        raise WorldError(file, "dtype", f"a BARN grid holds integers 0 and 1, got dtype {dtype}")
+    try:
+        grid = np.load(io.BytesIO(raw), allow_pickle=False)
     except (ValueError, OSError, EOFError) as exc:
         raise WorldError(file, "", f"not a numpy .npy array ({str(exc)[:60]})") from None
-    if not isinstance(grid, np.ndarray) or grid.shape != GRID_SHAPE:
-        raise WorldError(file, "shape", f"a BARN grid is {GRID_SHAPE[0]} x {GRID_SHAPE[1]}, got {getattr(grid, 'shape', None)}")
-    if grid.dtype.kind not in "biu" or not np.isin(grid, (0, 1)).all():
+    if not np.isin(grid, (0, 1)).all():
         raise WorldError(file, "values", "a BARN grid holds 0 (free) and 1 (obstacle) only")
     return grid.astype(bool)
 

@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..world import WorldError
-from . import check_cell, check_margin, grid_world
+from ..world import WorldError, read_input
+from . import MAX_MAP_BYTES, check_cell, check_map_shape, check_margin, check_resolution, grid_world
 
 PASSABLE = frozenset(".G")
 BLOCKED = frozenset("@OTSW")
@@ -45,14 +45,11 @@ class Problem:
 
 def _read_text(path: Path, what: str) -> str:
     file = str(path)
+    raw = read_input(path, MAX_MAP_BYTES, f"MovingAI {what} file")
     try:
-        return path.read_text(encoding="ascii")
-    except FileNotFoundError:
-        raise WorldError(file, "", f"no such {what} file") from None
+        return raw.decode("ascii")
     except UnicodeDecodeError:
         raise WorldError(file, "", f"not a MovingAI {what} file (not ASCII text)") from None
-    except OSError as exc:
-        raise WorldError(file, "", f"cannot be read ({exc.strerror})") from None
 
 
 def read_map(path: str | Path) -> np.ndarray:
@@ -78,14 +75,15 @@ def read_map(path: str | Path) -> np.ndarray:
         if key not in header:
             raise WorldError(file, key, "required header line is missing")
     if header["type"] != "octile":
-        raise WorldError(file, "type", f"only 'octile' maps are supported, got {header['type']!r}")
+        raise WorldError(file, "type", f"only 'octile' maps are supported, got {header['type'][:20]!r}")
     dims = {}
     for key in ("height", "width"):
         v = header[key]
-        if not v.isdigit() or int(v) <= 0:
-            raise WorldError(file, key, f"must be a positive whole number, got {v!r}")
+        if not (v.isascii() and v.isdigit() and len(v) <= 12) or int(v) <= 0:
+            raise WorldError(file, key, f"must be a positive whole number, got {v[:20]!r}")
         dims[key] = int(v)
     h, w = dims["height"], dims["width"]
+    check_map_shape(h, w, file, "width", unit="map cells")  # before the rows are read or the grid allocated
     rows = lines[k + 1 :]
     while rows and not rows[-1].strip():
         rows.pop()
@@ -139,11 +137,8 @@ def import_movingai(path, *, cell=None, start=None, goal=None, scen=None, proble
     file = str(path)
     blocked = read_map(path)
     h, w = blocked.shape
-    res = 1.0 if resolution is None else resolution
-    if not (isinstance(res, (int, float)) and math.isfinite(res) and res > 0):
-        raise WorldError(file, "--resolution", f"must be a positive number of metres per map cell, got {res!r}")
-    res = float(res)
-    cell = check_cell(cell, res, file)
+    res = check_resolution(1.0 if resolution is None else resolution, file, "--resolution")
+    cell = check_cell(cell, res, file, "--resolution")
     margin = check_margin(margin, file)
     sfield, gfield = "--start", "--goal"
     desc_extra = ""

@@ -37,9 +37,20 @@ from pathlib import Path
 
 import numpy as np
 
-from ..world import WorldError
-from . import check_cell, check_margin, grid_world
+from ..world import WorldError, read_input
+from . import (
+    MAX_MAP_BYTES,
+    MAX_MAP_PIXELS,
+    MAX_P2_PIXELS,
+    MAX_YAML_BYTES,
+    check_cell,
+    check_map_shape,
+    check_margin,
+    check_resolution,
+    grid_world,
+)
 
+MAX_ORIGIN = 1e5  # metres: |origin x, y| (the world's coordinates stay within its length limit)
 KNOWN_KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode")
 REQUIRED_KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
 MODES = ("trinary", "scale", "raw")
@@ -117,7 +128,7 @@ def parse_map_yaml(text: str, file: str) -> dict:
 def _number(data: dict, key: str, file: str, lo: float | None = None, hi: float | None = None, positive: bool = False) -> float:
     v = data[key]
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise WorldError(file, key, f"must be a number, got {v!r}")
+        raise WorldError(file, key, f"must be a number, got {str(v)[:40]!r}")
     if positive and v <= 0:
         raise WorldError(file, key, f"must be positive, got {v!r}")
     if (lo is not None and v < lo) or (hi is not None and v > hi):
@@ -129,25 +140,23 @@ def read_map_yaml(path: Path) -> dict:
     """Parse and validate map.yaml: image (a Path), resolution, origin (x, y, yaw), negate, thresholds, mode."""
     file = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_input(path, MAX_YAML_BYTES, "map.yaml").decode("utf-8")
     except UnicodeDecodeError:
         raise WorldError(file, "", "not a YAML text file (not UTF-8)") from None
-    except OSError as exc:
-        raise WorldError(file, "", f"cannot be read ({exc.strerror})") from None
     data = parse_map_yaml(text, file)
     for key in REQUIRED_KEYS:
         if key not in data:
             raise WorldError(file, key, "required field is missing")
     image = data["image"]
     if not isinstance(image, str) or not image:
-        raise WorldError(file, "image", f"must be a file name, got {image!r}")
-    res = _number(data, "resolution", file, positive=True)
+        raise WorldError(file, "image", f"must be a file name, got {str(image)[:40]!r}")
+    res = check_resolution(_number(data, "resolution", file, positive=True), file, "resolution")
     origin = data["origin"]
     if not isinstance(origin, list) or len(origin) != 3:
-        raise WorldError(file, "origin", f"must be a list [x, y, yaw], got {origin!r}")
+        raise WorldError(file, "origin", f"must be a list [x, y, yaw], got {str(origin)[:40]!r}")
     for k, v in enumerate(origin):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise WorldError(file, f"origin[{k}]", f"must be a number, got {v!r}")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or abs(v) > MAX_ORIGIN:
+            raise WorldError(file, f"origin[{k}]", f"must be a number within ±{MAX_ORIGIN:g}, got {str(v)[:40]!r}")
     if abs(origin[2]) > 1e-9:
         raise WorldError(
             file,
@@ -158,17 +167,19 @@ def read_map_yaml(path: Path) -> dict:
     if negate in (0, 1, True, False) and not isinstance(negate, float):
         negate = bool(negate)
     else:
-        raise WorldError(file, "negate", f"must be 0 or 1, got {negate!r}")
+        raise WorldError(file, "negate", f"must be 0 or 1, got {str(negate)[:40]!r}")
     occ_th = _number(data, "occupied_thresh", file, 0.0, 1.0)
     free_th = _number(data, "free_thresh", file, 0.0, 1.0)
     if free_th > occ_th:
         raise WorldError(file, "free_thresh", f"{free_th:g} exceeds occupied_thresh {occ_th:g}")
     mode = data.get("mode", "trinary")
     if mode not in MODES:
-        raise WorldError(file, "mode", f"must be trinary, scale or raw, got {mode!r}")
+        raise WorldError(file, "mode", f"must be trinary, scale or raw, got {str(mode)[:40]!r}")
     image_path = Path(image)
     if not image_path.is_absolute():
         image_path = path.parent / image_path
+    if image_path.is_dir():
+        raise WorldError(file, "image", f"{image} is a directory, not an image file")
     return {
         "image": image_path,
         "resolution": res,
@@ -186,12 +197,7 @@ def read_map_yaml(path: Path) -> dict:
 def read_pgm(path: Path, file: str | None = None) -> tuple[np.ndarray, int]:
     """A PGM image (P5 or P2) → (values as int array (rows, cols), row 0 the top; maxval)."""
     file = file or str(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise WorldError(file, "", "no such image file") from None
-    except OSError as exc:
-        raise WorldError(file, "", f"cannot be read ({exc.strerror})") from None
+    data = read_input(path, MAX_MAP_BYTES, "map image")
     magic = data[:2]
     if magic not in (b"P5", b"P2"):
         raise WorldError(file, "magic", f"not a PGM image (starts with {data[:2]!r}; expected P5 or P2)")
@@ -211,7 +217,7 @@ def read_pgm(path: Path, file: str | None = None) -> tuple[np.ndarray, int]:
         if start == pos:
             raise WorldError(file, "header", "truncated PGM header (needs width, height and maxval)")
         tok = data[start:pos]
-        if not tok.isdigit():
+        if not tok.isdigit() or len(tok) > 12:
             raise WorldError(file, "header", f"expected a number in the PGM header, got {tok[:20]!r}")
         tokens.append(int(tok))
     width, height, maxval = tokens
@@ -219,6 +225,7 @@ def read_pgm(path: Path, file: str | None = None) -> tuple[np.ndarray, int]:
         raise WorldError(file, "header", f"image size {width} x {height} must be positive")
     if not 0 < maxval < 65536:
         raise WorldError(file, "maxval", f"must be 1..65535, got {maxval}")
+    check_map_shape(height, width, file, "header", MAX_MAP_PIXELS if magic == b"P5" else MAX_P2_PIXELS)
     if magic == b"P5":
         if pos >= n or not data[pos : pos + 1].isspace():
             raise WorldError(file, "header", "no whitespace after maxval")
@@ -228,7 +235,7 @@ def read_pgm(path: Path, file: str | None = None) -> tuple[np.ndarray, int]:
         body = data[pos : pos + need]
         if len(body) < need:
             raise WorldError(file, "data", f"truncated: {width} x {height} pixels need {need} bytes, found {len(body)}")
-        arr = np.frombuffer(body, dtype=np.uint8 if bpp == 1 else ">u2").astype(np.int64)
+        arr = np.frombuffer(body, dtype=np.uint8 if bpp == 1 else ">u2").astype(np.uint16)
     else:
         text = re.sub(rb"#[^\n\r]*", b" ", data[pos:])
         parts = text.split()
@@ -236,7 +243,7 @@ def read_pgm(path: Path, file: str | None = None) -> tuple[np.ndarray, int]:
             raise WorldError(file, "data", f"truncated: {width} x {height} pixels, found {len(parts)} values")
         try:
             arr = np.array([int(p) for p in parts[: width * height]], dtype=np.int64)
-        except ValueError:
+        except (ValueError, OverflowError):
             raise WorldError(file, "data", "non-numeric pixel value in a P2 image") from None
     if arr.max(initial=0) > maxval:
         raise WorldError(file, "data", f"pixel value {int(arr.max())} exceeds maxval {maxval}")
@@ -248,10 +255,17 @@ def read_image(path: Path) -> tuple[np.ndarray, int]:
     file = str(path)
     if not path.exists():
         raise WorldError(file, "", "no such image file (the yaml's image field, relative to the yaml)")
-    with open(path, "rb") as fh:
-        head = fh.read(2)
+    head = read_input(path, MAX_MAP_BYTES, "map image")[:2]  # also refuses a folder, a FIFO or a device
     if head in (b"P5", b"P2"):
         return read_pgm(path)
+    try:
+        from PIL import Image
+
+        with Image.open(path) as im:  # reads the header only: the size is checked before decoding
+            cols, rows = im.size
+    except Exception as exc:  # noqa: BLE001 - any decoder failure is a bad input file
+        raise WorldError(file, "", f"cannot be read as an image ({type(exc).__name__}: {str(exc)[:60]})") from None
+    check_map_shape(rows, cols, file, "", MAX_MAP_PIXELS)
     try:
         import imageio.v3 as iio
 
@@ -264,19 +278,19 @@ def read_image(path: Path) -> tuple[np.ndarray, int]:
     if img.ndim != 2:
         raise WorldError(file, "", f"unsupported image shape {img.shape}")
     maxval = 65535 if img.dtype == np.uint16 else 255
-    return np.rint(img).astype(np.int64), maxval
+    return np.rint(img).astype(np.uint16), maxval
 
 
 def classify(values: np.ndarray, maxval: int, negate: bool, occupied_thresh: float, free_thresh: float, mode: str) -> np.ndarray:
     """Pixel values → FREE / OCCUPIED / UNKNOWN per map_server's modes (see the module docstring)."""
-    shade = values.astype(float) / maxval
+    shade = values / float(maxval)  # float64, as the thresholds
     out = np.full(values.shape, UNKNOWN, dtype=np.uint8)
     if mode == "raw":
         v = np.rint(shade * 255)
         out[v < 100] = FREE
         out[v == 100] = OCCUPIED
         return out
-    p = shade if negate else 1.0 - shade
+    p = shade if negate else np.subtract(1.0, shade, out=shade)  # in place: one float array for the whole map
     if mode == "trinary":
         out[p > occupied_thresh] = OCCUPIED
         out[p < free_thresh] = FREE
