@@ -36,7 +36,7 @@ DEFAULT_SAFETY_MARGIN = 0.05
 # Documented in docs/world-format.md, "Limits": each keeps a run's memory and time bounded
 # (a run on the largest grid stays under 600 MB; see the section for the measurements).
 
-MAX_FILE_BYTES = 8 * 2**20  # a world file
+MAX_FILE_BYTES = 2 * 2**20  # a world file (parsing takes about 2.5 s per MiB)
 MAX_GRID_CELLS = 2_000_000  # nx · ny of the δ-grid
 MIN_CELL, MAX_CELL = 0.01, 10.0  # δ, metres
 MIN_LENGTH, MAX_LENGTH = 0.001, 100_000.0  # sizes, radii: at least; every length and coordinate: at most (metres)
@@ -44,11 +44,11 @@ MAX_HEIGHT = 100.0  # metres
 MIN_ROBOT_SPEED, MAX_ROBOT_SPEED = 0.05, 2.0  # V_R, m/s
 MAX_MOVER_SPEED = 5.0  # m/s
 MAX_SAFETY_MARGIN = 1.0  # metres
-MAX_INFLATION_CELLS = 20  # (footprint + safety_margin) / δ: the planners' inflation radius in cells
+MAX_INFLATION_CELLS = 10  # (footprint + safety_margin) / δ: the planners' inflation radius in cells
 MIN_TIME_LIMIT, MAX_TIME_LIMIT = 0.1, 36_000.0  # simulated seconds (also caps the default)
-MAX_OBSTACLES = 100_000  # boxes + cylinders
-MAX_MOVERS = 200
-MAX_WAYPOINTS = 1000  # per mover
+MAX_OBSTACLES = 20_000  # boxes + cylinders
+MAX_MOVERS = 100
+MAX_WAYPOINTS = 100  # per mover
 MAX_NAME = 200  # characters of the name and of each tag
 MAX_TAGS = 64
 MAX_DESCRIPTION = 10_000  # characters
@@ -512,7 +512,7 @@ def world_from_dict(data: dict, file: str = "<memory>", default_name: str = "wor
     r = _Reader(file)
     r.table(data, "", _TOP_FIELDS, ("size", "start", "goal"))
 
-    name = r.text(data["name"], "name", MAX_NAME) if "name" in data else printable(default_name, MAX_NAME)
+    name = r.text(data["name"], "name", MAX_NAME) if "name" in data else default_world_name(default_name)
     if not name.strip():
         r.fail("name", f"must be a non-empty string, got {_show(name)}")
     description = r.text(data.get("description", ""), "description", MAX_DESCRIPTION, one_line=False)
@@ -653,22 +653,40 @@ def check_limits(world: World, file: str | None = None) -> None:
         r.fail("robot.visual_range", f"{world.robot.visual_range} cells exceeds the limit of the grid's larger side ({max(nx, ny)} cells"
                                      f"{f', or the default {DEFAULT_VISUAL_RANGE}' if max(nx, ny) < DEFAULT_VISUAL_RANGE else ''})")
     reach = RobotGeometry.from_urdf().footprint_radius + world.robot.safety_margin
-    if reach / world.cell > MAX_INFLATION_CELLS:
+    if reach / world.cell > MAX_INFLATION_CELLS + 1e-9:
         r.fail("cell", f"the planners' inflation radius (footprint + safety_margin = {reach:g} m) spans {reach / world.cell:.1f} cells "
                        f"of {world.cell:g} m, over the limit of {MAX_INFLATION_CELLS} (a coarser cell or a smaller robot.safety_margin)")
 
 
+def default_world_name(stem: str) -> str:
+    """A name made from a file's stem: as it is when it is a valid name, else escaped and shortened (:func:`printable`)."""
+    ok = 0 < len(stem) <= MAX_NAME and stem.strip() and not any(unicodedata.category(ch) in ("Cc", "Cs", "Zl", "Zp") for ch in stem)
+    return stem if ok else (printable(stem, MAX_NAME) if stem.strip() else "world")
+
+
 def _check_endpoints(world: World, r: _Reader) -> None:
-    """Start and goal inside the field, and their cells free of static obstacles (each shape tested on that one cell)."""
+    """Start and goal inside the field, and their cells free of static obstacles: the shapes near the
+    cell are found at once (bounding discs), then each is tested on that one cell (no grid per shape)."""
     grid = world.grid
+    shapes = list(world.boxes) + list(world.cylinders)
+    names = [f"box[{k}]" for k in range(len(world.boxes))] + [f"cylinder[{k}]" for k in range(len(world.cylinders))]
+    centres = np.array([s.center for s in shapes], dtype=float).reshape(-1, 2)
+    reach = np.array([math.hypot(*b.size) / 2 for b in world.boxes] + [c.radius for c in world.cylinders], dtype=float)
     for key, p in (("start", world.start), ("goal", world.goal)):
         if not (0 <= p[0] < world.size[0] and 0 <= p[1] < world.size[1]):
             r.fail(key, f"{list(p)} lies outside the field [0, {world.size[0]}) x [0, {world.size[1]})")
         cell = grid.cell_of(p)
-        inside = [point_in_box(p, b) for b in world.boxes] + [math.dist(p, c.center) < c.radius for c in world.cylinders]
-        for k, (name, found) in enumerate(_shape_masks(world, grid, (cell, (cell[0] + 1, cell[1] + 1)))):
-            if inside[k] or (found is not None and found[1].any()):
-                r.fail(key, f"{list(p)} (cell {cell}) lies inside {name}")
+        within = (cell, (cell[0] + 1, cell[1] + 1))
+        mid = np.asarray(grid.center(cell))
+        near = np.flatnonzero(np.hypot(*(centres - mid).T) < reach + grid.cell + math.dist(p, mid)) if len(shapes) else ()
+        for k in near:
+            shape = shapes[k]
+            if isinstance(shape, Box):
+                inside, found = point_in_box(p, shape), box_mask(shape, grid, within)
+            else:
+                inside, found = math.dist(p, shape.center) < shape.radius, disc_mask(shape.center, shape.radius, grid, within)
+            if inside or (found is not None and found[1].any()):
+                r.fail(key, f"{list(p)} (cell {cell}) lies inside {names[k]}")
     for k, m in enumerate(world.movers):
         if math.dist(world.spawn_point, m.position(0.0)) < m.radius:
             r.fail("start", f"{list(world.start)} lies inside mover[{k}] at t = 0")

@@ -48,6 +48,10 @@ from ..world import (
     World,
     WorldError,
     check_limits,
+    default_world_name,
+    dump_world,
+    parse_toml,
+    world_from_dict,
 )
 from .boxes import boxes_from_occupancy, check_endpoints, resample
 
@@ -192,7 +196,8 @@ def grid_world(
 
 def finish(world, occ, file, shift, fine, margin, start_field, goal_field, describe_source, notes, robot_radius=None) -> Imported:
     """Check start and goal on the inflated grid (see the module docstring) and package the result."""
-    check_limits(world, file)  # the world file's limits (obstacle count, inflation in cells, ...) hold for imports too
+    world = replace(world, name=default_world_name(world.name))
+    check_limits(world, file)  # the world file's limits (inflation in cells, obstacle count, ...) before the grids are inflated
     grid = world.grid
     radius = robot_footprint() if robot_radius is None else robot_radius
 
@@ -201,6 +206,8 @@ def finish(world, occ, file, shift, fine, margin, start_field, goal_field, descr
         return describe_source(x - shift[0], y - shift[1], c)
 
     blocked = check_endpoints(occ, world.cell, world.start_cell, world.goal_cell, radius, margin, file, start_field, goal_field, describe)
+    # What will be written must load: every rule and limit of world files, checked on the TOML text itself.
+    world_from_dict(parse_toml(dump_world(world), file), file=file, default_name=world.name)
     return Imported(world=world, occupancy=occ, blocked=blocked, shift=shift, source_cell=fine, notes=tuple(notes))
 
 

@@ -72,7 +72,7 @@ def _scalar(text: str):
         return False
     try:
         if re.fullmatch(r"[-+]?\d+", t):
-            return int(t)
+            return int(t) if len(t) <= 18 else float(t)  # a longer integer as a float (maybe inf), never a digit-limit error
         return float(t)
     except ValueError:
         return t
@@ -128,7 +128,7 @@ def parse_map_yaml(text: str, file: str) -> dict:
 def _number(data: dict, key: str, file: str, lo: float | None = None, hi: float | None = None, positive: bool = False) -> float:
     v = data[key]
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise WorldError(file, key, f"must be a number, got {str(v)[:40]!r}")
+        raise WorldError(file, key, f"must be a finite number, got {str(v)[:40]!r}")
     if positive and v <= 0:
         raise WorldError(file, key, f"must be positive, got {v!r}")
     if (lo is not None and v < lo) or (hi is not None and v > hi):
