@@ -481,11 +481,11 @@ def read_input(path: str | Path, limit: int, what: str) -> bytes:
         raise WorldError(file, "", f"{st.st_size:,} bytes exceed the limit of {limit:,} bytes for a {what}")
     try:
         with open(path, "rb") as fh:
-            raw = fh.read(limit + 1)
+            raw = fh.read(min(limit, st.st_size) + 1)  # (read(n) allocates n bytes at once)
     except OSError as exc:
         raise WorldError(file, "", f"cannot be read ({exc.strerror or type(exc).__name__})") from None
-    if len(raw) > limit:
-        raise WorldError(file, "", f"more than the limit of {limit:,} bytes for a {what}")
+    if len(raw) > st.st_size:
+        raise WorldError(file, "", "changed while it was read")
     return raw
 
 
@@ -639,10 +639,9 @@ def check_limits(world: World, file: str | None = None) -> None:
 
     r = _Reader(file or world.source)
     cells = (world.size[0] / world.cell) * (world.size[1] / world.cell)
-    if not (math.isfinite(cells) and cells <= 2 * MAX_GRID_CELLS):  # a quick bound before the exact shape
-        r.fail("cell", f"the grid of about {cells:.3g} cells ({world.size[0]:g} x {world.size[1]:g} m in cells of {world.cell:g} m) "
-                       f"exceeds the limit of {MAX_GRID_CELLS:,} cells (a coarser cell or a smaller field)")
-    nx, ny = world.grid.shape
+    if not (math.isfinite(cells) and cells < 1e30):  # only for a World made in code: files have bounded sizes and cells
+        r.fail("cell", f"the grid of {world.size[0]:g} x {world.size[1]:g} m in cells of {world.cell:g} m exceeds the limit of {MAX_GRID_CELLS:,} cells")
+    nx, ny = GridSpec.for_field(world.size, world.cell).shape
     if nx * ny > MAX_GRID_CELLS:
         r.fail("cell", f"the grid of {nx} x {ny} = {nx * ny:,} cells exceeds the limit of {MAX_GRID_CELLS:,} cells (a coarser cell or a smaller field)")
     if len(world.boxes) + len(world.cylinders) > MAX_OBSTACLES:

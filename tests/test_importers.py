@@ -403,4 +403,77 @@ def test_cli_errors_exit_2_one_line_no_traceback_no_output(tmp_path):
     assert cli_main(["import", str(m), "--start", "0,0", "--goal", "1,1", "-o", str(out), "--quiet"]) == 0
     w = load_world(out)
     assert isinstance(w, World) and len(w.boxes) == 1 and w.boxes[0].size == (1.0, 3.0)
-    assert not list(tmp_path.glob(".w.toml.*"))  # no temporary left behind
+    assert not list(tmp_path.glob(".rna-tmp-*"))  # no temporary left behind
+
+
+# --------------------------------------------------------------------------- limits: kinds, sizes and shapes before reading (issue 13)
+
+YAML = "image: {image}\nresolution: {res}\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.2\n"
+
+
+def test_a_map_yaml_whose_image_is_a_directory_is_refused(tmp_path):
+    (tmp_path / "imgdir").mkdir()
+    (tmp_path / "m.yaml").write_text(YAML.format(image="imgdir", res=0.05))
+    msg = _err(tmp_path, source=tmp_path / "m.yaml", start=(0.01, 0.01), goal=(0.05, 0.05))
+    assert msg.endswith("m.yaml: image: imgdir is a directory, not an image file")
+
+
+@pytest.mark.parametrize("res", ["1e-300", "1e308", "1" + "0" * 400])
+def test_a_resolution_outside_the_limits_is_refused(tmp_path, res):
+    (tmp_path / "m.pgm").write_bytes(b"P5\n2 2\n255\n" + bytes([254] * 4))
+    (tmp_path / "m.yaml").write_text(YAML.format(image="m.pgm", res=res))
+    msg = _err(tmp_path, source=tmp_path / "m.yaml", start=(0.0, 0.0), goal=(0.0, 0.0))
+    assert "m.yaml: resolution: " in msg and ("lies outside the limits [0.0001, 10] m" in msg or "must be a finite number" in msg)
+
+
+def test_a_pgm_header_claiming_10e11_pixels_is_refused_before_the_data_is_read(tmp_path):
+    (tmp_path / "m.pgm").write_bytes(b"P5\n100000000000 1\n255\n" + bytes([254] * 4))
+    (tmp_path / "m.yaml").write_text(YAML.format(image="m.pgm", res=0.05))
+    msg = _err(tmp_path, source=tmp_path / "m.yaml", start=(0.0, 0.0), goal=(0.0, 0.0))
+    assert "m.pgm: header: 100000000000 x 1 = 100,000,000,000 pixels exceed the limit of 16,000,000" in msg
+
+
+def test_a_movingai_header_claiming_10e11_columns_is_refused_before_anything_is_allocated(tmp_path):
+    import tracemalloc
+
+    m = tmp_path / "wide.map"
+    m.write_text("type octile\nheight 1\nwidth 100000000000\nmap\n....\n")
+    tracemalloc.start()
+    try:
+        msg = _err(tmp_path, source=m, start=(0, 0), goal=(1, 0))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert "wide.map: width: 100000000000 x 1 = 100,000,000,000 map cells exceed the limit of 16,000,000" in msg
+    assert peak < 10 * 2**20
+
+
+@pytest.mark.parametrize("width", ["1" * 5000, "12x", "0x10", "-3"])
+def test_a_movingai_width_that_is_no_plain_number_is_refused(tmp_path, width):
+    m = tmp_path / "odd.map"
+    m.write_text(f"type octile\nheight 1\nwidth {width}\nmap\n....\n")
+    assert "odd.map: width: must be a positive whole number" in _err(tmp_path, source=m, start=(0, 0), goal=(1, 0))
+
+
+def test_a_barn_npy_claiming_a_huge_shape_is_refused_from_its_header(tmp_path):
+    hdr = "{'descr': '<i8', 'fortran_order': False, 'shape': (1000000, 1000000), }"
+    hdr += " " * (118 - len(hdr) - 11) + "\n"
+    path = tmp_path / "grid_7.npy"
+    path.write_bytes(b"\x93NUMPY\x01\x00" + len(hdr).to_bytes(2, "little") + hdr.encode() + b"\0" * 64)
+    assert _err(tmp_path, source=path).endswith("grid_7.npy: shape: a BARN grid is 30 x 30, got (1000000, 1000000)")
+
+
+def test_a_resampled_grid_over_the_cell_limit_is_refused_before_it_is_made(tmp_path):
+    m = tmp_path / "big.map"
+    m.write_text("type octile\nheight 1500\nwidth 1500\nmap\n" + ("." * 1500 + "\n") * 1500)
+    msg = _err(tmp_path, source=m, start=(0, 0), goal=(3, 3))
+    assert "big.map: --cell: the world's grid of 1500 x 1500 = 2,250,000 cells of 1 m exceeds the limit of 2,000,000 cells" in msg
+
+
+def test_an_imported_world_always_passes_check_even_from_a_long_file_name(tmp_path):
+    m = tmp_path / (("n" * 220) + ".map")
+    m.write_text("type octile\nheight 3\nwidth 5\nmap\n.....\n.....\n.....\n")
+    out = tmp_path / "w.toml"
+    assert cli_main(["import", str(m), "--start", "0,0", "--goal", "4,2", "-o", str(out), "--quiet"]) == 0
+    w = load_world(out)
+    assert len(w.name) <= 200 and w.name.startswith("nnn") and "..." in w.name

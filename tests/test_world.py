@@ -194,3 +194,126 @@ def test_cli_check_exits_0_on_shipped_worlds_and_2_on_bad_ones(tmp_path):
         lines = res.stderr.strip().splitlines()
         assert len(lines) == 1 and str(path) in lines[0] and field in lines[0]
         assert "Traceback" not in res.stderr
+
+
+# --------------------------------------------------------------------------- limits and parser errors (issue 13)
+
+ROBOT = "\n[robot]\n"
+LIMITS = [
+    ("an integer beyond float range", lambda t: "cell = 1" + "0" * 400 + "\n" + t, "cell: must be a finite number, got an integer of 401 digits"),
+    ("an integer of more than 4300 digits", lambda t: "cell = 1" + "0" * 4400 + "\n" + t, "not valid TOML for a world (an integer of more than 4300 digits)"),
+    ("2000-deep arrays", lambda t: "tags = " + "[" * 2000 + "]" * 2000 + "\n" + t, "nested too deeply"),
+    ("size 1e308", lambda t: replace(t, "size = [10.0, 8.0]", "size = [1e308, 1e308]"), "size[0]: 1e+308 m exceeds the limit of 100000 m"),
+    ("cell 5e-324", lambda t: "cell = 5e-324\n" + t, "cell: 4.94066e-324 m is below the limit of 0.01 m"),
+    ("1e8 x 1e8 cells", lambda t: "cell = 1.0\n" + replace(t, "size = [10.0, 8.0]", "size = [100000.0, 100000.0]"),
+     "cell: the grid of 100000 x 100000 = 10,000,000,000 cells exceeds the limit of 2,000,000 cells"),
+    ("2000 x 2000 m at 0.05 m", lambda t: "cell = 0.05\n" + replace(t, "size = [10.0, 8.0]", "size = [2000.0, 2000.0]"),
+     "cell: the grid of 40000 x 40000 = 1,600,000,000 cells exceeds the limit of 2,000,000 cells"),
+    ("robot speed 1e-9", lambda t: t + ROBOT + "speed = 1e-9\n", "robot.speed: 1e-09 m/s is below the limit of 0.05 m/s"),
+    ("mover speed 1e6", lambda t: replace(t, "speed = 0.4", "speed = 1e6"), "mover[0].speed: 1e+06 m/s exceeds the limit of 5 m/s"),
+    ("visual range 1e9", lambda t: t + ROBOT + "visual_range = 1000000000\n", "robot.visual_range: 1000000000 cells exceeds the limit of the grid's larger side (20 cells)"),
+    ("safety margin 1e6", lambda t: t + ROBOT + "safety_margin = 1e6\n", "robot.safety_margin: 1e+06 m exceeds the limit of 1 m"),
+    ("inflation over 10 cells", lambda t: "cell = 0.02\n" + t, "cell: the planners' inflation radius (footprint + safety_margin = 0.22 m) spans 11.0 cells"),
+    ("time limit 1e9", lambda t: "time_limit = 1e9\n" + t, "time_limit: 1e+09 s exceeds the limit of 36000 s"),
+    ("a tiny radius", lambda t: replace(t, "radius = 0.4", "radius = 1e-300"), "cylinder[0].radius: 1e-300 m is below the limit of 0.001 m"),
+    ("a name on two lines", lambda t: 'name = "two\\nlines"\n' + t, "name: must be one line without control characters"),
+    ("too many waypoints", lambda t: replace(t, "path = [[7.0, 1.0], [7.0, 7.0]]", "path = [" + ", ".join(["[7.0, 1.0]"] * 101) + "]"),
+     "mover[0].path: 101 waypoints exceed the limit of 100"),
+]
+
+
+@pytest.mark.parametrize("what,transform,expected", LIMITS, ids=[c[0] for c in LIMITS])
+def test_limits_and_parser_failures_are_refused_in_one_line_naming_file_field_and_limit(tmp_path, what, transform, expected):
+    path = write(tmp_path, transform(GOOD))
+    with pytest.raises(WorldError) as info:
+        load_world(path)
+    message = str(info.value)
+    assert "\n" not in message and message.startswith(f"{path}: ")
+    assert expected in message
+
+
+def test_too_many_obstacles_are_refused_before_they_are_read():
+    from rna_bullet.world import MAX_OBSTACLES, world_from_dict
+
+    data = {"size": [10.0, 8.0], "start": [1.0, 1.0], "goal": [9.0, 7.0], "box": [{"center": "not even read"}] * (MAX_OBSTACLES + 1)}
+    with pytest.raises(WorldError, match=r"box: 20001 entries exceed the limit of 20000"):
+        world_from_dict(data, file="many.toml")
+
+
+def test_a_file_over_the_size_limit_and_a_fifo_are_refused_without_reading_them(tmp_path):
+    import os
+
+    from rna_bullet.world import MAX_FILE_BYTES
+
+    big = tmp_path / "big.toml"
+    big.write_text(GOOD + "#" * MAX_FILE_BYTES)
+    with pytest.raises(WorldError, match="exceed the limit of 2,097,152 bytes"):
+        load_world(big)
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)  # opening it would block until a writer comes
+    with pytest.raises(WorldError, match="is not a regular file"):
+        load_world(fifo)
+
+
+def test_the_default_time_limit_is_capped():
+    from rna_bullet.world import MAX_TIME_LIMIT, world_from_dict
+
+    w = world_from_dict({"size": [700.0, 700.0], "start": [1.0, 1.0], "goal": [690.0, 690.0], "robot": {"speed": 0.05}})
+    assert 4 * 1400 / 0.05 > MAX_TIME_LIMIT and w.effective_time_limit == MAX_TIME_LIMIT
+
+
+def test_a_file_stem_that_is_no_valid_name_is_escaped_and_shortened(tmp_path):
+    w = load_world(write(tmp_path, GOOD, ("n" * 240) + "\x1b.toml"))
+    assert len(w.name) <= 200 and "..." in w.name and "\x1b" not in w.name
+
+
+def test_check_builds_no_grid_per_obstacle(tmp_path, monkeypatch):
+    """Start and goal are tested against each shape on their one cell: no whole-grid mask is made while loading."""
+    import rna_bullet.world as world_mod
+
+    def no_grid(*a, **k):
+        raise AssertionError("a whole grid was built while loading")
+
+    for name in ("_as_grid", "static_occupancy", "static_labels"):
+        monkeypatch.setattr(world_mod, name, no_grid)
+    boxes = "".join(f"\n[[box]]\ncenter = [{2 + (k % 7)}.1, {1 + k // 7}.3]\nsize = [0.3, 0.2]\nyaw = {k * 7}\n" for k in range(40))
+    text = GOOD.replace("[[box]]", boxes.lstrip("\n") + "\n[[box]]", 1)
+    assert len(load_world(write(tmp_path, text)).boxes) == 41
+    with pytest.raises(WorldError, match=r"lies inside box\[40\]"):  # the original box, now the last one
+        load_world(write(tmp_path, replace(text, "start = [1.25, 1.25]", "start = [4.7, 3.6]"), "in.toml"))
+
+
+def test_windowed_static_occupancy_and_labels_equal_the_union_of_whole_grid_masks():
+    from rna_bullet.world import Box, Cylinder, World, box_cell_overlap, disc_cell_overlap, static_labels
+
+    rng = np.random.default_rng(3)
+    boxes = tuple(Box(tuple(rng.uniform(-1, 11, 2)), tuple(rng.uniform(0.1, 3, 2)), float(rng.uniform(-180, 180))) for _ in range(30))
+    cyls = tuple(Cylinder(tuple(rng.uniform(-1, 11, 2)), float(rng.uniform(0.1, 2))) for _ in range(20))
+    w = World(name="w", size=(10.0, 8.0), start=(0.1, 0.1), goal=(9.9, 7.9), cell=0.25, boxes=boxes, cylinders=cyls)
+    expect = np.zeros(w.grid.shape, dtype=bool)
+    first = np.full(w.grid.shape, -1)
+    for k, mask in enumerate([box_cell_overlap(b, w.grid) for b in boxes] + [disc_cell_overlap(c.center, c.radius, w.grid) for c in cyls]):
+        first[mask & (first < 0)] = k
+        expect |= mask
+    labels, names = static_labels(w)
+    assert np.array_equal(static_occupancy(w), expect) and np.array_equal(labels, first)
+    assert names[:2] == ["box[0]", "box[1]"] and names[-1] == "cylinder[19]"
+
+
+def test_dump_world_escapes_descriptions_so_they_load_back(tmp_path):
+    from dataclasses import replace as dc_replace
+
+    w = load_world(write(tmp_path, GOOD))
+    odd = dc_replace(w, description='two\nlines, "quotes", a tab\t, DEL \x7f, ünï©ødé', tags=("a b",))
+    path = tmp_path / "odd.toml"
+    path.write_text(dump_world(odd))
+    back = load_world(path)
+    assert back.description == odd.description and back.tags == ("a b",)
+
+
+def test_field_edge_distance_inside_and_outside():
+    from rna_bullet.world import World, field_edge_distance
+
+    w = World(name="w", size=(10.0, 8.0), start=(1.0, 1.0), goal=(9.0, 7.0))
+    assert field_edge_distance(w, [(1.0, 3.0), (5.0, 4.0)]) == pytest.approx(1.0)
+    assert field_edge_distance(w, [(13.0, 12.0)]) == pytest.approx(5.0)  # outside: the distance to the corner

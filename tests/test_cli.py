@@ -1,0 +1,240 @@
+"""The command line's contract for bad input, outputs and signals (docs/cli.md): one line and exit 2 before
+anything runs; outputs checked first and written whole; SIGTERM handled as Ctrl-C (exit 143, no temporaries,
+no processes left); bench workers die with their parent; temporaries of killed processes cleaned next time."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from rna_bullet import cli
+from rna_bullet.io import TEMP_PREFIX, atomic_write_text, remove_temporaries, temporary_sibling
+
+WORLD = """
+size = [6.0, 5.0]
+start = [0.75, 0.75]
+goal = [5.25, 4.25]
+walls = false
+"""
+EXE = [sys.executable, "-m", "rna_bullet.cli"]
+
+
+def write(tmp_path, text=WORLD, name="w.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def one_line_error(capsys) -> str:
+    err = capsys.readouterr().err
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), err
+    return lines[0]
+
+
+def temporaries(folder: Path) -> list[Path]:
+    return sorted(folder.rglob(f"{TEMP_PREFIX}*")) if folder.exists() else []
+
+
+# --------------------------------------------------------------------------- bad input
+
+
+@pytest.mark.parametrize("mode", ["grid", "physics"])
+def test_negative_seed_is_refused_in_every_mode_in_one_line(tmp_path, capsys, mode):
+    out = tmp_path / "r.json"
+    assert cli.main(["run", str(write(tmp_path)), "--mode", mode, "--seed", "-1", "--out", str(out)]) == 2
+    assert "--seed: must be >= 0, got -1" in one_line_error(capsys)
+    assert not out.exists()
+
+
+def test_argparse_errors_are_one_line(capsys):
+    assert cli.main(["run", "default", "--no-such-option"]) == 2
+    assert "unrecognized arguments: --no-such-option" in one_line_error(capsys)
+
+
+def test_a_file_name_with_a_newline_gives_one_line_naming_it_escaped(tmp_path, capsys):
+    bad = write(tmp_path, WORLD.replace("size = [6.0, 5.0]", "size = [6.0, -5.0]"), "new\nline.toml")
+    assert cli.main(["check", str(bad)]) == 2
+    line = one_line_error(capsys)
+    assert "new\\nline.toml: size[1]: must be positive" in line
+
+
+def test_an_accepted_odd_file_name_is_escaped_in_the_summary_line(tmp_path, capsys):
+    good = write(tmp_path, name="tab\there.toml")
+    assert cli.main(["check", str(good)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("\n") == 1 and "tab\\there.toml: tab\\there: 6 x 5 m" in out
+
+
+def test_a_100000_character_key_gives_a_short_line(tmp_path, capsys):
+    path = write(tmp_path, WORLD + "k" * 100_000 + " = 1\n")
+    assert cli.main(["check", str(path)]) == 2
+    line = one_line_error(capsys)
+    assert len(line) < 500 and "...kkk" in line and "unknown field" in line
+
+
+# --------------------------------------------------------------------------- outputs checked before the run
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "{world}", "--mode", "grid", "--out", "{blocker}/r.json"],
+    ["run", "{world}", "--record", "{blocker}/r.mp4"],
+    ["run", "{world}", "--plot", "{blocker}/sub/r.png"],
+    ["import", "{map}", "--start", "0,0", "--goal", "2,0", "-o", "{blocker}/w.toml"],
+    ["bench", "{world}", "--mode", "grid", "--planners", "rna", "--workers", "0", "--out", "{blocker}/bench"],
+], ids=["run --out", "run --record", "run --plot", "import -o", "bench --out"])
+def test_an_unwritable_output_is_refused_in_one_line_before_anything_runs(tmp_path, capsys, monkeypatch, argv):
+    import rna_bullet.bench
+    import rna_bullet.runner
+
+    def must_not_run(*a, **k):
+        raise AssertionError("the run started before its outputs were checked")
+
+    monkeypatch.setattr(rna_bullet.runner, "run", must_not_run)
+    monkeypatch.setattr(rna_bullet.bench, "run_bench", must_not_run)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("in the way")
+    (tmp_path / "m.map").write_text("type octile\nheight 1\nwidth 3\nmap\n...\n")
+    fill = {"world": str(write(tmp_path)), "blocker": str(blocker), "map": str(tmp_path / "m.map")}
+    assert cli.main([a.format(**fill) for a in argv]) == 2
+    assert "a file is in the way" in one_line_error(capsys)
+
+
+def test_outputs_are_written_whole_and_leave_no_temporaries(tmp_path, capsys):
+    out = tmp_path / "deep" / "er" / "r.json"  # folders are created
+    assert cli.main(["run", str(write(tmp_path)), "--mode", "grid", "--out", str(out), "--quiet"]) == 0
+    assert json.loads(out.read_text())["status"] == "arrived"
+    assert temporaries(tmp_path) == []
+
+
+def test_the_next_run_removes_temporaries_of_dead_processes_only(tmp_path):
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True, check=True)
+    stale = tmp_path / f"{TEMP_PREFIX}{int(dead.stdout)}-abc-r.json.part"
+    alive = tmp_path / f"{TEMP_PREFIX}{os.getppid()}-abc-r.json.part"  # a running process's (this test's parent)
+    other = tmp_path / ".r.json.swp"
+    for p in (stale, alive, other):
+        p.write_text("x")
+    assert cli.main(["run", str(write(tmp_path)), "--mode", "grid", "--out", str(tmp_path / "r.json"), "--quiet"]) == 0
+    assert not stale.exists() and alive.exists() and other.exists()
+
+
+def test_own_temporaries_are_named_with_the_pid_and_removed_on_request(tmp_path):
+    tmp = temporary_sibling(tmp_path / "x.json")
+    assert tmp.name.startswith(f"{TEMP_PREFIX}{os.getpid()}-") and tmp.name.endswith("-x.json.part")
+    atomic_write_text(tmp_path / "y.json", "{}")
+    assert remove_temporaries(tmp_path, os.getpid()) == [tmp]
+    assert [p.name for p in tmp_path.iterdir()] == ["y.json"]
+
+
+# --------------------------------------------------------------------------- signals
+
+
+def _children(pid: int) -> list[int]:
+    """Processes whose parent is pid (from /proc)."""
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = Path(f"/proc/{entry}/stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                out.append(int(entry))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def _wait_for(predicate, timeout: float = 60.0, every: float = 0.1) -> bool:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if predicate():
+            return True
+        time.sleep(every)
+    return False
+
+
+def test_sigterm_to_run_record_exits_143_and_leaves_no_file_and_no_ffmpeg(tmp_path):
+    rec = tmp_path / "rec" / "demo.mp4"
+    proc = subprocess.Popen(EXE + ["run", "default", "--record", str(rec), "--width", "64", "--height", "48"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert _wait_for(lambda: temporaries(rec.parent) and _children(proc.pid)), "the recording never started"
+        kids = _children(proc.pid)  # ffmpeg
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 143 and err.strip().splitlines()[-1] == "terminated"
+    assert list(rec.parent.iterdir()) == []  # neither the recording nor its temporary
+    assert _wait_for(lambda: not any(_alive(k) for k in kids), timeout=10)
+
+
+def test_sigkill_to_run_record_leaves_a_temporary_the_next_run_removes(tmp_path):
+    rec = tmp_path / "demo.mp4"
+    proc = subprocess.Popen(EXE + ["run", "default", "--record", str(rec), "--width", "64", "--height", "48"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        assert _wait_for(lambda: temporaries(tmp_path) and _children(proc.pid)), "the recording never started"
+        kids = _children(proc.pid)
+        proc.kill()
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert temporaries(tmp_path) and not rec.exists()
+    assert _wait_for(lambda: not any(_alive(k) for k in kids), timeout=10)  # ffmpeg ends at the end of its input
+    assert cli.main(["run", str(write(tmp_path)), "--mode", "grid", "--out", str(tmp_path / "r.json"), "--quiet"]) == 0
+    assert temporaries(tmp_path) == []
+
+
+def _bench(tmp_path) -> subprocess.Popen:
+    return subprocess.Popen(EXE + ["bench", "default", "maze", "--planners", "rna", "--workers", "2", "--out", str(tmp_path / "b"), "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+
+
+def _workers(pid: int) -> list[int]:
+    return [k for k in _children(pid) if "spawn_main" in Path(f"/proc/{k}/cmdline").read_text(errors="replace")]
+
+
+def test_sigterm_to_bench_stops_its_workers_writes_the_summary_and_exits_143(tmp_path):
+    proc = _bench(tmp_path)
+    try:
+        assert _wait_for(lambda: len(_workers(proc.pid)) == 2), "the workers never started"
+        kids = _children(proc.pid)  # the workers and the resource tracker
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 143 and "terminated" in err
+    assert not any(_alive(k) for k in kids)
+    assert (tmp_path / "b" / "summary.md").exists() and temporaries(tmp_path) == []
+
+
+def test_bench_workers_die_with_a_sigkilled_parent(tmp_path):
+    proc = _bench(tmp_path)
+    try:
+        assert _wait_for(lambda: len(_workers(proc.pid)) == 2), "the workers never started"
+        kids = _children(proc.pid)
+        proc.kill()
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert _wait_for(lambda: not any(_alive(k) for k in kids), timeout=15), [k for k in kids if _alive(k)]
