@@ -28,29 +28,29 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # forked children: no idle BLAS thread pools to inherit
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import argparse  # noqa: E402
-import collections  # noqa: E402
-import datetime  # noqa: E402
-import io  # noqa: E402
-import json  # noqa: E402
-import math  # noqa: E402
-import re  # noqa: E402
-import resource  # noqa: E402
-import shutil  # noqa: E402
-import signal  # noqa: E402
-import sys  # noqa: E402
-import tempfile  # noqa: E402
-import time  # noqa: E402
-import traceback  # noqa: E402
-from dataclasses import dataclass, field  # noqa: E402
-from pathlib import Path  # noqa: E402
+import argparse
+import collections
+import datetime
+import io
+import json
+import math
+import re
+import resource
+import shutil
+import signal
+import sys
+import tempfile
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from rna_bullet import cli  # noqa: E402
-from rna_bullet.gridworld import run_gridworld  # noqa: E402
-from rna_bullet.result import validate_result_dict  # noqa: E402
-from rna_bullet.world import MAX_GRID_CELLS, MAX_LENGTH, MIN_CELL, load_world, printable  # noqa: E402
+from rna_bullet import cli
+from rna_bullet.gridworld import run_gridworld
+from rna_bullet.result import validate_result_dict
+from rna_bullet.world import MAX_GRID_CELLS, MAX_LENGTH, MIN_CELL, load_world, printable
 
 # --------------------------------------------------------------------------- TOML text
 
@@ -172,7 +172,7 @@ def _field_paths(w: dict):
         elif isinstance(v, list) and v and all(isinstance(e, dict) for e in v):
             for e in v:
                 out += [(e, a) for a in e]
-                for a, x in e.items():
+                for x in e.values():
                     if isinstance(x, list):
                         out += [(x, q) for q in range(len(x))]
         elif isinstance(v, list):

@@ -37,7 +37,7 @@ from rna_bullet.world import (
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "scripts"))
-from fuzz_worlds import Raw, toml_text  # noqa: E402  (the script's TOML writer: huge ints, inf, raw text)
+from fuzz_worlds import Raw, toml_text
 
 FAST = settings(max_examples=120, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
