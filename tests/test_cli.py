@@ -238,3 +238,64 @@ def test_bench_workers_die_with_a_sigkilled_parent(tmp_path):
         if proc.poll() is None:
             proc.kill()
     assert _wait_for(lambda: not any(_alive(k) for k in kids), timeout=15), [k for k in kids if _alive(k)]
+
+
+# --------------------------------------------------------------------------- edge cases of the run result
+
+
+@pytest.mark.parametrize("mode", ["grid", "physics"])
+def test_a_world_with_nothing_in_it_reports_min_clearance_as_the_distance_to_the_field_edge(tmp_path, mode):
+    out = tmp_path / "r.json"
+    assert cli.main(["run", str(write(tmp_path)), "--mode", mode, "--out", str(out), "--quiet"]) == 0
+    d = json.loads(out.read_text())
+    xy = [(s[1], s[2]) for s in d["trajectory"]]
+    edge = min(min(x, y, 6.0 - x, 5.0 - y) for x, y in xy)
+    assert isinstance(d["min_clearance"], float) and d["min_clearance"] == pytest.approx(edge - d["robot_radius"], abs=1e-9)
+
+
+@pytest.mark.parametrize("mode", ["grid", "physics"])
+def test_start_equals_goal_gives_a_trajectory_of_two_samples(tmp_path, mode):
+    from rna_bullet.result import validate_result_dict
+
+    out = tmp_path / "r.json"
+    world = write(tmp_path, WORLD.replace("goal = [5.25, 4.25]", "goal = [0.75, 0.75]"))
+    assert cli.main(["run", str(world), "--mode", mode, "--out", str(out), "--quiet"]) == 0
+    d = json.loads(out.read_text())
+    assert d["status"] == "arrived" and len(d["trajectory"]) == 2 and d["trajectory"][0] == d["trajectory"][1]
+    assert validate_result_dict(d) == []
+
+
+def test_a_physics_episode_that_fails_while_being_built_is_an_error_result_and_leaks_no_client(tmp_path, monkeypatch):
+    import pybullet as p
+
+    from rna_bullet import runner
+    from rna_bullet.result import validate_result_dict
+    from rna_bullet.world import load_world
+
+    clients = []
+    real = runner.Simulation
+
+    def recording_simulation(*a, **k):
+        sim = real(*a, **k)
+        clients.append(sim.client)
+        return sim
+
+    def broken_lidar(*a, **k):
+        raise RuntimeError("no lidar today")
+
+    monkeypatch.setattr(runner, "Simulation", recording_simulation)
+    monkeypatch.setattr(runner, "Lidar", broken_lidar)
+    result = runner.run(load_world(write(tmp_path)), mode="physics")  # (no gc.collect: closed when the exception is dropped)
+    assert result.status == "error" and result.message == "RuntimeError: no lidar today"
+    assert validate_result_dict(result.to_dict()) == []
+    assert clients and not p.getConnectionInfo(clients[0])["isConnected"]
+
+
+def test_the_run_api_refuses_a_negative_seed_in_every_mode(tmp_path):
+    from rna_bullet.runner import run
+    from rna_bullet.world import load_world
+
+    world = load_world(write(tmp_path))
+    for mode in ("grid", "physics"):
+        with pytest.raises(ValueError, match="seed must be a whole number >= 0"):
+            run(world, seed=-1, mode=mode)
