@@ -168,35 +168,37 @@ def _wait_for(predicate, timeout: float = 60.0, every: float = 0.1) -> bool:
     return False
 
 
-def test_sigterm_to_run_record_exits_143_and_leaves_no_file_and_no_ffmpeg(tmp_path):
-    rec = tmp_path / "rec" / "demo.mp4"
-    proc = subprocess.Popen(EXE + ["run", "default", "--record", str(rec), "--width", "64", "--height", "48"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def _signal_when_started(proc: subprocess.Popen, started, sig: int, what: str) -> list[int]:
+    """Wait until ``started()``, note the process's children, send ``sig`` and wait for it to end; returns those children."""
     try:
-        assert _wait_for(lambda: temporaries(rec.parent) and _children(proc.pid)), "the recording never started"
-        kids = _children(proc.pid)  # ffmpeg
-        proc.send_signal(signal.SIGTERM)
-        _, err = proc.communicate(timeout=60)
+        assert _wait_for(started), f"{what} never started"
+        kids = _children(proc.pid)
+        proc.send_signal(sig)
+        proc.wait(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 143 and err.strip().splitlines()[-1] == "terminated"
+    return kids
+
+
+def _record(rec: Path) -> subprocess.Popen:
+    return subprocess.Popen(EXE + ["run", "default", "--record", str(rec), "--width", "64", "--height", "48"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+def test_sigterm_to_run_record_exits_143_and_leaves_no_file_and_no_ffmpeg(tmp_path):
+    rec = tmp_path / "rec" / "demo.mp4"
+    proc = _record(rec)
+    kids = _signal_when_started(proc, lambda: temporaries(rec.parent) and _children(proc.pid), signal.SIGTERM, "the recording")  # + ffmpeg
+    assert proc.returncode == 143 and proc.stderr.read().strip().splitlines()[-1] == "terminated"
     assert list(rec.parent.iterdir()) == []  # neither the recording nor its temporary
     assert _wait_for(lambda: not any(_alive(k) for k in kids), timeout=10)
 
 
 def test_sigkill_to_run_record_leaves_a_temporary_the_next_run_removes(tmp_path):
     rec = tmp_path / "demo.mp4"
-    proc = subprocess.Popen(EXE + ["run", "default", "--record", str(rec), "--width", "64", "--height", "48"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        assert _wait_for(lambda: temporaries(tmp_path) and _children(proc.pid)), "the recording never started"
-        kids = _children(proc.pid)
-        proc.kill()
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    proc = _record(rec)
+    kids = _signal_when_started(proc, lambda: temporaries(tmp_path) and _children(proc.pid), signal.SIGKILL, "the recording")
     assert temporaries(tmp_path) and not rec.exists()
     assert _wait_for(lambda: not any(_alive(k) for k in kids), timeout=10)  # ffmpeg ends at the end of its input
     assert cli.main(["run", str(write(tmp_path)), "--mode", "grid", "--out", str(tmp_path / "r.json"), "--quiet"]) == 0
@@ -205,7 +207,7 @@ def test_sigkill_to_run_record_leaves_a_temporary_the_next_run_removes(tmp_path)
 
 def _bench(tmp_path) -> subprocess.Popen:
     return subprocess.Popen(EXE + ["bench", "default", "maze", "--planners", "rna", "--workers", "2", "--out", str(tmp_path / "b"), "--quiet"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
 
 
 def _workers(pid: int) -> list[int]:
@@ -214,29 +216,15 @@ def _workers(pid: int) -> list[int]:
 
 def test_sigterm_to_bench_stops_its_workers_writes_the_summary_and_exits_143(tmp_path):
     proc = _bench(tmp_path)
-    try:
-        assert _wait_for(lambda: len(_workers(proc.pid)) == 2), "the workers never started"
-        kids = _children(proc.pid)  # the workers and the resource tracker
-        proc.send_signal(signal.SIGTERM)
-        _, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == 143 and "terminated" in err
+    kids = _signal_when_started(proc, lambda: len(_workers(proc.pid)) == 2, signal.SIGTERM, "the workers")  # + the resource tracker
+    assert proc.returncode == 143 and "terminated" in proc.stderr.read()
     assert not any(_alive(k) for k in kids)
     assert (tmp_path / "b" / "summary.md").exists() and temporaries(tmp_path) == []
 
 
 def test_bench_workers_die_with_a_sigkilled_parent(tmp_path):
     proc = _bench(tmp_path)
-    try:
-        assert _wait_for(lambda: len(_workers(proc.pid)) == 2), "the workers never started"
-        kids = _children(proc.pid)
-        proc.kill()
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    kids = _signal_when_started(proc, lambda: len(_workers(proc.pid)) == 2, signal.SIGKILL, "the workers")
     assert _wait_for(lambda: not any(_alive(k) for k in kids), timeout=15), [k for k in kids if _alive(k)]
 
 

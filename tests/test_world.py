@@ -224,12 +224,7 @@ LIMITS = [
 
 @pytest.mark.parametrize("what,transform,expected", LIMITS, ids=[c[0] for c in LIMITS])
 def test_limits_and_parser_failures_are_refused_in_one_line_naming_file_field_and_limit(tmp_path, what, transform, expected):
-    path = write(tmp_path, transform(GOOD))
-    with pytest.raises(WorldError) as info:
-        load_world(path)
-    message = str(info.value)
-    assert "\n" not in message and message.startswith(f"{path}: ")
-    assert expected in message
+    test_bad_world_is_refused_with_one_line_naming_file_and_field(tmp_path, what, transform, expected)
 
 
 def test_too_many_obstacles_are_refused_before_they_are_read():
