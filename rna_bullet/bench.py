@@ -121,14 +121,14 @@ def find_worlds(items: Iterable[str | Path]) -> list[Path]:
     paths: list[Path] = []
     for item in items:
         p = Path(item)
-        if p.is_dir():
+        if os.path.isdir(p):  # (False, not an OSError, for a name too long)
             found = sorted(p.glob("*.toml"))
             if not found:
                 raise BenchError(f"{p}: no world files (*.toml) in this folder")
             paths += found
         else:
             q = resolve_world_path(item)
-            if not q.exists():
+            if not os.path.exists(q):
                 raise BenchError(f"{item}: no such world file or folder")
             paths.append(q)
     if not paths:
@@ -700,7 +700,7 @@ def bench_command(
     if scheduler is not None and workers is not None:
         raise BenchError("--workers and --scheduler exclude each other (the cluster has its own workers)")
     out_path = Path(out)
-    if out_path.exists() and not out_path.is_dir():
+    if os.path.exists(out_path) and not os.path.isdir(out_path):
         raise BenchError(f"--out {out}: exists and is not a folder")
     paths = find_worlds(worlds)
     jobs, loaded = make_jobs(paths, names, seeds, mode)  # WorldError on a bad world file

@@ -62,7 +62,7 @@ def _out_path(value: str | None, suffix: str, option: str) -> Path | None:
     path = Path(value)
     if path.suffix.lower() != suffix:
         raise UsageError(f"{option} {value}: the file must end in {suffix}")
-    if path.exists() and path.is_dir():
+    if os.path.isdir(path):
         raise UsageError(f"{option} {value}: is a directory")
     return path
 
@@ -74,7 +74,7 @@ def _prepare(path: Path | None, option: str) -> None:
     try:
         prepare_output(path)
     except OSError as exc:
-        raise UsageError(f"{option} {path}: {write_problem(exc, path.parent)}") from None
+        raise UsageError(f"{option} {printable(str(path), 160)}: {write_problem(exc, path.parent)}") from None
 
 
 def _seed(text: str) -> int:
@@ -272,7 +272,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except (WorldError, UsageError) as exc:
-        print(f"error: {printable(str(exc), 800)}", file=sys.stderr)
+        print(f"error: {printable(str(exc), 500)}", file=sys.stderr)
         return 2
     except Terminated:
         print("terminated", file=sys.stderr)

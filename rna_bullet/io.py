@@ -113,7 +113,9 @@ def prepare_output(path: str | Path, folder: bool = False) -> Path:
 
 def write_problem(exc: OSError, path: str | Path) -> str:
     """Why an output cannot be written to ``path`` (the folder :func:`prepare_output` tried), for a one-line message."""
-    where = exc.filename or path
+    from .world import printable
+
+    where = printable(str(exc.filename or path), 160)
     if isinstance(exc, (FileExistsError, NotADirectoryError)):
         return f"cannot create the folder {where}: a file is in the way"
     return f"cannot write in {where} ({exc.strerror or type(exc).__name__})"

@@ -11,6 +11,7 @@ import bisect
 import itertools
 import json
 import math
+import os
 import reprlib
 import stat
 import tomllib
@@ -461,22 +462,30 @@ def load_world(path: str | Path) -> World:
     return world_from_dict(parse_toml(raw, str(path)), file=str(path), default_name=path.stem)
 
 
+def input_status(path: str | Path, what: str) -> os.stat_result:
+    """The stat of an input file that exists and is a regular file; a one-line :class:`WorldError` otherwise
+    (a folder, a FIFO or a device, a name too long for the system, no permission, ...)."""
+    file = str(path)
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        raise WorldError(file, "", "no such file") from None
+    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the name
+        raise WorldError(file, "", f"cannot be read ({getattr(exc, 'strerror', None) or exc})") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise WorldError(file, "", f"is a directory, not a {what}")
+    if not stat.S_ISREG(st.st_mode):
+        raise WorldError(file, "", f"is not a regular file (a {what} is expected)")
+    return st
+
+
 def read_input(path: str | Path, limit: int, what: str) -> bytes:
     """The bytes of an input file, checked before it is read: it exists, is a regular file (not a folder,
     a FIFO or a device, which could block or never end) and holds at most ``limit`` bytes.
     Every failure is a one-line :class:`WorldError`; the world loader and the importers all read through here."""
     path = Path(path)
     file = str(path)
-    try:
-        st = path.stat()
-    except FileNotFoundError:
-        raise WorldError(file, "", "no such file") from None
-    except OSError as exc:
-        raise WorldError(file, "", f"cannot be read ({exc.strerror or type(exc).__name__})") from None
-    if stat.S_ISDIR(st.st_mode):
-        raise WorldError(file, "", f"is a directory, not a {what}")
-    if not stat.S_ISREG(st.st_mode):
-        raise WorldError(file, "", f"is not a regular file (a {what} is expected)")
+    st = input_status(path, what)
     if st.st_size > limit:
         raise WorldError(file, "", f"{st.st_size:,} bytes exceed the limit of {limit:,} bytes for a {what}")
     try:
@@ -699,10 +708,10 @@ def shipped_worlds() -> list[Path]:
 def resolve_world_path(name: str | Path) -> Path:
     """A path as given, or the shipped world of that name when no such file exists."""
     p = Path(name)
-    if p.exists():
+    if os.path.exists(p):  # (os.path.exists, unlike Path.exists, says False for a name too long instead of raising)
         return p
     candidate = SHIPPED_WORLDS / (p.name if p.suffix == ".toml" else p.name + ".toml")
-    return candidate if candidate.exists() else p
+    return candidate if os.path.exists(candidate) else p
 
 
 # --------------------------------------------------------------------------- writing

@@ -81,6 +81,20 @@ def test_a_100000_character_key_gives_a_short_line(tmp_path, capsys):
     assert len(line) < 500 and "...kkk" in line and "unknown field" in line
 
 
+def test_a_name_too_long_for_the_system_is_one_line_in_every_command(tmp_path, capsys):
+    long = str(tmp_path / ("y" * 300))
+    (tmp_path / "m.yaml").write_text(f"image: {'y' * 300}.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.2\n")
+    for argv, expected in (
+        (["check", long + ".toml"], "cannot be read (File name too long)"),
+        (["run", str(write(tmp_path)), "--mode", "grid", "--out", long + ".json"], "(File name too long)"),
+        (["import", str(tmp_path / "m.yaml"), "--start", "0,0", "--goal", "1,1", "-o", str(tmp_path / "w.toml")], "no such image file"),
+        (["bench", long + ".toml", "--mode", "grid"], "no such world file or folder"),
+    ):
+        assert cli.main(argv) == 2
+        line = one_line_error(capsys)
+        assert expected in line and len(line) <= 510, line
+
+
 # --------------------------------------------------------------------------- outputs checked before the run
 
 

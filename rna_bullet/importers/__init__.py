@@ -50,6 +50,7 @@ from ..world import (
     check_limits,
     default_world_name,
     dump_world,
+    input_status,
     parse_toml,
     world_from_dict,
 )
@@ -229,12 +230,7 @@ def import_map(
     file = str(path)
     if unknown not in UNKNOWN_CHOICES:
         raise WorldError(file, "--unknown", f"must be free or occupied, got {unknown!r}")
-    if not path.exists():
-        raise WorldError(file, "", "no such file")
-    if path.is_dir():
-        raise WorldError(file, "", "is a directory, not a map file")
-    if not path.is_file():
-        raise WorldError(file, "", "is not a regular file (a map file is expected)")
+    input_status(path, "map file")
     suffix = path.suffix.lower()
     if (scen is not None or problem is not None) and suffix != ".map":
         raise WorldError(file, "--scen", "scenario files are for MovingAI .map files only")

@@ -32,6 +32,7 @@ and field.
 from __future__ import annotations
 
 import math
+import os
 import re
 from pathlib import Path
 
@@ -178,7 +179,7 @@ def read_map_yaml(path: Path) -> dict:
     image_path = Path(image)
     if not image_path.is_absolute():
         image_path = path.parent / image_path
-    if image_path.is_dir():
+    if os.path.isdir(image_path):
         raise WorldError(file, "image", f"{image} is a directory, not an image file")
     return {
         "image": image_path,
@@ -253,7 +254,7 @@ def read_pgm(path: Path, file: str | None = None) -> tuple[np.ndarray, int]:
 def read_image(path: Path) -> tuple[np.ndarray, int]:
     """Values (rows, cols), row 0 the top, and the maxval; PGM natively, other formats via imageio."""
     file = str(path)
-    if not path.exists():
+    if not os.path.lexists(path):
         raise WorldError(file, "", "no such image file (the yaml's image field, relative to the yaml)")
     head = read_input(path, MAX_MAP_BYTES, "map image")[:2]  # also refuses a folder, a FIFO or a device
     if head in (b"P5", b"P2"):
