@@ -181,6 +181,8 @@ def read_map_yaml(path: Path) -> dict:
         image_path = path.parent / image_path
     if os.path.isdir(image_path):
         raise WorldError(file, "image", f"{image} is a directory, not an image file")
+    if not os.path.lexists(image_path):
+        raise WorldError(file, "image", f"no such image file {image} (a path relative to the yaml's folder, or absolute)")
     return {
         "image": image_path,
         "resolution": res,
