@@ -1,0 +1,635 @@
+"""The `dwa` baseline: the Dynamic Window Approach with a global A* path, as move_base / Nav2 run it.
+
+D. Fox, W. Burgard and S. Thrun, "The dynamic window approach to collision
+avoidance", IEEE Robotics & Automation Magazine 4(1), 1997; the trajectory
+scoring follows the critics of Nav2's DWB controller (``dwb_critics``) and the
+recovery move_base's (rotate in place, then clear the map). Pure numpy.
+
+Each control period the controller
+
+1. keeps a **global path**: A* (:func:`rna_bullet.planning.astar.astar`) on the
+   memory grid with the free-space assumption (unknown = free), the known
+   obstacles inflated by the footprint radius + safety margin exactly as the
+   other planners inflate them (:func:`rna_bullet.planning.dstar_lite.planning_grid`).
+   It is planned again when a cell of it is found blocked, when the robot
+   strays more than a cell from it, after a map clearing, and every
+   ``replan_period`` seconds (Nav2's default navigator re-plans at 1 Hz);
+2. samples (v, ω) in the **dynamic window**: the velocities reachable from the
+   current (v, ω) within one control period under the acceleration limits,
+   intersected with the speed limits (Fox et al. Section 3; DWB's
+   ``LimitedAccelGenerator``);
+3. **rolls each sample forward** for ``sim_time`` seconds at constant (v, ω):
+   circular arcs of the unicycle, in closed form;
+4. rejects the samples whose rollout comes closer than footprint radius +
+   safety margin to a known obstacle (the distance to the occupied cells'
+   squares of the memory grid, and the field's border), enters an inflated
+   cell of the planning grid, or comes closer than the radii + safety margin to
+   a tracked mover propagated at its velocity. The horizon is longer than any
+   stop from an admissible speed, so Fox et al.'s admissibility (the robot can
+   still stop before the obstacle) holds for every sample kept;
+5. **scores** the rest with DWB's critics — PathDist, GoalDist (progress along
+   the global path to its local goal), PathAlign and GoalAlign (heading, through
+   a point ahead of the robot), BaseObstacle (an inflation cost summed along the
+   rollout; the movers count as obstacles at their predicted places) — and
+   Fox et al.'s velocity term, and commands the cheapest.
+
+When no sample is admissible because of movers only, it takes the one that
+stays farthest from them ("blocked"); when none is free of static obstacles it
+brakes. **Recovery**, as move_base: when the robot has had no statically
+admissible sample for ``failure_tolerance`` seconds or has not moved
+``required_movement_radius`` in ``movement_time_allowance`` seconds (Nav2's
+progress checker), it rotates in place by ``spin_angle``; stuck again without
+progress in between, it asks the caller to clear the map (``clear_map``); then
+rotate, clear, ... Every recovery is counted (:attr:`DWAController.recoveries`).
+
+The loop's side of the contract (see ``docs/dwa.md``)::
+
+    ctrl = DWAController(DWAConfig.for_robot(speed, max_yaw_rate), planner_config)
+    every control tick:
+        cmd = ctrl.command(pose, velocity, memory, movers, goal_xy, t)
+        drive the wheels with (cmd.v, cmd.omega)
+        if cmd.clear_map: reset the memory grid to UNKNOWN (perception owns it)
+        cmd.status == "unreachable": the goal is enclosed in the known map (the
+        loop's unreachable rule applies); arrival is judged by the loop
+
+``command`` decides every ``control_period`` seconds of ``t`` and returns the
+held command (``clear_map`` False) when called in between, so the loop may call
+it at any rate of at least 1/``control_period``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+
+from ..grid import Cell, GridSpec, inflation_offsets
+from ..planning.astar import astar
+from ..planning.base import OCCUPIED, MovingObstacle, PlannerConfig
+from ..planning.dstar_lite import FlatGrid, planning_grid
+from ..planning.prediction import closest_approach
+from .pure_pursuit import wrap_angle
+
+#: Nav2's DWB example configuration (nav2_bringup/params/nav2_params.yaml) is tuned for a TurtleBot3:
+#: max_vel_x 0.26 m/s and max_vel_theta 1.0 rad/s. DWAConfig.for_robot scales its limits to another robot.
+NAV2_MAX_VEL_X = 0.26
+NAV2_MAX_VEL_THETA = 1.0
+
+STATUSES = ("move", "blocked", "recovery", "arrived", "unreachable")
+RECOVERIES = ("rotate", "clear")
+
+#: DWB's costmap costs: 254 lethal, 253 inscribed, 252 at the inscribed radius falling off exponentially.
+INSCRIBED_COST = 252.0
+
+
+@dataclass(frozen=True)
+class DWAConfig:
+    """The DWA's parameters; names and defaults after Nav2's DWB (``docs/dwa.md`` gives each one's source).
+
+    Speeds in m/s and rad/s, accelerations in m/s² and rad/s² (decelerations as
+    positive magnitudes), times in seconds, distances in metres. The critics'
+    distances are counted in ``costmap_resolution`` units (Nav2's local costmap
+    cells), so DWB's scales apply unchanged.
+    """
+
+    # Kinematic limits (DWB KinematicParameters), scaled from the TurtleBot3 to 0.5 m/s and 2 rad/s.
+    max_vel_x: float = 0.5
+    min_vel_x: float = 0.0  # DWB default: forward only (negative values allow reversing)
+    max_vel_theta: float = 2.0
+    acc_lim_x: float = 2.5 * 0.5 / NAV2_MAX_VEL_X
+    decel_lim_x: float = 2.5 * 0.5 / NAV2_MAX_VEL_X
+    acc_lim_theta: float = 3.2 * 2.0 / NAV2_MAX_VEL_THETA
+    decel_lim_theta: float = 3.2 * 2.0 / NAV2_MAX_VEL_THETA
+    # Sampling and rollout (XYThetaIterator, LimitedAccelGenerator, controller_server).
+    vx_samples: int = 20
+    vtheta_samples: int = 20
+    sim_time: float = 1.7
+    linear_granularity: float = 0.05  # the rollout's pose spacing at max_vel_x
+    control_period: float = 1.0 / 20.0  # controller_frequency 20 Hz
+    # Critics (dwb_critics), with the nav2_params.yaml scales.
+    path_dist_scale: float = 32.0
+    goal_dist_scale: float = 24.0
+    path_align_scale: float = 32.0
+    goal_align_scale: float = 24.0
+    forward_point_distance: float = 0.1  # nav2_params.yaml (DWB's own default 0.325 exceeds the goal tolerance)
+    obstacle_scale: float = 0.02  # BaseObstacle
+    speed_scale: float = 24.0  # Fox et al.'s velocity term: cost speed_scale·(1 − v/max_vel_x)
+    costmap_resolution: float = 0.05
+    footprint_padding: float = 0.01  # costmap footprint_padding: a pose is lethal this close to an obstacle
+    inflation_radius: float = 0.55  # the inflation layer: cost 0 beyond this clearance
+    cost_scaling_factor: float = 3.0
+    local_plan_length: float = 1.5  # the local goal: this far along the global path (half Nav2's 3 m local costmap)
+    # Global path.
+    replan_period: float = 1.0  # seconds; math.inf: only when blocked or strayed (move_base planner_frequency 0)
+    # Goal and recovery (SimpleGoalChecker, SimpleProgressChecker, failure_tolerance, move_base's recoveries).
+    xy_goal_tolerance: float | None = None  # None: half a cell, the loop's arrival rule
+    required_movement_radius: float = 0.5
+    movement_time_allowance: float = 10.0
+    failure_tolerance: float = 0.3
+    spin_angle: float = 2.0 * math.pi  # move_base's rotate_recovery turns a full circle
+
+    def __post_init__(self):
+        positive = ("max_vel_x", "max_vel_theta", "acc_lim_x", "decel_lim_x", "acc_lim_theta", "decel_lim_theta",
+                    "sim_time", "linear_granularity", "control_period", "forward_point_distance", "costmap_resolution",
+                    "inflation_radius", "local_plan_length", "replan_period", "required_movement_radius",
+                    "movement_time_allowance", "spin_angle")
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "xy_goal_tolerance" and value is None:
+                continue
+            if isinstance(value, bool) or not isinstance(value, int | float) or math.isnan(value):
+                raise ValueError(f"DWAConfig.{f.name} must be a number, got {value!r}")
+            if f.name in positive and not value > 0:
+                raise ValueError(f"DWAConfig.{f.name} must be > 0, got {value!r}")
+            if f.name not in positive and value < 0 and f.name != "min_vel_x":
+                raise ValueError(f"DWAConfig.{f.name} must be >= 0, got {value!r}")
+        if self.vx_samples < 1 or self.vtheta_samples < 1:
+            raise ValueError(f"DWAConfig.vx_samples and vtheta_samples must be >= 1, got {self.vx_samples}, {self.vtheta_samples}")
+        if not self.min_vel_x < self.max_vel_x:
+            raise ValueError(f"DWAConfig.min_vel_x must be below max_vel_x, got {self.min_vel_x} >= {self.max_vel_x}")
+        stop = self.control_period + max(self.max_vel_x, -self.min_vel_x) / self.decel_lim_x
+        if self.sim_time < stop:
+            raise ValueError(f"DWAConfig.sim_time must cover one control period and a stop from full speed ({stop:.3f} s), "
+                             f"got {self.sim_time}")
+
+    @classmethod
+    def for_robot(cls, speed: float, max_yaw_rate: float, **overrides) -> DWAConfig:
+        """Nav2's DWB defaults scaled to a robot of top speed ``speed`` and yaw rate ``max_yaw_rate``.
+
+        The accelerations scale with the limits, so the robot reaches full speed
+        (0.10 s) and full yaw rate (0.31 s) as fast as the TurtleBot3 does with
+        Nav2's defaults; the other parameters are kept.
+        """
+        sv, sw = speed / NAV2_MAX_VEL_X, max_yaw_rate / NAV2_MAX_VEL_THETA
+        scaled = {"max_vel_x": speed, "max_vel_theta": max_yaw_rate, "acc_lim_x": 2.5 * sv, "decel_lim_x": 2.5 * sv,
+                  "acc_lim_theta": 3.2 * sw, "decel_lim_theta": 3.2 * sw}
+        scaled.update(overrides)
+        return cls(**scaled)
+
+    @property
+    def steps(self) -> int:
+        """Poses per rollout: the spacing at max_vel_x is at most ``linear_granularity``."""
+        return max(1, math.ceil(self.sim_time * max(self.max_vel_x, -self.min_vel_x) / self.linear_granularity - 1e-9))
+
+
+@dataclass(frozen=True)
+class DWACommand:
+    """One control period's decision: the wheel command and what the loop, recordings and tests read."""
+
+    v: float  # m/s, forward
+    omega: float  # rad/s, counter-clockwise
+    status: str  # one of STATUSES
+    recovery: str | None = None  # "rotate" or "clear" while a recovery runs
+    clear_map: bool = False  # the caller must reset its memory grid to UNKNOWN now
+    global_path: tuple[Cell, ...] = ()  # the A* path, the robot's cell at planning time first
+    trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # the chosen rollout (x, y, yaw), from the pose
+    local_goal: tuple[float, float] | None = None
+    samples: int = 0  # (v, ω) samples scored
+    admissible: int = 0  # of which admissible
+
+
+# --------------------------------------------------------------------------- the dynamic window and rollouts
+
+
+def dynamic_window(velocity: tuple[float, float], config: DWAConfig) -> tuple[float, float, float, float]:
+    """(v_lo, v_hi, ω_lo, ω_hi): the velocities reachable from ``velocity`` within one control period
+    under the acceleration limits, within the speed limits (Fox et al. V_d ∩ V_s).
+
+    A current velocity beyond the limits (odometry noise) gives the limit nearest to what is reachable.
+    """
+    v0, w0 = float(velocity[0]), float(velocity[1])
+    dt, c = config.control_period, config
+    v_lo, v_hi = _clamp_interval(v0 - c.decel_lim_x * dt, v0 + c.acc_lim_x * dt, c.min_vel_x, c.max_vel_x)
+    # The yaw rate speeds up (away from 0) at acc_lim_theta and slows down (toward 0) at decel_lim_theta.
+    w_up = c.acc_lim_theta * dt
+    w_down = c.decel_lim_theta * dt
+    lo = w0 - (w_down if w0 > 0 else w_up)
+    hi = w0 + (w_down if w0 < 0 else w_up)
+    if w0 > 0 and lo < 0:  # crossing zero: slow down to 0, then speed up the other way for the rest of the period
+        lo = -max(0.0, (1.0 - w0 / w_down) * w_up)
+    if w0 < 0 and hi > 0:
+        hi = max(0.0, (1.0 + w0 / w_down) * w_up)
+    w_lo, w_hi = _clamp_interval(lo, hi, -c.max_vel_theta, c.max_vel_theta)
+    return v_lo, v_hi, w_lo, w_hi
+
+
+def _clamp_interval(lo: float, hi: float, lim_lo: float, lim_hi: float) -> tuple[float, float]:
+    lo, hi = max(lo, lim_lo), min(hi, lim_hi)
+    if lo > hi:  # the window lies beyond a limit: the nearest limit
+        x = lim_hi if lo > lim_hi else lim_lo
+        return x, x
+    return lo, hi
+
+
+def sample_window(window: tuple[float, float, float, float], config: DWAConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The (v, ω) samples of a window: a vx_samples × vtheta_samples lattice, plus v = 0 and ω = 0
+    when the window holds them (stopping and driving straight stay choices). Flat arrays."""
+    v_lo, v_hi, w_lo, w_hi = window
+    vs = np.linspace(v_lo, v_hi, config.vx_samples) if v_hi > v_lo else np.array([v_lo])
+    ws = np.linspace(w_lo, w_hi, config.vtheta_samples) if w_hi > w_lo else np.array([w_lo])
+    if v_lo < 0.0 < v_hi:
+        vs = np.union1d(vs, [0.0])
+    if w_lo < 0.0 < w_hi:
+        ws = np.union1d(ws, [0.0])
+    v, w = np.meshgrid(vs, ws, indexing="ij")
+    return v.ravel(), w.ravel()
+
+
+def rollout(pose, v: np.ndarray, omega: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """Poses (x, y, yaw) at ``times`` after ``pose`` for constant (v, ω): the unicycle's circular arcs in closed
+    form, (N, K, 3) for N samples and K times. The chord of an arc of angle ωτ is v·τ·sinc(ωτ/2), at
+    heading θ + ωτ/2; this is exact and smooth through ω = 0 (a straight line)."""
+    x0, y0, th0 = (float(a) for a in pose)
+    v = np.asarray(v, dtype=float)[:, None]
+    w = np.asarray(omega, dtype=float)[:, None]
+    tau = np.asarray(times, dtype=float)[None, :]
+    turn = w * tau
+    chord = v * tau * np.sinc(turn / (2.0 * np.pi))  # numpy's sinc is sin(πx)/(πx)
+    mid = th0 + turn / 2.0
+    return np.stack([x0 + chord * np.cos(mid), y0 + chord * np.sin(mid), th0 + turn], axis=-1)
+
+
+def square_clearance(points: np.ndarray, squares: np.ndarray, cell: float) -> np.ndarray:
+    """Distance from each point (P, 2) to the nearest of the axis-aligned squares of side ``cell`` centred at
+    ``squares`` (M, 2): the occupied cells as the planners inflate them (inf when M = 0)."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(squares) == 0:
+        return np.full(len(points), np.inf)
+    half = cell / 2.0
+    out = np.empty(len(points))
+    step = max(1, 400_000 // len(squares))  # bounded temporaries
+    for a in range(0, len(points), step):
+        p = points[a : a + step, None, :]
+        gap = np.maximum(np.abs(p - squares[None, :, :]) - half, 0.0)
+        out[a : a + step] = np.sqrt(np.min(gap[..., 0] ** 2 + gap[..., 1] ** 2, axis=1))
+    return out
+
+
+def border_clearance(points: np.ndarray, size: tuple[float, float]) -> np.ndarray:
+    """Distance from each point to the outside of the field [0, sx] × [0, sy] (0 outside it)."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    d = np.minimum.reduce([points[:, 0], points[:, 1], size[0] - points[:, 0], size[1] - points[:, 1]])
+    return np.maximum(d, 0.0)
+
+
+# --------------------------------------------------------------------------- the global path's geometry
+
+
+@dataclass(frozen=True)
+class _Polyline:
+    points: np.ndarray  # (n, 2)
+    s: np.ndarray  # (n,) arc length at each vertex
+
+    @classmethod
+    def of(cls, points: np.ndarray) -> _Polyline:
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        legs = np.hypot(*np.diff(points, axis=0).T) if len(points) > 1 else np.zeros(0)
+        return cls(points, np.concatenate([[0.0], np.cumsum(legs)]))
+
+    @property
+    def length(self) -> float:
+        return float(self.s[-1])
+
+    def project(self, q: np.ndarray, lo: float = -math.inf, hi: float = math.inf) -> tuple[np.ndarray, np.ndarray]:
+        """For points q (N, 2): the distance to the polyline and the arc length of the nearest point,
+        only segments overlapping [lo, hi] of arc length considered."""
+        q = np.asarray(q, dtype=float).reshape(-1, 2)
+        if len(self.points) == 1:
+            return np.hypot(*(q - self.points[0]).T), np.zeros(len(q))
+        keep = np.flatnonzero((self.s[1:] >= lo) & (self.s[:-1] <= hi))
+        if len(keep) == 0:
+            keep = np.array([len(self.s) - 2])
+        a = self.points[keep]
+        d = self.points[keep + 1] - a
+        dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-18)
+        u = np.clip(np.einsum("nij,ij->ni", q[:, None, :] - a[None], d) / dd, 0.0, 1.0)
+        near = a[None] + u[..., None] * d[None]
+        dist = np.hypot(*(q[:, None, :] - near).transpose(2, 0, 1))
+        k = np.argmin(dist, axis=1)
+        rows = np.arange(len(q))
+        s = self.s[keep][k] + u[rows, k] * np.sqrt(dd[k])
+        return dist[rows, k], s
+
+    def point_at(self, s: float) -> np.ndarray:
+        s = min(max(s, 0.0), self.length)
+        k = min(int(np.searchsorted(self.s, s, side="right")) - 1, len(self.s) - 2)
+        if k < 0:
+            return self.points[0].copy()
+        seg = self.s[k + 1] - self.s[k]
+        u = 0.0 if seg <= 0 else (s - self.s[k]) / seg
+        return self.points[k] + u * (self.points[k + 1] - self.points[k])
+
+    def sub(self, s0: float, s1: float) -> _Polyline:
+        """The part between arc lengths s0 and s1, arc length counted from s0."""
+        inner = self.points[(self.s > s0) & (self.s < s1)]
+        return _Polyline.of(np.vstack([self.point_at(s0)[None], inner, self.point_at(s1)[None]]))
+
+
+# --------------------------------------------------------------------------- the controller
+
+
+class DWAController:
+    """`dwa`: a global A* path on the memory grid, the dynamic window to follow it, move_base's recovery.
+
+    ``config`` holds the DWA's own parameters and the robot's limits; ``planner``
+    the robot's footprint, safety margin, cell size and neighbourhood, as every
+    planner gets them (:class:`~rna_bullet.planning.base.PlannerConfig`).
+    """
+
+    name = "dwa"
+
+    def __init__(self, config: DWAConfig, planner: PlannerConfig):
+        self.config = config
+        self.planner = planner
+        self.offsets = inflation_offsets(planner.robot_radius, planner.safety_margin, planner.cell)
+        # A pose is lethal closer than this to an obstacle: the footprint, Nav2's padding, and half the poses' spacing
+        # (the clearance changes by at most that between two poses, so the footprint itself is never touched).
+        self.lethal = planner.robot_radius + config.footprint_padding + config.linear_granularity / 2.0
+        self.times = config.sim_time * np.arange(1, config.steps + 1) / config.steps
+        self.recoveries = 0  # how many recoveries were started
+        self.recovery_counts = dict.fromkeys(RECOVERIES, 0)
+        self.searches = 0  # global A* searches
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the episode (path, velocity, timers); the counters are kept."""
+        self._last: DWACommand | None = None
+        self._t_next = -math.inf
+        self._path: tuple[Cell, ...] = ()
+        self._line: _Polyline | None = None
+        self._s_robot = 0.0
+        self._t_plan = -math.inf
+        self._goal_cell: Cell | None = None
+        self._memory: np.ndarray | None = None
+        self._blocked: np.ndarray | None = None
+        self._squares = np.zeros((0, 2))
+        self._grid_key: tuple | None = None
+        self._flat: FlatGrid | None = None
+        self._force_replan = False
+        self._blocked_since: float | None = None
+        self._checkpoint: tuple[float, float, float] | None = None  # (x, y, t) of the progress checker
+        self._level = 0  # recoveries since the robot last made progress
+        self._recovery: str | None = None
+        self._spun = 0.0
+        self._yaw_prev = 0.0
+        self._local_goal: tuple[float, float] | None = None
+        self._pose = (0.0, 0.0, 0.0)
+
+    def extras(self) -> dict[str, int]:
+        """The counters a run result records (``extras``): recoveries in all and by kind, A* searches."""
+        return {"recoveries": self.recoveries, **{f"recoveries_{k}": n for k, n in self.recovery_counts.items()},
+                "global_plans": self.searches}
+
+    # ------------------------------------------------------------------ the loop's call
+
+    def command(
+        self,
+        pose: tuple[float, float, float],
+        velocity: tuple[float, float] | None,
+        memory: np.ndarray,
+        movers: Sequence[MovingObstacle],
+        goal_xy: tuple[float, float],
+        t: float,
+    ) -> DWACommand:
+        """The wheel command for the control period starting at ``t``.
+
+        ``pose`` (x, y, yaw) and ``velocity`` (v, ω) are the robot's own estimates
+        (odometry; None: the last command, assuming the wheels follow it);
+        ``memory`` the uint8 memory grid (UNKNOWN / FREE / OCCUPIED); ``movers``
+        the tracked moving obstacles; ``goal_xy`` the goal in metres.
+        """
+        if self._last is not None and t < self._t_next - 1e-9:
+            return replace(self._last, clear_map=False) if self._last.clear_map else self._last
+        if velocity is None:
+            velocity = (self._last.v, self._last.omega) if self._last is not None else (0.0, 0.0)
+        cmd = self._decide(tuple(float(a) for a in pose), (float(velocity[0]), float(velocity[1])), memory, movers,
+                           (float(goal_xy[0]), float(goal_xy[1])), t)
+        self._last = cmd
+        self._t_next = t + self.config.control_period
+        return cmd
+
+    def _decide(self, pose, velocity, memory, movers, goal_xy, t) -> DWACommand:
+        cfg = self.config
+        x, y, _ = pose
+        grid = GridSpec(cell=self.planner.cell, shape=tuple(memory.shape))
+        if self._checkpoint is None:
+            self._checkpoint = (x, y, t)
+        tol = cfg.xy_goal_tolerance if cfg.xy_goal_tolerance is not None else self.planner.cell / 2.0
+        if math.hypot(goal_xy[0] - x, goal_xy[1] - y) <= tol:
+            self._recovery = None
+            return self._brake(velocity, "arrived")
+        self._update_map(memory, grid, grid.cell_of((x, y)), grid.cell_of(goal_xy))
+        if self._recovery is not None:
+            cmd = self._recover(pose, velocity, movers, t)
+            if cmd is not None:
+                return cmd
+        self._update_path(pose, grid, goal_xy, t)
+        if self._line is None:
+            self._blocked_since = None
+            return self._brake(velocity, "unreachable")
+        # Progress checker (Nav2's SimpleProgressChecker).
+        cx, cy, ct = self._checkpoint
+        if math.hypot(x - cx, y - cy) >= cfg.required_movement_radius:
+            self._checkpoint = (x, y, t)
+            self._level = 0
+        elif t - ct > cfg.movement_time_allowance:
+            return self._start_recovery(pose, velocity, movers, t)
+        cmd, static_ok = self._local_plan(pose, velocity, movers, grid, t)
+        if static_ok:
+            self._blocked_since = None
+        else:
+            if self._blocked_since is None:
+                self._blocked_since = t
+            if t - self._blocked_since >= cfg.failure_tolerance:
+                return self._start_recovery(pose, velocity, movers, t)
+        return cmd
+
+    # ------------------------------------------------------------------ map and global path
+
+    def _update_map(self, memory: np.ndarray, grid: GridSpec, robot_cell: Cell, goal_cell: Cell) -> None:
+        """The planning grid (inflated, the robot's cell free) and the occupied squares, when anything changed."""
+        key = (robot_cell, goal_cell, memory.shape)
+        if self._memory is not None and key == self._grid_key and np.array_equal(memory, self._memory):
+            return
+        self._memory = np.array(memory, copy=True)
+        self._grid_key = key
+        occupied = self._memory == OCCUPIED
+        self._blocked = planning_grid(occupied, robot_cell, goal_cell, self.offsets)
+        # Only the squares on the obstacles' boundary can be nearest to a point outside them.
+        pad = np.pad(occupied, 1, constant_values=False)
+        inner = pad[:-2, 1:-1] & pad[2:, 1:-1] & pad[1:-1, :-2] & pad[1:-1, 2:]
+        self._squares = grid.centers(np.argwhere(occupied & ~inner))
+
+    def _update_path(self, pose, grid: GridSpec, goal_xy, t: float) -> None:
+        cfg = self.config
+        robot_cell, goal_cell = grid.cell_of(pose[:2]), grid.cell_of(goal_xy)
+        need = (self._force_replan or self._goal_cell != goal_cell or self._line is None
+                or t - self._t_plan >= cfg.replan_period)
+        if not need:
+            lateral, s = self._line.project(np.asarray(pose[:2]), self._s_robot - 0.5, self._s_robot + 2.0)
+            self._s_robot = max(self._s_robot, float(s[0]))
+            ahead = self._path[self._path_index(self._s_robot):]
+            blocked = any(self._blocked[c] for c in ahead if c != robot_cell)
+            need = blocked or float(lateral[0]) > grid.cell
+        if not need:
+            return
+        self._force_replan = False
+        self._goal_cell, self._t_plan = goal_cell, t
+        if self._flat is None or self._flat.shape != tuple(self._blocked.shape):
+            self._flat = FlatGrid(self._blocked.shape, self.planner.neighbourhood)
+        self._flat.set_blocked(self._blocked)
+        result = astar(self._flat, robot_cell, goal_cell)
+        self.searches += 1
+        if not result.path:
+            self._path, self._line = (), None
+            return
+        self._path = result.path
+        points = grid.centers(np.asarray(result.path))
+        points[-1] = goal_xy
+        self._line = _Polyline.of(points)
+        self._s_robot = 0.0
+
+    def _path_index(self, s: float) -> int:
+        """The index of the path cell that starts the segment at arc length s."""
+        return max(0, min(int(np.searchsorted(self._line.s, s, side="right")) - 1, len(self._path) - 1))
+
+    # ------------------------------------------------------------------ the dynamic window
+
+    def _local_plan(self, pose, velocity, movers, grid: GridSpec, t: float) -> tuple[DWACommand, bool]:
+        """Sample, roll out, check and score; returns the command and whether any sample was free of static obstacles."""
+        cfg = self.config
+        self._pose = pose
+        v, w = sample_window(dynamic_window(velocity, cfg), cfg)
+        traj = rollout(pose, v, w, self.times)  # (N, K, 3)
+        n, k = traj.shape[:2]
+        pts = traj[..., :2].reshape(-1, 2)
+        static_c = self._static_clearance(pts, grid).reshape(n, k)
+        here = np.asarray(pose[:2])[None]
+        c0 = float(self._static_clearance(here, grid)[0])
+        limit = min(self.lethal, c0) - 1e-9  # already closer than that: do not come closer still
+        cells = grid.cells_of(pts)
+        robot_cell = grid.cell_of(pose[:2])
+        in_blocked = self._blocked[cells[:, 0], cells[:, 1]]
+        in_blocked &= (cells[:, 0] != robot_cell[0]) | (cells[:, 1] != robot_cell[1])
+        static_ok = ~np.any((static_c < limit) | in_blocked.reshape(n, k), axis=1)
+        mover_c, mover_ok = self._mover_clearance(pose, traj, movers, t)
+        obstacle_c = np.minimum(static_c, mover_c)
+        cost = sum(self.critics(traj, v, obstacle_c).values())
+        ok = static_ok & mover_ok
+        status = "move"
+        if ok.any():
+            best = int(np.argmin(np.where(ok, cost, np.inf)))
+        elif static_ok.any():  # only movers bar every sample: keep farthest from them
+            status = "blocked"
+            worst = np.min(mover_c, axis=1)
+            best = int(np.argmax(np.where(static_ok, worst - 1e-9 * cost, -np.inf)))
+        else:
+            return self._brake(velocity, "blocked"), False
+        start = np.asarray(pose, dtype=float)[None]
+        return DWACommand(
+            v=float(v[best]), omega=float(w[best]), status=status, global_path=self._path,
+            trajectory=np.vstack([start, traj[best]]), local_goal=self._local_goal, samples=n, admissible=int(ok.sum()),
+        ), bool(static_ok.any())
+
+    def _static_clearance(self, pts: np.ndarray, grid: GridSpec) -> np.ndarray:
+        size = (grid.shape[0] * grid.cell, grid.shape[1] * grid.cell)
+        sq = self._squares
+        if len(sq):  # the squares near the points only
+            lo = pts.min(axis=0) - self.config.inflation_radius - grid.cell
+            hi = pts.max(axis=0) + self.config.inflation_radius + grid.cell
+            sq = sq[np.all((sq >= lo) & (sq <= hi), axis=1)]
+        return np.minimum(square_clearance(pts, sq, grid.cell), border_clearance(pts, size))
+
+    def _mover_clearance(self, pose, traj: np.ndarray, movers: Sequence[MovingObstacle], t: float
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """Per rollout pose the clearance to the nearest mover surface (N, K), and per sample whether the rollout
+        keeps the robot's centre at least radii + safety margin from every mover between the poses too."""
+        n, k = traj.shape[:2]
+        clear = np.full((n, k), np.inf)
+        ok = np.ones(n, dtype=bool)
+        if not movers:
+            return clear, ok
+        pts = np.concatenate([np.broadcast_to(np.asarray(pose[:2], dtype=float), (n, 1, 2)), traj[..., :2]], axis=1)
+        times = t + np.concatenate([[0.0], self.times])
+        a, b = pts[:, :-1].reshape(-1, 2), pts[:, 1:].reshape(-1, 2)
+        ta, tb = np.tile(times[:-1], n), np.tile(times[1:], n)
+        here = np.asarray(pose[:2], dtype=float)
+        for m in movers:
+            q = np.asarray(m.position, dtype=float) + np.asarray(m.velocity, dtype=float) * (times[1:] - m.t)[:, None]
+            clear = np.minimum(clear, np.hypot(*(traj[..., :2] - q[None]).transpose(2, 0, 1)) - m.radius)
+            need = self.planner.robot_radius + m.radius + self.planner.safety_margin
+            now = math.dist(here, m.position_at(t))
+            dist, _ = closest_approach(a, b, ta, tb, m)
+            ok &= np.all(dist.reshape(n, k) >= min(need, now) - 1e-9, axis=1)
+        return clear, ok
+
+    def critics(self, traj: np.ndarray, v: np.ndarray, obstacle_c: np.ndarray) -> dict[str, np.ndarray]:
+        """Each critic's weighted cost for every rollout (N,): DWB's and Fox et al.'s velocity term; lower is better.
+
+        ``traj`` (N, K, 3) rollouts, ``v`` their speeds, ``obstacle_c`` (N, K) the clearance of every pose
+        to the nearest obstacle surface (static or mover)."""
+        cfg, res = self.config, self.config.costmap_resolution
+        line = self._line
+        s0 = self._s_robot
+        local = line.sub(s0, min(line.length, s0 + cfg.local_plan_length))
+        self._local_goal = tuple(float(a) for a in local.points[-1])
+        end = traj[:, -1]
+        fwd = end[:, :2] + cfg.forward_point_distance * np.stack([np.cos(end[:, 2]), np.sin(end[:, 2])], axis=1)
+        lat_end, s_end = local.project(end[:, :2])
+        lat_fwd, s_fwd = local.project(fwd)
+        # DWB drops the alignment critics within forward_point_distance of the goal (the path's end).
+        align = 1.0 if math.dist(self._pose[:2], line.points[-1]) > cfg.forward_point_distance else 0.0
+        inflation = np.where(obstacle_c < cfg.inflation_radius,
+                             INSCRIBED_COST * np.exp(-cfg.cost_scaling_factor * np.maximum(obstacle_c - self.planner.robot_radius, 0.0)), 0.0)
+        return {
+            "PathDist": cfg.path_dist_scale * lat_end / res,
+            "GoalDist": cfg.goal_dist_scale * ((local.length - s_end) + lat_end) / res,
+            "PathAlign": align * cfg.path_align_scale * lat_fwd / res,
+            "GoalAlign": align * cfg.goal_align_scale * ((local.length - s_fwd) + lat_fwd) / res,
+            "BaseObstacle": cfg.obstacle_scale * inflation.sum(axis=1),
+            "Speed": cfg.speed_scale * (1.0 - v / cfg.max_vel_x),
+        }
+
+    # ------------------------------------------------------------------ braking and recovery
+
+    def _brake(self, velocity, status: str, recovery: str | None = None) -> DWACommand:
+        """The strongest slow-down toward (0, 0) the dynamic window allows."""
+        v_lo, v_hi, w_lo, w_hi = dynamic_window(velocity, self.config)
+        v = min(max(0.0, v_lo), v_hi)
+        w = min(max(0.0, w_lo), w_hi)
+        return DWACommand(v=v, omega=w, status=status, recovery=recovery, global_path=self._path)
+
+    def _start_recovery(self, pose, velocity, movers, t: float) -> DWACommand:
+        self._level += 1
+        kind = RECOVERIES[(self._level - 1) % len(RECOVERIES)]
+        self.recoveries += 1
+        self.recovery_counts[kind] += 1
+        self._blocked_since = None
+        if kind == "clear":  # the map is the caller's: ask for it to be cleared, then plan afresh
+            self._force_replan = True
+            self._checkpoint = (pose[0], pose[1], t)
+            return replace(self._brake(velocity, "recovery", "clear"), clear_map=True)
+        self._recovery, self._spun, self._yaw_prev = "rotate", 0.0, pose[2]
+        return self._recover(pose, velocity, movers, t) or self._brake(velocity, "recovery", "rotate")
+
+    def _recover(self, pose, velocity, movers, t: float) -> DWACommand | None:
+        """One period of the rotate recovery (counter-clockwise, as move_base's); None when it is over.
+
+        Like move_base's it gives up when turning on the spot would collide: here when a mover
+        would reach the standing robot within the horizon."""
+        cfg = self.config
+        self._spun += abs(wrap_angle(pose[2] - self._yaw_prev))
+        self._yaw_prev = pose[2]
+        still = rollout(pose, np.zeros(1), np.zeros(1), self.times)
+        _, safe = self._mover_clearance(pose, still, movers, t)
+        if self._spun >= cfg.spin_angle or not safe[0]:
+            self._recovery = None
+            self._checkpoint = (pose[0], pose[1], t)
+            return None
+        left = cfg.spin_angle - self._spun
+        v_lo, v_hi, w_lo, w_hi = dynamic_window(velocity, cfg)
+        w = min(w_hi, max(w_lo, math.sqrt(2.0 * cfg.decel_lim_theta * left)))  # slow down to stop at the end of the turn
+        return DWACommand(v=min(max(0.0, v_lo), v_hi), omega=w, status="recovery", recovery="rotate",
+                          global_path=self._path)
