@@ -65,7 +65,7 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-from ..grid import Cell, GridSpec, inflation_offsets
+from ..grid import Cell, GridSpec, inflation_offsets, shifted
 from ..planning.astar import astar
 from ..planning.base import OCCUPIED, MovingObstacle, PlannerConfig
 from ..planning.dstar_lite import FlatGrid, planning_grid
@@ -96,7 +96,7 @@ class DWAConfig:
 
     # Kinematic limits (DWB KinematicParameters), scaled from the TurtleBot3 to 0.5 m/s and 2 rad/s.
     max_vel_x: float = 0.5
-    min_vel_x: float = 0.0  # DWB default: forward only (negative values allow reversing)
+    min_vel_x: float = -0.5  # our robot reverses (TurtleBot3's move_base DWA: -max_vel_x; Nav2's DWB example: 0)
     max_vel_theta: float = 2.0
     acc_lim_x: float = 2.5 * 0.5 / NAV2_MAX_VEL_X
     decel_lim_x: float = 2.5 * 0.5 / NAV2_MAX_VEL_X
@@ -155,16 +155,17 @@ class DWAConfig:
                              f"got {self.sim_time}")
 
     @classmethod
-    def for_robot(cls, speed: float, max_yaw_rate: float, **overrides) -> DWAConfig:
-        """Nav2's DWB defaults scaled to a robot of top speed ``speed`` and yaw rate ``max_yaw_rate``.
+    def for_robot(cls, speed: float, max_yaw_rate: float, reverse: bool = True, **overrides) -> DWAConfig:
+        """Nav2's DWB defaults scaled to a robot of top speed ``speed`` and yaw rate ``max_yaw_rate`` that may
+        drive backwards (at up to ``speed``) or not (``reverse``, as PlannerConfig.reverse).
 
         The accelerations scale with the limits, so the robot reaches full speed
         (0.10 s) and full yaw rate (0.31 s) as fast as the TurtleBot3 does with
         Nav2's defaults; the other parameters are kept.
         """
         sv, sw = speed / NAV2_MAX_VEL_X, max_yaw_rate / NAV2_MAX_VEL_THETA
-        scaled = {"max_vel_x": speed, "max_vel_theta": max_yaw_rate, "acc_lim_x": 2.5 * sv, "decel_lim_x": 2.5 * sv,
-                  "acc_lim_theta": 3.2 * sw, "decel_lim_theta": 3.2 * sw}
+        scaled = {"max_vel_x": speed, "min_vel_x": -speed if reverse else 0.0, "max_vel_theta": max_yaw_rate,
+                  "acc_lim_x": 2.5 * sv, "decel_lim_x": 2.5 * sv, "acc_lim_theta": 3.2 * sw, "decel_lim_theta": 3.2 * sw}
         scaled.update(overrides)
         return cls(**scaled)
 
@@ -197,7 +198,7 @@ def dynamic_window(velocity: tuple[float, float], config: DWAConfig) -> tuple[fl
     """(v_lo, v_hi, ω_lo, ω_hi): the velocities reachable from ``velocity`` within one control period
     under the acceleration limits, within the speed limits (Fox et al. V_d ∩ V_s).
 
-    A current velocity beyond the limits (odometry noise) gives the limit nearest to what is reachable.
+    From a velocity beyond the limits (odometry noise) the window is the reachable value nearest to them.
     """
     v0, w0 = float(velocity[0]), float(velocity[1])
     dt, c = config.control_period, config
@@ -216,11 +217,12 @@ def dynamic_window(velocity: tuple[float, float], config: DWAConfig) -> tuple[fl
 
 
 def _clamp_interval(lo: float, hi: float, lim_lo: float, lim_hi: float) -> tuple[float, float]:
-    lo, hi = max(lo, lim_lo), min(hi, lim_hi)
-    if lo > hi:  # the window lies beyond a limit: the nearest limit
-        x = lim_hi if lo > lim_hi else lim_lo
-        return x, x
-    return lo, hi
+    """[lo, hi] ∩ [lim_lo, lim_hi]; when they do not meet, the reachable value nearest to the limits."""
+    if lo > lim_hi:
+        return lo, lo
+    if hi < lim_lo:
+        return hi, hi
+    return max(lo, lim_lo), min(hi, lim_hi)
 
 
 def sample_window(window: tuple[float, float, float, float], config: DWAConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -251,27 +253,82 @@ def rollout(pose, v: np.ndarray, omega: np.ndarray, times: np.ndarray) -> np.nda
     return np.stack([x0 + chord * np.cos(mid), y0 + chord * np.sin(mid), th0 + turn], axis=-1)
 
 
-def square_clearance(points: np.ndarray, squares: np.ndarray, cell: float) -> np.ndarray:
-    """Distance from each point (P, 2) to the nearest of the axis-aligned squares of side ``cell`` centred at
-    ``squares`` (M, 2): the occupied cells as the planners inflate them (inf when M = 0)."""
-    points = np.asarray(points, dtype=float).reshape(-1, 2)
-    if len(squares) == 0:
-        return np.full(len(points), np.inf)
-    half = cell / 2.0
-    out = np.empty(len(points))
-    step = max(1, 400_000 // len(squares))  # bounded temporaries
-    for a in range(0, len(points), step):
-        p = points[a : a + step, None, :]
-        gap = np.maximum(np.abs(p - squares[None, :, :]) - half, 0.0)
-        out[a : a + step] = np.sqrt(np.min(gap[..., 0] ** 2 + gap[..., 1] ** 2, axis=1))
-    return out
+class ClearanceMap:
+    """The distance from points to the occupied cells' squares of a grid and to the field's border, in metres.
 
+    Exact up to ``reach`` (and at least ``reach`` where it says more). Each cell keeps
+    the few squares that can be nearest to a point inside it: the occupied squares
+    within ceil(reach/δ) cells, less those another occupied square shadows — one at an
+    offset (a, b) from the cell is nearer than one at (c, d) to every point of the cell
+    when a lies between 0 and c and b between 0 and d (the gaps along each axis are
+    then no larger). A query gathers those candidates per point instead of testing
+    every square; built once per map, queried for every rollout pose.
+    """
 
-def border_clearance(points: np.ndarray, size: tuple[float, float]) -> np.ndarray:
-    """Distance from each point to the outside of the field [0, sx] × [0, sy] (0 outside it)."""
-    points = np.asarray(points, dtype=float).reshape(-1, 2)
-    d = np.minimum.reduce([points[:, 0], points[:, 1], size[0] - points[:, 0], size[1] - points[:, 1]])
-    return np.maximum(d, 0.0)
+    def __init__(self, occupied: np.ndarray, cell: float, reach: float):
+        occupied = np.asarray(occupied, dtype=bool)
+        self.cell = float(cell)
+        self.shape = occupied.shape
+        self.size = (occupied.shape[0] * cell, occupied.shape[1] * cell)
+        r = max(1, math.ceil(reach / cell - 1e-12))
+        self.reach = r * cell
+        span = np.arange(-r, r + 1)
+        # near[i, j, a, b]: the square at offset (span[a], span[b]) from cell (i, j) is occupied.
+        near = np.stack([np.stack([shifted(occupied, int(di), int(dj), False) for dj in span], axis=-1)
+                         for di in span], axis=-2)
+        shadowed = np.zeros_like(near)
+        for sx in (1, -1):  # each quadrant, axes included, accumulated outward from the cell
+            for sy in (1, -1):
+                q = near[:, :, r::sx, :][:, :, :, r::sy]
+                reached = np.logical_or.accumulate(np.logical_or.accumulate(q, axis=2), axis=3)
+                behind = np.zeros_like(q)  # the rectangle between the cell and (a, b), (a, b) itself left out
+                behind[:, :, 1:, :] |= reached[:, :, :-1, :]
+                behind[:, :, :, 1:] |= reached[:, :, :, :-1]
+                view = shadowed[:, :, r::sx, :][:, :, :, r::sy]
+                view |= behind
+        keep = (near & ~shadowed).reshape(*self.shape, -1)
+        self.counts = keep.sum(axis=-1).ravel()
+        m = int(self.counts.max())
+        order = np.argsort(~keep, axis=-1, kind="stable")[..., :m]  # the candidates first
+        offsets = np.stack(np.meshgrid(span, span, indexing="ij"), axis=-1).reshape(-1, 2).astype(float)
+        ij = np.stack(np.meshgrid(np.arange(self.shape[0]), np.arange(self.shape[1]), indexing="ij"), axis=-1)
+        centres = (ij[:, :, None, :] + offsets[order] + 0.5) * cell  # (nx, ny, m, 2)
+        valid = np.arange(m)[None, None, :] < self.counts.reshape(self.shape)[..., None]
+        centres = np.where(valid[..., None], centres, np.inf).reshape(self.shape[0] * self.shape[1], m, 2)
+        # Candidate c of every cell as one contiguous row per axis: a query gathers m rows.
+        self.cx = np.ascontiguousarray(centres[:, :, 0].T)  # (m, nx·ny)
+        self.cy = np.ascontiguousarray(centres[:, :, 1].T)
+
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        px, py = points[:, 0], points[:, 1]
+        nx, ny = self.shape
+        border = np.minimum(np.minimum(px, py), np.minimum(self.size[0] - px, self.size[1] - py))
+        np.maximum(border, 0.0, out=border)  # 0 outside the field
+        if not len(self.cx):
+            return border
+        i = np.clip((px / self.cell).astype(np.int64), 0, nx - 1)  # points outside have border 0 anyway
+        flat = np.clip((py / self.cell).astype(np.int64), 0, ny - 1)
+        flat += i * ny
+        m = int(self.counts[flat].max()) if len(points) else 0
+        best = np.full(len(points), np.inf)
+        half = self.cell / 2.0
+        for c in range(m):
+            gx = self.cx[c][flat]
+            gx -= px
+            np.abs(gx, out=gx)
+            gx -= half
+            np.maximum(gx, 0.0, out=gx)
+            gy = self.cy[c][flat]
+            gy -= py
+            np.abs(gy, out=gy)
+            gy -= half
+            np.maximum(gy, 0.0, out=gy)
+            gx *= gx
+            gy *= gy
+            gx += gy
+            np.minimum(best, gx, out=best)
+        return np.minimum(np.sqrt(best), border)
 
 
 # --------------------------------------------------------------------------- the global path's geometry
@@ -364,7 +421,7 @@ class DWAController:
         self._goal_cell: Cell | None = None
         self._memory: np.ndarray | None = None
         self._blocked: np.ndarray | None = None
-        self._squares = np.zeros((0, 2))
+        self._clearance: ClearanceMap | None = None
         self._grid_key: tuple | None = None
         self._flat: FlatGrid | None = None
         self._force_replan = False
@@ -449,18 +506,15 @@ class DWAController:
     # ------------------------------------------------------------------ map and global path
 
     def _update_map(self, memory: np.ndarray, grid: GridSpec, robot_cell: Cell, goal_cell: Cell) -> None:
-        """The planning grid (inflated, the robot's cell free) and the occupied squares, when anything changed."""
-        key = (robot_cell, goal_cell, memory.shape)
-        if self._memory is not None and key == self._grid_key and np.array_equal(memory, self._memory):
-            return
-        self._memory = np.array(memory, copy=True)
-        self._grid_key = key
-        occupied = self._memory == OCCUPIED
-        self._blocked = planning_grid(occupied, robot_cell, goal_cell, self.offsets)
-        # Only the squares on the obstacles' boundary can be nearest to a point outside them.
-        pad = np.pad(occupied, 1, constant_values=False)
-        inner = pad[:-2, 1:-1] & pad[2:, 1:-1] & pad[1:-1, :-2] & pad[1:-1, 2:]
-        self._squares = grid.centers(np.argwhere(occupied & ~inner))
+        """The clearance map when the memory changed; the planning grid (inflated, the robot's cell free, the
+        goal's relief) when the memory, the robot's cell or the goal's changed."""
+        changed = self._memory is None or self._memory.shape != memory.shape or not np.array_equal(memory, self._memory)
+        if changed:
+            self._memory = np.array(memory, copy=True)
+            self._clearance = ClearanceMap(self._memory == OCCUPIED, grid.cell, self.config.inflation_radius)
+        if changed or self._grid_key != (robot_cell, goal_cell):
+            self._grid_key = (robot_cell, goal_cell)
+            self._blocked = planning_grid(self._memory == OCCUPIED, robot_cell, goal_cell, self.offsets)
 
     def _update_path(self, pose, grid: GridSpec, goal_xy, t: float) -> None:
         cfg = self.config
@@ -505,26 +559,31 @@ class DWAController:
         traj = rollout(pose, v, w, self.times)  # (N, K, 3)
         n, k = traj.shape[:2]
         pts = traj[..., :2].reshape(-1, 2)
-        static_c = self._static_clearance(pts, grid).reshape(n, k)
+        static_c = self._clearance(pts).reshape(n, k)
         here = np.asarray(pose[:2])[None]
-        c0 = float(self._static_clearance(here, grid)[0])
+        c0 = float(self._clearance(here)[0])
         limit = min(self.lethal, c0) - 1e-9  # already closer than that: do not come closer still
-        cells = grid.cells_of(pts)
-        robot_cell = grid.cell_of(pose[:2])
-        in_blocked = self._blocked[cells[:, 0], cells[:, 1]]
-        in_blocked &= (cells[:, 0] != robot_cell[0]) | (cells[:, 1] != robot_cell[1])
-        static_ok = ~np.any((static_c < limit) | in_blocked.reshape(n, k), axis=1)
-        mover_c, mover_ok = self._mover_clearance(pose, traj, movers, t)
+        lethal = static_c < limit
+        if len(self.offsets) > 1:  # the inflation blocks more than the occupied cells (in those, the clearance is 0)
+            cells = grid.cells_of(pts)
+            robot_cell = grid.cell_of(pose[:2])
+            in_blocked = self._blocked[cells[:, 0], cells[:, 1]]
+            in_blocked &= (cells[:, 0] != robot_cell[0]) | (cells[:, 1] != robot_cell[1])
+            lethal |= in_blocked.reshape(n, k)
+        static_ok = ~lethal.any(axis=1)
+        mover_c, mover_free = self._mover_clearance(pose, traj, movers, t)
+        mover_ok = mover_free == k
         obstacle_c = np.minimum(static_c, mover_c)
         cost = sum(self.critics(traj, v, obstacle_c).values())
         ok = static_ok & mover_ok
         status = "move"
         if ok.any():
             best = int(np.argmin(np.where(ok, cost, np.inf)))
-        elif static_ok.any():  # only movers bar every sample: keep farthest from them
+        elif static_ok.any():  # only movers bar every sample: the one that meets them latest, then keeps farthest
             status = "blocked"
-            worst = np.min(mover_c, axis=1)
-            best = int(np.argmax(np.where(static_ok, worst - 1e-9 * cost, -np.inf)))
+            cand = np.flatnonzero(static_ok)
+            order = np.lexsort((cost[cand], -np.min(mover_c[cand], axis=1), -mover_free[cand]))
+            best = int(cand[order[0]])
         else:
             return self._brake(velocity, "blocked"), False
         start = np.asarray(pose, dtype=float)[None]
@@ -533,37 +592,34 @@ class DWAController:
             trajectory=np.vstack([start, traj[best]]), local_goal=self._local_goal, samples=n, admissible=int(ok.sum()),
         ), bool(static_ok.any())
 
-    def _static_clearance(self, pts: np.ndarray, grid: GridSpec) -> np.ndarray:
-        size = (grid.shape[0] * grid.cell, grid.shape[1] * grid.cell)
-        sq = self._squares
-        if len(sq):  # the squares near the points only
-            lo = pts.min(axis=0) - self.config.inflation_radius - grid.cell
-            hi = pts.max(axis=0) + self.config.inflation_radius + grid.cell
-            sq = sq[np.all((sq >= lo) & (sq <= hi), axis=1)]
-        return np.minimum(square_clearance(pts, sq, grid.cell), border_clearance(pts, size))
-
     def _mover_clearance(self, pose, traj: np.ndarray, movers: Sequence[MovingObstacle], t: float
                          ) -> tuple[np.ndarray, np.ndarray]:
-        """Per rollout pose the clearance to the nearest mover surface (N, K), and per sample whether the rollout
-        keeps the robot's centre at least radii + safety margin from every mover between the poses too."""
+        """Per rollout pose the clearance to the nearest mover surface (N, K), and per sample how many of its K
+        segments keep the robot's centre at least radii + safety margin from every mover (K: the whole rollout;
+        the closest approach between two poses counts, the mover propagated at its velocity)."""
         n, k = traj.shape[:2]
         clear = np.full((n, k), np.inf)
-        ok = np.ones(n, dtype=bool)
-        if not movers:
-            return clear, ok
-        pts = np.concatenate([np.broadcast_to(np.asarray(pose[:2], dtype=float), (n, 1, 2)), traj[..., :2]], axis=1)
+        free = np.full(n, k)
+        here = np.asarray(pose[:2], dtype=float)
+        # A mover matters when it can come within the inflation radius of some rollout pose within the horizon.
+        travel = self.config.sim_time * max(self.config.max_vel_x, -self.config.min_vel_x)
+        near = [m for m in movers if math.dist(here, m.position_at(t)) - m.radius
+                - travel - self.config.sim_time * math.hypot(*m.velocity) < self.config.inflation_radius]
+        if not near:
+            return clear, free
+        pts = np.concatenate([np.broadcast_to(here, (n, 1, 2)), traj[..., :2]], axis=1)
         times = t + np.concatenate([[0.0], self.times])
         a, b = pts[:, :-1].reshape(-1, 2), pts[:, 1:].reshape(-1, 2)
         ta, tb = np.tile(times[:-1], n), np.tile(times[1:], n)
-        here = np.asarray(pose[:2], dtype=float)
-        for m in movers:
+        for m in near:
             q = np.asarray(m.position, dtype=float) + np.asarray(m.velocity, dtype=float) * (times[1:] - m.t)[:, None]
             clear = np.minimum(clear, np.hypot(*(traj[..., :2] - q[None]).transpose(2, 0, 1)) - m.radius)
             need = self.planner.robot_radius + m.radius + self.planner.safety_margin
             now = math.dist(here, m.position_at(t))
             dist, _ = closest_approach(a, b, ta, tb, m)
-            ok &= np.all(dist.reshape(n, k) >= min(need, now) - 1e-9, axis=1)
-        return clear, ok
+            hit = dist.reshape(n, k) < min(need, now) - 1e-9
+            free = np.minimum(free, np.where(hit.any(axis=1), hit.argmax(axis=1), k))
+        return clear, free
 
     def critics(self, traj: np.ndarray, v: np.ndarray, obstacle_c: np.ndarray) -> dict[str, np.ndarray]:
         """Each critic's weighted cost for every rollout (N,): DWB's and Fox et al.'s velocity term; lower is better.
@@ -623,8 +679,8 @@ class DWAController:
         self._spun += abs(wrap_angle(pose[2] - self._yaw_prev))
         self._yaw_prev = pose[2]
         still = rollout(pose, np.zeros(1), np.zeros(1), self.times)
-        _, safe = self._mover_clearance(pose, still, movers, t)
-        if self._spun >= cfg.spin_angle or not safe[0]:
+        _, free = self._mover_clearance(pose, still, movers, t)
+        if self._spun >= cfg.spin_angle or free[0] < len(self.times):
             self._recovery = None
             self._checkpoint = (pose[0], pose[1], t)
             return None
