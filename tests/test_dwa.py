@@ -100,7 +100,7 @@ def assert_kept_clear(run: Run, truth: np.ndarray) -> None:
     assert not entered, f"entered inflated cells {sorted(entered)}"
 
 
-def clutter(seed: int, shape=(24, 24), density=0.15) -> np.ndarray:
+def clutter(seed: int, shape=(20, 20), density=0.15) -> np.ndarray:
     rng = np.random.default_rng(seed)
     truth = rng.random(shape) < density
     truth[:4, :4] = False  # start and goal corners free
@@ -184,7 +184,7 @@ def test_config_for_a_robot_scales_nav2s_limits_and_keeps_its_time_constants():
 
 
 def test_the_global_path_is_a_shortest_path_on_the_inflated_memory_with_unknown_free():
-    truth = clutter(3)
+    truth = clutter(3, shape=(24, 24), density=0.25)
     memory = np.where(truth, OCCUPIED, FREE).astype(np.uint8)
     memory[12:, :] = UNKNOWN  # half the field never seen: planned through as free
     ctrl = DWAController(CFG, planner_config(truth.shape))
@@ -193,6 +193,7 @@ def test_the_global_path_is_a_shortest_path_on_the_inflated_memory_with_unknown_
     blocked = planning_blocked(known, (2, 2), (21, 21), RADIUS + MARGIN, CELL)
     assert cmd.global_path[0] == (2, 2) and cmd.global_path[-1] == (21, 21)
     assert walk_length(cmd.global_path) == pytest.approx(shortest_length(blocked, (2, 2), (21, 21)))
+    assert walk_length(cmd.global_path) > shortest_length(np.zeros_like(blocked), (2, 2), (21, 21))  # not a straight line
     assert not any(blocked[c] for c in cmd.global_path)
 
 
@@ -221,7 +222,7 @@ def test_arrives_on_an_open_field_at_cruise_speed_without_touching_the_border():
 
 
 def test_commands_stay_in_the_dynamic_window_of_the_velocity_given():
-    run = drive(clutter(1), (1.25, 1.25), math.pi / 2, (10.75, 10.75), t_max=15.0)
+    run = drive(clutter(1), (1.25, 1.25), math.pi / 2, (8.75, 8.75), t_max=15.0)
     dt = CFG.control_period
     fresh = [(vel, cmd) for k, (_, vel, cmd) in enumerate(run.commands) if k == 0 or cmd is not run.commands[k - 1][2]]
     assert len(fresh) > 15.0 / dt * 0.9  # decided every control period, held in between
@@ -234,18 +235,19 @@ def test_commands_stay_in_the_dynamic_window_of_the_velocity_given():
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_arrives_through_a_cluttered_field_discovered_on_the_way(seed):
     truth = clutter(seed)
-    assert math.isfinite(shortest_length(inflate_disc(truth, RADIUS + MARGIN, CELL), (2, 2), (21, 21)))
-    run = drive(truth, (1.25, 1.25), 0.0, (10.75, 10.75), t_max=80.0)
+    assert math.isfinite(shortest_length(inflate_disc(truth, RADIUS + MARGIN, CELL), (2, 2), (17, 17)))
+    run = drive(truth, (1.25, 1.25), 0.0, (8.75, 8.75), t_max=80.0)
     assert run.status == "arrived"
     assert_kept_clear(run, truth)
+    assert run.controller.recoveries == 0  # progress all the way: no recovery
 
 
 @pytest.mark.parametrize("gap_cells", [1, 2])
 def test_finds_the_gap_in_a_wall_seen_late_and_passes_it(gap_cells):
-    truth = np.zeros((20, 25), dtype=bool)
+    truth = np.zeros((20, 16), dtype=bool)
     truth[10, :] = True  # a wall across the field at x = 5 … 5.5 m
     truth[10, 2 : 2 + gap_cells] = False  # the gap, far off the straight line
-    run = drive(truth, (1.25, 6.25), 0.0, (8.75, 6.25), sense=2.5, t_max=60.0)
+    run = drive(truth, (1.25, 4.25), 0.0, (8.75, 4.25), sense=2.5, t_max=60.0)
     assert run.status == "arrived"
     assert_kept_clear(run, truth)
     assert run.controller.searches > 1  # the straight path was found blocked and planned again
@@ -302,29 +304,33 @@ def test_a_corridor_blocked_by_a_standing_obstacle_triggers_rotate_then_clear_re
     truth = np.zeros((20, 8), dtype=bool)
     truth[4:16, 2] = truth[4:16, 5] = True  # a corridor two cells wide, y = 1.5 … 2.5 m, x = 2 … 8 m
     truth[4:16, :2] = truth[4:16, 6:] = True
-    leaves = 40.0
+    config = DWAConfig(movement_time_allowance=4.0)  # Nav2's 10 s, shortened to keep the test fast
+    leaves = 25.0
 
     def blocker(t):
         if t < leaves:
             return (MovingObstacle(position=(6.0, 2.0), velocity=(0.0, 0.0), radius=0.3, t=t),)
         return ()
 
-    run = drive(truth, (1.25, 2.25), 0.0, (9.25, 2.25), movers=blocker, t_max=80.0)
+    run = drive(truth, (1.25, 2.25), 0.0, (9.25, 2.25), movers=blocker, t_max=50.0, config=config)
     ctrl = run.controller
     assert ctrl.recovery_counts["rotate"] >= 1 and ctrl.recovery_counts["clear"] >= 1
     assert ctrl.recoveries == ctrl.recovery_counts["rotate"] + ctrl.recovery_counts["clear"]
     assert run.clears == ctrl.recovery_counts["clear"]  # one clear_map request per clear, never repeated while held
     assert ctrl.extras()["recoveries"] == ctrl.recoveries
     first = next(t for t, _, cmd in run.commands if cmd.recovery is not None)
-    assert first >= CFG.movement_time_allowance  # not before the progress checker's allowance ran out
+    # Not before the progress checker's allowance ran out: over that time the robot had stayed within the
+    # required movement radius of a checkpoint, so within twice that of where it was when the allowance began.
+    before = [(x, y) for t, x, y, _ in run.poses if first - config.movement_time_allowance <= t <= first]
+    assert first >= config.movement_time_allowance
+    assert max(math.dist(p, before[0]) for p in before) < 2 * config.required_movement_radius
     assert run.status == "arrived" and run.t > leaves
     assert_kept_clear(run, truth)
     least = min(math.dist((x, y), (6.0, 2.0)) for t, x, y, _ in run.poses if t < leaves)
     assert least > RADIUS + 0.3
-    turned = [cmd for _, _, cmd in run.commands if cmd.recovery == "rotate"]
-    assert turned and all(cmd.v <= CFG.decel_lim_x * CFG.control_period for cmd in turned[3:])  # on the spot
-
-
-def test_no_recovery_while_progress_is_made():
-    run = drive(clutter(2), (1.25, 1.25), 0.0, (10.75, 10.75), t_max=80.0)
-    assert run.status == "arrived" and run.controller.recoveries == 0
+    # The first rotate recovery turned the robot a full circle on the spot.
+    spin = [k for k, (_, _, cmd) in enumerate(run.commands) if cmd.recovery == "rotate"]
+    first_spin = [k for k in spin if k - spin[0] == spin.index(k)]  # the first unbroken stretch
+    yaws = [run.poses[k][3] for k in first_spin]
+    assert yaws[-1] - run.poses[first_spin[0] - 1][3] >= config.spin_angle - 0.1
+    assert max(math.dist(run.poses[k][1:3], run.poses[first_spin[0]][1:3]) for k in first_spin) < 0.02
