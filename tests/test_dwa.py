@@ -206,6 +206,11 @@ def test_a_goal_enclosed_in_the_known_map_is_unreachable_and_the_robot_brakes():
     assert cmd.status == "unreachable"
     assert cmd.v == pytest.approx(0.4 - CFG.decel_lim_x * CFG.control_period)  # braking as hard as allowed
     assert abs(cmd.omega) < 0.5
+    assert ctrl.global_plan(memory, (1.25, 1.25), (4.25, 4.25)) == ()
+    memory[8, 7] = FREE  # a door in the box: the plan asked about another map finds the way in
+    path = ctrl.global_plan(memory, (1.25, 1.25), (4.25, 4.25))
+    assert path[0] == (2, 2) and path[-1] == (8, 8) and (8, 7) in path
+    assert ctrl.command((1.25, 1.25, 0.0), (0.4, 0.5), memory, (), (4.25, 4.25), 0.01).status == "unreachable"  # held
 
 
 # --------------------------------------------------------------------------- closed loop on plain grids

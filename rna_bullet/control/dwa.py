@@ -20,41 +20,47 @@ Each control period the controller
    ``LimitedAccelGenerator``);
 3. **rolls each sample forward** for ``sim_time`` seconds at constant (v, ω):
    circular arcs of the unicycle, in closed form;
-4. rejects the samples whose rollout comes closer than footprint radius +
-   safety margin to a known obstacle (the distance to the occupied cells'
-   squares of the memory grid, and the field's border), enters an inflated
-   cell of the planning grid, or comes closer than the radii + safety margin to
-   a tracked mover propagated at its velocity. The horizon is longer than any
-   stop from an admissible speed, so Fox et al.'s admissibility (the robot can
-   still stop before the obstacle) holds for every sample kept;
+4. rejects the samples whose rollout comes closer to a known obstacle than the
+   footprint radius + Nav2's footprint padding + half the poses' spacing (the
+   exact distance to the occupied cells' squares of the memory grid and to the
+   field's border, so the footprint never touches them between two poses),
+   enters a cell the planning grid blocks (the inflation by footprint + safety
+   margin), or brings the centres closer than the radii + safety margin to a
+   tracked mover propagated at its velocity (the closest approach between two
+   poses counts). A robot already closer than that may still move, but not
+   closer. The horizon is longer than any stop from an admissible speed, so Fox
+   et al.'s admissibility (the robot can still stop before the obstacle) holds
+   for every sample kept;
 5. **scores** the rest with DWB's critics — PathDist, GoalDist (progress along
    the global path to its local goal), PathAlign and GoalAlign (heading, through
-   a point ahead of the robot), BaseObstacle (an inflation cost summed along the
-   rollout; the movers count as obstacles at their predicted places) — and
-   Fox et al.'s velocity term, and commands the cheapest.
+   a point ahead of the rollout's end), BaseObstacle (the inflation layer's cost
+   summed along the rollout; the movers count as obstacles at their predicted
+   places) — and Fox et al.'s velocity term, and commands the cheapest.
 
-When no sample is admissible because of movers only, it takes the one that
-stays farthest from them ("blocked"); when none is free of static obstacles it
-brakes. **Recovery**, as move_base: when the robot has had no statically
-admissible sample for ``failure_tolerance`` seconds or has not moved
-``required_movement_radius`` in ``movement_time_allowance`` seconds (Nav2's
-progress checker), it rotates in place by ``spin_angle``; stuck again without
-progress in between, it asks the caller to clear the map (``clear_map``); then
-rotate, clear, ... Every recovery is counted (:attr:`DWAController.recoveries`).
+When movers alone bar every sample it takes the one that meets them latest and
+stays farthest from them (status "blocked"); when no sample is free of static
+obstacles it brakes ("blocked"). **Recovery**, as move_base: when the robot has
+had no statically admissible sample for ``failure_tolerance`` seconds or has not
+moved ``required_movement_radius`` in ``movement_time_allowance`` seconds
+(Nav2's progress checker), it rotates on the spot by ``spin_angle``
+(counter-clockwise; given up when a mover would reach the standing robot);
+stuck again without progress in between, it asks the caller to clear the map
+(``clear_map``) and plans afresh; then rotate, clear, ... as long as it stays
+stuck. Every recovery is counted (:meth:`DWAController.extras`).
 
-The loop's side of the contract (see ``docs/dwa.md``)::
+The loop's side of the contract (``docs/dwa.md`` has it in full)::
 
-    ctrl = DWAController(DWAConfig.for_robot(speed, max_yaw_rate), planner_config)
-    every control tick:
-        cmd = ctrl.command(pose, velocity, memory, movers, goal_xy, t)
+    ctrl = DWAController(DWAConfig.for_robot(speed, max_yaw_rate, reverse), planner_config)
+    every control tick (any rate of at least 1/control_period):
+        cmd = ctrl.command(pose, velocity, memory.planning_state, tracks, goal_xy, t)
         drive the wheels with (cmd.v, cmd.omega)
         if cmd.clear_map: reset the memory grid to UNKNOWN (perception owns it)
-        cmd.status == "unreachable": the goal is enclosed in the known map (the
-        loop's unreachable rule applies); arrival is judged by the loop
+    cmd.status "unreachable": no path in the known map (the loop's unreachable rule)
+    arrival, contacts and the time limit are the loop's to judge
+    at the end: result extras |= ctrl.extras()
 
 ``command`` decides every ``control_period`` seconds of ``t`` and returns the
-held command (``clear_map`` False) when called in between, so the loop may call
-it at any rate of at least 1/``control_period``.
+held command in between (``clear_map`` False then).
 """
 
 from __future__ import annotations
@@ -531,19 +537,29 @@ class DWAController:
             return
         self._force_replan = False
         self._goal_cell, self._t_plan = goal_cell, t
-        if self._flat is None or self._flat.shape != tuple(self._blocked.shape):
-            self._flat = FlatGrid(self._blocked.shape, self.planner.neighbourhood)
-        self._flat.set_blocked(self._blocked)
-        result = astar(self._flat, robot_cell, goal_cell)
-        self.searches += 1
-        if not result.path:
-            self._path, self._line = (), None
+        self._path = self._astar(self._blocked, robot_cell, goal_cell)
+        if not self._path:
+            self._line = None
             return
-        self._path = result.path
-        points = grid.centers(np.asarray(result.path))
+        points = grid.centers(np.asarray(self._path))
         points[-1] = goal_xy
         self._line = _Polyline.of(points)
-        self._s_robot = 0.0
+        self._s_robot = float(self._line.project(np.asarray(pose[:2]), 0.0, 2.0)[1][0])
+
+    def _astar(self, blocked: np.ndarray, start: Cell, goal: Cell) -> tuple[Cell, ...]:
+        if self._flat is None or self._flat.shape != tuple(blocked.shape):
+            self._flat = FlatGrid(blocked.shape, self.planner.neighbourhood)
+        self._flat.set_blocked(blocked)
+        self.searches += 1
+        return astar(self._flat, start, goal).path
+
+    def global_plan(self, memory: np.ndarray, start_xy, goal_xy) -> tuple[Cell, ...]:
+        """The A* path the controller would follow on ``memory`` from ``start_xy`` (unknown = free, the known
+        obstacles inflated as every planner inflates them), () when there is none. It leaves the controller's
+        own path alone, so the loop's unreachable rule may ask it about the raw evidence behind the held cells."""
+        grid = GridSpec(cell=self.planner.cell, shape=tuple(memory.shape))
+        start, goal = grid.cell_of(start_xy), grid.cell_of(goal_xy)
+        return self._astar(planning_grid(np.asarray(memory) == OCCUPIED, start, goal, self.offsets), start, goal)
 
     def _path_index(self, s: float) -> int:
         """The index of the path cell that starts the segment at arc length s."""
