@@ -95,14 +95,14 @@ def main(argv=None) -> int:
     ap.add_argument("--compare", action="store_true", help="also run rna through the runner and print the time ratio")
     args = ap.parse_args(argv)
     print(f"seed {args.seed}; range noise {args.noise} m; {os.cpu_count()} cores; load average {os.getloadavg()[0]:.2f}")
-    print(f"{'world':<16}{'status':<11}{'sim s':>7}{'clear m':>9}{'recov':>6}{'plans':>6}{'ms/dec':>8}"
+    print(f"{'world':<22}{'status':<11}{'sim s':>7}{'clear m':>9}{'recov':>6}{'plans':>6}{'ms/dec':>8}"
           + (f"{'rna':>10}{'rna s':>7}{'dwa/rna':>8}" if args.compare else ""))
     failed = 0
     for name in args.worlds or DEFAULT_WORLDS:
         world = load_world(resolve_world_path(name))
         r = run_dwa(world, args.seed, args.noise)
         failed += r["status"] != "arrived"
-        line = (f"{world.name:<16}{r['status']:<11}{r['sim_time']:>7.1f}{r['min_clearance']:>9.3f}{r['recoveries']:>6}"
+        line = (f"{world.name:<22}{r['status']:<11}{r['sim_time']:>7.1f}{r['min_clearance']:>9.3f}{r['recoveries']:>6}"
                 f"{r['global_plans']:>6}{r['decision_ms']:>8.2f}")
         if args.compare:
             base = run(world, "rna", seed=args.seed, config=RunConfig(range_sigma=args.noise))

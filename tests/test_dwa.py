@@ -112,7 +112,8 @@ def clutter(seed: int, shape=(20, 20), density=0.15) -> np.ndarray:
 
 
 def reachable(w0: float, up: float, down: float, dt: float, sign: float) -> float:
-    """The yaw rate reached after dt pushing toward sign·∞: |ω| grows at `up` and shrinks at `down` (fine steps)."""
+    """The speed (or yaw rate) reached after dt pushing toward sign·∞: its magnitude grows at `up` and shrinks
+    at `down` (integrated in fine steps)."""
     w, h = w0, dt / 10_000
     for _ in range(10_000):
         rate = up if (w == 0 or np.sign(w) == sign) else down
@@ -122,14 +123,17 @@ def reachable(w0: float, up: float, down: float, dt: float, sign: float) -> floa
 
 
 @pytest.mark.parametrize("config", [CFG, DWAConfig(acc_lim_theta=3.0, decel_lim_theta=8.0, acc_lim_x=1.0, decel_lim_x=3.0)])
-@pytest.mark.parametrize("velocity", [(0.0, 0.0), (0.3, 1.0), (0.5, -2.0), (0.45, 0.1), (0.1, -0.05), (0.02, 0.2)])
+@pytest.mark.parametrize("velocity", [(0.0, 0.0), (0.3, 1.0), (0.5, -2.0), (0.45, 0.1), (0.1, -0.05), (0.02, 0.2),
+                                      (-0.3, 0.0), (-0.05, 1.9)])
 def test_every_sampled_velocity_is_reachable_within_one_control_period(config, velocity):
     v0, w0 = velocity
     dt = config.control_period
     v, w = sample_window(dynamic_window(velocity, config), config)
     assert len(v) >= config.vx_samples * config.vtheta_samples or len(set(v)) == 1
-    assert np.all(v <= min(v0 + config.acc_lim_x * dt, config.max_vel_x) + 1e-12)
-    assert np.all(v >= max(v0 - config.decel_lim_x * dt, config.min_vel_x) - 1e-12)
+    v_hi = min(reachable(v0, config.acc_lim_x, config.decel_lim_x, dt, +1.0), config.max_vel_x)
+    v_lo = max(reachable(v0, config.acc_lim_x, config.decel_lim_x, dt, -1.0), config.min_vel_x)
+    assert np.all(v <= v_hi + 1e-3) and np.all(v >= v_lo - 1e-3)
+    assert v.max() == pytest.approx(v_hi, abs=1e-3) and v.min() == pytest.approx(v_lo, abs=1e-3)
     w_hi = min(reachable(w0, config.acc_lim_theta, config.decel_lim_theta, dt, +1.0), config.max_vel_theta)
     w_lo = max(reachable(w0, config.acc_lim_theta, config.decel_lim_theta, dt, -1.0), -config.max_vel_theta)
     assert np.all(w <= w_hi + 1e-3) and np.all(w >= w_lo - 1e-3)

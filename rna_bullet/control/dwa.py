@@ -204,22 +204,27 @@ def dynamic_window(velocity: tuple[float, float], config: DWAConfig) -> tuple[fl
     """(v_lo, v_hi, ω_lo, ω_hi): the velocities reachable from ``velocity`` within one control period
     under the acceleration limits, within the speed limits (Fox et al. V_d ∩ V_s).
 
+    Each speeds up (away from 0, either way) at its acc limit and slows down (toward 0) at its decel limit.
     From a velocity beyond the limits (odometry noise) the window is the reachable value nearest to them.
     """
-    v0, w0 = float(velocity[0]), float(velocity[1])
-    dt, c = config.control_period, config
-    v_lo, v_hi = _clamp_interval(v0 - c.decel_lim_x * dt, v0 + c.acc_lim_x * dt, c.min_vel_x, c.max_vel_x)
-    # The yaw rate speeds up (away from 0) at acc_lim_theta and slows down (toward 0) at decel_lim_theta.
-    w_up = c.acc_lim_theta * dt
-    w_down = c.decel_lim_theta * dt
-    lo = w0 - (w_down if w0 > 0 else w_up)
-    hi = w0 + (w_down if w0 < 0 else w_up)
-    if w0 > 0 and lo < 0:  # crossing zero: slow down to 0, then speed up the other way for the rest of the period
-        lo = -max(0.0, (1.0 - w0 / w_down) * w_up)
-    if w0 < 0 and hi > 0:
-        hi = max(0.0, (1.0 + w0 / w_down) * w_up)
-    w_lo, w_hi = _clamp_interval(lo, hi, -c.max_vel_theta, c.max_vel_theta)
+    c, dt = config, config.control_period
+    v_lo, v_hi = _clamp_interval(*_reachable(float(velocity[0]), c.acc_lim_x * dt, c.decel_lim_x * dt),
+                                 c.min_vel_x, c.max_vel_x)
+    w_lo, w_hi = _clamp_interval(*_reachable(float(velocity[1]), c.acc_lim_theta * dt, c.decel_lim_theta * dt),
+                                 -c.max_vel_theta, c.max_vel_theta)
     return v_lo, v_hi, w_lo, w_hi
+
+
+def _reachable(x0: float, up: float, down: float) -> tuple[float, float]:
+    """The interval reachable from x0 in one period that allows a change of ``up`` away from 0 or ``down``
+    toward it; crossing 0 takes the time to stop, and the rest of the period speeds up the other way."""
+    lo = x0 - (down if x0 > 0 else up)
+    hi = x0 + (down if x0 < 0 else up)
+    if x0 > 0 and lo < 0:
+        lo = -max(0.0, 1.0 - x0 / down) * up
+    if x0 < 0 and hi > 0:
+        hi = max(0.0, 1.0 + x0 / down) * up
+    return lo, hi
 
 
 def _clamp_interval(lo: float, hi: float, lim_lo: float, lim_hi: float) -> tuple[float, float]:
