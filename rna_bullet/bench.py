@@ -47,7 +47,7 @@ from .world import World, load_world, resolve_world_path, static_occupancy, worl
 
 MODES = ("physics", "grid")
 CSV_COLUMNS = (
-    "world", "category", "planner", "seed", "mode", "status", "sim_time", "path_length", "optimal_length", "length_ratio",
+    "world", "category", "planner", "seed", "mode", "range_sigma", "dropout", "status", "sim_time", "path_length", "optimal_length", "length_ratio",
     "time_ratio", "min_clearance", "planning_ms_p50", "planning_ms_p95", "predicted_collisions", "wall_time", "score", "message",
 )
 
@@ -69,13 +69,31 @@ class Job:
     planner: str
     seed: int
     mode: str
+    noise: tuple[float, float] | None = None  # (range σ in metres, dropout) overriding the world's [sensor]
 
     @property
     def key(self) -> str:
-        return f"{self.world}__{self.planner}__{self.mode}__s{self.seed}"
+        noise = "" if self.noise is None else f"__noise{self.noise[0]:g}-{self.noise[1]:g}"
+        return f"{self.world}__{self.planner}__{self.mode}__s{self.seed}{noise}"
 
     def load(self) -> World:
         return world_from_dict(tomllib.loads(self.world_text), file=self.world_file, default_name=Path(self.world_file).stem)
+
+    def config(self):
+        """The run's RunConfig: the world's sensor, with the job's noise when it has one."""
+        return run_config(self.noise)
+
+
+def run_config(noise: tuple[float, float] | None):
+    from .runner import RunConfig
+
+    return RunConfig() if noise is None else RunConfig(range_sigma=noise[0], dropout=noise[1])
+
+
+def seed_matters(world: World, mode: str, noise: tuple[float, float] | None = None) -> bool:
+    """Does the seed change the run? It drives the lidar's noise and dropout only: not in the grid world,
+    not with a noise-free sensor (worlds, movers and physics are deterministic)."""
+    return mode == "physics" and run_config(noise).sensor_for(world).noisy
 
 
 def error_result(job: Job, message: str, world: World | None = None, wall_time: float = 0.0) -> RunResult:
@@ -105,7 +123,7 @@ def run_job(job: Job) -> dict:
     world = None
     try:
         world = job.load()
-        result = run(world, planner=job.planner, seed=job.seed, mode=job.mode)
+        result = run(world, planner=job.planner, seed=job.seed, mode=job.mode, config=job.config())
         if result.world_file != job.world_file:
             result = _replace(result, world_file=job.world_file)
     except Exception as exc:  # noqa: BLE001 - a failed job is a result
@@ -153,8 +171,13 @@ def parse_planners(text: str | Sequence[str]) -> list[str]:
     return list(dict.fromkeys(names))
 
 
-def make_jobs(world_paths: Sequence[Path], planners: Sequence[str], seeds: int | Sequence[int], mode: str) -> tuple[list[Job], dict[str, World]]:
-    """All (world, planner, seed) jobs, every world loaded and validated first (WorldError on a bad file)."""
+def make_jobs(
+    world_paths: Sequence[Path], planners: Sequence[str], seeds: int | Sequence[int], mode: str, noise: tuple[float, float] | None = None,
+) -> tuple[list[Job], dict[str, World]]:
+    """All (world, planner, seed) jobs, every world loaded and validated first (WorldError on a bad file).
+
+    A world whose runs do not depend on the seed (:func:`seed_matters`) gets the first seed only:
+    N copies of one run are not N trials."""
     if mode not in MODES:
         raise BenchError(f"--mode {mode}: unknown mode (known: {', '.join(MODES)})")
     seed_list = list(range(seeds)) if isinstance(seeds, int) else list(seeds)
@@ -168,8 +191,23 @@ def make_jobs(world_paths: Sequence[Path], planners: Sequence[str], seeds: int |
         if world.name in worlds:
             raise BenchError(f"{path}: world name {world.name!r} is also the name of {files[world.name]}; names must be unique")
         worlds[world.name], files[world.name], texts[world.name] = world, str(path), path.read_text(encoding="utf-8")
-    jobs = [Job(name, files[name], texts[name], planner, seed, mode) for name in worlds for planner in planners for seed in seed_list]
+    jobs = [Job(name, files[name], texts[name], planner, seed, mode, noise) for name in worlds for planner in planners
+            for seed in (seed_list if seed_matters(worlds[name], mode, noise) else seed_list[:1])]
     return jobs, worlds
+
+
+def seed_note(worlds: dict[str, World], seeds: int, mode: str, noise: tuple[float, float] | None = None) -> str | None:
+    """One line for the user when some worlds run once although more seeds were asked for, else None."""
+    if seeds <= 1:
+        return None
+    if mode == "grid":
+        return f"note: the grid world has no sensor noise, so all {seeds} seeds would give identical runs: each job runs once (seed 0)"
+    fixed = [name for name, w in worlds.items() if not seed_matters(w, mode, noise)]
+    if not fixed:
+        return None
+    which = "all worlds" if len(fixed) == len(worlds) else f"{len(fixed)} of {len(worlds)} worlds ({', '.join(fixed[:3])}{', ...' if len(fixed) > 3 else ''})"
+    return (f"note: the sensor is noise-free on {which}, so all {seeds} seeds would give identical runs there: "
+            f"each of those jobs runs once (seed 0); --noise SIGMA[,DROPOUT] makes the seeds matter")
 
 
 # --------------------------------------------------------------------------- the reference length
@@ -501,8 +539,8 @@ def _category(world: World | None) -> str:
     return world.tags[0]
 
 
-def rows_for(results: Sequence[RunResult], worlds: dict[str, World]) -> list[dict]:
-    """One CSV row (a dict over CSV_COLUMNS) per result."""
+def rows_for(results: Sequence[RunResult], worlds: dict[str, World], noise: tuple[float, float] | None = None) -> list[dict]:
+    """One CSV row (a dict over CSV_COLUMNS) per result; ``noise``: the bench's --noise (the sensor columns)."""
     from .robot_model import RobotGeometry
 
     radius = RobotGeometry.from_urdf().footprint_radius
@@ -515,8 +553,11 @@ def rows_for(results: Sequence[RunResult], worlds: dict[str, World]) -> list[dic
         speed = world.robot.speed if world is not None else math.nan
         score = barn_score(r.status, r.sim_time, opt, speed) if world is not None else 0.0
         time_ratio = r.sim_time / (opt / speed) if ratio is not None and world is not None else None
+        sensor = run_config(noise).sensor_for(world) if world is not None and r.mode == "physics" else None
         rows.append({
-            "world": r.world, "category": _category(world), "planner": r.planner, "seed": r.seed, "mode": r.mode, "status": r.status,
+            "world": r.world, "category": _category(world), "planner": r.planner, "seed": r.seed, "mode": r.mode,
+            "range_sigma": None if sensor is None else sensor.range_sigma, "dropout": None if sensor is None else sensor.dropout,
+            "status": r.status,
             "sim_time": r.sim_time, "path_length": r.path_length, "optimal_length": opt, "length_ratio": ratio,
             "time_ratio": time_ratio, "min_clearance": None if r.status == "error" else r.min_clearance, "planning_ms_p50": r.planning_ms.get("p50", 0.0),
             "planning_ms_p95": r.planning_ms.get("p95", 0.0), "predicted_collisions": r.predicted_collisions,
@@ -529,7 +570,7 @@ def write_reports(jobs: Sequence[Job], worlds: dict[str, World], out: str | Path
     """results.csv, summary.md and summary.png from the JSON files present for these jobs (atomic writes)."""
     out = Path(out)
     results = [r for job in jobs if (r := _existing(result_path(out, job))) is not None]
-    rows = rows_for(results, worlds)
+    rows = rows_for(results, worlds, jobs[0].noise if jobs else None)
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=CSV_COLUMNS, lineterminator="\n")
     w.writeheader()
@@ -586,6 +627,7 @@ def summary_markdown(rows: Sequence[dict], planners: Sequence[str], expected: in
                 mine = [r for r in rows if r["planner"] == p and r["category"] == c]
                 cells.append(f"{sum(r['status'] == 'arrived' for r in mine)}/{len(mine)}")
             lines.append(f"| {p} | " + " | ".join(cells) + " |")
+    lines += ["", *seed_table(rows, planners)]
     bad = [r for r in rows if r["status"] != "arrived"]
     if bad:
         lines += ["", "Runs that did not arrive:", ""]
@@ -600,6 +642,72 @@ def summary_markdown(rows: Sequence[dict], planners: Sequence[str], expected: in
          "T the run's simulated time (at most 0.5). Planning times: the median over runs of each run's p50 / p95 per decision."),
     ]
     return "\n".join(lines) + "\n"
+
+
+def _seed_independent(row: dict) -> bool:
+    """A run the seed does not change (grid world, noise-free sensor): it stands for every seed."""
+    return row["mode"] != "physics" or not (row["range_sigma"] or row["dropout"])
+
+
+def per_seed(rows: Sequence[dict]) -> dict[int, list[dict]]:
+    """The rows of each seed; a world's seed-independent run (it ran once) counts for every seed."""
+    seeds = sorted({r["seed"] for r in rows if not _seed_independent(r)}) or sorted({r["seed"] for r in rows})
+    out = {s: [r for r in rows if r["seed"] == s and not _seed_independent(r)] for s in seeds}
+    for r in rows:
+        if _seed_independent(r):
+            for s in seeds:
+                out[s].append(r)
+    return out
+
+
+SEED_METRICS = (  # (column, per-seed value from that seed's rows, digits)
+    ("arrived %", lambda rs: 100.0 * sum(r["status"] == "arrived" for r in rs) / len(rs), 1),
+    ("collision %", lambda rs: 100.0 * sum(r["status"] == "collision" for r in rs) / len(rs), 1),
+    ("length ratio", lambda rs: _mean_of(rs, "length_ratio"), 3),
+    ("time ratio", lambda rs: _mean_of(rs, "time_ratio"), 3),
+    ("BARN score", lambda rs: _mean_of(rs, "score"), 3),
+)
+
+
+def _mean_of(rows: Sequence[dict], key: str) -> float | None:
+    values = [r[key] for r in rows if r[key] is not None]
+    return float(np.mean(values)) if values else None
+
+
+def seed_spread(rows: Sequence[dict], metric) -> tuple[float, float, float, int] | None:
+    """(mean, min, max, seeds) over seeds of a metric computed from each seed's rows; None without a value."""
+    values = [v for rs in per_seed(rows).values() if rs and (v := metric(rs)) is not None]
+    if not values:
+        return None
+    return float(np.mean(values)), float(np.min(values)), float(np.max(values)), len(values)
+
+
+def seed_table(rows: Sequence[dict], planners: Sequence[str]) -> list[str]:
+    """summary.md's table over seeds: per planner and category, each metric's mean [min–max] over the seeds."""
+    noisy = sorted({r["world"] for r in rows if not _seed_independent(r)})
+    fixed = sorted({r["world"] for r in rows if _seed_independent(r)})
+    seeds = sorted({r["seed"] for r in rows if not _seed_independent(r)})
+    span = "-" if not seeds else (f"{seeds[0]}" if len(seeds) == 1 else f"{seeds[0]}–{seeds[-1]}" if seeds == list(range(seeds[0], seeds[-1] + 1)) else ", ".join(map(str, seeds)))
+    text = [f"Over seeds: each metric per seed (over the category's worlds), then its mean [min–max] over the seeds. "
+            f"Seeds {span} on {len(noisy)} worlds with a noisy sensor"]
+    if fixed:
+        text[0] += f"; {len(fixed)} worlds whose runs do not depend on the seed (noise-free sensor or grid world) ran once, standing for every seed"
+    text[0] += "."
+    cols = [m[0] for m in SEED_METRICS]
+    text += ["", "| planner | category | worlds | seeds | " + " | ".join(cols) + " |", "|---|---|---:|---:|" + "---:|" * len(cols)]
+    for p in planners:
+        for c in sorted({r["category"] for r in rows if r["planner"] == p}):
+            mine = [r for r in rows if r["planner"] == p and r["category"] == c]
+            cells, n_seeds = [], 0
+            for _, metric, digits in SEED_METRICS:
+                st = seed_spread(mine, metric)
+                if st is None:
+                    cells.append("")
+                    continue
+                mean, lo, hi, n_seeds = st
+                cells.append(_fmt(mean, digits) + (f" [{_fmt(lo, digits)}–{_fmt(hi, digits)}]" if n_seeds > 1 else ""))
+            text.append(f"| {p} | {c} | {len({r['world'] for r in mine})} | {n_seeds} | " + " | ".join(cells) + " |")
+    return text
 
 
 # --------------------------------------------------------------------------- the picture
@@ -686,8 +794,11 @@ def write_summary_png(rows: Sequence[dict], planners: Sequence[str], path: str |
 def bench_command(
     worlds: Sequence[str], planners: str = ",".join(PLANNERS), seeds: int = 1, mode: str = "physics", out: str = "out/bench",
     workers: int | None = None, scheduler: str | None = None, progress: bool = True, retry_errors: bool = False,
+    noise: tuple[float, float] | None = None,
 ) -> BenchReport:
-    """Everything ``rna-bullet bench`` does; all input is checked (BenchError, WorldError) before any run."""
+    """Everything ``rna-bullet bench`` does; all input is checked (BenchError, WorldError) before any run.
+
+    ``noise``: (range σ, dropout) for every run instead of each world's [sensor] values."""
     names = parse_planners(planners)
     if seeds < 1:
         raise BenchError(f"--seeds {seeds}: must be at least 1")
@@ -698,8 +809,18 @@ def bench_command(
     out_path = Path(out)
     if out_path.exists() and not out_path.is_dir():
         raise BenchError(f"--out {out}: exists and is not a folder")
+    if noise is not None and mode == "grid":
+        raise BenchError("--noise needs --mode physics (the grid world has no lidar)")
+    if noise is not None:
+        try:
+            run_config(noise)
+        except ValueError as exc:
+            raise BenchError(f"--noise {noise[0]:g},{noise[1]:g}: {exc}") from None
     paths = find_worlds(worlds)
-    jobs, loaded = make_jobs(paths, names, seeds, mode)  # WorldError on a bad world file
+    jobs, loaded = make_jobs(paths, names, seeds, mode, noise)  # WorldError on a bad world file
+    note = seed_note(loaded, seeds, mode, noise)
+    if note and progress:
+        print(note, file=sys.stderr)
     if scheduler is not None:
         executor: _Executor = DaskExecutor(scheduler)
     elif workers == 0:

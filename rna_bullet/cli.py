@@ -49,17 +49,44 @@ def _out_path(value: str | None, suffix: str, option: str) -> Path | None:
     return path
 
 
+def parse_noise(text: str | None) -> tuple[float, float] | None:
+    """``--noise SIGMA[,DROPOUT]`` or ``--noise off`` as (range σ in metres, dropout fraction); None when not given."""
+    if text is None:
+        return None
+    if text.strip().lower() == "off":
+        return 0.0, 0.0
+    parts = text.split(",")
+    try:
+        if len(parts) > 2:
+            raise ValueError
+        values = [float(x) for x in parts]
+    except ValueError:
+        raise UsageError(f"--noise {text}: give SIGMA[,DROPOUT] in metres and as a fraction (e.g. 0.02,0.05), or off") from None
+    sigma, dropout = values[0], values[1] if len(values) == 2 else 0.0
+    from .runner import RunConfig
+
+    try:
+        RunConfig(range_sigma=sigma, dropout=dropout)  # the [sensor] table's own checks
+    except ValueError as exc:
+        raise UsageError(f"--noise {text}: {exc}") from None
+    return sigma, dropout
+
+
 def cmd_run(args) -> int:
     from .planning import PLANNERS
-    from .runner import run
+    from .runner import RunConfig, run
 
     if args.planner not in PLANNERS:
         raise UsageError(f"--planner {args.planner}: unknown planner (known: {', '.join(PLANNERS)})")
+    noise = parse_noise(args.noise)
+    config = RunConfig() if noise is None else RunConfig(range_sigma=noise[0], dropout=noise[1])
     out = _out_path(args.out, ".json", "--out")
     record = _out_path(args.record, ".mp4", "--record")
     plot = _out_path(args.plot, ".png", "--plot")
     if args.mode == "grid" and (record or plot):
         raise UsageError("--record and --plot need --mode physics (the grid world has no camera)")
+    if args.mode == "grid" and noise is not None:
+        raise UsageError("--noise needs --mode physics (the grid world has no lidar)")
     world = load_world(resolve_world_path(args.world))
     observers = []
     if record is not None:
@@ -77,7 +104,7 @@ def cmd_run(args) -> int:
             plot_config = PlotConfig(width=args.plot_width)
         except ValueError as exc:
             raise UsageError(f"--plot-width: {exc}") from None
-    result = run(world, planner=args.planner, seed=args.seed, mode=args.mode, observers=observers)
+    result = run(world, planner=args.planner, seed=args.seed, mode=args.mode, config=config, observers=observers)
     if out is not None:
         result.save(out)
     if plot is not None:
@@ -116,13 +143,19 @@ def cmd_bench(args) -> int:
     try:
         report = bench_command(
             args.worlds, planners=args.planners, seeds=args.seeds, mode=args.mode, out=args.out, workers=args.workers,
-            scheduler=args.scheduler, progress=not args.quiet, retry_errors=args.retry_errors,
+            scheduler=args.scheduler, progress=not args.quiet, retry_errors=args.retry_errors, noise=parse_noise(args.noise),
         )
     except BenchError as exc:
         raise UsageError(str(exc)) from None
     if not args.quiet:
         print(report_line(report))
     return 1 if report.errors or any(r.status == "error" for r in report.results) else 0
+
+
+SEED_HELP = ("the seed drives the lidar's range noise and dropout, and nothing else (worlds, movers and physics are "
+             "deterministic): with a noise-free sensor every seed gives the same run")
+NOISE_HELP = ("lidar range noise SIGMA (metres, Gaussian) and the fraction DROPOUT of rays that return nothing (default 0), "
+              "e.g. 0.02,0.05, instead of the world's [sensor] range_sigma and dropout; 'off' for an exact sensor")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -136,8 +169,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="navigate one world and print a one-line summary (exit 0 on arrival, 1 otherwise)")
     p.add_argument("world", metavar="WORLD", help="a world file (.toml) or the name of a shipped world")
     p.add_argument("--planner", default="rna", help="rna (default), rna-paper, dstar-lite or astar-oracle")
-    p.add_argument("--seed", type=int, default=0, help="seed of the run's random generator (sensor noise); default 0")
+    p.add_argument("--seed", type=int, default=0, help=SEED_HELP + "; default 0")
     p.add_argument("--mode", choices=("physics", "grid"), default="physics", help="PyBullet physics (default) or the paper's grid world")
+    p.add_argument("--noise", metavar="SIGMA[,DROPOUT]", help=NOISE_HELP)
     p.add_argument("--out", metavar="FILE.json", help="write the run result (FORMATS.md) here")
     p.add_argument("--record", metavar="FILE.mp4", help="write an MP4 recording of the run")
     p.add_argument("--plot", metavar="FILE.png", help="write a picture of the whole run")
@@ -152,8 +186,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="run planners x worlds x seeds as parallel jobs; write JSONs, results.csv, summary.md, summary.png")
     p.add_argument("worlds", nargs="+", metavar="WORLD_OR_DIR", help="world files, folders of them (*.toml) or names of shipped worlds")
     p.add_argument("--planners", default="rna,rna-paper,dstar-lite,astar-oracle", help="comma-separated planners (default: all four)")
-    p.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per world and planner (default 1)")
+    p.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per world and planner (default 1). " + SEED_HELP
+                   + "; a world whose runs would be identical runs once, and the bench says so")
     p.add_argument("--mode", choices=("physics", "grid"), default="physics", help="PyBullet physics (default) or the paper's grid world")
+    p.add_argument("--noise", metavar="SIGMA[,DROPOUT]", help=NOISE_HELP)
     p.add_argument("--out", default="out/bench", metavar="DIR", help="output folder (default out/bench); runs already in it are skipped")
     p.add_argument("--workers", type=int, help="local worker processes (default: the number of CPUs; 0: run in this process)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster (tcp://host:8786); needs the 'distributed' package")

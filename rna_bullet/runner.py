@@ -31,7 +31,7 @@ from .result import RunResult, planning_stats
 from .robot_model import RobotGeometry
 from .sim.lidar import Lidar, LidarConfig, Scan
 from .sim.physics import PHYSICS_HZ, Contact, Simulation
-from .world import World, disc_cells, load_world, static_occupancy
+from .world import SensorConfig, World, disc_cells, load_world, sensor_problem, static_occupancy
 
 MODES = ("physics", "grid")
 
@@ -40,11 +40,12 @@ MODES = ("physics", "grid")
 class RunConfig:
     """How a run is carried out; the defaults are the project's standard setting."""
 
-    lidar_rays: int = 360
+    # The sensor is the world's [sensor] table (world.SensorConfig); these override single fields when set.
+    lidar_rays: int | None = None
+    lidar_rate: float | None = None  # scans per second
+    range_sigma: float | None = None  # lidar range noise, metres
+    dropout: float | None = None  # fraction of dropped rays
     lidar_threads: int = 0  # rayTestBatch threads (0: all cores; rays are independent, so results do not change)
-    lidar_rate: float = 10.0  # scans per second
-    range_sigma: float = 0.0  # lidar range noise, metres
-    dropout: float = 0.0  # fraction of dropped rays
     control_hz: float = 60.0  # pure pursuit updates per second (divides 240 Hz)
     sample_hz: float = 20.0  # trajectory samples per second (FORMATS.md: at least every 0.05 s)
     replan_radius: float = 0.1  # re-plan when this close to the next cell's centre (no stop per cell)
@@ -55,9 +56,23 @@ class RunConfig:
     controller: PurePursuitConfig | None = None  # default: pure pursuit at the world's V_R
 
     def __post_init__(self):
-        for name, hz in (("lidar_rate", self.lidar_rate), ("control_hz", self.control_hz), ("sample_hz", self.sample_hz)):
+        for name, hz in (("control_hz", self.control_hz), ("sample_hz", self.sample_hz)):
             if hz <= 0 or abs(PHYSICS_HZ / hz - round(PHYSICS_HZ / hz)) > 1e-9:
                 raise ValueError(f"{name} must divide the physics rate of {PHYSICS_HZ} Hz, got {hz}")
+        self._check_sensor(self.sensor_for(None))
+
+    _SENSOR_FIELDS = (("rays", "lidar_rays"), ("rate", "lidar_rate"), ("range_sigma", "range_sigma"), ("dropout", "dropout"))
+
+    def sensor_for(self, world: World | None) -> SensorConfig:
+        """The world's [sensor] with the fields this config sets (the defaults' without a world)."""
+        base = world.sensor if world is not None else SensorConfig()
+        return replace(base, **{key: getattr(self, mine) for key, mine in self._SENSOR_FIELDS if getattr(self, mine) is not None})
+
+    def _check_sensor(self, sensor: SensorConfig, world: World | None = None) -> None:
+        problem = sensor_problem(sensor, world)
+        if problem is not None:
+            name = dict(self._SENSOR_FIELDS).get(problem[0], problem[0])
+            raise ValueError(f"sensor {name}: {problem[1]}")
 
 
 @dataclass(frozen=True)
@@ -131,14 +146,13 @@ class _PhysicsEpisode:
                             turn_rate=self.control.max_yaw_rate, reverse=self.control.allow_reverse)
         truth = static_occupancy(world) if planner == "astar-oracle" else None  # the oracle's privilege, by definition
         self.planner = make_planner(planner, self.pcfg, true_static=truth)  # bad names fail before PyBullet starts
+        sensor = config.sensor_for(world)  # the world's [sensor], as the config overrides it
+        config._check_sensor(sensor, world)  # before PyBullet starts
         self.sim = Simulation(world, geom)
-        lidar_cfg = LidarConfig.for_world(
-            world, footprint_radius=geom.footprint_radius, n_rays=config.lidar_rays, rate_hz=config.lidar_rate,
-            range_sigma=config.range_sigma, dropout=config.dropout, num_threads=config.lidar_threads,
-        )
+        lidar_cfg = LidarConfig.for_world(world, footprint_radius=geom.footprint_radius, sensor=sensor, num_threads=config.lidar_threads)
         self.lidar = Lidar(self.sim.client, self.sim.robot.body_id, lidar_cfg, self.rng)
-        self.memory = MemoryGrid.for_noise(self.grid, config.range_sigma, hold=config.map_hold)
-        self.tracker = Tracker(TrackerConfig.for_noise(config.range_sigma))
+        self.memory = MemoryGrid.for_noise(self.grid, sensor.range_sigma, hold=config.map_hold)
+        self.tracker = Tracker(TrackerConfig.for_noise(sensor.range_sigma))
         self.goal_cell: Cell = world.goal_cell
         self.goal_xy = self.grid.center(self.goal_cell)
         self.tracks: tuple[MovingObstacle, ...] = ()
@@ -175,15 +189,17 @@ class _PhysicsEpisode:
 
     def _loop(self) -> tuple[str, str, list[Contact]]:
         sim, cfg = self.sim, self.config
-        steps_scan = round(PHYSICS_HZ / cfg.lidar_rate)
+        steps_scan = round(PHYSICS_HZ / self.lidar.config.rate_hz)
         steps_control = round(PHYSICS_HZ / cfg.control_hz)
         self.steps_sample = round(PHYSICS_HZ / cfg.sample_hz)
         limit = cfg.time_limit if cfg.time_limit is not None else self.world.effective_time_limit
         self._sample(force=True)
+        scanned = False  # a scan fell between two control ticks (a rate that does not divide the control rate)
         while True:
             new_scan = sim.steps % steps_scan == 0
             if new_scan:
                 self._sense()
+            new_scan, scanned = new_scan or scanned, False
             pose = sim.robot.pose()
             if math.dist(pose[:2], self.goal_xy) <= self.world.cell / 2:
                 sim.robot.drive(0.0, 0.0)
@@ -199,6 +215,9 @@ class _PhysicsEpisode:
                 t0 = time.perf_counter()
                 contacts = sim.step()
                 self.timing.physics += time.perf_counter() - t0
+                if sim.steps % steps_scan == 0 and sim.steps % steps_control:
+                    self._sense()
+                    scanned = True
                 self._sample()
                 if contacts:
                     return "collision", f"touched {contacts[0].body}", contacts

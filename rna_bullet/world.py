@@ -49,6 +49,27 @@ class RobotConfig:
 
 
 @dataclass(frozen=True)
+class SensorConfig:
+    """The [sensor] table: the planar lidar (ALGORITHM.md Section 2) and its imperfections.
+
+    The one place of the sensor's defaults: the lidar (sim/lidar.py), the runner
+    and the command line start from a world's :class:`SensorConfig` and override it.
+    """
+
+    rays: int = 360  # rays per 360° sweep
+    rate: float = 10.0  # scans per second; divides the physics rate
+    range: float | None = None  # metres from the robot's base; None: the visual domain's reach (LidarConfig.for_world)
+    height: float = 0.2  # metres above the ground: below every obstacle's top (default height 1 m)
+    range_sigma: float = 0.0  # Gaussian range noise, metres
+    dropout: float = 0.0  # fraction of rays that return nothing
+
+    @property
+    def noisy(self) -> bool:
+        """Does the seed change what the robot senses? (Only the noise and the dropout draw on it.)"""
+        return self.range_sigma > 0 or self.dropout > 0
+
+
+@dataclass(frozen=True)
 class Box:
     center: tuple[float, float]
     size: tuple[float, float]
@@ -142,6 +163,7 @@ class World:
     walls: bool = True
     time_limit: float | None = None
     robot: RobotConfig = field(default_factory=RobotConfig)
+    sensor: SensorConfig = field(default_factory=SensorConfig)
     boxes: tuple[Box, ...] = ()
     cylinders: tuple[Cylinder, ...] = ()
     movers: tuple[Mover, ...] = ()
@@ -262,8 +284,9 @@ def point_in_box(p, box: Box) -> bool:
 
 # --------------------------------------------------------------------------- loading
 
-_TOP_FIELDS = {"name", "description", "tags", "size", "cell", "start", "goal", "start_yaw", "walls", "time_limit", "robot", "box", "cylinder", "mover"}
+_TOP_FIELDS = {"name", "description", "tags", "size", "cell", "start", "goal", "start_yaw", "walls", "time_limit", "robot", "sensor", "box", "cylinder", "mover"}
 _ROBOT_FIELDS = {"speed", "visual_range", "vd_shape", "neighbourhood", "safety_margin"}
+_SENSOR_FIELDS = {"rays", "rate", "range", "height", "range_sigma", "dropout"}
 _BOX_FIELDS = {"center", "size", "yaw", "height"}
 _CYL_FIELDS = {"center", "radius", "height"}
 _MOVER_FIELDS = {"radius", "path", "speed", "mode", "phase", "height"}
@@ -440,6 +463,7 @@ def world_from_dict(data: dict, file: str = "<memory>", default_name: str = "wor
         walls=walls,
         time_limit=time_limit,
         robot=robot,
+        sensor=_read_sensor(data, r),
         boxes=tuple(boxes),
         cylinders=tuple(cylinders),
         movers=tuple(movers),
@@ -448,7 +472,76 @@ def world_from_dict(data: dict, file: str = "<memory>", default_name: str = "wor
         tags=tuple(tags),
     )
     _check_endpoints(world, r)
+    problem = sensor_problem(world.sensor, world)  # with or without a [sensor] table: it must see the obstacles
+    if problem is not None:
+        r.fail(f"sensor.{problem[0]}", problem[1])
     return world
+
+
+def _read_sensor(data: dict, r: _Reader) -> SensorConfig:
+    """The [sensor] table's fields, typed (their values are checked by :func:`sensor_problem`)."""
+    table = data.get("sensor", {})
+    if not isinstance(table, dict):
+        r.fail("sensor", f"must be a table ([sensor]), got {_show(table)}")
+    r.table(table, "sensor", _SENSOR_FIELDS)
+    values = {key: r.number(table[key], f"sensor.{key}") for key in ("rate", "range", "height", "range_sigma", "dropout") if key in table}
+    if "rays" in table:
+        rays = table["rays"]
+        if isinstance(rays, bool) or not isinstance(rays, int):
+            r.fail("sensor.rays", f"must be a whole number of rays, got {_show(rays)}")
+        values["rays"] = rays
+    return SensorConfig(**values)
+
+
+def sensor_problem(sensor: SensorConfig, world: World | None = None) -> tuple[str, str] | None:
+    """The first thing wrong with these sensor settings, as (field, problem), or None.
+
+    One check for a world's [sensor] table and for the settings that override
+    it (RunConfig, ``--noise``): NaN or negative values, a rate that does not
+    divide the physics rate, more rays than one PyBullet ``rayTestBatch``
+    takes, a range that does not clear the robot's footprint or that reaches
+    beyond the field, a sensor above the walls or an obstacle's top (it could
+    not see them).
+    """
+    from .robot_model import RobotGeometry
+    from .sim.lidar import MAX_RAYS, ray_start_offset
+    from .sim.physics import PHYSICS_HZ, WALL_HEIGHT
+
+    s = sensor
+    if isinstance(s.rays, bool) or not isinstance(s.rays, int) or s.rays < 1:
+        return "rays", f"must be a positive whole number of rays, got {_show(s.rays)}"
+    if s.rays > MAX_RAYS:
+        return "rays", f"must not exceed PyBullet's ray batch limit (MAX_RAY_INTERSECTION_BATCH_SIZE = {MAX_RAYS}), got {s.rays}"
+    for key in ("rate", "range", "height", "range_sigma", "dropout"):
+        v = getattr(s, key)
+        if v is None and key == "range":
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            return key, f"must be a finite number, got {_show(v)}"
+        if v < 0:
+            return key, f"must not be negative, got {_show(v)}"
+    if s.rate <= 0 or s.rate > PHYSICS_HZ or abs(PHYSICS_HZ / s.rate - round(PHYSICS_HZ / s.rate)) > 1e-9:
+        return "rate", f"must divide the physics rate of {PHYSICS_HZ} Hz (240 / rate a whole number), got {_show(s.rate)}"
+    if s.height <= 0:
+        return "height", f"must be positive (metres above the ground), got {_show(s.height)}"
+    if not s.dropout < 1:
+        return "dropout", f"must be a fraction in [0, 1), got {_show(s.dropout)}"
+    if s.range is not None:
+        start = ray_start_offset(RobotGeometry.from_urdf().footprint_radius)
+        if s.range <= start:
+            return "range", f"must exceed {start:g} m, where the rays start outside the robot's footprint, got {_show(s.range)}"
+    if world is None:
+        return None
+    if s.range is not None and s.range > math.hypot(*world.size):
+        return "range", f"{_show(s.range)} m reaches beyond the field (its diagonal is {math.hypot(*world.size):.2f} m)"
+    tops = [("the walls", WALL_HEIGHT)] if world.walls else []
+    tops += [(f"box[{k}]", b.height) for k, b in enumerate(world.boxes)]
+    tops += [(f"cylinder[{k}]", c.height) for k, c in enumerate(world.cylinders)]
+    tops += [(f"mover[{k}]", m.height) for k, m in enumerate(world.movers)]
+    for what, top in tops:
+        if s.height >= top:
+            return "height", f"{_show(s.height)} m is not below the top of {what} ({top:g} m): the lidar would not see it"
+    return None
 
 
 def _check_endpoints(world: World, r: _Reader) -> None:
@@ -518,6 +611,13 @@ def dump_world(world: World) -> str:
             robot_lines.append(f"{key} = {_quote(v) if isinstance(v, str) else (v if isinstance(v, int) else _num(v))}")
     if robot_lines:
         out += ["", "[robot]"] + robot_lines
+    sensor_lines = []
+    for key in ("rays", "rate", "range", "height", "range_sigma", "dropout"):
+        v = getattr(world.sensor, key)
+        if v != getattr(SensorConfig(), key):
+            sensor_lines.append(f"{key} = {v if isinstance(v, int) else _num(v)}")
+    if sensor_lines:
+        out += ["", "[sensor]"] + sensor_lines
     for b in world.boxes:
         out += ["", "[[box]]", f"center = {_pt(b.center)}", f"size = {_pt(b.size)}"]
         if b.yaw:

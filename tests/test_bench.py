@@ -50,7 +50,8 @@ def _summary_counts(md: str) -> dict[str, dict[str, int]]:
 
 @pytest.fixture(scope="module")
 def pool_bench(tmp_path_factory):
-    """3 worlds x 2 planners x 2 seeds in grid mode through the CLI and a process pool of 2."""
+    """3 worlds x 2 planners in grid mode through the CLI and a process pool of 2; --seeds 2 asked, but the
+    grid world does not depend on the seed, so each job runs once (seed 0)."""
     out = tmp_path_factory.mktemp("bench")
     args = ["bench", *map(str, WORLDS), "--planners", ",".join(PLANNERS), "--seeds", "2", "--mode", "grid", "--out", str(out), "--workers", "2", "--quiet"]
     code = main(args)
@@ -61,7 +62,7 @@ def test_bench_writes_one_json_per_run_the_csv_the_summary_and_the_picture(pool_
     out, code, _ = pool_bench
     runs = _jsons(out)
     assert code == 0, {k: (d["status"], d["message"]) for k, d in runs.items() if d["status"] != "arrived"}
-    expected = {f"{w.stem}__{p}__grid__s{s}" for w in WORLDS for p in PLANNERS for s in (0, 1)}
+    expected = {f"{w.stem}__{p}__grid__s0" for w in WORLDS for p in PLANNERS}
     assert set(runs) == expected
     for d in runs.values():
         assert validate_result_dict(d) == []
@@ -71,7 +72,7 @@ def test_bench_writes_one_json_per_run_the_csv_the_summary_and_the_picture(pool_
         rows = list(reader)
         assert tuple(reader.fieldnames) == bench.CSV_COLUMNS
     assert len(rows) == len(expected)
-    assert {(r["world"], r["planner"], r["seed"]) for r in rows} == {(w.stem, p, str(s)) for w in WORLDS for p in PLANNERS for s in (0, 1)}
+    assert {(r["world"], r["planner"], r["seed"]) for r in rows} == {(w.stem, p, "0") for w in WORLDS for p in PLANNERS}
     for r in rows:
         d = runs[f"{r['world']}__{r['planner']}__grid__s{r['seed']}"]
         assert r["status"] == d["status"]
@@ -186,7 +187,7 @@ def test_the_dask_cluster_gives_the_same_results_as_the_process_pool(pool_bench,
                      "--out", str(tmp_path), "--scheduler", cluster.scheduler_address, "--quiet"])
     dask_runs, pool_runs = _jsons(tmp_path), _jsons(out_pool)
     assert code == 0, {k: (d["status"], d["message"]) for k, d in dask_runs.items() if d["status"] != "arrived"}
-    assert len(dask_runs) == 8 and set(dask_runs) <= set(pool_runs)
+    assert len(dask_runs) == 4 and set(dask_runs) <= set(pool_runs)
     for key, d in dask_runs.items():
         p = pool_runs[key]
         assert (d["status"], d["sim_time"], d["path_length"], d["decisions"]) == (p["status"], p["sim_time"], p["path_length"], p["decisions"]), key

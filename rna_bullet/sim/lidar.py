@@ -19,20 +19,28 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-DEFAULT_HEIGHT = 0.2  # metres above the ground: below every obstacle's top (default height 1 m)
+from ..world import SensorConfig
+
+MAX_RAYS = p.MAX_RAY_INTERSECTION_BATCH_SIZE  # the most rays a [sensor] may cast per scan (world.sensor_problem)
+_SENSOR = SensorConfig()  # the defaults, from the one place that holds them
+
+
+def ray_start_offset(footprint_radius: float) -> float:
+    """Where the rays start, metres from the base: just outside the robot's footprint, so it never sees itself."""
+    return footprint_radius + 0.02
 
 
 @dataclass(frozen=True)
 class LidarConfig:
-    """The sensor: ray count, range, height, rate, and its imperfections."""
+    """The sensor: ray count, range, height, rate, and its imperfections (a world's [sensor], see for_world)."""
 
     max_range: float  # metres from the robot's base; covers the visual domain (see for_world)
-    n_rays: int = 360
-    height: float = DEFAULT_HEIGHT
-    rate_hz: float = 10.0  # scans per second; the loop decides when to call scan()
+    n_rays: int = _SENSOR.rays
+    height: float = _SENSOR.height
+    rate_hz: float = _SENSOR.rate  # scans per second; the loop decides when to call scan()
     start_offset: float = 0.25  # rays start this far from the base: outside the robot's footprint
-    range_sigma: float = 0.0  # Gaussian range noise, metres
-    dropout: float = 0.0  # fraction of rays that return nothing (NaN range)
+    range_sigma: float = _SENSOR.range_sigma  # Gaussian range noise, metres
+    dropout: float = _SENSOR.dropout  # fraction of rays that return nothing (NaN range)
     num_threads: int = 1  # rayTestBatch threads (1: deterministic and polite on shared cores)
 
     def __post_init__(self):
@@ -41,9 +49,9 @@ class LidarConfig:
         if not (0.0 <= self.dropout < 1.0) or self.range_sigma < 0:
             raise ValueError("need 0 <= dropout < 1 and range_sigma >= 0")
 
-    @classmethod
-    def for_world(cls, world, footprint_radius: float = 0.2, **kwargs) -> LidarConfig:
-        """A lidar whose range covers the whole visual domain of the world's robot.
+    @staticmethod
+    def reach(world) -> float:
+        """The distance from the robot's base to the farthest point of its visual domain.
 
         Square VD: every cell within Chebyshev distance r of the robot's cell,
         whose far corners lie (r + ½)·δ·√2 from that cell's centre (the
@@ -51,9 +59,18 @@ class LidarConfig:
         circle VD: (r + ½)·δ.
         """
         r, d = world.robot.visual_range, world.cell
-        reach = (r + 0.5) * d * (math.sqrt(2.0) if world.robot.vd_shape == "square" else 1.0)
-        kwargs.setdefault("start_offset", footprint_radius + 0.02)
-        return cls(max_range=reach, **kwargs)
+        return (r + 0.5) * d * (math.sqrt(2.0) if world.robot.vd_shape == "square" else 1.0)
+
+    @classmethod
+    def for_world(cls, world, footprint_radius: float = 0.2, sensor: SensorConfig | None = None, **kwargs) -> LidarConfig:
+        """The lidar of ``sensor`` (default: the world's [sensor] table); its range, unless set, covers
+        the whole visual domain of the world's robot (:meth:`reach`). ``kwargs`` override single fields."""
+        s = world.sensor if sensor is None else sensor
+        kwargs.setdefault("start_offset", ray_start_offset(footprint_radius))
+        kwargs.setdefault("max_range", cls.reach(world) if s.range is None else s.range)
+        for name, value in (("n_rays", s.rays), ("height", s.height), ("rate_hz", s.rate), ("range_sigma", s.range_sigma), ("dropout", s.dropout)):
+            kwargs.setdefault(name, value)
+        return cls(**kwargs)
 
     @property
     def period(self) -> float:
