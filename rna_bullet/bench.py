@@ -649,6 +649,10 @@ def _seed_independent(row: dict) -> bool:
     return row["mode"] != "physics" or not (row["range_sigma"] or row["dropout"])
 
 
+def _count(items, noun: str) -> str:
+    return f"{len(items)} {noun}{'' if len(items) == 1 else 's'}"
+
+
 def per_seed(rows: Sequence[dict]) -> dict[int, list[dict]]:
     """The rows of each seed; a world's seed-independent run (it ran once) counts for every seed."""
     seeds = sorted({r["seed"] for r in rows if not _seed_independent(r)}) or sorted({r["seed"] for r in rows})
@@ -688,10 +692,11 @@ def seed_table(rows: Sequence[dict], planners: Sequence[str]) -> list[str]:
     fixed = sorted({r["world"] for r in rows if _seed_independent(r)})
     seeds = sorted({r["seed"] for r in rows if not _seed_independent(r)})
     span = "-" if not seeds else (f"{seeds[0]}" if len(seeds) == 1 else f"{seeds[0]}–{seeds[-1]}" if seeds == list(range(seeds[0], seeds[-1] + 1)) else ", ".join(map(str, seeds)))
-    text = [f"Over seeds: each metric per seed (over the category's worlds), then its mean [min–max] over the seeds. "
-            f"Seeds {span} on {len(noisy)} worlds with a noisy sensor"]
+    text = [(f"Over seeds: each metric per seed (over the category's worlds), then its mean [min–max] over the seeds. "
+            f"Seeds {span} on {_count(noisy, 'world')} with a noisy sensor")]
     if fixed:
-        text[0] += f"; {len(fixed)} worlds whose runs do not depend on the seed (noise-free sensor or grid world) ran once, standing for every seed"
+        text[0] += (f"; {_count(fixed, 'world')} whose runs do not depend on the seed (noise-free sensor or grid world) "
+                    "ran once, standing for every seed")
     text[0] += "."
     cols = [m[0] for m in SEED_METRICS]
     text += ["", "| planner | category | worlds | seeds | " + " | ".join(cols) + " |", "|---|---|---:|---:|" + "---:|" * len(cols)]

@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import imageio.v3 as iio
+import numpy as np
 import pytest
 
 from rna_bullet import bench
@@ -322,3 +323,70 @@ def test_outputs_have_the_usual_permissions(pool_bench):
     os.umask(mask)
     for name in ("results.csv", "summary.md", "summary.png", *(f"runs/{p.name}" for p in (out / "runs").glob("*.json"))):
         assert (out / name).stat().st_mode & 0o777 == 0o666 & ~mask, name
+
+
+# ----------------------------------------------------------------------------- seeds, noise and the statistics over seeds
+
+
+def test_with_a_noise_free_sensor_more_seeds_run_once_and_the_bench_says_so_in_one_line(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["bench", str(BENCH_DIR / "maze_0.toml"), "--mode", "grid", "--planners", "dstar-lite", "--seeds", "3",
+                 "--out", str(out), "--workers", "0"]) == 0
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("note:")]
+    assert len(err) == 1 and "identical" in err[0] and "runs once" in err[0]
+    assert set(_jsons(out)) == {"maze_0__dstar-lite__grid__s0"}
+    assert "ran once, standing for every seed" in (out / "summary.md").read_text()
+
+
+def _tiny(path: Path, name: str, sensor: str = "") -> Path:
+    path.write_text(f'name = "{name}"\nsize = [5.0, 4.0]\nstart = [0.75, 1.25]\ngoal = [4.25, 2.75]\ntime_limit = 30.0\n'
+                    '[[box]]\ncenter = [2.5, 1.75]\nsize = [0.5, 1.5]\n' + (f"[sensor]\n{sensor}\n" if sensor else ""))
+    return path
+
+
+def _seed_row(md: str, planner: str, category: str) -> dict[str, str]:
+    lines = [ln for ln in md.splitlines() if ln.startswith("| planner | category |")]
+    assert len(lines) == 1
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    for ln in md.splitlines():
+        cells = [c.strip() for c in ln.strip("|").split("|")]
+        if cells[:2] == [planner, category] and len(cells) == len(header):
+            return dict(zip(header, cells))
+    raise AssertionError(f"no row for {planner} / {category}")
+
+
+def test_physics_bench_runs_every_seed_of_a_noisy_world_once_of_an_exact_one_and_reports_mean_and_spread(tmp_path, capsys):
+    noisy = _tiny(tmp_path / "noisy.toml", "noisy", "range_sigma = 0.03\ndropout = 0.1")
+    exact = _tiny(tmp_path / "exact.toml", "exact")
+    out = tmp_path / "out"
+    main(["bench", str(noisy), str(exact), "--planners", "rna", "--seeds", "3", "--out", str(out), "--workers", "0"])
+    notes = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("note:")]
+    assert len(notes) == 1 and "1 of 2 worlds (exact)" in notes[0]
+    runs = _jsons(out)
+    assert set(runs) == {f"noisy__rna__physics__s{s}" for s in range(3)} | {"exact__rna__physics__s0"}
+    with open(out / "results.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 4  # one row per run
+    assert {(r["world"], r["range_sigma"], r["dropout"]) for r in rows} == {("noisy", "0.0300", "0.1000"), ("exact", "0.0000", "0.0000")}
+    # the table over seeds, recomputed from the JSONs: per seed the arrival rate over both worlds (the exact world's
+    # one run standing for every seed), then mean [min–max] over the seeds
+    per_seed = [100.0 * ((runs[f"noisy__rna__physics__s{s}"]["status"] == "arrived") + (runs["exact__rna__physics__s0"]["status"] == "arrived")) / 2
+                for s in range(3)]
+    row = _seed_row((out / "summary.md").read_text(), "rna", "other")
+    assert (row["worlds"], row["seeds"]) == ("2", "3")
+    assert row["arrived %"] == f"{np.mean(per_seed):.1f} [{min(per_seed):.1f}–{max(per_seed):.1f}]"
+    lengths = [np.mean([runs[k]["path_length"] for k in (f"noisy__rna__physics__s{s}", "exact__rna__physics__s0") if runs[k]["status"] == "arrived"])
+               for s in range(3)]
+    opt = float(next(r["optimal_length"] for r in rows if r["world"] == "noisy"))  # the same geometry in both worlds
+    assert row["length ratio"].split(" ")[0] == f"{np.mean(lengths) / opt:.3f}"
+
+
+def test_noise_from_the_command_line_runs_as_jobs_of_their_own(tmp_path):
+    exact = _tiny(tmp_path / "exact.toml", "exact")
+    out = tmp_path / "out"
+    main(["bench", str(exact), "--planners", "rna", "--out", str(out), "--workers", "0", "--quiet"])
+    main(["bench", str(exact), "--planners", "rna", "--seeds", "2", "--noise", "0.02,0.05", "--out", str(out), "--workers", "0", "--quiet"])
+    assert set(_jsons(out)) == {"exact__rna__physics__s0", "exact__rna__physics__s0__noise0.02-0.05", "exact__rna__physics__s1__noise0.02-0.05"}
+    with open(out / "results.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [(r["seed"], r["range_sigma"], r["dropout"]) for r in rows] == [("0", "0.0200", "0.0500"), ("1", "0.0200", "0.0500")]
