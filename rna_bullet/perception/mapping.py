@@ -73,7 +73,7 @@ class MemoryGrid:
         surface_nudge: float = 5e-3,
         neighbour_gap: float = 0.25,
         normal_radius: float = 0.25,
-        normal_window: int = 15,
+        normal_arc: float = 0.5,
         surface_normals: bool = False,
         l_hit_single: float | None = None,
         hold: float = 0.0,
@@ -90,7 +90,7 @@ class MemoryGrid:
         self.surface_nudge = float(surface_nudge)
         self.neighbour_gap = float(neighbour_gap)
         self.normal_radius = float(normal_radius)
-        self.normal_window = int(normal_window)
+        self.normal_arc = float(normal_arc)
         self.surface_normals = bool(surface_normals)
         self.evidence = np.zeros(grid.shape, dtype=np.float32)
         #: uint8 (nx, ny): UNKNOWN / FREE / OCCUPIED, what the planner reads.
@@ -107,7 +107,6 @@ class MemoryGrid:
         self.scans = 0
         self._ny = grid.shape[1]
         self._scratch = np.zeros(grid.shape[0] * grid.shape[1], dtype=bool)
-        self._nbr: tuple[np.ndarray, np.ndarray] | None = None  # _nudges' padded hits and windows
         self._ring: np.ndarray | None = None  # (2, 2, n): each ray's neighbours, per side
 
     @classmethod
@@ -255,13 +254,13 @@ class MemoryGrid:
     def _nudges(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray) -> np.ndarray:
         """Per ray, the displacement that moves its hit point just inside the obstacle it hit.
 
-        The surface's normal is estimated from the neighbouring hits on the
-        same surface (a total-least-squares line through the hits within
-        ``normal_radius``, up to ``normal_window`` rays either side), oriented
-        away from the sensor; the hit moves ``hit_nudge`` along it. Along the normal, the
-        move crosses a cell boundary the face lies on (into the obstacle's
-        cell) and stays inside the obstacle near its corners, where a move
-        along a grazing ray would leave it. A hit without close neighbours
+        With ``surface_normals`` the surface's normal is estimated from the
+        neighbouring hits on the same surface (:meth:`_surface_normals`),
+        oriented away from the sensor; the hit moves ``hit_nudge`` along it.
+        Along the normal, the move crosses a cell boundary the face lies on
+        (into the obstacle's cell) and stays inside the obstacle near its
+        corners, where a move along a grazing ray would leave it. A hit
+        without close neighbours (and every hit without ``surface_normals``)
         moves along its ray. At a silhouette edge (one neighbour close, the
         other passing behind, see :meth:`_silhouettes`) the hit also moves
         ``surface_nudge`` toward the close neighbour: a ray that touches a
@@ -276,53 +275,57 @@ class MemoryGrid:
         pts = np.where(hit[:, None], points, np.nan)
         if not self.surface_normals:
             return self._silhouettes(out, hit, ranges, pts, self.neighbour_gap * self.neighbour_gap)
-        w = min(self.normal_window, (n - 1) // 2)
-        # For the hit rays only (no other ray moves): the hits of the rays within w either side
-        # (cyclic) less the ray's own hit, (k, 2w+1), NaN where the neighbour has no hit; gathered
-        # from one buffer of the hits padded by w at either end.
-        if self._nbr is None or self._nbr[0].shape != (2, n + 2 * w):
-            pad = np.empty((2, n + 2 * w))
-            s0, s1 = pad.strides
-            windows = np.lib.stride_tricks.as_strided(pad, (2, n, 2 * w + 1), (s0, s1, s1), writeable=False)
-            self._nbr = (pad, windows)
-        pad, (wx, wy) = self._nbr
-        pad[:, w : w + n] = pts.T
-        pad[:, :w] = pad[:, n : n + w]
-        pad[:, n + w :] = pad[:, w : 2 * w]
-        rows = np.flatnonzero(hit)
-        qx = wx[rows] - pad[0, w + rows, None]
-        qy = wy[rows] - pad[1, w + rows, None]
-        with np.errstate(invalid="ignore"):
-            d2 = qx * qx + qy * qy
-            ok = d2 < self.normal_radius**2
-        # Total least squares over the neighbouring hits within ``normal_radius``: the normal is
-        # the direction of least spread, noise-robust where rays are dense and noisy.
-        qx = np.where(ok, qx, 0.0)
-        qy = np.where(ok, qy, 0.0)
-        cnt = np.einsum("ij->i", ok.view(np.uint8))  # (an exact integer count, at most 2w + 1)
-        c = np.maximum(cnt, 1)
-        mx, my = np.add.reduce(qx, axis=1) / c, np.add.reduce(qy, axis=1) / c
-        cxx = np.einsum("ij,ij->i", qx, qx) / c - mx * mx
-        cxy = np.einsum("ij,ij->i", qx, qy) / c - mx * my
-        cyy = np.einsum("ij,ij->i", qy, qy) / c - my * my
-        half = 0.5 * (cxx - cyy)
-        root = np.hypot(half, cxy)
-        lam_small = 0.5 * (cxx + cyy) - root
-        nx_, ny_ = cxy, lam_small - cxx  # eigenvector of the smaller eigenvalue
-        diag = np.abs(nx_) + np.abs(ny_) < 1e-15
-        if diag.any():
-            nx_ = np.where(diag, np.where(cxx <= cyy, 1.0, 0.0), nx_)
-            ny_ = np.where(diag, np.where(cxx <= cyy, 0.0, 1.0), ny_)
-        norm = np.hypot(nx_, ny_)  # > 0: the rows are finite (zeros beyond the radius) and not diag
-        nx_, ny_ = nx_ / norm, ny_ / norm
-        spread = 0.5 * (cxx + cyy) + root  # variance along the surface
-        have = np.flatnonzero((cnt >= 3) & (spread > (2.0 * self.hit_nudge) ** 2 / 4))
-        r = rows[have]
-        flip = np.where(nx_[have] * dirs[:, 0][r] + ny_[have] * dirs[:, 1][r] < 0, -self.hit_nudge, self.hit_nudge)
-        out[r, 0] = flip * nx_[have]  # away from the sensor
-        out[r, 1] = flip * ny_[have]
-        # a neighbour beyond ``normal_radius`` was zeroed above: it makes no silhouette edge either
+        rows, normal = self._surface_normals(points, hit)
+        if len(rows):
+            flip = np.where(np.einsum("ij,ij->i", normal, dirs[rows]) < 0, -self.hit_nudge, self.hit_nudge)
+            out[rows] = flip[:, None] * normal  # away from the sensor
+        # a neighbour beyond ``normal_radius`` makes no silhouette edge either
         return self._silhouettes(out, hit, ranges, pts, min(self.neighbour_gap * self.neighbour_gap, self.normal_radius**2))
+
+    def _surface_normals(self, points: np.ndarray, hit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The hit rays that have a surface normal, and their unit normals (k, 2), either orientation.
+
+        The normal of a hit is the direction of least spread (total least
+        squares) of the hits on the same stretch of surface within
+        ``normal_radius`` of it along the sweep: consecutive hits (dropped and
+        missing rays skipped, the sweep closed) less than ``normal_radius``
+        apart make one stretch, and a hit's window is the part of its stretch
+        whose arc length from it is at most ``normal_radius``. The windows'
+        moments come from prefix sums, so the cost does not grow with the
+        window; noise-robust where rays are dense and noisy. A hit gets a normal
+        when at least three hits span its window more than ``hit_nudge``.
+        """
+        rows = np.flatnonzero(hit)
+        k = len(rows)
+        if k < 3:
+            return rows[:0], np.zeros((0, 2))
+        q = points[rows]
+        q = q - q.mean(axis=0)  # small coordinates: the prefix sums lose no precision
+        radius = self.normal_arc
+        step = np.hypot(*(np.roll(q, -1, axis=0) - q).T)  # from each hit to the next, cyclic
+        step[step > self.normal_radius] = 4.0 * k * radius + 1.0  # a gap: no window reaches across it
+        # three laps of the closed sweep, so the windows of the middle lap need no wrapping
+        arc = np.concatenate([[0.0], np.cumsum(np.tile(step, 3))[:-1]])
+        mid = arc[k : 2 * k]
+        half = (k - 1) // 2  # each hit at most once per window
+        centre = np.arange(k, 2 * k)
+        lo = np.maximum(np.searchsorted(arc, mid - radius, "left"), centre - half)
+        hi = np.minimum(np.searchsorted(arc, mid + radius, "right"), centre + half + 1)
+        x, y = np.tile(q[:, 0], 3), np.tile(q[:, 1], 3)
+        sums = np.zeros((6, 3 * k + 1))
+        np.cumsum(np.stack([np.ones(3 * k), x, y, x * x, x * y, y * y]), axis=1, out=sums[:, 1:])
+        cnt, sx, sy, sxx, sxy, syy = sums[:, hi] - sums[:, lo]
+        mx, my = sx / cnt, sy / cnt
+        cxx, cxy, cyy = sxx / cnt - mx * mx, sxy / cnt - mx * my, syy / cnt - my * my
+        root = np.hypot(0.5 * (cxx - cyy), cxy)
+        spread = 0.5 * (cxx + cyy) + root  # the variance along the surface
+        nx, ny = cxy, 0.5 * (cxx + cyy) - root - cxx  # the eigenvector of the smaller eigenvalue
+        norm = np.hypot(nx, ny)
+        iso = norm < 1e-15  # no preferred direction (cxy = 0): take the axis of the smaller variance
+        nx, ny = np.where(iso, (cxx <= cyy).astype(float), nx), np.where(iso, (cxx > cyy).astype(float), ny)
+        norm = np.where(iso, 1.0, norm)
+        have = (cnt >= 3) & (spread > self.hit_nudge**2)
+        return rows[have], np.column_stack([nx[have] / norm[have], ny[have] / norm[have]])
 
     def _silhouettes(self, out, hit, ranges, pts, close2) -> np.ndarray:
         """Silhouette edges: one neighbour close on the surface, the other passing behind it.

@@ -113,6 +113,21 @@ def cluster_scan(scan, gap: float) -> list[np.ndarray]:
     return out
 
 
+def occluded(scan, ray_idx: np.ndarray) -> bool:
+    """Is the cluster cut off by something nearer at either end of its sweep? True when the next ray with
+    a range beyond either end (dropped rays skipped) hit something nearer than that end: the object
+    goes on behind it, so the visible arc is not its silhouette."""
+    ranges = scan.ranges
+    n = len(ranges)
+    for end, step in ((ray_idx[0], -1), (ray_idx[-1], 1)):
+        k = (end + step) % n
+        while not np.isfinite(ranges[k]) and k != end:
+            k = (k + step) % n
+        if k != end and scan.hit[k] and ranges[k] < ranges[end]:
+            return True
+    return False
+
+
 def fit_circle(pts: np.ndarray) -> tuple[np.ndarray, float, float]:
     """Kåsa's algebraic circle fit: centre, radius and RMS radial residual (inf when degenerate)."""
     m = pts.mean(axis=0)
@@ -160,6 +175,8 @@ class Tracker:
             return None
         if np.max(scan.ranges[ray_idx]) > scan.max_range - cfg.range_margin:
             return None  # cut by the sensor's range: the visible arc, hence the fitted centre, slides
+        if occluded(scan, ray_idx):
+            return None  # cut by a nearer object: the same, as the object emerges or the robot moves
         mean = pts.mean(axis=0)
         if 2.0 * np.max(np.hypot(*(pts - mean).T)) > cfg.max_extent:
             return None
