@@ -407,3 +407,126 @@ def test_a_mover_turning_a_corner_is_followed_to_its_new_heading_within_half_a_s
     # the whole-window fit alone is still far off then: the refit on the newest half is what helps
     lagging = _heading_after_a_corner(TrackerConfig(turn_residual=math.inf))
     assert max(lagging[-2:]) > 25.0, lagging
+
+
+# ----------------------------------------------------------------------------- tracking under noise: up to σ 3 cm, 10 % dropout
+
+NOISE_LEVELS = [
+    pytest.param({"range_sigma": 0.01, "dropout": 0.02}, id="1cm-2pct"),
+    pytest.param({"range_sigma": 0.02, "dropout": 0.05}, id="2cm-5pct"),
+    pytest.param({"range_sigma": 0.03, "dropout": 0.10}, id="3cm-10pct"),
+]
+
+
+def _occluders_world():
+    """Static objects beside a lane (y = 5.25): cylinders partly hidden behind boxes from parts of the lane, so they
+    come into view bit by bit as the robot moves; small and rotated boxes; a long wall."""
+    return world_from_dict({
+        "size": [16.0, 10.5], "start": [1.75, 5.25], "goal": [14.25, 5.25], "start_yaw": 0.0,
+        "box": [
+            {"center": [4.0, 6.6], "size": [1.2, 0.4]},  # hides the cylinder at (4.6, 7.6) from the lane's start
+            {"center": [8.0, 3.9], "size": [1.0, 0.4], "yaw": 20.0},  # hides the cylinder at (8.7, 2.9)
+            {"center": [11.0, 6.5], "size": [0.5, 0.5]},
+            {"center": [12.5, 3.75], "size": [0.6, 0.3], "yaw": 45.0},
+            {"center": [8.0, 9.4], "size": [10.0, 0.4]},  # a long wall
+        ],
+        "cylinder": [{"center": [4.6, 7.6], "radius": 0.4}, {"center": [8.7, 2.9], "radius": 0.3},
+                     {"center": [6.0, 4.0], "radius": 0.2}, {"center": [11.8, 7.3], "radius": 0.35}, {"center": [13.5, 6.5], "radius": 0.25}],
+    })
+
+
+def _false_motion(world, sensor, poses, seed):
+    """Scans from each (x, y, yaw) in turn; returns every moving obstacle reported (a static world: all are false)."""
+    sim, lidar, memory = _make(world, sensor, seed)
+    tracker = Tracker(TrackerConfig.for_noise(sensor["range_sigma"]))
+    reports = []
+    try:
+        for x, y, yaw in poses:
+            _place_robot(sim, (x, y), yaw)
+            sim.step(SCAN_STEPS)
+            scan = lidar.scan((x, y, yaw), sim.t)
+            reports += [(round(sim.t, 1), (x, y), m.position, m.velocity) for m in tracker.update(scan, memory)]
+            memory.update(scan, exclude=tracker.moving_indices)
+    finally:
+        sim.close()
+    return reports
+
+
+@pytest.mark.parametrize("sensor", NOISE_LEVELS)
+def test_no_static_object_is_reported_moving_while_the_robot_drives_past_occluders_under_noise(sensor):
+    """Down the lane and back at 0.5 m/s, weaving, turning on the spot at both ends: 40 s, 400 scans."""
+    poses, x, yaw, direction = [], 1.75, 0.0, 1.0
+    for k in range(400):
+        t = 0.1 * k
+        if (direction > 0 and x > 14.0) or (direction < 0 and x < 2.0):
+            yaw += 0.15
+            if abs(math.remainder(yaw - (0.0 if direction < 0 else math.pi), 2 * math.pi)) < 0.1:
+                direction = -direction
+        else:
+            yaw = (0.0 if direction > 0 else math.pi) + 0.4 * math.sin(0.8 * t)
+            x += 0.05 * direction
+        poses.append((x, 5.25 + 0.4 * math.sin(0.3 * t), yaw))
+    for seed in (0, 1):
+        reports = _false_motion(_occluders_world(), sensor, poses, seed)
+        assert not reports, f"seed {seed}: static structure reported moving: {reports[:3]}"
+
+
+@pytest.mark.parametrize("sensor", NOISE_LEVELS)
+def test_no_static_object_is_reported_moving_while_the_robot_stands_from_its_first_scan_on(sensor):
+    """Fresh memory and tracker at each of six stands of 6 s along the lane: the first 1.5 s, before any cell is
+    long-standing in the map, are judged too."""
+    for k, x in enumerate((1.75, 3.75, 5.75, 8.25, 10.75, 13.25)):
+        poses = [(x, 5.25, 0.5 * k)] * 60
+        reports = _false_motion(_occluders_world(), sensor, poses, seed=k)
+        assert not reports, f"standing at x = {x}: static structure reported moving: {reports[:3]}"
+
+
+def _latency_world(speed):
+    # an open field; a mover of radius 0.3 walks up x = 6.5 from y = 1.5, beyond the lidar's range (4.6 m) of the
+    # robot at (3.25, 5.25), into view and past it
+    return world_from_dict({
+        "size": [16.0, 10.0], "start": [3.25, 5.25], "goal": [14.25, 5.25], "start_yaw": 0.0,
+        "mover": [{"radius": 0.3, "path": [[6.5, 0.0], [6.5, 10.0]], "speed": speed, "phase": 1.5}],
+    })
+
+
+@pytest.mark.parametrize("drive", [False, True], ids=["standing", "driving"])
+@pytest.mark.parametrize("speed", [0.3, 0.5])
+@pytest.mark.parametrize("sensor", NOISE_LEVELS)
+def test_a_mover_is_confirmed_within_1s_of_coming_into_view_under_noise(sensor, speed, drive):
+    """"In view": the first scan with at least 4 rays on the mover (judged by its true position), none of them
+    beyond the range the tracker fits (max range − range margin). From then on, within 1 s, it is reported
+    moving (within 0.3 m of its true centre), and on every scan after that while it stays in view."""
+    world = _latency_world(speed)
+    sim, lidar, memory = _make(world, sensor, seed=int(10 * speed) + drive)
+    tracker = Tracker(TrackerConfig.for_noise(sensor["range_sigma"]))
+    mover = world.movers[0]
+    reach = lidar.config.max_range - tracker.config.range_margin
+    in_view = confirmed = None
+    judged = 0
+    try:
+        for k in range(120):
+            xy = (3.25 + (0.02 * k if drive else 0.0), 5.25)  # driving: 0.2 m/s toward the mover's line
+            _place_robot(sim, xy, 0.0)
+            sim.step(SCAN_STEPS)
+            scan = lidar.scan((*xy, 0.0), sim.t)
+            found = tracker.update(scan, memory)
+            memory.update(scan, exclude=tracker.moving_indices)
+            true_p = np.asarray(mover.position(sim.t))
+            on_mover = scan.hit & (np.abs(np.hypot(*(scan.points - true_p).T) - mover.radius) < 0.1)
+            visible = on_mover.sum() >= 4 and scan.ranges[on_mover].max() < reach
+            if in_view is None and visible:
+                in_view = sim.t
+            if in_view is None or not visible:
+                continue
+            hit = any(math.dist(m.position, true_p) < 0.3 for m in found)
+            if confirmed is None and hit:
+                confirmed = sim.t
+            if confirmed is None:
+                assert sim.t - in_view < 1.0 - 1e-9, f"not confirmed {sim.t - in_view:.1f} s after coming into view at t = {in_view:.1f}"
+            else:
+                assert hit, f"t = {sim.t:.1f}: the confirmed mover is no longer reported"
+                judged += 1
+    finally:
+        sim.close()
+    assert in_view is not None and confirmed is not None and judged >= 10

@@ -21,6 +21,11 @@ moving and turning:
   occupied for ``established_scans`` hit-scans in a row is static structure;
 * range: a cluster reaching the edge of the sensor's range is cut by it and
   its fitted centre slides as the robot approaches; it is not a candidate;
+* occlusion: likewise a cluster that something nearer cuts off at either end
+  (a cylinder emerging from behind a box as the robot drives by);
+* noise: with a noisy sensor a speed counts only when it stands out of its
+  own standard error (the fit's residuals) by ``min_significance``, so the
+  jitter of a static object's fitted centre is not motion;
 * a static cylinder's fitted centre does not move, so its speed stays ≈ 0.
 
 numpy only; never reads body ids, poses of obstacles or the world file.
@@ -50,6 +55,7 @@ class TrackerConfig:
     speed_threshold: float = 0.12  # m/s
     max_fit_rms: float = 0.06  # metres: residual of the constant-velocity fit
     confirm: int = 3  # consecutive scans above the threshold to declare a track moving
+    min_significance: float = 0.0  # speed / its standard error needed as well (0: not asked; for_noise sets 3)
     gate: float = 0.6  # metres between a track's predicted centre and a cluster's
     max_coast: float = 0.6  # seconds a track survives unseen
     established_scans: int = 15  # hit-scans of an occupied cell that make it long-standing static
@@ -68,8 +74,8 @@ class TrackerConfig:
         kwargs.setdefault("follow_tol", 0.04 + 2.0 * range_sigma)
         kwargs.setdefault("turn_residual", 0.04 + 2.0 * range_sigma)
         if range_sigma > 0:
-            kwargs.setdefault("confirm", 5)
             kwargs.setdefault("speed_threshold", 0.15)
+            kwargs.setdefault("min_significance", 3.0)
         return cls(**kwargs)
 
 
@@ -79,6 +85,8 @@ class Track:
     t: list[float] = field(default_factory=list)
     xy: list[tuple[float, float]] = field(default_factory=list)
     radii: list[float] = field(default_factory=list)
+    #: per centre in ``xy``: the unit line of sight to it and the radius it was fitted with (see _fit)
+    sight: list[tuple[float, float, float]] = field(default_factory=list)
     moving: bool = False
     above: int = 0
     below: int = 0
@@ -297,9 +305,9 @@ class Tracker:
             tr.radii.append(min(max(r, cfg.r_min), cfg.r_max))
             tr.radii = tr.radii[-20:]
             pts = scan.points[ray_idx]
-            self._add(tr, t, refine_centre(pts, centre, tr.radius), ray_idx)
+            self._add(tr, t, refine_centre(pts, centre, tr.radius), ray_idx, scan.origin)
         for tr, centre, ray_idx in followed:
-            self._add(tr, t, centre, ray_idx)
+            self._add(tr, t, centre, ray_idx, scan.origin)
         self.tracks = live
         out, moving_idx = [], []
         for tr in live:
@@ -309,34 +317,50 @@ class Tracker:
         self.moving_indices = np.concatenate(moving_idx) if moving_idx else np.zeros(0, dtype=np.int64)
         return out
 
-    def _add(self, tr: Track, t: float, centre: np.ndarray, ray_idx: np.ndarray) -> None:
-        """One more time-stamped centre (and this scan's rays) for the track; refit its motion."""
+    def _add(self, tr: Track, t: float, centre: np.ndarray, ray_idx: np.ndarray, origin) -> None:
+        """One more time-stamped centre (fitted with the track's radius; and this scan's rays) for the track; refit its motion."""
         tr.t.append(t)
         tr.xy.append((float(centre[0]), float(centre[1])))
+        dx, dy = float(centre[0]) - float(origin[0]), float(centre[1]) - float(origin[1])
+        d = math.hypot(dx, dy) or 1.0
+        tr.sight.append((dx / d, dy / d, tr.radius))
         while tr.t[0] < t - self.config.window - 1e-9:
             tr.t.pop(0)
             tr.xy.pop(0)
+            tr.sight.pop(0)
         tr.indices = ray_idx
         self._fit(tr)
 
     def _fit(self, tr: Track) -> None:
+        """The track's motion from its centres, each moved along its line of sight to the track's current
+        radius: the far side of a circle is not seen, so a centre lies (seen surface + radius) away, and a
+        radius estimate that settles over the first scans would otherwise look like motion toward or away
+        from the sensor."""
         cfg = self.config
         ts = np.asarray(tr.t)
-        xy = np.asarray(tr.xy)
+        sight = np.asarray(tr.sight)
+        xy = np.asarray(tr.xy) + (tr.radius - sight[:, 2:3]) * sight[:, :2]
         if len(ts) < 2:
-            tr.position, tr.velocity, tr.fit_rms = tr.xy[-1], (0.0, 0.0), math.inf
+            tr.position, tr.velocity, tr.fit_rms = (float(xy[-1, 0]), float(xy[-1, 1])), (0.0, 0.0), math.inf
             return
         v, pos, resid = _constant_velocity_fit(ts, xy)
         recent = ts >= ts[-1] - cfg.window / 2
+        used = ts
         if np.hypot(*resid[-1]) > cfg.turn_residual and recent.sum() >= 3:
             # The mover turned (a corner of its path, a reversal): the whole window would average
             # the old heading in for a second more; its newest half says where it goes now.
             v, pos, resid = _constant_velocity_fit(ts[recent], xy[recent])
+            used = ts[recent]
         tr.fit_rms = float(np.sqrt(np.mean(np.sum(resid**2, axis=1))))
         tr.position = (float(pos[0]), float(pos[1]))
         tr.velocity = (float(v[0]), float(v[1]))
         speed = float(np.hypot(*v))
         trusted = len(ts) >= cfg.min_obs and ts[-1] - ts[0] >= cfg.min_span - 1e-9 and tr.fit_rms <= cfg.max_fit_rms
+        if trusted and cfg.min_significance > 0:
+            # the slope's standard error from the residuals (2-D RMS, n − 2 degrees of freedom)
+            dt = used - used.mean()
+            se = tr.fit_rms * math.sqrt(len(used) / max(len(used) - 2, 1) / float(dt @ dt))
+            trusted = speed >= cfg.min_significance * se
         if trusted and speed >= cfg.speed_threshold:
             tr.above += 1
             tr.below = 0
