@@ -104,18 +104,47 @@ def _import_pybullet_quietly() -> None:
         os.close(saved)
 
 
+def parse_noise(text: str | None) -> tuple[float, float] | None:
+    """``--noise SIGMA[,DROPOUT]`` or ``--noise off`` as (range σ in metres, dropout fraction); None when not given."""
+    if text is None:
+        return None
+    if text.strip().lower() == "off":
+        return 0.0, 0.0
+    parts = text.split(",")
+    try:
+        if len(parts) > 2:
+            raise ValueError
+        values = [float(x) for x in parts]
+    except ValueError:
+        raise UsageError(f"--noise {text}: give SIGMA[,DROPOUT] in metres and as a fraction (e.g. 0.02,0.05), or off") from None
+    sigma, dropout = values[0], values[1] if len(values) == 2 else 0.0
+    from .runner import RunConfig
+
+    try:
+        RunConfig(range_sigma=sigma, dropout=dropout)  # the [sensor] table's own checks
+    except ValueError as exc:
+        raise UsageError(f"--noise {text}: {exc}") from None
+    return sigma, dropout
+
+
 def cmd_run(args) -> int:
     from .planning import PLANNERS
 
     if args.mode == "physics":
         _import_pybullet_quietly()
+    from .runner import RunConfig
+
     if args.planner not in PLANNERS:
         raise UsageError(f"--planner {args.planner}: unknown planner (known: {', '.join(PLANNERS)})")
+    noise = parse_noise(args.noise)
+    config = RunConfig() if noise is None else RunConfig(range_sigma=noise[0], dropout=noise[1])
     out = _out_path(args.out, ".json", "--out")
     record = _out_path(args.record, ".mp4", "--record")
     plot = _out_path(args.plot, (".png", ".svg", ".pdf"), "--plot")
     if args.mode == "grid" and (record or plot):
         raise UsageError("--record and --plot need --mode physics (the grid world has no camera)")
+    if args.mode == "grid" and noise is not None:
+        raise UsageError("--noise needs --mode physics (the grid world has no lidar)")
     video = plot_config = None
     if record is not None:
         from .record.video import VideoConfig
@@ -135,10 +164,10 @@ def cmd_run(args) -> int:
     for path, option in ((out, "--out"), (record, "--record"), (plot, "--plot")):
         _prepare(path, option)
     with own_temporaries_removed(p.parent for p in (out, record, plot) if p is not None):
-        return _run(args, world, out, record, video, plot, plot_config)
+        return _run(args, world, config, out, record, video, plot, plot_config)
 
 
-def _run(args, world, out, record, video, plot, plot_config) -> int:
+def _run(args, world, config, out, record, video, plot, plot_config) -> int:
     """The run itself, once every input is checked and every output folder proven writable."""
     from .runner import run
 
@@ -147,7 +176,7 @@ def _run(args, world, out, record, video, plot, plot_config) -> int:
         from .record.video import VideoRecorder
 
         observers.append(VideoRecorder(record, world, video))
-    result = run(world, planner=args.planner, seed=args.seed, mode=args.mode, observers=observers)
+    result = run(world, planner=args.planner, seed=args.seed, mode=args.mode, config=config, observers=observers)
     if out is not None:
         result.save(out)
     if plot is not None:
@@ -190,13 +219,19 @@ def cmd_bench(args) -> int:
     try:
         report = bench_command(
             args.worlds, planners=args.planners, seeds=args.seeds, mode=args.mode, out=args.out, workers=args.workers,
-            scheduler=args.scheduler, progress=not args.quiet, retry_errors=args.retry_errors,
+            scheduler=args.scheduler, progress=not args.quiet, retry_errors=args.retry_errors, noise=parse_noise(args.noise),
         )
     except BenchError as exc:
         raise UsageError(str(exc)) from None
     if not args.quiet:
         print(report_line(report))
     return 1 if report.errors or any(r.status == "error" for r in report.results) else 0
+
+
+SEED_HELP = ("the seed drives the lidar's range noise and dropout, and nothing else (worlds, movers and physics are "
+             "deterministic): with a noise-free sensor every seed gives the same run")
+NOISE_HELP = ("lidar range noise SIGMA (metres, Gaussian) and the fraction DROPOUT of rays that return nothing (default 0), "
+              "e.g. 0.02,0.05, instead of the world's [sensor] range_sigma and dropout; 'off' for an exact sensor")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -210,8 +245,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="navigate one world and print a one-line summary (exit 0 on arrival, 1 otherwise)")
     p.add_argument("world", metavar="WORLD", help="a world file (.toml) or the name of a shipped world")
     p.add_argument("--planner", default="rna", help="rna (default), rna-paper, dstar-lite or astar-oracle")
-    p.add_argument("--seed", type=_seed, default=0, help="seed of the run's random generator (sensor noise), >= 0; default 0")
+    p.add_argument("--seed", type=_seed, default=0, help=SEED_HELP + "; >= 0, default 0")
     p.add_argument("--mode", choices=("physics", "grid"), default="physics", help="PyBullet physics (default) or the paper's grid world")
+    p.add_argument("--noise", metavar="SIGMA[,DROPOUT]", help=NOISE_HELP)
     p.add_argument("--out", metavar="FILE.json", help="write the run result (FORMATS.md) here")
     p.add_argument("--record", metavar="FILE.mp4", help="write an MP4 recording of the run")
     p.add_argument("--plot", metavar="FILE.png", help="write a picture of the whole run: .png, or vector .svg / .pdf")
@@ -228,8 +264,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="run planners x worlds x seeds as parallel jobs; write JSONs, results.csv, summary.md, summary.png")
     p.add_argument("worlds", nargs="+", metavar="WORLD_OR_DIR", help="world files, folders of them (*.toml) or names of shipped worlds")
     p.add_argument("--planners", default="rna,rna-paper,dstar-lite,astar-oracle", help="comma-separated planners (default: all four)")
-    p.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per world and planner (default 1)")
+    p.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per world and planner (default 1). " + SEED_HELP
+                   + "; a world whose runs would be identical runs once, and the bench says so")
     p.add_argument("--mode", choices=("physics", "grid"), default="physics", help="PyBullet physics (default) or the paper's grid world")
+    p.add_argument("--noise", metavar="SIGMA[,DROPOUT]", help=NOISE_HELP)
     p.add_argument("--out", default="out/bench", metavar="DIR", help="output folder (default out/bench); runs already in it are skipped")
     p.add_argument("--workers", type=int, help="local worker processes (default: the number of CPUs; 0: run in this process)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster (tcp://host:8786); needs the 'distributed' package")
