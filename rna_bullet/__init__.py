@@ -6,18 +6,11 @@
     print(result.status, result.to_json()[:80])
 """
 
-from .planning import PLANNERS, MSACResult, make_planner, msac
+from .episode import Episode, RunConfig, run
+from .planning import PLANNERS, MSACResult, make_planner, msac, planner_names, register_planner
 from .result import RunResult
 from .world import World, WorldError, load_world
 
-
-def __getattr__(name: str):
-    """``run`` and ``RunConfig`` load PyBullet: import them only when asked for."""
-    if name in ("run", "RunConfig"):
-        from . import runner
-
-        return getattr(runner, name)
-    raise AttributeError(f"module 'rna_bullet' has no attribute {name!r}")
-
-__all__ = ["PLANNERS", "MSACResult", "RunConfig", "RunResult", "World", "WorldError", "load_world", "make_planner", "msac", "run"]
+__all__ = ["PLANNERS", "Episode", "MSACResult", "RunConfig", "RunResult", "World", "WorldError", "load_world", "make_planner",
+           "msac", "planner_names", "register_planner", "run"]
 __version__ = "0.1.0"

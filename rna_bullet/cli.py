@@ -128,21 +128,19 @@ def parse_noise(text: str | None) -> tuple[float, float] | None:
 
 
 def cmd_run(args) -> int:
-    from .planning import PLANNERS
+    from .planning import planner_names
 
     if args.mode == "physics":
         _import_pybullet_quietly()
     from .runner import RunConfig
 
-    if args.planner not in PLANNERS:
-        raise UsageError(f"--planner {args.planner}: unknown planner (known: {', '.join(PLANNERS)})")
+    if args.planner not in planner_names():
+        raise UsageError(f"--planner {args.planner}: unknown planner (known: {', '.join(planner_names())})")
     noise = parse_noise(args.noise)
     config = RunConfig() if noise is None else RunConfig(range_sigma=noise[0], dropout=noise[1])
     out = _out_path(args.out, ".json", "--out")
     record = _out_path(args.record, ".mp4", "--record")
     plot = _out_path(args.plot, (".png", ".svg", ".pdf"), "--plot")
-    if args.mode == "grid" and (record or plot):
-        raise UsageError("--record and --plot need --mode physics (the grid world has no camera)")
     if args.mode == "grid" and noise is not None:
         raise UsageError("--noise needs --mode physics (the grid world has no lidar)")
     video = plot_config = None

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .types import Cell
+
 SQRT2 = math.sqrt(2.0)
 
 #: The straight moves (E = 1 in the paper's Definition 3).
@@ -27,7 +29,6 @@ MOVES_4: tuple[tuple[int, int], ...] = ((1, 0), (-1, 0), (0, 1), (0, -1))
 #: The straight and diagonal moves (E = √2).
 MOVES_8: tuple[tuple[int, int], ...] = MOVES_4 + ((1, 1), (1, -1), (-1, 1), (-1, -1))
 
-Cell = tuple[int, int]
 
 
 def moves(neighbourhood: int) -> tuple[tuple[int, int], ...]:
@@ -42,12 +43,6 @@ def moves(neighbourhood: int) -> tuple[tuple[int, int], ...]:
 def move_cost(di: int, dj: int) -> float:
     """The length of one move in cells: 1 straight, √2 diagonal."""
     return SQRT2 if di != 0 and dj != 0 else 1.0
-
-
-def octile(a: Cell, b: Cell) -> float:
-    """The 8-connected grid distance between two cells (no obstacles)."""
-    dx, dy = abs(a[0] - b[0]), abs(a[1] - b[1])
-    return max(dx, dy) + (SQRT2 - 1.0) * min(dx, dy)
 
 
 def move_allowed(blocked: np.ndarray, cell: Cell, di: int, dj: int) -> bool:

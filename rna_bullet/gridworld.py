@@ -1,23 +1,26 @@
-"""Grid-world mode: the paper's own simulation setting, the same planners, no physics.
+"""The grid-world backend: the paper's own simulation setting, no physics (numpy only, no pybullet).
 
-The robot stands on cell centres and moves one cell per decision at V_R (a
-straight step takes δ/V_R, a diagonal one δ√2/V_R; a wait lasts one straight
-step). Before each decision it senses its visual domain exactly: the cells of
-VD get their true static state (FREE / OCCUPIED) in the memory grid, and every
-mover whose centre lies in VD is handed to the planner with its true position
-and velocity at that time. Movers follow :meth:`rna_bullet.world.Mover.position`.
+The robot stands on cell centres and moves one cell per control period at V_R
+(a straight step takes δ/V_R, a diagonal one δ√2/V_R; a hold lasts one straight
+step). Before each period it senses its visual domain exactly
+(:class:`~rna_bullet.types.VDObservation`): the true static state of the VD's
+cells, and every mover whose centre lies in VD with its true position and
+velocity. Movers follow :meth:`rna_bullet.world.Mover.position`.
 
-A run ends
+It judges, along every step and hold, sampled finely in time (the robot and a
+mover move at most :data:`SAMPLE_RELATIVE_STEP` relative to each other between
+samples):
 
-* ``arrived``     the robot stands on the goal cell;
-* ``collision``   the robot's disc (``robot_radius`` about its moving centre,
-  sampled finely in time along every step and wait) overlaps a mover's disc,
-  or the robot enters a cell overlapped by a static obstacle;
-* ``timeout``     ``world.effective_time_limit`` passed (or ``max_steps`` decisions);
-* ``unreachable`` the planner proved the goal enclosed;
-* ``error``       the planner raised or asked for an impossible move (the message is kept).
+* ``collision``: the robot's disc (``robot_radius``) overlaps a mover's disc,
+  or the robot enters a cell overlapped by a static obstacle (the paper's rule);
+* the clearance: the least distance from the robot's disc to the true shapes
+  (walls, boxes, cylinders: :class:`rna_bullet.world.StaticGeometry`) and to the
+  movers' discs, as in physics.
 
-No pybullet import: this module needs numpy only.
+Its ``extras`` (docs/results.md): ``steps`` (cell-to-cell moves), ``cells`` (the
+cells stood on, start first) and ``min_mover_distance`` (least gap between the
+robot's disc and a mover's; None without movers). The loop is
+:class:`rna_bullet.episode.Episode` (``rna_bullet.run(..., mode="grid")``).
 """
 
 from __future__ import annotations
@@ -27,13 +30,11 @@ import time
 
 import numpy as np
 
-from .grid import GridSpec
-from .planning import make_planner
-from .planning.base import FREE, OCCUPIED, UNKNOWN, MovingObstacle, Planner, PlannerConfig
+from .episode import CommandError, Judgement, Route, Verdict
+from .planning.base import PlannerConfig
 from .planning.subgoal import in_vd, vd_mask, window
-from .result import RunResult, planning_stats
-from .robot_model import RobotGeometry
-from .world import World, field_edge_distance, static_labels
+from .types import FREE, OCCUPIED, MovingObstacle, VDObservation
+from .world import StaticGeometry, World, static_labels
 
 #: Collision sampling: the robot and a mover move at most this far relative to each other between samples.
 SAMPLE_RELATIVE_STEP = 0.01  # metres
@@ -46,162 +47,136 @@ def _contact(t: float, body: str, position: tuple[float, float]) -> dict:
     return {"t": t, "body": body, "position": [position[0], position[1]]}
 
 
-def _obstacle_labels(world: World) -> tuple[np.ndarray, list[str]]:
-    """Per cell: −1 when free, else the index into the names of the static obstacle covering it."""
-    return static_labels(world)  # one grid, each shape filled in its own window (no grid per obstacle)
+class GridBackend:
+    """:class:`~rna_bullet.episode.Backend` of the paper's grid world."""
 
+    mode = "grid"
 
-def _static_clearance(points: np.ndarray, occupied: np.ndarray, grid: GridSpec, walls: bool, size) -> float:
-    """Smallest distance from the points to an occupied cell's square (and the field's walls)."""
-    best = math.inf
-    if walls:
-        best = float(np.min(np.minimum.reduce([points[:, 0], points[:, 1], size[0] - points[:, 0], size[1] - points[:, 1]])))
-    lo = np.floor(points.min(axis=0) / grid.cell).astype(int) - 2
-    hi = np.floor(points.max(axis=0) / grid.cell).astype(int) + 3
-    lo = np.maximum(lo, 0)
-    hi = np.minimum(hi, grid.shape)
-    ii, jj = np.nonzero(occupied[lo[0] : hi[0], lo[1] : hi[1]])
-    if len(ii):
-        cx = (ii + lo[0] + 0.5) * grid.cell
-        cy = (jj + lo[1] + 0.5) * grid.cell
-        h = grid.cell / 2
-        dx = np.maximum(np.abs(points[:, 0:1] - cx[None, :]) - h, 0.0)
-        dy = np.maximum(np.abs(points[:, 1:2] - cy[None, :]) - h, 0.0)
-        best = min(best, float(np.hypot(dx, dy).min()))
-    return best
+    def __init__(self, world: World, robot_radius: float):
+        self.world, self.grid, self.robot_radius = world, world.grid, float(robot_radius)
+        self.labels, self.names = static_labels(world)  # per cell: -1 free, else the covering obstacle's index
+        self.occupied = self.labels >= 0
+        self.geometry = StaticGeometry(world)
+        self.movers = world.movers
+        self.speed = world.robot.speed
+        vmax = max((m.speed for m in self.movers), default=0.0)
+        self.sample_dt = min(TRAJECTORY_DT, SAMPLE_RELATIVE_STEP / (self.speed + vmax))
+        self.trajectory: list[tuple[float, float, float, float]] = []
+        self.timing = {"physics": 0.0, "sensing": 0.0, "control": 0.0}
 
+    def planner_config(self, base: PlannerConfig) -> PlannerConfig:
+        return base  # the grid world's robot turns at once
 
-def run_gridworld(
-    world: World,
-    planner: str | Planner = "rna",
-    seed: int = 0,
-    max_steps: int | None = None,
-    robot_radius: float | None = None,
-) -> RunResult:
-    """Run one navigation episode in the grid world (paper Section 3.3's loop, no physics).
+    def spawn(self, rng: np.random.Generator) -> Verdict | None:
+        """The robot on the start cell's centre (the generator is unused: the grid world is deterministic)."""
+        self.cell = self.world.start_cell
+        self.t = 0.0
+        self.x, self.y = self.grid.center(self.cell)
+        self.yaw = self.world.spawn_yaw  # degrees
+        self.trajectory = [(0.0, self.x, self.y, self.yaw)]
+        self.cells = [self.cell]
+        self.steps = 0
+        self.speed_now = 0.0
+        self.target = None
+        self.min_mover = math.inf
+        self.min_clear = self._static_clearance(np.array([[self.x, self.y]]))
+        if self.movers:  # validated free of movers at t = 0, but the disc may still touch one
+            gap, hit = self._mover_gap(np.array([0.0]), np.array([[self.x, self.y]]))
+            self.min_mover = gap
+            self.min_clear = min(self.min_clear, gap)
+            if hit is not None:
+                body = f"mover[{hit[1]}]"
+                return Verdict("collision", f"touched {body}", (_contact(0.0, body, hit[2]),))
+        return None
 
-    ``planner`` is a registry name (``rna``, ``rna-paper``, ``dstar-lite``,
-    ``astar-oracle``) or a ready :class:`~rna_bullet.planning.base.Planner`.
-    ``seed`` is recorded for the result; the grid world itself is deterministic
-    (exact sensing, scripted movers). ``robot_radius`` defaults to the URDF's
-    footprint radius. The result is the package's :class:`RunResult` with
-    mode "grid" and the grid-world extras ``steps``, ``cells`` and ``min_mover_distance``.
-    """
-    wall0 = time.perf_counter()
-    if robot_radius is None:
-        robot_radius = RobotGeometry.from_urdf().footprint_radius
-    grid = world.grid
-    cfg = PlannerConfig.for_world(world, robot_radius)
-    labels, names = _obstacle_labels(world)
-    occupied = labels >= 0
-    memory = np.full(grid.shape, UNKNOWN, dtype=np.uint8)
-    goal = world.goal_cell
-    cell = world.start_cell
-    movers = world.movers
-    limit = world.effective_time_limit
-    vmax = max((m.speed for m in movers), default=0.0)
-    sample_dt = min(TRAJECTORY_DT, SAMPLE_RELATIVE_STEP / (cfg.speed + vmax))
+    def pose(self):
+        return (self.x, self.y, math.radians(self.yaw))
 
-    t = 0.0
-    x, y = grid.center(cell)
-    yaw = world.spawn_yaw
-    trajectory = [(0.0, x, y, yaw)]
-    cells = [cell]
-    planning_times: list[float] = []
-    predicted = 0
-    steps = decisions = 0
-    path_length = 0.0
-    min_mover = math.inf
-    min_clear = _static_clearance(np.array([[x, y]]), occupied, grid, world.walls, world.size) - robot_radius
-    collisions: list[dict] = []
-    status, message = None, ""
+    def velocity(self) -> tuple[float, float]:
+        return (self.speed_now, 0.0)
 
-    def mover_gap(ts: np.ndarray, pts: np.ndarray):
+    def turn_delay(self, pose, toward) -> float:
+        return 0.0
+
+    # ------------------------------------------------------------------ sensing
+
+    def observations(self) -> list[VDObservation]:
+        """The VD's cells and the movers whose centre is in VD, now."""
+        t0 = time.perf_counter()
+        r, shape = self.world.robot.visual_range, self.world.robot.vd_shape
+        lo, hi = window(self.grid.shape, self.cell, r)
+        box = (slice(lo[0], hi[0]), slice(lo[1], hi[1]))
+        vd = vd_mask(lo, (hi[0] - lo[0], hi[1] - lo[1]), self.cell, r, shape)
+        states = np.where(self.occupied[box][vd], OCCUPIED, FREE)
+        seen = []
+        for m in self.movers:
+            p = m.position(self.t)
+            if in_vd(self.grid.cell_of(p), self.cell, r, shape):
+                seen.append(MovingObstacle(position=p, velocity=m.velocity(self.t), radius=m.radius, t=self.t))
+        self.timing["sensing"] += time.perf_counter() - t0
+        return [VDObservation(t=self.t, box=box, mask=vd, states=states, movers=tuple(seen))]
+
+    # ------------------------------------------------------------------ acting
+
+    def apply(self, command) -> None:
+        if not isinstance(command, Route):
+            raise CommandError(f"the grid world moves cell by cell: it takes a Route, not {type(command).__name__}")
+        nxt = command.target
+        if nxt is not None:
+            nxt = (int(nxt[0]), int(nxt[1]))
+            di, dj = nxt[0] - self.cell[0], nxt[1] - self.cell[1]
+            if max(abs(di), abs(dj)) != 1 or not self.grid.contains(nxt) or (self.world.robot.neighbourhood == 4 and di and dj):
+                raise CommandError(f"planner asked for a move from {self.cell} to {nxt}")
+        self.target = nxt
+
+    def _static_clearance(self, points: np.ndarray) -> float:
+        """Least distance from the robot's disc at the points to the true static shapes."""
+        return float(self.geometry.distances(points).min()) - self.robot_radius
+
+    def _mover_gap(self, ts: np.ndarray, pts: np.ndarray):
         """Per mover: the gaps between discs at the sample times; returns (min gap, first overlap (t, k, p))."""
         best, first = math.inf, None
-        for k, m in enumerate(movers):
+        for k, m in enumerate(self.movers):
             mp = np.array([m.position(float(s)) for s in ts])
-            gaps = np.hypot(*(pts - mp).T) - robot_radius - m.radius
+            gaps = np.hypot(*(pts - mp).T) - self.robot_radius - m.radius
             best = min(best, float(gaps.min()))
             hit = np.flatnonzero(gaps < 0.0)
             if len(hit) and (first is None or ts[hit[0]] < first[0]):
                 first = (float(ts[hit[0]]), k, (float(pts[hit[0], 0]), float(pts[hit[0], 1])))
         return best, first
 
-    # The start itself (validated free of movers at t = 0, but the disc may still touch one).
-    if movers:
-        g0, hit0 = mover_gap(np.array([0.0]), np.array([[x, y]]))
-        min_mover = g0
-        if hit0 is not None:
-            status = "collision"
-            collisions.append(_contact(0.0, f"mover[{hit0[1]}]", hit0[2]))
-
-    planner_name = planner if isinstance(planner, str) else getattr(planner, "name", type(planner).__name__)
-    try:
-        planner_obj = make_planner(planner, cfg, true_static=occupied.copy()) if isinstance(planner, str) else planner
-    except Exception as exc:  # noqa: BLE001 - an unknown planner or a broken one ends the run as "error"
-        planner_obj, status, message = None, "error", f"{type(exc).__name__}: {exc}"
-
-    while status is None:
-        # 1. Sense: the VD's cells and the movers whose centre is in VD.
-        lo, hi = window(grid.shape, cell, cfg.visual_range)
-        box = (slice(lo[0], hi[0]), slice(lo[1], hi[1]))
-        vd = vd_mask(lo, (hi[0] - lo[0], hi[1] - lo[1]), cell, cfg.visual_range, cfg.vd_shape)
-        memory[box][vd] = np.where(occupied[box][vd], OCCUPIED, FREE)
-        seen = []
-        for m in movers:
-            p = m.position(t)
-            if in_vd(grid.cell_of(p), cell, cfg.visual_range, cfg.vd_shape):
-                seen.append(MovingObstacle(position=p, velocity=m.velocity(t), radius=m.radius, t=t))
-        # 2. Arrived?
-        if cell == goal:
-            status = "arrived"
-            break
-        if t >= limit - 1e-9 or (max_steps is not None and decisions >= max_steps):
-            status = "timeout"
-            break
-        # 3-5. Plan.
+    def advance(self, until: float) -> Verdict | None:
+        """One step to the target cell, or one straight step's time in place."""
         t0 = time.perf_counter()
         try:
-            decision = planner_obj.decide(memory, cell, goal, seen, t)
-        except Exception as exc:  # noqa: BLE001 - reported in the result, not raised
-            status, message = "error", f"{type(exc).__name__}: {exc}"
-            break
-        planning_times.append(time.perf_counter() - t0)
-        decisions += 1
-        predicted += len(decision.predicted_collisions)
-        if decision.status in ("arrived", "unreachable"):
-            status = decision.status
-            break
-        # 6. Act: one step to the next cell, or one straight step's time in place.
-        if decision.status == "move":
-            nxt = tuple(decision.next_cell)
+            return self._step()
+        finally:
+            self.timing["physics"] += time.perf_counter() - t0
+
+    def _step(self) -> Verdict | None:
+        cell, t, grid = self.cell, self.t, self.grid
+        if self.target is not None:
+            nxt = self.target
             di, dj = nxt[0] - cell[0], nxt[1] - cell[1]
-            if max(abs(di), abs(dj)) != 1 or not grid.contains(nxt) or (cfg.neighbourhood == 4 and di and dj):
-                status, message = "error", f"planner asked for a move from {cell} to {nxt}"
-                break
-            dist = world.cell * (math.sqrt(2.0) if di and dj else 1.0)
-            yaw = math.degrees(math.atan2(dj, di))
-        elif decision.status == "wait":
-            nxt, dist = cell, 0.0
+            dist = self.world.cell * (math.sqrt(2.0) if di and dj else 1.0)
+            self.yaw = math.degrees(math.atan2(dj, di))
         else:
-            status, message = "error", f"unknown decision status {decision.status!r}"
-            break
-        duration = (dist if dist else world.cell) / cfg.speed
-        n = max(1, math.ceil(duration / sample_dt - 1e-9))
+            nxt, dist = cell, 0.0
+        duration = (dist if dist else self.world.cell) / self.speed
+        self.speed_now = dist / duration
+        n = max(1, math.ceil(duration / self.sample_dt - 1e-9))
         u = np.linspace(0.0, 1.0, n + 1)[1:]
         ts = t + u * duration
         a, b = np.array(grid.center(cell)), np.array(grid.center(nxt))
         pts = a[None, :] + u[:, None] * (b - a)[None, :]
         end_t = t + duration
-        clear = _static_clearance(pts, occupied, grid, world.walls, world.size) - robot_radius
-        if movers:
-            gap, hit = mover_gap(ts, pts)
-            min_mover = min(min_mover, gap)
+        clear = self._static_clearance(pts)
+        hit = None
+        if self.movers:
+            gap, hit = self._mover_gap(ts, pts)
+            self.min_mover = min(self.min_mover, gap)
             clear = min(clear, gap)
-        else:
-            hit = None
-        min_clear = min(min_clear, clear)
+        self.min_clear = min(self.min_clear, clear)
         if hit is not None:
             end_t = hit[0]
         # Trajectory samples every TRAJECTORY_DT up to the step's end (or the collision).
@@ -209,45 +184,35 @@ def run_gridworld(
         for q in range(1, k_traj + 1):
             tq = min(t + q * TRAJECTORY_DT, end_t)
             f = (tq - t) / duration
-            trajectory.append((tq, float(a[0] + f * (b[0] - a[0])), float(a[1] + f * (b[1] - a[1])), yaw))
+            self.trajectory.append((tq, float(a[0] + f * (b[0] - a[0])), float(a[1] + f * (b[1] - a[1])), self.yaw))
         if hit is not None:
-            path_length += dist * (hit[0] - t) / duration
-            t = hit[0]
-            collisions.append(_contact(hit[0], f"mover[{hit[1]}]", hit[2]))
-            status = "collision"
-            break
-        t = end_t
-        path_length += dist
+            f = (hit[0] - t) / duration
+            self.t = hit[0]
+            self.x, self.y = float(a[0] + f * (b[0] - a[0])), float(a[1] + f * (b[1] - a[1]))
+            body = f"mover[{hit[1]}]"
+            return Verdict("collision", f"touched {body}", (_contact(hit[0], body, hit[2]),))
+        self.t = end_t
+        self.x, self.y = float(b[0]), float(b[1])
         if nxt != cell:
-            steps += 1
-            cell = nxt
-            cells.append(cell)
-            if occupied[cell]:
-                collisions.append(_contact(t, names[labels[cell]], grid.center(cell)))
-                status = "collision"
-                break
+            self.steps += 1
+            self.cell = nxt
+            self.cells.append(nxt)
+            if self.occupied[nxt]:
+                body = self.names[self.labels[nxt]]
+                return Verdict("collision", f"touched {body}", (_contact(self.t, body, grid.center(nxt)),))
+        return None
 
-    if not math.isfinite(min_clear):  # nothing to measure against (no walls, obstacles or movers): the field's edge
-        min_clear = field_edge_distance(world, [s[1:3] for s in trajectory]) - robot_radius
-    return RunResult(
-        world=world.name,
-        world_file=world.source,
-        planner=planner_name,
-        seed=seed,
-        status=status,
-        sim_time=t,
-        wall_time=time.perf_counter() - wall0,
-        decisions=decisions,
-        path_length=path_length,
-        min_clearance=min_clear,
-        robot_radius=robot_radius,
-        collisions=tuple(collisions),
-        planning_ms=planning_stats([s * 1000.0 for s in planning_times]),
-        predicted_collisions=predicted,
-        trajectory=tuple(trajectory),
-        mode="grid",
-        message=message,
-        steps=steps,
-        cells=tuple(cells),
-        min_mover_distance=min_mover,
-    )
+    # ------------------------------------------------------------------ records
+
+    def end(self) -> None:
+        pass  # every step and hold ends with a sample
+
+    def judgement(self) -> Judgement:
+        extras = {"steps": self.steps, "cells": tuple(self.cells), "min_mover_distance": self.min_mover}
+        return Judgement(sim_time=self.t, min_clearance=self.min_clear, extras=extras)
+
+    def scene(self):
+        return None  # no camera: the recorder draws the true world from above (record/topview.py)
+
+    def close(self) -> None:
+        pass

@@ -13,7 +13,8 @@ from .io import atomic_write_text
 
 FORMAT_VERSION = 1
 STATUSES = ("arrived", "collision", "timeout", "unreachable", "error")
-GRID_EXTRAS = ("steps", "cells", "min_mover_distance")  # RunResult fields only grid-world runs fill
+#: The grid world's extras (docs/results.md), top-level fields of results written before format 1's ``extras``.
+GRID_EXTRAS = ("steps", "cells", "min_mover_distance")
 
 
 def planning_stats(ms: list[float]) -> dict[str, float]:
@@ -53,11 +54,8 @@ class RunResult:
     message: str = ""  # why a run ended as it did (the error for status "error")
     subgoals: tuple[tuple[float, int, int], ...] = ()  # [t, i, j] each time the local target changed
     predicted_points: tuple[tuple[float, float, float], ...] = ()  # [t, x, y] of each predicted collision
-    timing: dict = field(default_factory=dict)  # wall seconds per stage: physics, sensing, planning, control, observers
-    # Grid-world extras (mode "grid"; left None / () by physics runs and then not written):
-    steps: int | None = None  # cell-to-cell moves made
-    cells: tuple[tuple[int, int], ...] = ()  # the cells the robot stood on, in order (start first)
-    min_mover_distance: float | None = None  # m: least gap between the robot's disc and a mover's (inf: no movers)
+    timing: dict = field(default_factory=dict)  # wall seconds per stage: physics, sensing, perception, planning, control, observers
+    extras: dict = field(default_factory=dict)  # the mode's own numbers (docs/results.md "extras"), e.g. the grid world's steps
     format: int = FORMAT_VERSION
 
     def __post_init__(self):
@@ -72,13 +70,7 @@ class RunResult:
         d["predicted_points"] = [list(s) for s in self.predicted_points]
         if not math.isfinite(d["min_clearance"]):
             d["min_clearance"] = None
-        if self.steps is None:  # not a grid-world run
-            for k in GRID_EXTRAS:
-                del d[k]
-        else:
-            d["cells"] = [list(c) for c in self.cells]
-            if not math.isfinite(d["min_mover_distance"]):
-                d["min_mover_distance"] = None
+        d["extras"] = _json_value(self.extras)
         order = ["format", "world", "world_file", "planner", "seed", "status", "sim_time", "wall_time", "decisions", "path_length",
                  "min_clearance", "robot_radius", "collisions", "planning_ms", "predicted_collisions", "trajectory"]
         return {k: d[k] for k in order} | {k: v for k, v in d.items() if k not in order}
@@ -99,10 +91,15 @@ class RunResult:
         fields["predicted_points"] = tuple(tuple(s) for s in fields.get("predicted_points", ()))
         if fields.get("min_clearance") is None:
             fields["min_clearance"] = math.inf
-        if "cells" in fields:
-            fields["cells"] = tuple(tuple(c) for c in fields["cells"])
-        if fields.get("steps") is not None and fields.get("min_mover_distance") is None:
-            fields["min_mover_distance"] = math.inf
+        extras = dict(d.get("extras") or {})
+        for key in GRID_EXTRAS:  # a result written before ``extras``: its grid-world fields
+            if key in d and key not in extras:
+                extras[key] = d[key]
+        if "cells" in extras:
+            extras["cells"] = tuple(tuple(c) for c in extras["cells"])
+        if "min_mover_distance" in extras and extras["min_mover_distance"] is None:
+            extras["min_mover_distance"] = math.inf
+        fields["extras"] = extras
         return cls(**fields)
 
     @classmethod
@@ -118,6 +115,19 @@ class RunResult:
             f"{self.predicted_collisions} predicted collisions, wall {self.wall_time:.1f} s"
             + (f" ({self.message})" if self.message and self.status != "arrived" else "")
         )
+
+
+def _json_value(value):
+    """``extras`` as JSON takes it: tuples as lists, numpy numbers as Python's, inf and NaN as None."""
+    if isinstance(value, dict):
+        return {str(k): _json_value(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_value(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def error_result(world, planner: str, seed: int, mode: str, message: str, wall_time: float = 0.0,

@@ -244,10 +244,6 @@ class World:
             return self.time_limit
         return min(MAX_TIME_LIMIT, max(60.0, 4.0 * (self.size[0] + self.size[1]) / self.robot.speed))
 
-    @property
-    def is_dynamic(self) -> bool:
-        return bool(self.movers)
-
 
 # --------------------------------------------------------------------------- geometry
 
@@ -383,6 +379,55 @@ def field_edge_distance(world: World, points) -> float:
     outside = np.hypot(np.maximum.reduce([-pts[:, 0], pts[:, 0] - world.size[0], np.zeros(len(pts))]),
                        np.maximum.reduce([-pts[:, 1], pts[:, 1] - world.size[1], np.zeros(len(pts))]))
     return float(np.min(np.where(inside >= 0, inside, outside)))
+
+
+class StaticGeometry:
+    """Exact planar distances to a world's static shapes (walls, boxes, cylinders): the one clearance
+    measure of both backends (the judge's ground truth; the navigator never reads it)."""
+
+    def __init__(self, world: World):
+        self.world = world
+        b = world.boxes
+        self.box_c = np.array([x.center for x in b], dtype=float).reshape(-1, 2)
+        self.box_h = np.array([x.size for x in b], dtype=float).reshape(-1, 2) / 2
+        yaw = np.radians([x.yaw for x in b])
+        self.box_cos, self.box_sin = np.cos(yaw), np.sin(yaw)
+        self.cyl_c = np.array([x.center for x in world.cylinders], dtype=float).reshape(-1, 2)
+        self.cyl_r = np.array([x.radius for x in world.cylinders], dtype=float)
+
+    def distance(self, xy) -> float:
+        """Signed distance from the point to the nearest static shape (negative inside one)."""
+        x, y = xy
+        best = math.inf
+        if self.world.walls:
+            best = min(x, y, self.world.size[0] - x, self.world.size[1] - y)
+        if len(self.box_c):
+            dx, dy = x - self.box_c[:, 0], y - self.box_c[:, 1]
+            lx = np.abs(self.box_cos * dx + self.box_sin * dy) - self.box_h[:, 0]
+            ly = np.abs(-self.box_sin * dx + self.box_cos * dy) - self.box_h[:, 1]
+            outside = np.hypot(np.maximum(lx, 0), np.maximum(ly, 0))
+            inside = np.minimum(np.maximum(lx, ly), 0)
+            best = min(best, float(np.min(outside + inside)))
+        if len(self.cyl_c):
+            best = min(best, float(np.min(np.hypot(self.cyl_c[:, 0] - x, self.cyl_c[:, 1] - y) - self.cyl_r)))
+        return best
+
+    def distances(self, points) -> np.ndarray:
+        """:meth:`distance` of each of the points (N, 2) at once."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        x, y = pts[:, 0:1], pts[:, 1:2]
+        best = np.full(len(pts), math.inf)
+        if self.world.walls:
+            best = np.minimum.reduce([best, x[:, 0], y[:, 0], self.world.size[0] - x[:, 0], self.world.size[1] - y[:, 0]])
+        if len(self.box_c):
+            dx, dy = x - self.box_c[:, 0], y - self.box_c[:, 1]
+            lx = np.abs(self.box_cos * dx + self.box_sin * dy) - self.box_h[:, 0]
+            ly = np.abs(-self.box_sin * dx + self.box_cos * dy) - self.box_h[:, 1]
+            d = np.hypot(np.maximum(lx, 0), np.maximum(ly, 0)) + np.minimum(np.maximum(lx, ly), 0)
+            best = np.minimum(best, d.min(axis=1))
+        if len(self.cyl_c):
+            best = np.minimum(best, (np.hypot(self.cyl_c[:, 0] - x, self.cyl_c[:, 1] - y) - self.cyl_r).min(axis=1))
+        return best
 
 
 def point_in_box(p, box: Box) -> bool:
@@ -724,9 +769,8 @@ def sensor_problem(sensor: SensorConfig, world: World | None = None) -> tuple[st
     beyond the field, a sensor above the walls or an obstacle's top (it could
     not see them).
     """
+    from .constants import MAX_RAYS, PHYSICS_HZ, WALL_HEIGHT, ray_start_offset
     from .robot_model import RobotGeometry
-    from .sim.lidar import MAX_RAYS, ray_start_offset
-    from .sim.physics import PHYSICS_HZ, WALL_HEIGHT
 
     s = sensor
     if isinstance(s.rays, bool) or not isinstance(s.rays, int) or s.rays < 1:

@@ -35,7 +35,7 @@ class FalseMotion:
         self.first_false: float | None = None
 
     def on_tick(self, view) -> None:
-        scan = (view.sim.steps - 1) // SCAN_STEPS  # the tracks shown come from the latest scan
+        scan = (round(view.t * 240.0) - 1) // SCAN_STEPS  # the tracks shown come from the latest scan
         if scan in self.scans:
             return
         t = scan * SCAN_STEPS / 240.0

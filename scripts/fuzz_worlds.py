@@ -14,7 +14,7 @@ with header claims (10^11 columns, a (10^6, 10^6) shape), folders, truncations a
 Each case runs in its own child process (``os.fork`` of this one, so the imports are paid once)
 with its address space capped by ``resource.setrlimit(RLIMIT_AS)``: ``rna-bullet check`` (or
 ``rna-bullet import`` then ``check`` of the written world) through ``rna_bullet.cli.main``, and
-for an accepted world a short grid run (``run_gridworld``, ``--steps`` decisions) whose result
+for an accepted world a short grid run (``run(..., mode="grid")``, ``--steps`` decisions) whose result
 must satisfy FORMATS.md. A case fails when it raises (a traceback), runs longer than
 ``--timeout`` seconds (a hang), dies by a signal, writes a refusal that is not exactly one line
 ``error: ...`` naming one of its files, or peaks above ``--max-rss-mb`` (the children's
@@ -48,7 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from rna_bullet import cli
-from rna_bullet.gridworld import run_gridworld
+from rna_bullet.episode import RunConfig, run
 from rna_bullet.result import validate_result_dict
 from rna_bullet.world import MAX_GRID_CELLS, MAX_LENGTH, MIN_CELL, load_world, printable
 
@@ -402,7 +402,7 @@ class Outcome:
 
 
 def _short_grid_run(world_path: str, steps: int) -> int:
-    result = run_gridworld(load_world(world_path), max_steps=steps)
+    result = run(load_world(world_path), mode="grid", config=RunConfig(max_decisions=steps))
     problems = validate_result_dict(json.loads(result.to_json()))
     if problems:
         print("invalid result: " + "; ".join(problems), file=sys.stderr)

@@ -270,12 +270,13 @@ def test_start_equals_goal_gives_a_trajectory_of_two_samples(tmp_path, mode):
 def test_a_physics_episode_that_fails_while_being_built_is_an_error_result_and_leaks_no_client(tmp_path, monkeypatch):
     import pybullet as p
 
-    from rna_bullet import runner
+    from rna_bullet.episode import run
     from rna_bullet.result import validate_result_dict
+    from rna_bullet.sim import backend
     from rna_bullet.world import load_world
 
     clients = []
-    real = runner.Simulation
+    real = backend.Simulation
 
     def recording_simulation(*a, **k):
         sim = real(*a, **k)
@@ -285,9 +286,9 @@ def test_a_physics_episode_that_fails_while_being_built_is_an_error_result_and_l
     def broken_lidar(*a, **k):
         raise RuntimeError("no lidar today")
 
-    monkeypatch.setattr(runner, "Simulation", recording_simulation)
-    monkeypatch.setattr(runner, "Lidar", broken_lidar)
-    result = runner.run(load_world(write(tmp_path)), mode="physics")  # (no gc.collect: closed when the exception is dropped)
+    monkeypatch.setattr(backend, "Simulation", recording_simulation)
+    monkeypatch.setattr(backend, "Lidar", broken_lidar)
+    result = run(load_world(write(tmp_path)), mode="physics")  # (no gc.collect: closed when the exception is dropped)
     assert result.status == "error" and result.message == "RuntimeError: no lidar today"
     assert validate_result_dict(result.to_dict()) == []
     assert clients and not p.getConnectionInfo(clients[0])["isConnected"]

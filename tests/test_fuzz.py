@@ -16,7 +16,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rna_bullet.gridworld import run_gridworld
+from rna_bullet.episode import RunConfig, run
 from rna_bullet.importers import import_map
 from rna_bullet.result import validate_result_dict
 from rna_bullet.world import (
@@ -158,7 +158,7 @@ def test_accepted_worlds_round_trip_through_dump_world(tmp_path, w):
 @given(w=valid_worlds(), planner=st.sampled_from(["rna", "dstar-lite"]))
 def test_accepted_worlds_give_a_valid_result_in_a_short_grid_run(w, planner):
     world = world_from_dict(w)
-    result = run_gridworld(world, planner=planner, max_steps=15)
+    result = run(world, planner=planner, mode="grid", config=RunConfig(max_decisions=15))
     assert validate_result_dict(result.to_dict()) == []  # min_clearance a number, two or more samples, ...
 
 

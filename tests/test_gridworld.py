@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from oracles import shortest_length
 
-from rna_bullet.gridworld import run_gridworld
+from rna_bullet.episode import RunConfig, run
 from rna_bullet.planning.base import OCCUPIED, UNKNOWN, Decision
 from rna_bullet.result import RunResult, validate_result_dict
 from rna_bullet.robot_model import RobotGeometry
@@ -19,6 +19,11 @@ SHIPPED = {p.stem: load_world(p) for p in shipped_worlds()}
 STATIC_WORLDS = sorted(n for n, w in SHIPPED.items() if not w.movers)
 DYNAMIC_WORLDS = sorted(n for n, w in SHIPPED.items() if w.movers)
 UNTRAPPED_STATIC_WORLDS = sorted(n for n in STATIC_WORLDS if "trap" not in SHIPPED[n].tags)
+
+
+def grid_run(world, planner="rna", max_steps=None):
+    """One grid-world run (max_steps: the decisions it may make)."""
+    return run(world, planner, mode="grid", config=RunConfig(max_decisions=max_steps))
 
 
 def shipped(name):
@@ -66,9 +71,9 @@ def assert_length_bounded(world, run, planner):
 def assert_walk_is_legal(world, result):
     """The cells walked are neighbours, never static obstacles, and path_length is their length."""
     occ = static_occupancy(world)
-    assert result.cells[0] == world.start_cell
+    assert result.extras["cells"][0] == world.start_cell
     total = 0.0
-    for a, b in itertools.pairwise(result.cells):
+    for a, b in itertools.pairwise(result.extras["cells"]):
         di, dj = b[0] - a[0], b[1] - a[1]
         assert max(abs(di), abs(dj)) == 1
         assert not occ[b]
@@ -90,7 +95,7 @@ class Scripted:
         self.moves = list(moves)
         self.seen = []  # (memory copy, movers) per decision
 
-    def decide(self, memory, robot_cell, goal_cell, movers, t):
+    def decide(self, memory, robot_cell, goal_cell, movers, t, heading=None):
         self.seen.append((memory.copy(), list(movers), t))
         if robot_cell == goal_cell:
             return Decision(status="arrived", next_cell=None)
@@ -109,12 +114,12 @@ def corridor_world(**extra):
 
 def test_step_times_follow_the_speed_and_straight_and_diagonal_step_lengths():
     world = world_from_dict({"size": [5.0, 5.0], "cell": 0.5, "start": [0.25, 0.25], "goal": [2.25, 1.25], "robot": {"speed": 0.25}})
-    run = run_gridworld(world, Scripted([(1, 1), (1, 1), (1, 0), (1, 0)]))
+    run = grid_run(world, Scripted([(1, 1), (1, 1), (1, 0), (1, 0)]))
     assert run.status == "arrived"
-    assert run.steps == 4 and run.decisions == 4
+    assert run.extras["steps"] == 4 and run.decisions == 4
     assert run.sim_time == pytest.approx((2 * 0.5 * math.sqrt(2) + 2 * 0.5) / 0.25)
     assert run.path_length == pytest.approx(2 * 0.5 * math.sqrt(2) + 1.0)
-    assert run.cells == ((0, 0), (1, 1), (2, 2), (3, 2), (4, 2))
+    assert run.extras["cells"] == ((0, 0), (1, 1), (2, 2), (3, 2), (4, 2))
     # The trajectory runs from the start to the goal's centre, at most 0.05 s apart.
     ts = np.array([p[0] for p in run.trajectory])
     assert ts[0] == 0.0 and ts[-1] == pytest.approx(run.sim_time)
@@ -136,7 +141,7 @@ def test_the_robot_senses_only_its_visual_domain_and_the_movers_whose_centre_is_
         ],
     )
     planner = Scripted([])
-    run_gridworld(world, planner, max_steps=1)
+    grid_run(world, planner, max_steps=1)
     memory, movers, _t = planner.seen[0]
     # VD: Chebyshev distance ≤ 2 from cell (0, 2): i in 0..2, j in 0..4 (clipped to the grid).
     inside = np.zeros(memory.shape, dtype=bool)
@@ -155,40 +160,40 @@ def test_a_blind_robot_that_drives_through_a_mover_ends_in_collision_with_that_m
     # The mover paces across the corridor and is at the robot's line when the robot gets there.
     mover = {"radius": 0.3, "path": [[5.25, 0.2], [5.25, 2.8]], "speed": 0.3, "phase": 3.25}
     world = corridor_world(mover=[mover])
-    run = run_gridworld(world, Scripted([(1, 0)] * 19))
+    run = grid_run(world, Scripted([(1, 0)] * 19))
     assert run.status == "collision"
     assert run.collisions and run.collisions[0]["body"] == "mover[0]"
     c = run.collisions[0]
     gap = math.dist(c["position"], world.movers[0].position(c["t"])) - run.robot_radius - 0.3
     assert -0.05 < gap < 0.0  # caught within the sampling step, not after driving through
-    assert run.min_mover_distance < 0 and run.sim_time == pytest.approx(c["t"])
+    assert run.extras["min_mover_distance"] < 0 and run.sim_time == pytest.approx(c["t"])
 
 
 def test_driving_into_a_static_obstacle_cell_is_a_collision_with_that_body():
     world = corridor_world(box=[{"center": [2.25, 1.25], "size": [0.5, 0.5]}])
-    run = run_gridworld(world, Scripted([(1, 0)] * 19))
+    run = grid_run(world, Scripted([(1, 0)] * 19))
     assert run.status == "collision"
-    assert run.collisions[0]["body"] == "box[0]" and run.cells[-1] == (4, 2)
+    assert run.collisions[0]["body"] == "box[0]" and run.extras["cells"][-1] == (4, 2)
 
 
 def test_a_planner_asking_for_a_jump_ends_the_run_with_error_not_an_exception():
-    run = run_gridworld(corridor_world(), Scripted([(2, 0)]))
+    run = grid_run(corridor_world(), Scripted([(2, 0)]))
     assert run.status == "error" and "move" in run.message
 
 
 def test_a_robot_that_never_gets_there_times_out_at_the_worlds_time_limit():
     world = corridor_world(time_limit=20.0)
-    run = run_gridworld(world, Scripted([]))
+    run = grid_run(world, Scripted([]))
     assert run.status == "timeout"
     assert 20.0 <= run.sim_time < 21.5
 
 
 def test_result_dict_conforms_to_the_run_result_format():
-    run = run_gridworld(corridor_world(), "dstar-lite")
+    run = grid_run(corridor_world(), "dstar-lite")
     assert run.status == "arrived"
     d = run.to_dict()
     assert validate_result_dict(d) == []
-    assert d["mode"] == "grid" and d["steps"] == run.steps
+    assert d["mode"] == "grid" and d["extras"]["steps"] == run.extras["steps"]
     assert set(d["planning_ms"]) == {"mean", "p50", "p95", "max"}
     assert isinstance(run, RunResult) and RunResult.from_dict(d) == run
     assert run.robot_radius == RobotGeometry.from_urdf().footprint_radius  # the default footprint is the URDF's
@@ -200,7 +205,7 @@ def test_result_dict_conforms_to_the_run_result_format():
 @pytest.mark.parametrize("name", STATIC_WORLDS)
 def test_astar_oracle_arrives_along_the_true_shortest_path(name):
     world = shipped(name)
-    run = run_gridworld(world, "astar-oracle")
+    run = grid_run(world, "astar-oracle")
     assert run.status == "arrived", run.message
     assert_walk_is_legal(world, run)
     assert run.path_length == pytest.approx(true_optimum_m(world))
@@ -209,7 +214,7 @@ def test_astar_oracle_arrives_along_the_true_shortest_path(name):
 @pytest.mark.parametrize("name", STATIC_WORLDS)
 def test_dstar_lite_arrives_on_static_worlds_within_the_pinned_length_bound(name):
     world = shipped(name)
-    run = run_gridworld(world, "dstar-lite")
+    run = grid_run(world, "dstar-lite")
     assert run.status == "arrived", run.message
     assert_walk_is_legal(world, run)
     assert_length_bounded(world, run, "dstar-lite")
@@ -219,7 +224,7 @@ def test_dstar_lite_arrives_on_static_worlds_within_the_pinned_length_bound(name
 @pytest.mark.parametrize("name", STATIC_WORLDS)
 def test_rna_arrives_on_static_worlds_within_the_pinned_length_bound(name):
     world = shipped(name)
-    run = run_gridworld(world, "rna")
+    run = grid_run(world, "rna")
     assert run.status == "arrived", run.message
     assert_walk_is_legal(world, run)
     assert_length_bounded(world, run, "rna")
@@ -228,7 +233,7 @@ def test_rna_arrives_on_static_worlds_within_the_pinned_length_bound(name):
 @pytest.mark.parametrize("name", UNTRAPPED_STATIC_WORLDS)
 def test_rna_paper_arrives_where_there_is_no_trap(name):
     world = shipped(name)
-    run = run_gridworld(world, "rna-paper")
+    run = grid_run(world, "rna-paper")
     assert run.status == "arrived", run.message
     assert_walk_is_legal(world, run)
     assert_length_bounded(world, run, "rna-paper")
@@ -236,7 +241,7 @@ def test_rna_paper_arrives_where_there_is_no_trap(name):
 
 def test_rna_paper_is_caught_by_a_u_trap_larger_than_its_visual_domain_and_times_out():
     world = shipped("u_trap")
-    run = run_gridworld(world, "rna-paper")
+    run = grid_run(world, "rna-paper")
     assert run.status == "timeout", run.message
     assert run.sim_time >= world.effective_time_limit
     assert_walk_is_legal(world, run)
@@ -260,7 +265,7 @@ def enclosed_goal_world():
 def test_an_enclosed_goal_ends_unreachable(planner):
     world = enclosed_goal_world()
     assert math.isinf(true_optimum_m(world))
-    run = run_gridworld(world, planner)
+    run = grid_run(world, planner)
     assert run.status == "unreachable", (run.status, run.message)
     assert_walk_is_legal(world, run)
 
@@ -275,9 +280,9 @@ DYNAMIC_PLANNERS = ["dstar-lite", "astar-oracle", "rna", "rna-paper"]
 @pytest.mark.parametrize("name", DYNAMIC_WORLDS)
 def test_every_planner_arrives_on_dynamic_worlds_never_overlapping_a_mover(name, planner):
     world = shipped(name)
-    run = run_gridworld(world, planner)
+    run = grid_run(world, planner)
     assert run.status != "collision", run.collisions
     assert run.status == "arrived", (run.status, run.message)
-    assert run.min_mover_distance >= 0.0
+    assert run.extras["min_mover_distance"] >= 0.0
     assert_walk_is_legal(world, run)
     assert_length_bounded(world, run, planner)

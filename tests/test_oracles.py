@@ -11,8 +11,8 @@ from oracles import SQRT2, distances_from, inflate_disc, planning_blocked, short
 from scipy.sparse.csgraph import dijkstra
 
 from rna_bullet import bench
+from rna_bullet.episode import run
 from rna_bullet.grid import inflate, inflation_cells, inflation_offsets, move_graph
-from rna_bullet.gridworld import run_gridworld
 from rna_bullet.robot_model import RobotGeometry
 from rna_bullet.world import static_occupancy, world_from_dict
 
@@ -114,6 +114,6 @@ def test_inflated_oracle_length_on_a_fine_grid_equals_the_independent_one(cell):
             continue
         inflation_mattered += expected > raw + 1e-9
         assert bench.oracle_length(world) == pytest.approx(expected, abs=1e-9)
-        walk = run_gridworld(world, "astar-oracle")
+        walk = run(world, "astar-oracle", mode="grid")
         assert walk.status == "arrived" and walk.path_length == pytest.approx(expected, abs=1e-9)
     assert inflation_mattered >= 2  # the inflation changed the optimum: the comparison bites

@@ -24,6 +24,7 @@ from rna_bullet.record.panel import PATH, PlannerPanel
 from rna_bullet.record.plot import CONTACT_C, MOVER_C, PlotConfig, plot_run, run_figure
 from rna_bullet.record.summary import SIZE, STATUS_COLOURS, planner_colours, summary_figure, write_summary_png
 from rna_bullet.record.video import HEADING_ARROW, MIN_ROBOT_PX, SceneCamera, VideoConfig, VideoRecorder, resolve_view
+from rna_bullet.sim.camera import SimScene
 from rna_bullet.sim.physics import Simulation
 from rna_bullet.world import load_world, resolve_world_path, world_from_dict
 
@@ -404,8 +405,9 @@ def fake(tmp_path):
     track = MovingObstacle(position=(4.25, 0.75), velocity=(0.0, 0.5), radius=0.3, t=0.0)
 
     def view(t, **kw):
-        base = {"t": t, "sim": sim, "pose": sim.robot.pose(), "memory": memory, "tracks": (track,), "decision": decision,
-                "trajectory": [(0.0, 0.75, 0.75, 0.0)], "planner": "rna", "status": "running"}
+        base = {"t": t, "scene": SimScene(sim.client), "world": world, "robot_radius": sim.robot.geometry.footprint_radius,
+                "pose": sim.robot.pose(), "memory": memory, "tracks": (track,), "decision": decision,
+                "trajectory": [(0.0, 0.75, 0.75, 0.0)], "planner": "rna", "status": "running", "mode": "physics"}
         return SimpleNamespace(**(base | kw))
 
     yield world, view, memory, decision, sim
@@ -461,7 +463,7 @@ def test_scene_camera_projects_onto_the_robot_and_draws_its_heading_ahead_of_it(
     config = VideoConfig(width=480, height=360, view="world")
     cam = SceneCamera(world, config)
     pose = sim.robot.pose()
-    img = cam.render(sim.client, pose)
+    img = cam.render(SimScene(sim.client), pose)
     (px, py), = cam.project([(pose[0], pose[1], 0.07)])
     blue = robot_blue(img)
     rows, cols = np.nonzero(blue)
@@ -486,7 +488,7 @@ def test_auto_view_shows_the_whole_field_only_when_the_robot_is_big_enough_there
         s = Simulation(w)
         try:
             cam = SceneCamera(w, VideoConfig(), "world")
-            cols = np.nonzero(robot_blue(cam.render(s.client, s.robot.pose())).any(axis=0))[0]
+            cols = np.nonzero(robot_blue(cam.render(SimScene(s.client), s.robot.pose())).any(axis=0))[0]
             across = cols.max() - cols.min() + 1 if len(cols) else 0
             assert (across >= MIN_ROBOT_PX) == expected, (w.size, across)
         finally:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from rna_bullet.gridworld import run_gridworld
+from rna_bullet.episode import run
 from rna_bullet.importers import import_map
 
 MAPF = Path(__file__).resolve().parents[2] / "shared" / "benchmarks" / "movingai" / "mapf"
@@ -23,8 +23,8 @@ NAME = "warehouse-10-20-10-2-1"
 @pytest.mark.parametrize("problem", [2, 555])
 def test_rna_crosses_the_warehouse_without_walking_back_and_forth(problem):
     world = import_map(MAPF / f"{NAME}.map", scen=MAPF / f"{NAME}-random-1.scen", problem=problem).world
-    rna = run_gridworld(world, planner="rna")
-    dstar = run_gridworld(world, planner="dstar-lite")
+    rna = run(world, planner="rna", mode="grid")
+    dstar = run(world, planner="dstar-lite", mode="grid")
     assert dstar.status == "arrived"
     assert rna.status == "arrived", rna.message
     assert rna.path_length <= 1.5 * dstar.path_length

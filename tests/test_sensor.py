@@ -10,9 +10,10 @@ import pybullet as p
 import pytest
 
 from rna_bullet.cli import main
+from rna_bullet.constants import MAX_RAYS
+from rna_bullet.episode import Episode, RunConfig, run
 from rna_bullet.robot_model import RobotGeometry
-from rna_bullet.runner import RunConfig, _PhysicsEpisode, run
-from rna_bullet.sim.lidar import MAX_RAYS, LidarConfig
+from rna_bullet.sim.lidar import LidarConfig
 from rna_bullet.sim.physics import PHYSICS_HZ
 from rna_bullet.world import SensorConfig, WorldError, dump_world, load_world, world_from_dict
 
@@ -155,47 +156,58 @@ def test_run_config_fields_override_the_world_sensor_field_by_field():
             RunConfig(**bad)
 
 
+def _episode(world, seed=0, config=None) -> Episode:
+    """A physics episode, reset (its backend's lidar and its perception built), not yet run."""
+    ep = Episode(world, "rna", config or RunConfig())
+    ep.reset(seed)
+    assert ep.status is None, ep.message
+    return ep
+
+
 def test_the_world_sensor_reaches_the_lidar_the_memory_and_the_tracker():
     w = _small({"rays": 180, "rate": 20.0, "range_sigma": 0.03, "dropout": 0.1})
-    ep = _PhysicsEpisode(w, "rna", 0, RunConfig(), ())
+    ep = _episode(w)
     try:
-        cfg = ep.lidar.config
+        cfg = ep.backend.lidar.config
         assert (cfg.n_rays, cfg.rate_hz, cfg.range_sigma, cfg.dropout) == (180, 20.0, 0.03, 0.1)
-        assert ep.memory.hit_nudge == pytest.approx(4 * 0.03)  # MemoryGrid.for_noise(σ)
-        assert ep.tracker.config.max_circle_rms == pytest.approx(0.025 + 1.5 * 0.03)  # TrackerConfig.for_noise(σ)
+        assert ep.perception.memory.hit_nudge == pytest.approx(4 * 0.03)  # MemoryGrid.for_noise(σ)
+        assert ep.perception.tracker.config.max_circle_rms == pytest.approx(0.025 + 1.5 * 0.03)  # TrackerConfig.for_noise(σ)
     finally:
-        ep.sim.close()
-    ep = _PhysicsEpisode(w, "rna", 0, RunConfig(range_sigma=0.0, dropout=0.0), ())
+        ep.close()
+    ep = _episode(w, config=RunConfig(range_sigma=0.0, dropout=0.0))
     try:
-        assert (ep.lidar.config.range_sigma, ep.lidar.config.dropout, ep.memory.hit_nudge) == (0.0, 0.0, 5e-3)
+        cfg = ep.backend.lidar.config
+        assert (cfg.range_sigma, cfg.dropout, ep.perception.memory.hit_nudge) == (0.0, 0.0, 5e-3)
     finally:
-        ep.sim.close()
+        ep.close()
 
 
 @pytest.mark.parametrize("rate", [10.0, 48.0, 120.0])
 def test_the_loop_scans_at_the_sensor_rate_even_one_that_does_not_divide_the_control_rate(rate):
     w = _small({"rate": rate})
-    ep = _PhysicsEpisode(w, "rna", 0, RunConfig(time_limit=2.0), ())
+    ep = _episode(w, config=RunConfig(time_limit=2.0))
     times = []
-    scan = ep.lidar.scan
+    scan = ep.backend.lidar.scan
 
     def counting(pose, t):
         times.append(t)
         return scan(pose, t)
 
-    ep.lidar.scan = counting
-    ep.run()
+    ep.backend.lidar.scan = counting
+    while ep.tick() is None:
+        pass
     assert len(times) >= rate * 1.5
     assert np.allclose(np.diff(times), 1.0 / rate)
 
 
 def _first_scan(world, seed, config=None):
-    ep = _PhysicsEpisode(world, "rna", seed, config or RunConfig(), ())
+    ep = _episode(world, seed, config)
     try:
-        ep.sim.step()
-        return ep.lidar.scan(ep.sim.robot.pose(), ep.sim.t).ranges
+        sim = ep.backend.sim
+        sim.step()
+        return ep.backend.lidar.scan(sim.robot.pose(), sim.t).ranges
     finally:
-        ep.sim.close()
+        ep.close()
 
 
 def test_world_noise_and_the_same_noise_given_by_run_config_give_the_same_run():

@@ -1,1 +1,4 @@
-"""Perception from the robot's own ray scans: the memory grid and moving-obstacle tracks."""
+"""Perception: the robot's memory grid and moving-obstacle tracks, behind one interface (perception.base).
+
+numpy only; perception imports the neutral types (rna_bullet.types), never planning or sim.
+"""

@@ -28,21 +28,17 @@ mover are released at once (:meth:`release`), and moving tracks' hits are kept
 out of the map altogether.
 
 numpy only; scans are duck-typed (``origin``, ``angles``, ``ranges``, ``hit``,
-``points``, as :class:`rna_bullet.sim.lidar.Scan`).
+``points``, as :class:`rna_bullet.types.Scan`).
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..grid import GridSpec, traverse_rays
-from ..planning.base import FREE, OCCUPIED, UNKNOWN
-
-if TYPE_CHECKING:  # pragma: no cover
-    from ..sim.lidar import Scan
+from ..types import FREE, OCCUPIED, UNKNOWN, Scan
 
 
 class MemoryGrid:
@@ -126,14 +122,6 @@ class MemoryGrid:
     @property
     def occupied(self) -> np.ndarray:
         return self.state == OCCUPIED
-
-    @property
-    def free(self) -> np.ndarray:
-        return self.state == FREE
-
-    @property
-    def known(self) -> np.ndarray:
-        return self.state != UNKNOWN
 
     def update(self, scan: Scan, exclude=None) -> None:
         """Fold one scan into the memory.

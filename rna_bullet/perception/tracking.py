@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..planning.base import OCCUPIED, MovingObstacle
+from ..types import OCCUPIED, MovingObstacle
 
 
 @dataclass(frozen=True)

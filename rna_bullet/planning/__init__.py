@@ -1,40 +1,118 @@
 """The planners: RNA (paper Sections 3-4) and the D* Lite and A* baselines, behind one interface.
 
-``make_planner(name, config)`` is the one way to get a navigator by name:
+Planners are found by name in a registry (:func:`register_planner`, :func:`make_planner`):
 
 * ``rna``: RNA with the memory-based sub-goal (ALGORITHM.md 3.1 [beyond]);
 * ``rna-paper``: RNA with the paper's sub-goal rule;
 * ``dstar-lite``: D* Lite with the free-space assumption (baseline);
-* ``astar-oracle``: A* on the true static map (baseline; needs ``true_static``).
+* ``astar-oracle``: A* on the true static map (baseline; the one that needs the true map).
+
+A planner of one's own is registered with a factory ``(PlannerConfig, true_static) → Planner``
+(``true_static`` is the world's true static occupancy for planners registered with
+``needs_true_map=True``, else None) and is then run by name in both modes, as the
+built-in ones are (``examples/own_planner.py``).
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
 from .base import Planner, PlannerConfig
 from .msac import MSACResult, msac
 
+#: The built-in planners' names (the registry may hold more: :func:`planner_names`).
 PLANNERS = ("rna", "rna-paper", "dstar-lite", "astar-oracle")
+
+PlannerFactory = Callable[[PlannerConfig, "np.ndarray | None"], Planner]
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    """One registry entry: how to build the planner, and whether it is handed the true static map."""
+
+    name: str
+    factory: PlannerFactory
+    needs_true_map: bool = False  # the oracle's privilege: the world's true static occupancy
+    description: str = ""
+
+
+def _rna(config, true_static):
+    from .rna import RNAPlanner
+
+    return RNAPlanner(config, memory=True)
+
+
+def _rna_paper(config, true_static):
+    from .rna import RNAPlanner
+
+    return RNAPlanner(config, memory=False)
+
+
+def _dstar_lite(config, true_static):
+    from .dstar_lite import DStarLitePlanner
+
+    return DStarLitePlanner(config)
+
+
+def _astar_oracle(config, true_static):
+    if true_static is None:
+        raise ValueError("astar-oracle plans on the true static map: pass true_static")
+    from .astar import AStarOraclePlanner
+
+    return AStarOraclePlanner(config, true_static)
+
+
+_REGISTRY: dict[str, PlannerSpec] = {
+    spec.name: spec
+    for spec in (
+        PlannerSpec("rna", _rna, description="RNA with the memory-based sub-goal"),
+        PlannerSpec("rna-paper", _rna_paper, description="RNA with the paper's sub-goal rule"),
+        PlannerSpec("dstar-lite", _dstar_lite, description="D* Lite with the free-space assumption"),
+        PlannerSpec("astar-oracle", _astar_oracle, needs_true_map=True, description="A* on the true static map"),
+    )
+}
+
+
+def register_planner(name: str, factory: PlannerFactory, *, needs_true_map: bool = False, description: str = "",
+                     replace: bool = False) -> PlannerSpec:
+    """Make ``factory`` available as planner ``name`` to :func:`make_planner` and ``rna_bullet.run``.
+
+    ``factory(config, true_static)`` returns an object with the :class:`~.base.Planner` interface;
+    ``true_static`` is the true static occupancy when ``needs_true_map`` (else None). An existing
+    name is refused unless ``replace``.
+    """
+    if not isinstance(name, str) or not name or name != name.strip():
+        raise ValueError(f"a planner's name must be a non-empty string without surrounding spaces, got {name!r}")
+    if not callable(factory):
+        raise TypeError(f"planner {name!r}: the factory must be callable, got {factory!r}")
+    if name in _REGISTRY and not replace:
+        raise ValueError(f"planner {name!r} is registered already (pass replace=True to replace it)")
+    spec = PlannerSpec(name, factory, bool(needs_true_map), description)
+    _REGISTRY[name] = spec
+    return spec
+
+
+def planner_names() -> tuple[str, ...]:
+    """Every registered planner's name, the built-in ones first."""
+    return tuple(_REGISTRY)
+
+
+def planner_spec(name: str) -> PlannerSpec:
+    """The registry entry of ``name``; a ValueError naming the known planners when there is none."""
+    try:
+        return _REGISTRY[name]
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown planner {name!r}; known planners: {', '.join(_REGISTRY)}") from None
 
 
 def make_planner(name: str, config: PlannerConfig, true_static: np.ndarray | None = None) -> Planner:
-    """A new planner of the given name (see :data:`PLANNERS`)."""
-    if name in ("rna", "rna-paper"):
-        from .rna import RNAPlanner
-
-        return RNAPlanner(config, memory=(name == "rna"))
-    if name == "dstar-lite":
-        from .dstar_lite import DStarLitePlanner
-
-        return DStarLitePlanner(config)
-    if name == "astar-oracle":
-        if true_static is None:
-            raise ValueError("astar-oracle plans on the true static map: pass true_static")
-        from .astar import AStarOraclePlanner
-
-        return AStarOraclePlanner(config, true_static)
-    raise ValueError(f"unknown planner {name!r}; known planners: {', '.join(PLANNERS)}")
+    """A new planner of the given name (see :func:`planner_names`)."""
+    spec = planner_spec(name)
+    return spec.factory(config, true_static if spec.needs_true_map else None)
 
 
-__all__ = ["PLANNERS", "MSACResult", "Planner", "PlannerConfig", "make_planner", "msac"]
+__all__ = ["PLANNERS", "MSACResult", "Planner", "PlannerConfig", "PlannerSpec", "make_planner", "msac", "planner_names",
+           "planner_spec", "register_planner"]

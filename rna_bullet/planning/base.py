@@ -14,27 +14,9 @@ from typing import Protocol
 
 import numpy as np
 
-from ..grid import Cell
+from ..types import FREE, OCCUPIED, UNKNOWN, Cell, MovingObstacle
 
-# Cell states of the memory grid (perception.mapping produces it, planners read it).
-UNKNOWN = np.uint8(0)
-FREE = np.uint8(1)
-OCCUPIED = np.uint8(2)
-
-
-@dataclass(frozen=True)
-class MovingObstacle:
-    """A tracked moving obstacle as perception hands it over (paper 3.2): all in metres and seconds."""
-
-    position: tuple[float, float]
-    velocity: tuple[float, float]
-    radius: float
-    t: float  # the time the estimate refers to
-
-    def position_at(self, t: float) -> tuple[float, float]:
-        """Constant-velocity extrapolation p + v·(t − t0)."""
-        dt = t - self.t
-        return (self.position[0] + self.velocity[0] * dt, self.position[1] + self.velocity[1] * dt)
+__all__ = ["FREE", "OCCUPIED", "UNKNOWN", "Cell", "Decision", "MovingObstacle", "Planner", "PlannerConfig", "PredictedCollision"]
 
 
 @dataclass(frozen=True)

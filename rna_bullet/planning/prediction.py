@@ -107,6 +107,20 @@ def predict(motion: Motion, movers: Sequence[MovingObstacle], robot_radius: floa
     return tuple(sorted(found, key=lambda c: c.t))
 
 
+def route_is_safe(config: PlannerConfig, points: np.ndarray, t: float, movers: Sequence[MovingObstacle], grid: GridSpec,
+                  turn_delay: Callable[[np.ndarray], float] = lambda toward: 0.0) -> bool:
+    """Whether the rest of a route, driven as the robot really drives it, is predicted collision-free (3.2):
+    from where it stands (``points[0]``), after ``turn_delay(points[1])`` seconds turning toward it
+    (standing), then along the points at V_R."""
+    legs = np.hypot(*np.diff(points, axis=0).T)
+    delay = turn_delay(points[1]) if legs[0] > 1e-6 else 0.0
+    times = t + delay + np.concatenate([[0.0], np.cumsum(legs)]) / config.speed
+    if delay:  # standing while it turns
+        points, times = np.vstack([points[:1], points]), np.concatenate([[t], times])
+    cells = tuple(grid.cell_of(q) for q in points)
+    return not predict(Motion(cells, points, times), movers, config.robot_radius, config.safety_margin)
+
+
 def temporary_obstacles(collision: PredictedCollision, mover: MovingObstacle, grid: GridSpec, robot_radius: float,
                         safety_margin: float, robot_cell: Cell) -> set[Cell]:
     """Cells blocked for this decision (3.2): the predicted collision cell and every cell whose centre

@@ -112,7 +112,7 @@ class PanelGeometry:
 
 
 class PlannerPanel:
-    """Draws :class:`~rna_bullet.runner.LoopView` states as the planner sees them.
+    """Draws :class:`~rna_bullet.episode.LoopView` states as the planner sees them.
 
     Keeps one piece of state between frames, the trajectory already drawn (a
     pixel mask grown with each new sample), so a long run costs the same per
@@ -214,7 +214,7 @@ class PlannerPanel:
                 draw.cross(img, c[0], c[1], max(s * 0.3, 2.0), PREDICTED, self.line)
         x, y, yaw = view.pose
         c = g.to_px((x, y))
-        footprint = getattr(getattr(getattr(view.sim, "robot", None), "geometry", None), "footprint_radius", 0.17)
+        footprint = getattr(view, "robot_radius", 0.17)
         robot(img, c[0], c[1], max(footprint / g.cell * s, ROBOT_MIN_PX), yaw)
         return img
 

@@ -3,7 +3,7 @@
 What it shows, in metres (axes ``x (m)``, ``y (m)``), bottom layer first:
 
 * the static obstacles as the world file gives them (boxes, cylinders, grey)
-  and the field's walls (dark grey, :data:`~rna_bullet.sim.physics.WALL_THICKNESS` thick);
+  and the field's walls (dark grey, :data:`~rna_bullet.constants.WALL_THICKNESS` thick);
 * each mover's swept area over the run (the ground its disc covered from
   t = 0 to the run's end, light red), the path of its centre, and a ring
   where it stood at t = 0, named as contacts name it (``mover[k]``);
@@ -108,7 +108,7 @@ def run_figure(world, result, config: PlotConfig | None = None):
     from matplotlib.colors import ListedColormap
     from matplotlib.lines import Line2D
 
-    from ..sim.physics import WALL_THICKNESS
+    from ..constants import WALL_THICKNESS
 
     config = config or PlotConfig()
     width, height = config.size_for(world)

@@ -1,12 +1,14 @@
-"""Offscreen MP4 recordings of a run: an observer of the runner's loop.
+"""Offscreen MP4 recordings of a run: an observer of the episode loop (rna_bullet.episode).
 
 Each frame, ``2·width × height`` pixels (1280 × 480 by default), is a caption
 strip (time, world, camera; planner, status, the robot's position) above two
 panels of ``width`` pixels (:class:`FrameLayout`): on the left the 3-D scene
-rendered by PyBullet's TinyRenderer (the only renderer in DIRECT mode), with
+rendered through the backend's camera (``view.scene``: PyBullet's TinyRenderer,
+the only renderer in DIRECT mode, :mod:`rna_bullet.sim.camera`), with
 the robot's heading drawn over it as a yellow arrow, the camera showing the
 whole field (``view="world"``) or following the robot (``view="follow"``);
-on the right the planner's view (:mod:`.panel`). Under each panel a legend
+a grid-world run has no camera, and shows there the true world from above
+(:mod:`.topview`: the shapes in the scene's colours, the movers, the robot); on the right the planner's view (:mod:`.panel`). Under each panel a legend
 strip names its colours (left out of a small frame, where they would take
 more than a third of its height). ``view="auto"`` (the default) takes the whole field
 when the robot, seen whole, is at least :data:`MIN_ROBOT_PX` pixels across,
@@ -40,26 +42,24 @@ from pathlib import Path
 from typing import Self
 
 import numpy as np
-import pybullet as p
 
+from ..constants import SCENE_COLOURS
 from ..io import publish, temporary_sibling
-from ..sim.physics import _COLOURS as SCENE_COLOURS
 from . import draw
 from . import panel as planner_panel
 from .panel import BACKGROUND, PlannerPanel
+from .topview import HEADING_ARROW, HEADING_LENGTH, ROBOT_COLOUR, TopView
 
 CAPTION_BG = (20, 20, 24)
 CAPTION_FG = (240, 240, 240)
-HEADING_ARROW = (255, 215, 0)  # over the 3-D scene
 VIEWS = ("auto", "world", "follow")
-VIEW_NAMES = {"world": "whole field", "follow": "following the robot"}
+VIEW_NAMES = {"world": "whole field", "follow": "following the robot", "top": "the true world from above"}
 MIN_ROBOT_PX = 6.0  # view="auto" shows the whole field when the robot is then at least this many pixels across
-HEADING_LENGTH = 0.45  # metres: the heading arrow drawn over the 3-D scene, from the robot's centre
 
-# The 3-D panel's legend: the colours sim/physics.py gives the bodies.
+# The 3-D panel's legend: the colours the scene gives the bodies (constants.SCENE_COLOURS).
 SCENE_LEGEND = tuple(("cell", tuple(round(255 * v) for v in SCENE_COLOURS[kind][:3]), label)
                      for kind, label in (("wall", "wall"), ("box", "box"), ("cylinder", "cylinder"), ("mover", "mover"))) + (
-    ("cell", (38, 115, 217), "robot"), ("arrow", HEADING_ARROW, "heading"),  # the robot: the URDF's body material
+    ("cell", ROBOT_COLOUR, "robot"), ("arrow", HEADING_ARROW, "heading"),
 )
 
 
@@ -273,7 +273,8 @@ def resolve_view(world, config: VideoConfig) -> str:
 
 
 class SceneCamera:
-    """The 3-D panel: view and projection matrices for the follow or world camera, rendered by TinyRenderer."""
+    """The 3-D panel's camera: where it stands for the follow or world view; the backend's scene renders it
+    (:class:`rna_bullet.sim.camera.SimScene`, PyBullet's TinyRenderer)."""
 
     WORLD_PITCH = -70.0  # degrees: the whole-field camera's tilt
 
@@ -281,7 +282,6 @@ class SceneCamera:
         self.world, self.config = world, config
         self.view = view or resolve_view(world, config)
         self.w, self.h = config.panel_size
-        self._proj: dict[int, tuple] = {}
         self._last: tuple[tuple, tuple] | None = None  # the (view, projection) matrices of the latest render
 
     def _world_distance(self) -> float:
@@ -298,32 +298,19 @@ class SceneCamera:
         distance = self.config.follow_distance if self.view == "follow" else self._world_distance()
         return (self.h / 2) / (distance * math.tan(math.radians(self.config.fov) / 2))
 
-    def _projection(self, client: int):
-        if client not in self._proj:
-            self._proj[client] = p.computeProjectionMatrixFOV(
-                fov=self.config.fov, aspect=self.w / self.h, nearVal=0.05, farVal=200.0, physicsClientId=client
-            )
-        return self._proj[client]
-
-    def _view(self, client: int, pose):
+    def placement(self, pose) -> tuple[tuple[float, float, float], float, float, float]:
+        """(target, distance, yaw, pitch) of the camera for the robot at ``pose``."""
         c = self.config
         if self.view == "follow":
-            target, distance, yaw, pitch = (pose[0], pose[1], 0.0), c.follow_distance, c.follow_yaw, c.follow_pitch
-        else:
-            sx, sy = self.world.size
-            target, distance, yaw, pitch = (sx / 2, sy / 2, 0.0), self._world_distance(), 0.0, self.WORLD_PITCH
-        return p.computeViewMatrixFromYawPitchRoll(
-            cameraTargetPosition=target, distance=distance, yaw=yaw, pitch=pitch, roll=0.0, upAxisIndex=2, physicsClientId=client
-        )
+            return (pose[0], pose[1], 0.0), c.follow_distance, c.follow_yaw, c.follow_pitch
+        sx, sy = self.world.size
+        return (sx / 2, sy / 2, 0.0), self._world_distance(), 0.0, self.WORLD_PITCH
 
-    def render(self, client: int, pose) -> np.ndarray:
-        view, proj = self._view(client, pose), self._projection(client)
+    def render(self, scene, pose) -> np.ndarray:
+        """The 3-D scene through the backend's ``scene`` (view.scene), robot at ``pose``."""
+        img, view, proj = scene.render(self.w, self.h, self.config.fov, *self.placement(pose))
         self._last = (view, proj)
-        _, _, rgba, _, _ = p.getCameraImage(
-            self.w, self.h, view, proj, renderer=p.ER_TINY_RENDERER,
-            flags=p.ER_NO_SEGMENTATION_MASK, shadow=0, physicsClientId=client,
-        )
-        return np.asarray(rgba, dtype=np.uint8).reshape(self.h, self.w, 4)[..., :3]
+        return img
 
     def project(self, points) -> np.ndarray:
         """World points (…, 3) in metres → pixel (column, row) floats (…, 2) in the latest render."""
@@ -356,16 +343,16 @@ def scene_swatch(img: np.ndarray, kind: str, colour, x0: int, y0: int, side: int
 
 def caption(view, camera: str = "") -> tuple[str, str]:
     """The caption's text over the 3-D panel and over the planner panel, for one view."""
-    world = getattr(view.sim, "world", None)
-    name = getattr(world, "name", "")
+    name = getattr(getattr(view, "world", None), "name", "")
     x, y, _ = view.pose
-    left = f"t = {view.t:6.2f} s    world {name}" + (f"    3-D: {VIEW_NAMES.get(camera, camera)}" if camera else "")
+    shown = ("" if camera == "top" else "3-D: ") + VIEW_NAMES.get(camera, camera)
+    left = f"t = {view.t:6.2f} s    world {name}" + (f"    {shown}" if camera else "")
     right = f"planner {view.planner}: its map    {view.status}    robot at ({x:5.2f}, {y:5.2f}) m"
     return left, right
 
 
 class VideoRecorder:
-    """An :class:`~rna_bullet.runner.Observer` that writes the run to an MP4 (module docstring).
+    """An :class:`~rna_bullet.episode.Observer` that writes the run to an MP4 (module docstring).
 
     ``stats`` holds the seconds the loop spent rendering (``render``:
     getCameraImage), drawing the heading arrow, the planner panel, the caption
@@ -387,6 +374,7 @@ class VideoRecorder:
         pw, ph = self.config.panel_size
         self.panel = PlannerPanel(world, pw, ph)
         self._legends = self._legend_strips() if self.layout.legend else None
+        self._top = None  # the grid world's top view, made at its first frame
         self._stream: Mp4Stream | None = None
         self._held: tuple[np.ndarray, int] | None = None  # the latest frame and how many times it is due
         self._scheduled = 0  # frames taken so far (written or held)
@@ -452,12 +440,19 @@ class VideoRecorder:
         out = np.empty((c.height, 2 * pw, 3), dtype=np.uint8)
         panels = out[lay.panel_top:lay.legend_top]
         t0 = time.perf_counter()
-        panels[:, :pw] = self.camera.render(view.sim.client, view.pose)
-        t1 = time.perf_counter()
-        self.camera.draw_heading(panels[:, :pw], view.pose)
+        scene = getattr(view, "scene", None)
+        if scene is not None:
+            panels[:, :pw] = self.camera.render(scene, view.pose)
+            t1 = time.perf_counter()
+            self.camera.draw_heading(panels[:, :pw], view.pose)
+        else:  # no camera (the grid world): the true world from above
+            if self._top is None:
+                self._top = TopView(self.world, pw, lay.panel)
+            panels[:, :pw] = self._top.render(view)
+            t1 = time.perf_counter()
         panels[:, pw:] = self.panel.render(view)
         out[:lay.caption] = CAPTION_BG
-        left, right = caption(view, self.view)
+        left, right = caption(view, self.view if scene is not None else "top")
         ty = (lay.caption - draw.line_height(c.text_px)) // 2
         draw.text(out[:, :pw - 1], 6, ty, left, CAPTION_FG, c.text_px)  # each caption clipped to its panel
         draw.text(out[:, pw:], 6, ty, right, CAPTION_FG, c.text_px)

@@ -19,15 +19,11 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from ..constants import ray_start_offset
+from ..types import Scan
 from ..world import SensorConfig
 
-MAX_RAYS = p.MAX_RAY_INTERSECTION_BATCH_SIZE  # the most rays a [sensor] may cast per scan (world.sensor_problem)
 _SENSOR = SensorConfig()  # the defaults, from the one place that holds them
-
-
-def ray_start_offset(footprint_radius: float) -> float:
-    """Where the rays start, metres from the base: just outside the robot's footprint, so it never sees itself."""
-    return footprint_radius + 0.02
 
 
 @dataclass(frozen=True)
@@ -75,30 +71,6 @@ class LidarConfig:
     @property
     def period(self) -> float:
         return 1.0 / self.rate_hz
-
-
-@dataclass(frozen=True)
-class Scan:
-    """One sweep. Arrays have one entry per ray.
-
-    ``angles``: world-frame bearing of each ray (radians); ``ranges``: distance
-    from ``origin`` to the hit, ``max_range`` when nothing lies within range,
-    NaN for a dropped ray; ``hit``: the ray hit something within range;
-    ``points``: (N, 2) world coordinates origin + range·(cos, sin), NaN where
-    dropped (so a point keeps its ray's index).
-    """
-
-    t: float
-    origin: tuple[float, float]
-    angles: np.ndarray
-    ranges: np.ndarray
-    hit: np.ndarray
-    points: np.ndarray
-    max_range: float
-
-    @property
-    def hit_points(self) -> np.ndarray:
-        return self.points[self.hit]
 
 
 class Lidar:

@@ -13,26 +13,15 @@ import math
 from dataclasses import dataclass
 from typing import Self
 
-import numpy as np
 import pybullet as p
 
+from ..constants import PHYSICS_HZ, SCENE_COLOURS, WALL_HEIGHT, WALL_THICKNESS
 from ..robot_model import RobotGeometry
-from ..world import World
+from ..world import StaticGeometry, World
 from .robot import DiffDrive
 
-PHYSICS_HZ = 240
 DT = 1.0 / PHYSICS_HZ
 SOLVER_ITERATIONS = 20
-WALL_THICKNESS = 0.2
-WALL_HEIGHT = 1.0
-
-_COLOURS = {
-    "wall": (0.55, 0.55, 0.55, 1.0),
-    "box": (0.80, 0.55, 0.30, 1.0),
-    "cylinder": (0.45, 0.65, 0.35, 1.0),
-    "mover": (0.85, 0.20, 0.20, 1.0),
-    "ground": (0.92, 0.92, 0.90, 1.0),
-}
 
 
 @dataclass(frozen=True)
@@ -74,7 +63,7 @@ class Simulation:
         except Exception:
             p.disconnect(self.client)
             raise
-        self._static_geometry = _StaticGeometry(world)
+        self._static_geometry = StaticGeometry(world)
         x, y, _ = self.robot.pose()
         self._static_probe = (x, y, self._static_geometry.distance((x, y)))
         self.min_clearance = self.clearance()  # the smallest clearance since t = 0, kept by step()
@@ -85,10 +74,10 @@ class Simulation:
         c = self.client
         if shape == p.GEOM_BOX:
             col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
-            vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=_COLOURS[kind], physicsClientId=c)
+            vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=SCENE_COLOURS[kind], physicsClientId=c)
         else:
             col = p.createCollisionShape(p.GEOM_CYLINDER, radius=radius, height=height, physicsClientId=c)
-            vis = p.createVisualShape(p.GEOM_CYLINDER, radius=radius, length=height, rgbaColor=_COLOURS[kind], physicsClientId=c)
+            vis = p.createVisualShape(p.GEOM_CYLINDER, radius=radius, length=height, rgbaColor=SCENE_COLOURS[kind], physicsClientId=c)
         return p.createMultiBody(
             baseMass=0.0,
             baseCollisionShapeIndex=col,
@@ -103,7 +92,7 @@ class Simulation:
         c = self.client
         col = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=c)
         vis = p.createVisualShape(
-            p.GEOM_BOX, halfExtents=(sx / 2 + WALL_THICKNESS, sy / 2 + WALL_THICKNESS, 0.001), rgbaColor=_COLOURS["ground"], physicsClientId=c
+            p.GEOM_BOX, halfExtents=(sx / 2 + WALL_THICKNESS, sy / 2 + WALL_THICKNESS, 0.001), rgbaColor=SCENE_COLOURS["ground"], physicsClientId=c
         )
         gid = p.createMultiBody(0.0, col, vis, basePosition=(sx / 2, sy / 2, 0.0), physicsClientId=c)
         p.changeDynamics(gid, -1, lateralFriction=1.0, physicsClientId=c)
@@ -196,11 +185,6 @@ class Simulation:
                 seen[name] = Contact(self.t, name, (pos[0], pos[1]))
         return list(seen.values())
 
-    def mover_positions(self, t: float | None = None) -> np.ndarray:
-        """True positions of the movers at time t (default now): ground truth, for clearance and tests."""
-        t = self.t if t is None else t
-        return np.array([m.position(t) for m in self.world.movers], dtype=float).reshape(-1, 2)
-
     def clearance(self) -> float:
         """Distance from the robot's footprint disc to the nearest obstacle, walls and movers included."""
         x, y, _ = self.robot.pose()
@@ -228,33 +212,3 @@ class Simulation:
             self.close()
         except Exception:  # noqa: BLE001, S110 - nothing to report to from a finaliser
             pass
-
-
-class _StaticGeometry:
-    """Exact planar distances to the world's static shapes, vectorised (for clearance)."""
-
-    def __init__(self, world: World):
-        self.world = world
-        b = world.boxes
-        self.box_c = np.array([x.center for x in b], dtype=float).reshape(-1, 2)
-        self.box_h = np.array([x.size for x in b], dtype=float).reshape(-1, 2) / 2
-        yaw = np.radians([x.yaw for x in b])
-        self.box_cos, self.box_sin = np.cos(yaw), np.sin(yaw)
-        self.cyl_c = np.array([x.center for x in world.cylinders], dtype=float).reshape(-1, 2)
-        self.cyl_r = np.array([x.radius for x in world.cylinders], dtype=float)
-
-    def distance(self, xy) -> float:
-        x, y = xy
-        best = math.inf
-        if self.world.walls:
-            best = min(x, y, self.world.size[0] - x, self.world.size[1] - y)
-        if len(self.box_c):
-            dx, dy = x - self.box_c[:, 0], y - self.box_c[:, 1]
-            lx = np.abs(self.box_cos * dx + self.box_sin * dy) - self.box_h[:, 0]
-            ly = np.abs(-self.box_sin * dx + self.box_cos * dy) - self.box_h[:, 1]
-            outside = np.hypot(np.maximum(lx, 0), np.maximum(ly, 0))
-            inside = np.minimum(np.maximum(lx, ly), 0)
-            best = min(best, float(np.min(outside + inside)))
-        if len(self.cyl_c):
-            best = min(best, float(np.min(np.hypot(self.cyl_c[:, 0] - x, self.cyl_c[:, 1] - y) - self.cyl_r)))
-        return best

@@ -1,0 +1,565 @@
+"""The episode: the one loop of paper Section 3.3, over a backend that simulates the world.
+
+    sense → perceive (map, tracks) → decide → command → advance time and judge → observe
+
+One :class:`Episode` runs both modes: the backend (:class:`Backend`) is PyBullet
+physics (:class:`rna_bullet.sim.backend.PhysicsBackend`) or the paper's grid world
+(:class:`rna_bullet.gridworld.GridBackend`); the perception (:mod:`rna_bullet.perception`)
+is the lidar's or the grid world's exact visual domain. Everything else is shared:
+the planner (built from the registry, :func:`rna_bullet.planning.make_planner`),
+when to decide, the route handed to the backend, the unreachable rule, the time
+limit, the result (one builder; mode-specific numbers in ``extras``) and the
+observers, which see a read-only :class:`LoopView`.
+
+A tick is one control period (physics: 1/control_hz; grid world: one cell step
+or one wait). The rules, in the order a tick applies them:
+
+* **arrival**: the base within δ/2 of the goal cell's centre (the grid world's
+  robot stands on cell centres, so there: on the goal cell);
+* **time limit**: a tick that starts at or after the limit ends the run as
+  ``timeout`` (the physics backend never steps past it);
+* **decide** on the first tick, when the robot nears the next cell's centre
+  (``replan_radius``), after every observation while it waits, and, after an
+  observation, when it was pushed off the route's cells, a cell of the route is
+  found blocked, or a tracked mover will cut the route (3.2,
+  :func:`rna_bullet.planning.prediction.route_is_safe`);
+* **unreachable**: the planner says so on the planning map and again on the
+  evidence alone (a held cell only steadies the plan), for ``unreachable_patience``
+  seconds in a row; meanwhile the robot holds its cell;
+* **judge**: the backend ends the run at the first contact (``collision``).
+
+The navigator's inputs are the observations, its own pose and the goal; the
+backend's ground truth is used only to judge (contacts, clearance).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from .constants import PHYSICS_HZ
+from .control.pure_pursuit import PurePursuitConfig, closest_segment
+from .planning import make_planner, planner_spec
+from .planning.base import Decision, Planner, PlannerConfig
+from .planning.prediction import route_is_safe
+from .result import RunResult, error_result, planning_stats
+from .robot_model import RobotGeometry
+from .types import OCCUPIED, Cell, MovingObstacle, Pose
+from .world import SensorConfig, World, field_edge_distance, load_world, sensor_problem, static_occupancy
+
+MODES = ("physics", "grid")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """How a run is carried out; the defaults are the project's standard setting."""
+
+    # The sensor is the world's [sensor] table (world.SensorConfig); these override single fields when set.
+    lidar_rays: int | None = None
+    lidar_rate: float | None = None  # scans per second
+    range_sigma: float | None = None  # lidar range noise, metres
+    dropout: float | None = None  # fraction of dropped rays
+    lidar_threads: int = 0  # rayTestBatch threads (0: all cores; rays are independent, so results do not change)
+    control_hz: float = 60.0  # pure pursuit updates per second (divides 240 Hz)
+    sample_hz: float = 20.0  # trajectory samples per second (FORMATS.md: at least every 0.05 s)
+    replan_radius: float = 0.1  # re-plan when this close to the next cell's centre (no stop per cell)
+    hold_tolerance: float = 0.05  # while waiting, hold within this of the cell centre (at most 0.4·δ, inside the arrival radius)
+    unreachable_patience: float = 2.0  # seconds the planner must keep saying "unreachable" before the run ends
+    map_hold: float = 0.5  # seconds per occupied scan a cleared cell still reads occupied to the planner (perception.mapping)
+    time_limit: float | None = None  # overrides the world's
+    max_decisions: int | None = None  # end the run as "timeout" after this many decisions (None: no such limit)
+    controller: PurePursuitConfig | None = None  # default: pure pursuit at the world's V_R
+
+    def __post_init__(self):
+        for name, hz in (("control_hz", self.control_hz), ("sample_hz", self.sample_hz)):
+            if hz <= 0 or abs(PHYSICS_HZ / hz - round(PHYSICS_HZ / hz)) > 1e-9:
+                raise ValueError(f"{name} must divide the physics rate of {PHYSICS_HZ} Hz, got {hz}")
+        if self.max_decisions is not None and (isinstance(self.max_decisions, bool) or self.max_decisions < 0):
+            raise ValueError(f"max_decisions must be a whole number >= 0 or None, got {self.max_decisions!r}")
+        self.check_sensor(self.sensor_for(None))
+
+    _SENSOR_FIELDS = (("rays", "lidar_rays"), ("rate", "lidar_rate"), ("range_sigma", "range_sigma"), ("dropout", "dropout"))
+
+    def sensor_for(self, world: World | None) -> SensorConfig:
+        """The world's [sensor] with the fields this config sets (the defaults' without a world)."""
+        base = world.sensor if world is not None else SensorConfig()
+        return replace(base, **{key: getattr(self, mine) for key, mine in self._SENSOR_FIELDS if getattr(self, mine) is not None})
+
+    def check_sensor(self, sensor: SensorConfig, world: World | None = None) -> None:
+        """A ValueError naming the field when these sensor settings are wrong (world.sensor_problem)."""
+        problem = sensor_problem(sensor, world)
+        if problem is not None:
+            name = dict(self._SENSOR_FIELDS).get(problem[0], problem[0])
+            raise ValueError(f"sensor {name}: {problem[1]}")
+
+    def time_limit_for(self, world: World) -> float:
+        return self.time_limit if self.time_limit is not None else world.effective_time_limit
+
+
+# ---------------------------------------------------------------------------- commands and verdicts
+
+
+@dataclass(frozen=True)
+class Route:
+    """Drive along these points (metres; pure pursuit in physics, cell by cell in the grid world).
+
+    ``target`` is the next cell the planner chose; None means hold at ``points[-1]``.
+    """
+
+    points: np.ndarray
+    cells: frozenset[Cell]
+    target: Cell | None
+
+
+@dataclass(frozen=True)
+class Velocity:
+    """A unicycle command: forward speed v (m/s, negative backwards) and yaw rate ω (rad/s)."""
+
+    v: float
+    omega: float
+
+
+@dataclass(frozen=True)
+class WheelSpeeds:
+    """The wheels' angular velocities (rad/s), left and right."""
+
+    left: float
+    right: float
+
+
+Command = Route | Velocity | WheelSpeeds
+
+
+class CommandError(ValueError):
+    """A command the backend cannot carry out (the message is the run's error message as it stands)."""
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """How a backend's period ended the run: the status, why, and the contacts (FORMATS.md ``collisions``)."""
+
+    status: str
+    message: str = ""
+    contacts: tuple[dict, ...] = ()
+
+
+@dataclass(frozen=True)
+class Judgement:
+    """The backend's measurements of a finished run (the judge's ground truth)."""
+
+    sim_time: float
+    min_clearance: float  # least distance from the footprint to a true shape or mover (inf: nothing to measure)
+    extras: dict = field(default_factory=dict)  # the mode's own numbers (docs/results.md "extras")
+
+
+class Backend(Protocol):
+    """A simulated world the episode runs in: spawn, sense, apply a command, advance time, judge."""
+
+    mode: str  # "physics" or "grid"
+    t: float  # simulated seconds since the spawn
+    trajectory: list  # [t, x, y, yaw_degrees] samples (FORMATS.md), kept by the backend as time advances
+    timing: dict  # wall seconds of its stages ("physics", "sensing", "control")
+
+    def planner_config(self, base: PlannerConfig) -> PlannerConfig:
+        """The planners' knowledge of how this backend's robot moves (its turn rate)."""
+        ...
+
+    def spawn(self, rng: np.random.Generator) -> Verdict | None:
+        """Build the world and place the robot; a verdict when the start itself is a contact."""
+        ...
+
+    def observations(self) -> list:
+        """Sense: the observations taken since the last call and now, oldest first (may be none)."""
+        ...
+
+    def pose(self) -> Pose: ...
+
+    def velocity(self) -> tuple[float, float]:
+        """The base's measured (forward speed m/s, yaw rate rad/s)."""
+        ...
+
+    def turn_delay(self, pose: Pose, toward) -> float:
+        """Seconds the robot turns on the spot before it drives toward the point (route safety)."""
+        ...
+
+    def apply(self, command: Command) -> None:
+        """Take the command for the next period (a :class:`CommandError` when it cannot)."""
+        ...
+
+    def advance(self, until: float) -> Verdict | None:
+        """One control period (never past ``until``); a verdict when it ended the run."""
+        ...
+
+    def end(self) -> None:
+        """The run is over: the last trajectory sample."""
+        ...
+
+    def judgement(self) -> Judgement: ...
+
+    def scene(self) -> Any:
+        """What observers may render the true world with (a camera), or None."""
+        ...
+
+    def close(self) -> None: ...
+
+
+# ---------------------------------------------------------------------------- observers
+
+
+@dataclass(frozen=True)
+class LoopView:
+    """What observers see at a control tick: the loop's state, read-only (no live simulation handle)."""
+
+    t: float
+    pose: tuple[float, float, float]
+    memory: np.ndarray  # the memory grid's state (UNKNOWN / FREE / OCCUPIED)
+    tracks: tuple[MovingObstacle, ...]
+    decision: Decision | None
+    trajectory: Sequence[tuple[float, float, float, float]]
+    planner: str
+    status: str  # "running" or the final status
+    world: World | None = None
+    mode: str = "physics"
+    robot_radius: float = 0.17
+    scene: Any = None  # physics: the backend's camera (sim.camera.SimScene); grid world: None
+
+
+class Observer(Protocol):
+    def on_tick(self, view: LoopView) -> None: ...
+    def on_end(self, view: LoopView, result: RunResult) -> None: ...
+
+
+# ---------------------------------------------------------------------------- the episode
+
+
+def _backend_for(mode: str, world: World, config: RunConfig, geometry: RobotGeometry) -> Backend:
+    if mode == "physics":
+        from .sim.backend import PhysicsBackend
+
+        return PhysicsBackend(world, config, geometry)
+    from .gridworld import GridBackend
+
+    return GridBackend(world, geometry.footprint_radius)
+
+
+def _perception_for(backend: Backend, world: World, config: RunConfig):
+    if backend.mode == "grid":
+        from .perception.exact import ExactPerception
+
+        return ExactPerception(world.grid)
+    from .perception.scans import LidarPerception
+
+    return LidarPerception(world.grid, config.sensor_for(world).range_sigma, hold=config.map_hold)
+
+
+class Episode:
+    """One navigation episode: :meth:`reset`, then :meth:`tick` until it returns a status, then :meth:`result`.
+
+    ``planner`` is a registry name (a fresh planner per reset) or a ready
+    :class:`~rna_bullet.planning.base.Planner` (used as it is); ``backend`` a mode
+    ("physics", "grid") or a :class:`Backend` of one's own (then the caller builds
+    a new one per reset: ``backend`` may also be a callable returning one).
+    """
+
+    def __init__(self, world: World | str | Path, planner: str | Planner = "rna", config: RunConfig | None = None,
+                 observers: Sequence[Observer] = (), backend: str | Any = "physics"):
+        self.world = world if isinstance(world, World) else load_world(world)
+        if isinstance(backend, str) and backend not in MODES:
+            raise ValueError(f"unknown mode {backend!r}; known: {', '.join(MODES)}")
+        if isinstance(planner, str):
+            self.spec = planner_spec(planner)  # an unknown name fails here, before anything runs
+            self.planner_name = planner
+        else:
+            self.spec, self.planner_name = None, getattr(planner, "name", type(planner).__name__)
+        self._planner_arg = planner
+        self.config = config or RunConfig()
+        self.observers = tuple(observers)
+        self._backend_arg = backend
+        self.mode = backend if isinstance(backend, str) else getattr(backend, "mode", "custom")
+        self.geometry = RobotGeometry.from_urdf()
+        self.backend: Backend | None = None
+        self.status: str | None = None
+        self._result: RunResult | None = None
+
+    # ------------------------------------------------------------------ reset
+
+    def reset(self, seed: int = 0) -> None:
+        """Start (again): a new backend world, perception and (named) planner, the seed's generator."""
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"seed must be a whole number >= 0, got {seed!r}")
+        self.close()
+        self.seed = int(seed)
+        self.wall0 = time.perf_counter()
+        self.status, self.message, self._result = None, "", None
+        self.collisions: tuple[dict, ...] = ()
+        self.limit = self.config.time_limit_for(self.world)
+        self.grid = self.world.grid
+        self.goal_cell: Cell = self.world.goal_cell
+        self.goal_xy = self.grid.center(self.goal_cell)
+        self.tracks: tuple[MovingObstacle, ...] = ()
+        self.decision: Decision | None = None
+        self.route: np.ndarray | None = None  # the polyline handed to the backend, metres
+        self.route_cells: frozenset[Cell] = frozenset()
+        self.target: Cell | None = None
+        self.unreachable_since: float | None = None
+        self.decisions = self.predicted = 0
+        self.predicted_points: list[tuple[float, float, float]] = []
+        self.subgoals: list[tuple[float, int, int]] = []
+        self.planning_ms: list[float] = []
+        self.timing = {"perception": 0.0, "planning": 0.0, "observers": 0.0}
+        self.perception = self.planning_map = None
+        try:
+            self.backend = self._make_backend()
+            base = PlannerConfig.for_world(self.world, self.geometry.footprint_radius)
+            self.pcfg = self.backend.planner_config(base)
+            if self.spec is not None:
+                truth = static_occupancy(self.world) if self.spec.needs_true_map else None  # the oracle's privilege
+                self.planner = make_planner(self.planner_name, self.pcfg, true_static=truth)
+            else:
+                self.planner = self._planner_arg
+            rng = np.random.default_rng(self.seed)
+            verdict = self.backend.spawn(rng)
+            self.perception = _perception_for(self.backend, self.world, self.config)
+            self.planning_map = self.perception.state
+        except Exception as exc:  # noqa: BLE001 - a run that cannot start is an "error" result
+            self._fail_to_start(f"{type(exc).__name__}: {exc}")
+            return
+        if verdict is not None:
+            self._finish(verdict.status, verdict.message, verdict.contacts)
+
+    def _make_backend(self) -> Backend:
+        arg = self._backend_arg
+        if isinstance(arg, str):
+            return _backend_for(arg, self.world, self.config, self.geometry)
+        return arg() if callable(arg) and not hasattr(arg, "spawn") else arg
+
+    # ------------------------------------------------------------------ the loop
+
+    def run(self, seed: int = 0) -> RunResult:
+        """:meth:`reset`, then :meth:`tick` until the run ends; its result."""
+        self.reset(seed)
+        try:
+            while self.tick() is None:
+                pass
+        finally:
+            if self.status is None:  # interrupted (Ctrl-C): observers still see the end, the world is closed
+                self._finish("error", "interrupted", ())
+        return self.result()
+
+    def tick(self, command: Command | None = None) -> str | None:
+        """One control period; the final status when the run ended, else None.
+
+        With ``command`` the caller drives (a :class:`Velocity`, :class:`WheelSpeeds` or
+        :class:`Route`) and the planner is not asked; otherwise the planner decides.
+        """
+        if self.status is not None:
+            return self.status
+        try:
+            outcome = self._tick(command)
+        except CommandError as exc:
+            outcome = ("error", str(exc), ())
+        except Exception as exc:  # noqa: BLE001 - a crash inside a run is a result, not a lost run
+            outcome = ("error", f"{type(exc).__name__}: {exc}", ())
+        if outcome is not None:
+            self._finish(*outcome)
+        return self.status
+
+    def _tick(self, command: Command | None):
+        b = self.backend
+        observations = b.observations()
+        if observations:
+            t0 = time.perf_counter()
+            for obs in observations:
+                self.planning_map, self.tracks = self.perception.update(obs, obs.t)
+            self.timing["perception"] += time.perf_counter() - t0
+        pose = b.pose()
+        if math.dist(pose[:2], self.goal_xy) <= self.world.cell / 2:
+            return "arrived", "", ()
+        if b.t >= self.limit - 1e-9:
+            return "timeout", f"time limit {self.limit:g} s reached", ()
+        if self.config.max_decisions is not None and self.decisions >= self.config.max_decisions:
+            return "timeout", f"decision limit {self.config.max_decisions} reached", ()
+        if command is None:
+            if self._needs_decision(pose, bool(observations)):
+                outcome = self._decide(pose)
+                if outcome is not None:
+                    return outcome
+            command = Route(self.route, self.route_cells, self.target)
+        b.apply(command)
+        verdict = b.advance(self.limit)
+        if verdict is not None:
+            return verdict.status, verdict.message, verdict.contacts
+        if self.observers:
+            t0 = time.perf_counter()
+            view = self.view("running")
+            for obs in self.observers:
+                obs.on_tick(view)
+            self.timing["observers"] += time.perf_counter() - t0
+        return None
+
+    # ------------------------------------------------------------------ deciding
+
+    def _needs_decision(self, pose, new_obs: bool) -> bool:
+        if self.decision is None or self.target is None:
+            return self.decision is None or new_obs  # first step, or waiting: reconsider with every observation
+        if self._to_go(pose) < self.config.replan_radius:
+            return True  # nearing the next cell: plan the next step without stopping
+        if not new_obs:
+            return False
+        if self.grid.cell_of(pose) not in self.route_cells:
+            return True  # pushed off the planned cells
+        if self.tracks and not self._route_is_safe(pose):
+            return True  # a moving obstacle will cut the way being driven: plan again now (3.2)
+        return any(self.planning_map[c] == OCCUPIED for c in self.route_cells)  # the path ahead was found blocked
+
+    def _route_is_safe(self, pose) -> bool:
+        """Collision prediction (3.2) for the rest of the route from where the robot stands."""
+        here = np.asarray(pose[:2], dtype=float)
+        k0, _ = closest_segment(self.route, here)
+        points = np.vstack([here[None, :], self.route[k0 + 1 :]])
+        return route_is_safe(self.pcfg, points, self.backend.t, self.tracks, self.grid,
+                             lambda toward: self.backend.turn_delay(pose, toward))
+
+    def _to_go(self, pose) -> float:
+        """Distance still to go along the route's first leg to its end (lateral offset ignored)."""
+        (ax, ay), (bx, by) = self.route[0], self.route[1]
+        lx, ly = bx - ax, by - ay
+        length = math.hypot(lx, ly)
+        if length < 1e-9:
+            return 0.0
+        return length - ((pose[0] - ax) * lx + (pose[1] - ay) * ly) / length
+
+    def _decide(self, pose):
+        """Plan (3.3 steps 2–5) from the cell the robot is in; returns a final outcome or None."""
+        cell = self.grid.cell_of(pose)
+        t = self.backend.t
+        t0 = time.perf_counter()
+        decision = self.planner.decide(self.planning_map, cell, self.goal_cell, self.tracks, t, heading=pose[2])
+        evidence = self.perception.state
+        if decision.status == "unreachable" and self.planning_map is not evidence:
+            # Held cells only steady the plan; that the goal is enclosed must follow from the evidence itself.
+            decision = self.planner.decide(evidence, cell, self.goal_cell, self.tracks, t, heading=pose[2])
+        dt = time.perf_counter() - t0
+        self.timing["planning"] += dt
+        self.planning_ms.append(dt * 1e3)
+        self.decisions += 1
+        if decision.predicted_collisions:
+            self.predicted += len(decision.predicted_collisions)
+            self.predicted_points.extend((t, pc.position[0], pc.position[1]) for pc in decision.predicted_collisions)
+        if decision.subgoal is not None and (not self.subgoals or self.subgoals[-1][1:] != tuple(decision.subgoal)):
+            self.subgoals.append((t, int(decision.subgoal[0]), int(decision.subgoal[1])))
+        self.decision = decision
+        if decision.status not in ("move", "wait", "arrived", "unreachable"):
+            raise CommandError(f"unknown decision status {decision.status!r}")
+        if decision.status == "unreachable":
+            if self.unreachable_since is None:
+                self.unreachable_since = t
+            self._hold(cell)
+            if t - self.unreachable_since >= self.config.unreachable_patience:
+                return "unreachable", "the planner proved the goal enclosed in the known map", ()
+            return None
+        self.unreachable_since = None
+        if decision.status == "move" and decision.next_cell is not None:
+            cells = list(decision.path[1:]) if len(decision.path) > 1 else [decision.next_cell]
+            if cells[0] != decision.next_cell:  # an evasive step off the planned path
+                cells = [decision.next_cell]
+            # The route runs through the centre of the robot's cell, so a bend there is rounded as planned.
+            self.route = self.grid.centers(np.asarray([cell, *cells]))
+            here = np.asarray(pose[:2])
+            behind = float(np.dot(here - self.route[0], self.route[1] - self.route[0])) < 0
+            if behind and math.dist(here, self.route[0]) > self.config.replan_radius:
+                self.route = np.vstack([here[None, :], self.route])  # reach this cell's centre first
+            self.route_cells = frozenset({cell, *cells})
+            self.target = tuple(decision.next_cell)
+        else:  # "wait" (or "arrived" by cell while the base is not yet within δ/2): hold at the cell's centre
+            self._hold(cell)
+        return None
+
+    def _hold(self, cell: Cell) -> None:
+        self.route = np.asarray([self.grid.center(cell)])
+        self.route_cells = frozenset({cell})
+        self.target = None
+
+    # ------------------------------------------------------------------ the end
+
+    def view(self, status: str | None = None) -> LoopView:
+        """The loop's state now, read-only."""
+        b = self.backend
+        return LoopView(
+            t=b.t, pose=b.pose(), memory=self.perception.state, tracks=self.tracks, decision=self.decision,
+            trajectory=b.trajectory, planner=self.planner_name, status=status or self.status or "running",
+            world=self.world, mode=b.mode, robot_radius=self.geometry.footprint_radius, scene=b.scene(),
+        )
+
+    def _fail_to_start(self, message: str) -> None:
+        self.status, self.message = "error", message
+        self._result = error_result(self.world, self.planner_name, self.seed, self.mode, message, time.perf_counter() - self.wall0)
+        if self.backend is not None:
+            self.backend.close()
+
+    def _finish(self, status: str, message: str, contacts: tuple[dict, ...]) -> None:
+        self.status, self.message, self.collisions = status, message, tuple(contacts)
+        try:
+            self.backend.end()
+            self._result = self._build_result(time.perf_counter() - self.wall0)
+        finally:  # observers hear of the end even when it came by an interrupt (a recorder then drops its file)
+            try:
+                view = self.view(status)
+                for obs in self.observers:
+                    obs.on_end(view, self._result)
+            finally:
+                self.backend.close()
+
+    def _build_result(self, wall: float) -> RunResult:
+        """The one result builder (FORMATS.md), for every backend."""
+        b = self.backend
+        judged = b.judgement()
+        traj = np.asarray([s[1:3] for s in b.trajectory], dtype=float).reshape(-1, 2)
+        length = float(np.sum(np.hypot(*np.diff(traj, axis=0).T))) if len(traj) > 1 else 0.0
+        radius = self.geometry.footprint_radius
+        clearance = judged.min_clearance
+        if not math.isfinite(clearance):  # nothing to measure against (no walls, obstacles or movers): the field's edge
+            clearance = field_edge_distance(self.world, traj) - radius
+        return RunResult(
+            world=self.world.name, world_file=self.world.source, planner=self.planner_name, seed=self.seed,
+            status=self.status, sim_time=judged.sim_time, wall_time=wall, decisions=self.decisions, path_length=length,
+            min_clearance=clearance, robot_radius=radius, collisions=self.collisions,
+            planning_ms=planning_stats(self.planning_ms), predicted_collisions=self.predicted,
+            trajectory=tuple(b.trajectory), mode=b.mode, message=self.message, subgoals=tuple(self.subgoals),
+            predicted_points=tuple(self.predicted_points), timing=dict(b.timing) | self.timing, extras=dict(judged.extras),
+        )
+
+    def result(self) -> RunResult:
+        """The run's result, once it has ended."""
+        if self._result is None:
+            raise RuntimeError("the episode has not ended yet: tick() until it returns a status")
+        return self._result
+
+    def close(self) -> None:
+        """Release the backend (PyBullet's client) of a run left unfinished."""
+        if self.backend is not None:
+            self.backend.close()
+
+
+def run(
+    world: World | str | Path,
+    planner: str | Planner = "rna",
+    seed: int = 0,
+    mode: str = "physics",
+    config: RunConfig | None = None,
+    observers: Sequence[Observer] = (),
+) -> RunResult:
+    """Run one episode and return its :class:`RunResult` (FORMATS.md).
+
+    ``world`` is a :class:`World` or the path of a world file; ``planner`` a registered
+    planner's name (``rna_bullet.planning.planner_names()``) or a planner object; ``mode``
+    "physics" (PyBullet) or "grid" (the paper's grid world). Bad arguments raise a ValueError
+    before anything runs; whatever goes wrong after that is a result of status "error".
+    """
+    return Episode(world, planner, config, observers, backend=mode).run(seed)

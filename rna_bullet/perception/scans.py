@@ -1,0 +1,45 @@
+"""Perception from lidar scans (physics): the memory grid, the mover tracker and the map hold.
+
+Per scan (ALGORITHM.md Section 2, paper 3.2): the tracker finds the moving
+obstacles first, the scan then goes into the memory grid without the moving
+tracks' hits, and the cells under each track are released from the map hold
+(their hits were the mover's, not a static obstacle's; :meth:`MemoryGrid.release`).
+The planner reads the held map (:attr:`MemoryGrid.planning_state`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..grid import GridSpec
+from ..types import MovingObstacle, Scan
+from ..world import disc_cells
+from .mapping import MemoryGrid
+from .tracking import Tracker, TrackerConfig
+
+
+class LidarPerception:
+    """:class:`~.base.Perception` of a robot with a planar lidar of range noise ``range_sigma``."""
+
+    def __init__(self, grid: GridSpec, range_sigma: float = 0.0, hold: float = 0.5):
+        self.grid, self.range_sigma, self.hold = grid, float(range_sigma), float(hold)
+        self.memory = MemoryGrid.for_noise(grid, self.range_sigma, hold=self.hold)
+        self.tracker = Tracker(TrackerConfig.for_noise(self.range_sigma))
+        self.tracks: tuple[MovingObstacle, ...] = ()
+        self.last_scan: Scan | None = None
+
+    @property
+    def state(self) -> np.ndarray:
+        return self.memory.state
+
+    def update(self, scan: Scan, t: float) -> tuple[np.ndarray, tuple[MovingObstacle, ...]]:
+        self.last_scan = scan
+        self.tracks = tuple(self.tracker.update(scan, self.memory))
+        self.memory.update(scan, exclude=self.tracker.moving_indices)
+        for track in self.tracks:  # the cells under a mover held its hits, not a static obstacle's
+            self.memory.release(disc_cells(track.position, track.radius + self.grid.cell / 2, self.grid))
+        return self.memory.planning_state, self.tracks
+
+    def clear(self) -> None:
+        """A new, empty memory grid (the tracker keeps its tracks)."""
+        self.memory = MemoryGrid.for_noise(self.grid, self.range_sigma, hold=self.hold)

@@ -1,0 +1,165 @@
+"""The physics backend of the episode loop: PyBullet at 240 Hz, the lidar, pure pursuit on the wheels.
+
+A control period is ``240 / control_hz`` physics steps. Before them the
+command is turned into wheel speeds once: a :class:`~rna_bullet.episode.Route`
+through pure pursuit (held still within ``hold_tolerance`` of a hold point), a
+:class:`~rna_bullet.episode.Velocity` or :class:`~rna_bullet.episode.WheelSpeeds`
+as given. Scans are taken at the lidar's rate, at the physics step they fall on
+(also between two control ticks when the rates do not divide), and handed to
+the loop at its next :meth:`observations`. The trajectory is sampled every
+``240 / sample_hz`` steps. The period ends the run at the first contact with a
+body other than the ground; it stops stepping at the time limit.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from ..constants import PHYSICS_HZ
+from ..control.pure_pursuit import ControllerState, PurePursuitConfig, heading_error, pure_pursuit
+from ..episode import CommandError, Judgement, Route, RunConfig, Velocity, Verdict, WheelSpeeds
+from ..planning.base import PlannerConfig
+from ..robot_model import RobotGeometry
+from ..types import Scan
+from ..world import World
+from .camera import SimScene
+from .lidar import Lidar, LidarConfig
+from .physics import Simulation
+
+
+class PhysicsBackend:
+    """:class:`~rna_bullet.episode.Backend` of one PyBullet world (its own DIRECT client)."""
+
+    mode = "physics"
+
+    def __init__(self, world: World, config: RunConfig, geometry: RobotGeometry | None = None):
+        self.world, self.config = world, config
+        self.geometry = geometry or RobotGeometry.from_urdf()
+        self.control = config.controller or PurePursuitConfig(speed=world.robot.speed)
+        self.sensor = config.sensor_for(world)  # the world's [sensor], as the config overrides it
+        config.check_sensor(self.sensor, world)  # before PyBullet starts
+        self.steps_control = round(PHYSICS_HZ / config.control_hz)
+        self.steps_sample = round(PHYSICS_HZ / config.sample_hz)
+        self.sim: Simulation | None = None
+        self.trajectory: list[tuple[float, float, float, float]] = []
+        self.timing = {"physics": 0.0, "sensing": 0.0, "control": 0.0}
+
+    def planner_config(self, base: PlannerConfig) -> PlannerConfig:
+        """The planner's prediction counts the time the robot needs to turn (3.2 on a real robot)."""
+        return replace(base, turn_rate=self.control.max_yaw_rate, reverse=self.control.allow_reverse)
+
+    def spawn(self, rng: np.random.Generator) -> Verdict | None:
+        self.sim = Simulation(self.world, self.geometry)
+        cfg = LidarConfig.for_world(self.world, footprint_radius=self.geometry.footprint_radius, sensor=self.sensor,
+                                    num_threads=self.config.lidar_threads)
+        self.lidar = Lidar(self.sim.client, self.sim.robot.body_id, cfg, rng)
+        self._scene = SimScene(self.sim.client)
+        self.steps_scan = round(PHYSICS_HZ / cfg.rate_hz)
+        self.controller_state = ControllerState()  # turning in place, driving backwards
+        self.command = None
+        self._pending: list[Scan] = []
+        self._scanned_at = -1
+        self._sample(force=True)
+        return None
+
+    @property
+    def t(self) -> float:
+        return self.sim.t
+
+    def pose(self):
+        return self.sim.robot.pose()
+
+    def velocity(self) -> tuple[float, float]:
+        return self.sim.robot.velocity()
+
+    # ------------------------------------------------------------------ sensing
+
+    def _scan(self) -> None:
+        """One lidar scan now (3.3 step 1), for the loop's next observations()."""
+        t0 = time.perf_counter()
+        self._pending.append(self.lidar.scan(self.sim.robot.pose(), self.sim.t))
+        self._scanned_at = self.sim.steps
+        self.timing["sensing"] += time.perf_counter() - t0
+
+    def observations(self) -> list[Scan]:
+        if self.sim.steps % self.steps_scan == 0 and self._scanned_at != self.sim.steps:
+            self._scan()
+        out, self._pending = self._pending, []
+        return out
+
+    # ------------------------------------------------------------------ acting
+
+    def turn_delay(self, pose, toward) -> float:
+        """The turn on the spot pure pursuit makes before driving toward the point, at its yaw-rate limit."""
+        turn = abs(heading_error(pose, toward, self.control, self.controller_state.reverse)[0])
+        return turn / self.control.max_yaw_rate if turn > self.control.turn_in_place_angle else 0.0
+
+    def apply(self, command) -> None:
+        if not isinstance(command, (Route, Velocity, WheelSpeeds)):
+            raise CommandError(f"the physics backend takes a Route, Velocity or WheelSpeeds command, got {type(command).__name__}")
+        self.command = command
+
+    def _drive(self) -> None:
+        """Control (3.3 step 6): the command as wheel speeds from the URDF's geometry."""
+        robot, cmd = self.sim.robot, self.command
+        if isinstance(cmd, WheelSpeeds):
+            robot.set_wheel_speeds(cmd.left, cmd.right)
+            return
+        if isinstance(cmd, Velocity):
+            robot.drive(cmd.v, cmd.omega)
+            return
+        pose = robot.pose()
+        if cmd is None or cmd.points is None:
+            robot.drive(0.0, 0.0)
+            return
+        if cmd.target is None and math.dist(pose[:2], cmd.points[-1]) < min(self.config.hold_tolerance, 0.4 * self.world.cell):
+            robot.drive(0.0, 0.0)
+            return
+        v, omega, self.controller_state = pure_pursuit(pose, cmd.points, self.control, self.controller_state)
+        robot.drive(v, omega)
+
+    def advance(self, until: float) -> Verdict | None:
+        sim = self.sim
+        t0 = time.perf_counter()
+        self._drive()
+        self.timing["control"] += time.perf_counter() - t0
+        for _ in range(self.steps_control):
+            t0 = time.perf_counter()
+            contacts = sim.step()
+            self.timing["physics"] += time.perf_counter() - t0
+            if sim.steps % self.steps_scan == 0 and sim.steps % self.steps_control:
+                self._scan()  # a scan between two control ticks (a rate that does not divide the control rate)
+            self._sample()
+            if contacts:
+                return Verdict("collision", f"touched {contacts[0].body}", tuple(c.to_json() for c in contacts))
+            if sim.t >= until - 1e-9:
+                return None
+        return None
+
+    # ------------------------------------------------------------------ records
+
+    def _sample(self, force: bool = False) -> None:
+        sim = self.sim
+        if not force and sim.steps % self.steps_sample:
+            return
+        if self.trajectory and abs(self.trajectory[-1][0] - sim.t) < 1e-12:
+            return
+        x, y, yaw = sim.robot.pose()
+        self.trajectory.append((round(sim.t, 6), x, y, math.degrees(yaw)))
+
+    def end(self) -> None:
+        self._sample(force=True)
+
+    def judgement(self) -> Judgement:
+        return Judgement(sim_time=round(self.sim.t, 6), min_clearance=self.sim.min_clearance)
+
+    def scene(self) -> SimScene:
+        return self._scene
+
+    def close(self) -> None:
+        if self.sim is not None:
+            self.sim.close()
