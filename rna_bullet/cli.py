@@ -90,18 +90,8 @@ def _seed(text: str) -> int:
 
 
 def _import_pybullet_quietly() -> None:
-    """PyBullet writes its build time to stderr when first imported; stderr is kept for our one-line messages."""
-    if "pybullet" in sys.modules:
-        return
-    sys.stderr.flush()
-    saved = os.dup(2)
-    try:
-        with open(os.devnull, "wb") as null:
-            os.dup2(null.fileno(), 2)
-            import pybullet  # noqa: F401
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
+    """PyBullet writes its build time to stderr when first imported; rna_bullet.sim imports it with stderr muted."""
+    from . import sim  # noqa: F401
 
 
 def parse_noise(text: str | None) -> tuple[float, float] | None:
@@ -128,7 +118,7 @@ def parse_noise(text: str | None) -> tuple[float, float] | None:
 
 
 def cmd_run(args) -> int:
-    from .planning import planner_names
+    from .planning import planner_names, planner_spec
 
     if args.mode == "physics":
         _import_pybullet_quietly()
@@ -136,6 +126,8 @@ def cmd_run(args) -> int:
 
     if args.planner not in planner_names():
         raise UsageError(f"--planner {args.planner}: unknown planner (known: {', '.join(planner_names())})")
+    if args.mode not in planner_spec(args.planner).modes:
+        raise UsageError(f"--planner {args.planner}: drives the wheels itself, so it needs --mode physics")
     noise = parse_noise(args.noise)
     config = RunConfig() if noise is None else RunConfig(range_sigma=noise[0], dropout=noise[1])
     out = _out_path(args.out, ".json", "--out")
@@ -242,7 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="navigate one world and print a one-line summary (exit 0 on arrival, 1 otherwise)")
     p.add_argument("world", metavar="WORLD", help="a world file (.toml) or the name of a shipped world")
-    p.add_argument("--planner", default="rna", help="rna (default), rna-paper, dstar-lite or astar-oracle")
+    p.add_argument("--planner", default="rna", help="rna (default), rna-paper, dstar-lite, astar-oracle or dwa (physics only)")
     p.add_argument("--seed", type=_seed, default=0, help=SEED_HELP + "; >= 0, default 0")
     p.add_argument("--mode", choices=("physics", "grid"), default="physics", help="PyBullet physics (default) or the paper's grid world")
     p.add_argument("--noise", metavar="SIGMA[,DROPOUT]", help=NOISE_HELP)

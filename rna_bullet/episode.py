@@ -14,10 +14,6 @@ observers, which see a read-only :class:`LoopView`.
 A tick is one control period (physics: 1/control_hz; grid world: one cell step
 or one wait). The rules, in the order a tick applies them:
 
-* **arrival**: the base within δ/2 of the goal cell's centre (the grid world's
-  robot stands on cell centres, so there: on the goal cell);
-* **time limit**: a tick that starts at or after the limit ends the run as
-  ``timeout`` (the physics backend never steps past it);
 * **decide** on the first tick, when the robot nears the next cell's centre
   (``replan_radius``), after every observation while it waits, and, after an
   observation, when it was pushed off the route's cells, a cell of the route is
@@ -26,7 +22,12 @@ or one wait). The rules, in the order a tick applies them:
 * **unreachable**: the planner says so on the planning map and again on the
   evidence alone (a held cell only steadies the plan), for ``unreachable_patience``
   seconds in a row; meanwhile the robot holds its cell;
-* **judge**: the backend ends the run at the first contact (``collision``).
+* **judge**: the backend ends the run at the first contact (``collision``); then,
+  where the robot stands at the end of the period (and at the spawn):
+  **arrival**, the base within δ/2 of the goal cell's centre (the grid world's
+  robot stands on cell centres, so there: on the goal cell), else the **time
+  limit** (the physics backend never steps past it; a grid step may end after it)
+  and ``max_decisions`` (``timeout``).
 
 The navigator's inputs are the observations, its own pose and the goal; the
 backend's ground truth is used only to judge (contacts, clearance).
@@ -275,6 +276,9 @@ class Episode:
         if isinstance(planner, str):
             self.spec = planner_spec(planner)  # an unknown name fails here, before anything runs
             self.planner_name = planner
+            if isinstance(backend, str) and backend not in self.spec.modes:
+                raise ValueError(f"planner {planner!r} drives the wheels itself (a controller): it runs in physics, "
+                                 f"not in the grid world, which moves cell by cell")
         else:
             self.spec, self.planner_name = None, getattr(planner, "name", type(planner).__name__)
         self._planner_arg = planner
@@ -286,6 +290,7 @@ class Episode:
         self.backend: Backend | None = None
         self.status: str | None = None
         self._result: RunResult | None = None
+        self._end_view: LoopView | None = None
 
     # ------------------------------------------------------------------ reset
 
@@ -296,7 +301,7 @@ class Episode:
         self.close()
         self.seed = int(seed)
         self.wall0 = time.perf_counter()
-        self.status, self.message, self._result = None, "", None
+        self.status, self.message, self._result, self._end_view = None, "", None, None
         self.collisions: tuple[dict, ...] = ()
         self.limit = self.config.time_limit_for(self.world)
         self.grid = self.world.grid
@@ -308,6 +313,7 @@ class Episode:
         self.route_cells: frozenset[Cell] = frozenset()
         self.target: Cell | None = None
         self.unreachable_since: float | None = None
+        self._last_command = None  # a controller's latest command (drives=True)
         self.decisions = self.predicted = 0
         self.predicted_points: list[tuple[float, float, float]] = []
         self.subgoals: list[tuple[float, int, int]] = []
@@ -330,8 +336,9 @@ class Episode:
         except Exception as exc:  # noqa: BLE001 - a run that cannot start is an "error" result
             self._fail_to_start(f"{type(exc).__name__}: {exc}")
             return
-        if verdict is not None:
-            self._finish(verdict.status, verdict.message, verdict.contacts)
+        outcome = (verdict.status, verdict.message, verdict.contacts) if verdict is not None else self._judge()
+        if outcome is not None:  # a contact at the start, or the start is the goal
+            self._finish(*outcome)
 
     def _make_backend(self) -> Backend:
         arg = self._backend_arg
@@ -370,23 +377,36 @@ class Episode:
             self._finish(*outcome)
         return self.status
 
-    def _tick(self, command: Command | None):
-        b = self.backend
-        observations = b.observations()
+    def sense(self) -> bool:
+        """Sense (3.3 step 1): the backend's new observations into perception; whether there were any."""
+        observations = self.backend.observations()
         if observations:
             t0 = time.perf_counter()
             for obs in observations:
                 self.planning_map, self.tracks = self.perception.update(obs, obs.t)
             self.timing["perception"] += time.perf_counter() - t0
-        pose = b.pose()
-        if math.dist(pose[:2], self.goal_xy) <= self.world.cell / 2:
+        return bool(observations)
+
+    def _judge(self):
+        """Arrival, then the time limit and the decision limit, where the robot stands now."""
+        if math.dist(self.backend.pose()[:2], self.goal_xy) <= self.world.cell / 2:
             return "arrived", "", ()
-        if b.t >= self.limit - 1e-9:
+        if self.backend.t >= self.limit - 1e-9:
             return "timeout", f"time limit {self.limit:g} s reached", ()
         if self.config.max_decisions is not None and self.decisions >= self.config.max_decisions:
             return "timeout", f"decision limit {self.config.max_decisions} reached", ()
+        return None
+
+    def _tick(self, command: Command | None):
+        b = self.backend
+        observed = self.sense()
+        pose = b.pose()
+        if command is None and self.spec is not None and self.spec.drives:
+            outcome, command = self._control(pose)
+            if outcome is not None:
+                return outcome
         if command is None:
-            if self._needs_decision(pose, bool(observations)):
+            if self._needs_decision(pose, observed):
                 outcome = self._decide(pose)
                 if outcome is not None:
                     return outcome
@@ -395,6 +415,9 @@ class Episode:
         verdict = b.advance(self.limit)
         if verdict is not None:
             return verdict.status, verdict.message, verdict.contacts
+        outcome = self._judge()
+        if outcome is not None:
+            return outcome
         if self.observers:
             t0 = time.perf_counter()
             view = self.view("running")
@@ -481,6 +504,35 @@ class Episode:
             self._hold(cell)
         return None
 
+    def _control(self, pose):
+        """A controller's wheel command for this period (planners registered with ``drives``, e.g. dwa)."""
+        b, t = self.backend, self.backend.t
+        t0 = time.perf_counter()
+        cmd = self.planner.command(pose, b.velocity(), self.planning_map, self.tracks, self.goal_xy, t)
+        fresh = cmd is not self._last_command  # it decides at its own rate and holds the command between
+        if fresh and cmd.status == "unreachable" and self.planning_map is not self.perception.state:
+            # Held cells only steady the plan; that the goal is enclosed must follow from the evidence itself.
+            enclosed = not self.planner.global_plan(self.perception.state, pose[:2], self.goal_xy)
+        else:
+            enclosed = cmd.status == "unreachable"
+        dt = time.perf_counter() - t0
+        self.timing["planning"] += dt
+        if fresh:
+            self._last_command = cmd
+            self.decisions += 1
+            self.planning_ms.append(dt * 1e3)
+            if cmd.clear_map:  # its recovery: perception forgets the map
+                self.perception.clear()
+                self.planning_map = self.perception.planning_map
+            if enclosed:
+                if self.unreachable_since is None:
+                    self.unreachable_since = t
+            else:
+                self.unreachable_since = None
+        if self.unreachable_since is not None and t - self.unreachable_since >= self.config.unreachable_patience:
+            return ("unreachable", "the planner proved the goal enclosed in the known map", ()), None
+        return None, Velocity(cmd.v, cmd.omega)
+
     def _hold(self, cell: Cell) -> None:
         self.route = np.asarray([self.grid.center(cell)])
         self.route_cells = frozenset({cell})
@@ -489,7 +541,9 @@ class Episode:
     # ------------------------------------------------------------------ the end
 
     def view(self, status: str | None = None) -> LoopView:
-        """The loop's state now, read-only."""
+        """The loop's state now, read-only (once the run has ended: its final state)."""
+        if self._end_view is not None:
+            return self._end_view
         b = self.backend
         return LoopView(
             t=b.t, pose=b.pose(), memory=self.perception.state, tracks=self.tracks, decision=self.decision,
@@ -511,6 +565,7 @@ class Episode:
         finally:  # observers hear of the end even when it came by an interrupt (a recorder then drops its file)
             try:
                 view = self.view(status)
+                self._end_view = replace(view, scene=None)  # what view() says from now on: the world is closed below
                 for obs in self.observers:
                     obs.on_end(view, self._result)
             finally:
@@ -532,8 +587,14 @@ class Episode:
             min_clearance=clearance, robot_radius=radius, collisions=self.collisions,
             planning_ms=planning_stats(self.planning_ms), predicted_collisions=self.predicted,
             trajectory=tuple(b.trajectory), mode=b.mode, message=self.message, subgoals=tuple(self.subgoals),
-            predicted_points=tuple(self.predicted_points), timing=dict(b.timing) | self.timing, extras=dict(judged.extras),
+            predicted_points=tuple(self.predicted_points), timing=dict(b.timing) | self.timing,
+            extras=dict(judged.extras) | self._planner_extras(),
         )
+
+    def _planner_extras(self) -> dict:
+        """The planner's own counters (a planner with an ``extras()`` method, as dwa's recoveries)."""
+        extras = getattr(self.planner, "extras", None)
+        return dict(extras()) if callable(extras) else {}
 
     def result(self) -> RunResult:
         """The run's result, once it has ended."""

@@ -12,30 +12,87 @@ machine gave while the benchmark ran (its load is printed).
 
 Targets (printed "met" / "NOT met"; exit 1 when one is missed, unless --no-verdict):
 at least 30x real time over all the worlds together, and every run arrives.
+
+``--compare DIR`` times another checkout too (DIR: its top folder, e.g. a git
+worktree of an older commit), in the same invocation: every world runs in a
+fresh process per tree (``rna_bullet.run`` through PYTHONPATH, so any tree with
+that API works), the two trees alternating, best of ``--repeat`` runs each; it
+prints both real-time factors and their ratio, and checks that this tree's is
+no lower than the other's (within ``--tolerance``, the machine's run-to-run noise).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import subprocess
 import sys
+from pathlib import Path
 
 from verdict import Verdicts, add_verdict_flag
 
-from rna_bullet.runner import run
+from rna_bullet import run
 from rna_bullet.world import load_world, resolve_world_path, shipped_worlds
 
 TARGET_RTF = 30.0
 STAGES = ("physics", "sensing", "perception", "planning", "control")
 
 
+HERE = Path(__file__).resolve().parent.parent
+#: One run in a fresh process, through the public API only (so an older tree runs it too).
+#: The wall time is the whole call, measured alike in both trees (world loaded before, PyBullet imported before).
+CHILD = ("import json, sys, time, pybullet, rna_bullet; w = rna_bullet.load_world(sys.argv[1]); t0 = time.perf_counter(); "
+         "r = rna_bullet.run(w, planner=sys.argv[2]); wall = time.perf_counter() - t0; "
+         "print(json.dumps({'status': r.status, 'sim_time': r.sim_time, 'wall_time': wall}))")
+
+
+def timed_run(tree: Path, world: Path, planner: str) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    out = subprocess.run([sys.executable, "-c", CHILD, str(world), planner], env=env, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def compare(paths: list[Path], planner: str, other: Path, repeat: int, tolerance: float, verdicts: Verdicts) -> None:
+    """This tree against ``other``, world by world, alternating, best of ``repeat``."""
+    trees = {"this": HERE, "other": other.resolve()}
+    print(f"comparing this tree ({trees['this']}) with {trees['other']}: best of {repeat} per world, alternating")
+    print(f"{'world':<15}{'sim s':>7}{'other RTF':>11}{'this RTF':>10}{'ratio':>8}")
+    totals = {k: [0.0, 0.0] for k in trees}
+    for path in paths:
+        best: dict[str, dict] = {}
+        for k in range(repeat):
+            for name in (("this", "other") if k % 2 == 0 else ("other", "this")):
+                r = timed_run(trees[name], path, planner)
+                if name not in best or r["wall_time"] < best[name]["wall_time"]:
+                    best[name] = r
+        for name, r in best.items():
+            totals[name][0] += r["sim_time"]
+            totals[name][1] += r["wall_time"]
+        a, b = (best[n]["sim_time"] / best[n]["wall_time"] for n in ("other", "this"))
+        print(f"{path.stem:<15}{best['this']['sim_time']:>7.1f}{a:>10.1f}x{b:>9.1f}x{b / a:>8.2f}")
+    rtf = {n: s / w for n, (s, w) in totals.items()}
+    print(f"{'all':<15}{totals['this'][0]:>7.1f}{rtf['other']:>10.1f}x{rtf['this']:>9.1f}x{rtf['this'] / rtf['other']:>8.2f}")
+    verdicts.check(f"this tree's real-time factor ≥ {1 - tolerance:g} × the other tree's", rtf["this"] >= (1 - tolerance) * rtf["other"],
+                   f"{rtf['this']:.1f}x vs {rtf['other']:.1f}x")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("worlds", nargs="*", help="worlds (default: every shipped world)")
     ap.add_argument("--planner", default="rna")
+    ap.add_argument("--compare", type=Path, metavar="DIR", help="also time the checkout in DIR (module docstring)")
+    ap.add_argument("--repeat", type=int, default=2, help="with --compare: runs per world and tree, the best counts (default 2)")
+    ap.add_argument("--tolerance", type=float, default=0.05, help="with --compare: allowed shortfall (default 0.05)")
     add_verdict_flag(ap)
     args = ap.parse_args(argv)
     paths = [resolve_world_path(w) for w in args.worlds] or shipped_worlds()
+    if args.compare is not None:
+        print(f"planner {args.planner}; {os.cpu_count()} cores; load average {os.getloadavg()[0]:.2f} at start")
+        verdicts = Verdicts(enforce=not args.no_verdict)
+        compare(paths, args.planner, args.compare, args.repeat, args.tolerance, verdicts)
+        print(f"load average {os.getloadavg()[0]:.2f} at end")
+        return verdicts.report()
     print(f"planner {args.planner}; {os.cpu_count()} cores; load average {os.getloadavg()[0]:.2f} at start")
     header = f"{'world':<15}{'status':<10}{'sim s':>7}{'wall s':>8}{'RTF':>7}" + "".join(f"{s:>12}" for s in STAGES) + f"{'other':>8}"
     print(header)

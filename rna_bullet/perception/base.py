@@ -29,6 +29,11 @@ class Perception(Protocol):
         """
         ...
 
+    @property
+    def planning_map(self) -> np.ndarray:
+        """What planners read now (the last :meth:`update`'s planning map)."""
+        ...
+
     def clear(self) -> None:
         """Forget the map (a controller's recovery asks for it: move_base's clear-costmap)."""
         ...

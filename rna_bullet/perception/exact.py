@@ -21,6 +21,10 @@ class ExactPerception:
         self.state = np.full(grid.shape, UNKNOWN, dtype=np.uint8)
         self.tracks: tuple[MovingObstacle, ...] = ()
 
+    @property
+    def planning_map(self) -> np.ndarray:
+        return self.state
+
     def update(self, observation: VDObservation, t: float) -> tuple[np.ndarray, tuple[MovingObstacle, ...]]:
         self.state[observation.box][observation.mask] = observation.states
         self.tracks = observation.movers

@@ -32,6 +32,10 @@ class LidarPerception:
     def state(self) -> np.ndarray:
         return self.memory.state
 
+    @property
+    def planning_map(self) -> np.ndarray:
+        return self.memory.planning_state
+
     def update(self, scan: Scan, t: float) -> tuple[np.ndarray, tuple[MovingObstacle, ...]]:
         self.last_scan = scan
         self.tracks = tuple(self.tracker.update(scan, self.memory))

@@ -5,12 +5,18 @@ Planners are found by name in a registry (:func:`register_planner`, :func:`make_
 * ``rna``: RNA with the memory-based sub-goal (ALGORITHM.md 3.1 [beyond]);
 * ``rna-paper``: RNA with the paper's sub-goal rule;
 * ``dstar-lite``: D* Lite with the free-space assumption (baseline);
-* ``astar-oracle``: A* on the true static map (baseline; the one that needs the true map).
+* ``astar-oracle``: A* on the true static map (baseline; the one that needs the true map);
+* ``dwa``: the Dynamic Window Approach over a global A* path, as move_base / Nav2 run it
+  (:mod:`rna_bullet.control.dwa`); it drives the wheels itself, so it runs in physics only.
 
 A planner of one's own is registered with a factory ``(PlannerConfig, true_static) → Planner``
 (``true_static`` is the world's true static occupancy for planners registered with
 ``needs_true_map=True``, else None) and is then run by name in both modes, as the
-built-in ones are (``examples/own_planner.py``).
+built-in ones are (``examples/own_planner.py``). A planner registered with
+``drives=True`` is a controller instead: every control period the loop asks it for a
+wheel command, ``command(pose, velocity, planning map, tracks, goal_xy, t)`` → an object
+with ``v``, ``omega``, ``status`` and ``clear_map`` (as :class:`~rna_bullet.control.dwa.DWACommand`),
+in physics only; ``extras()``, when it has one, goes into the result's ``extras``.
 """
 
 from __future__ import annotations
@@ -23,7 +29,7 @@ import numpy as np
 from .base import Planner, PlannerConfig
 from .msac import MSACResult, msac
 
-#: The built-in planners' names (the registry may hold more: :func:`planner_names`).
+#: The built-in planners that run in both modes (the registry holds more, ``dwa`` among them: :func:`planner_names`).
 PLANNERS = ("rna", "rna-paper", "dstar-lite", "astar-oracle")
 
 PlannerFactory = Callable[[PlannerConfig, "np.ndarray | None"], Planner]
@@ -37,6 +43,12 @@ class PlannerSpec:
     factory: PlannerFactory
     needs_true_map: bool = False  # the oracle's privilege: the world's true static occupancy
     description: str = ""
+    drives: bool = False  # a controller: a wheel command every control period (physics only)
+
+    @property
+    def modes(self) -> tuple[str, ...]:
+        """The modes it runs in: a controller needs the physics robot's wheels."""
+        return ("physics",) if self.drives else ("physics", "grid")
 
 
 def _rna(config, true_static):
@@ -65,6 +77,12 @@ def _astar_oracle(config, true_static):
     return AStarOraclePlanner(config, true_static)
 
 
+def _dwa(config, true_static):
+    from ..control.dwa import DWAConfig, DWAController
+
+    return DWAController(DWAConfig.for_robot(config.speed, config.turn_rate, reverse=config.reverse), config)
+
+
 _REGISTRY: dict[str, PlannerSpec] = {
     spec.name: spec
     for spec in (
@@ -72,17 +90,18 @@ _REGISTRY: dict[str, PlannerSpec] = {
         PlannerSpec("rna-paper", _rna_paper, description="RNA with the paper's sub-goal rule"),
         PlannerSpec("dstar-lite", _dstar_lite, description="D* Lite with the free-space assumption"),
         PlannerSpec("astar-oracle", _astar_oracle, needs_true_map=True, description="A* on the true static map"),
+        PlannerSpec("dwa", _dwa, description="the Dynamic Window Approach over a global A* path (physics only)", drives=True),
     )
 }
 
 
 def register_planner(name: str, factory: PlannerFactory, *, needs_true_map: bool = False, description: str = "",
-                     replace: bool = False) -> PlannerSpec:
+                     drives: bool = False, replace: bool = False) -> PlannerSpec:
     """Make ``factory`` available as planner ``name`` to :func:`make_planner` and ``rna_bullet.run``.
 
     ``factory(config, true_static)`` returns an object with the :class:`~.base.Planner` interface;
-    ``true_static`` is the true static occupancy when ``needs_true_map`` (else None). An existing
-    name is refused unless ``replace``.
+    ``true_static`` is the true static occupancy when ``needs_true_map`` (else None); ``drives``:
+    a controller (module docstring). An existing name is refused unless ``replace``.
     """
     if not isinstance(name, str) or not name or name != name.strip():
         raise ValueError(f"a planner's name must be a non-empty string without surrounding spaces, got {name!r}")
@@ -90,7 +109,7 @@ def register_planner(name: str, factory: PlannerFactory, *, needs_true_map: bool
         raise TypeError(f"planner {name!r}: the factory must be callable, got {factory!r}")
     if name in _REGISTRY and not replace:
         raise ValueError(f"planner {name!r} is registered already (pass replace=True to replace it)")
-    spec = PlannerSpec(name, factory, bool(needs_true_map), description)
+    spec = PlannerSpec(name, factory, bool(needs_true_map), description, bool(drives))
     _REGISTRY[name] = spec
     return spec
 

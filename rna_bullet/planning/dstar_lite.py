@@ -97,14 +97,6 @@ class FlatGrid:
             dx, dy = dy, dx
         return dx * UNIT + dy * (DIAG - UNIT)
 
-    def edge_cost(self, u: int, k: int) -> float:
-        """Cost of the k-th move from u in UNITs (inf when it is not allowed)."""
-        blk = self.blocked
-        d, c, a, b = self.nbrs[k]
-        if blk[u] or blk[u + d] or (a and (blk[u + a] or blk[u + b])):
-            return INF
-        return c
-
 
 class DStarLite:
     """The incremental search core on a bool blocked grid (True = blocked).

@@ -161,26 +161,36 @@ class Mp4Stream:
         self.path = Path(path)
         self.size = size
         self.tmp = temporary_sibling(self.path, suffix=".mp4")
-        try:
-            self._gen = imageio_ffmpeg.write_frames(
-                str(self.tmp), size, fps=fps, codec="libx264", pix_fmt_in="rgb24", pix_fmt_out="yuv420p",
-                quality=None, macro_block_size=2, ffmpeg_log_level="error",
-                output_params=["-crf", str(crf), "-preset", preset, "-movflags", "+faststart"],
-            )
-            self._gen.send(None)  # start ffmpeg
-        except BaseException:
-            self.tmp.unlink(missing_ok=True)
-            raise
         self.frames = 0
         self.done = False
         self.encoder_seconds = 0.0
         self._error: BaseException | None = None
         self._queue: queue.Queue | None = None
         self._thread: threading.Thread | None = None
-        if threaded:
-            self._queue = queue.Queue(maxsize=max(1, queue_frames))
-            self._thread = threading.Thread(target=self._pump, name=f"mp4:{self.path.name}", daemon=True)
-            self._thread.start()
+        self._gen = None
+        try:  # until the writer runs, an interrupt (Ctrl-C, SIGTERM) stops ffmpeg and leaves no file
+            self._gen = imageio_ffmpeg.write_frames(
+                str(self.tmp), size, fps=fps, codec="libx264", pix_fmt_in="rgb24", pix_fmt_out="yuv420p",
+                quality=None, macro_block_size=2, ffmpeg_log_level="error",
+                output_params=["-crf", str(crf), "-preset", preset, "-movflags", "+faststart"],
+            )
+            self._gen.send(None)  # start ffmpeg
+            if threaded:
+                self._queue = queue.Queue(maxsize=max(1, queue_frames))
+                thread = threading.Thread(target=self._pump, name=f"mp4:{self.path.name}", daemon=True)
+                thread.start()  # (waits for the thread to start: an interrupt may come here)
+                self._thread = thread
+        except BaseException:
+            self.done = True
+            try:
+                if self._queue is not None and self._thread is None:
+                    self._queue.put(None)  # a writer that started after all ends at once
+                if self._gen is not None:
+                    self._gen.close()
+            except BaseException:  # noqa: BLE001, S110 - ffmpeg may already be gone (it gets the Ctrl-C too)
+                pass
+            self.tmp.unlink(missing_ok=True)
+            raise
 
     def _send(self, frame: np.ndarray) -> None:
         t0 = time.perf_counter()
@@ -364,8 +374,8 @@ class VideoRecorder:
     frames renders once and writes it several times).
     """
 
-    def __init__(self, path: str | Path, world, config: VideoConfig | None = None):
-        self.path = Path(path)
+    def __init__(self, path: str | Path | None, world, config: VideoConfig | None = None):
+        self.path = None if path is None else Path(path)  # None: only draws frames (:meth:`frame`; NavEnv.render)
         self.world = world
         self.config = config or VideoConfig()
         self.camera = SceneCamera(world, self.config)
@@ -473,6 +483,8 @@ class VideoRecorder:
         self._held = None
         t0 = time.perf_counter()
         if self._stream is None:
+            if self.path is None:
+                raise ValueError("this recorder has no file to write (path None): it only draws frames")
             c = self.config
             self._stream = Mp4Stream(self.path, c.frame_size, c.fps, c.crf, c.preset, threaded=c.threaded)
         for _ in range(copies):

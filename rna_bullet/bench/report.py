@@ -1,0 +1,256 @@
+"""Benchmark reports: results.csv, summary.md and summary.png from the runs' JSON files.
+
+Every number of a run is read from its result (FORMATS.md); the length ratio is
+against the A* optimum of :func:`.jobs.oracle_length`, the score BARN's
+(:func:`.jobs.barn_score`); summary.md has a table over seeds per planner and category.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..io import atomic_write_text
+from ..record.summary import write_summary_png
+from ..result import STATUSES, RunResult
+from ..world import World
+from .executors import _hms
+from .jobs import Job, barn_score, oracle_length, run_config
+
+CSV_COLUMNS = (
+    "world", "category", "planner", "seed", "mode", "range_sigma", "dropout", "status", "sim_time", "path_length", "optimal_length", "length_ratio",
+    "time_ratio", "min_clearance", "planning_ms_p50", "planning_ms_p95", "predicted_collisions", "wall_time", "score", "message",
+)
+
+
+@dataclass
+class BenchReport:
+    """What a bench did: how many runs it executed and skipped, and where it wrote."""
+
+    out: Path
+    executed: int = 0
+    skipped: int = 0
+    errors: int = 0
+    wall_time: float = 0.0
+    interrupted: bool = False
+    results: list[RunResult] = field(default_factory=list)
+
+    @property
+    def csv(self) -> Path:
+        return self.out / "results.csv"
+
+    @property
+    def summary_md(self) -> Path:
+        return self.out / "summary.md"
+
+
+def result_path(out: Path, job: Job) -> Path:
+    return Path(out) / "runs" / f"{job.key}.json"
+
+
+def _existing(path: Path) -> RunResult | None:
+    try:
+        return RunResult.load(path)
+    except (OSError, ValueError, TypeError, KeyError):
+        return None  # absent or unreadable: run it (again)
+
+
+def _fmt(x, digits: int = 3) -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return ""
+    return f"{x:.{digits}f}" if isinstance(x, float) else str(x)
+
+
+def _category(world: World | None) -> str:
+    if world is None or not world.tags:
+        return "other"
+    return world.tags[0]
+
+
+def rows_for(results: Sequence[RunResult], worlds: dict[str, World], noise: tuple[float, float] | None = None) -> list[dict]:
+    """One CSV row (a dict over CSV_COLUMNS) per result; ``noise``: the bench's --noise (the sensor columns)."""
+    from ..robot_model import RobotGeometry
+
+    radius = RobotGeometry.from_urdf().footprint_radius
+    optimum = {name: oracle_length(w, radius) for name, w in worlds.items()}
+    rows = []
+    for r in results:
+        world = worlds.get(r.world)
+        opt = optimum.get(r.world, math.nan)
+        ratio = r.path_length / opt if r.status == "arrived" and math.isfinite(opt) and opt > 0 else None
+        speed = world.robot.speed if world is not None else math.nan
+        score = barn_score(r.status, r.sim_time, opt, speed) if world is not None else 0.0
+        time_ratio = r.sim_time / (opt / speed) if ratio is not None and world is not None else None
+        sensor = run_config(noise).sensor_for(world) if world is not None and r.mode == "physics" else None
+        rows.append({
+            "world": r.world, "category": _category(world), "planner": r.planner, "seed": r.seed, "mode": r.mode,
+            "range_sigma": None if sensor is None else sensor.range_sigma, "dropout": None if sensor is None else sensor.dropout,
+            "status": r.status,
+            "sim_time": r.sim_time, "path_length": r.path_length, "optimal_length": opt, "length_ratio": ratio,
+            "time_ratio": time_ratio, "min_clearance": None if r.status == "error" else r.min_clearance, "planning_ms_p50": r.planning_ms.get("p50", 0.0),
+            "planning_ms_p95": r.planning_ms.get("p95", 0.0), "predicted_collisions": r.predicted_collisions,
+            "wall_time": r.wall_time, "score": score, "message": r.message,
+        })
+    return rows
+
+
+def write_reports(jobs: Sequence[Job], worlds: dict[str, World], out: str | Path) -> list[RunResult]:
+    """results.csv, summary.md and summary.png from the JSON files present for these jobs (atomic writes)."""
+    out = Path(out)
+    results = [r for job in jobs if (r := _existing(result_path(out, job))) is not None]
+    rows = rows_for(results, worlds, jobs[0].noise if jobs else None)
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=CSV_COLUMNS, lineterminator="\n")
+    w.writeheader()
+    for row in rows:
+        w.writerow({k: _fmt(v, 4) if isinstance(v, float) else ("" if v is None else v) for k, v in row.items()})
+    atomic_write_text(out / "results.csv", buf.getvalue())
+    planners = list(dict.fromkeys(j.planner for j in jobs))
+    atomic_write_text(out / "summary.md", summary_markdown(rows, planners, expected=len(jobs)))
+    write_summary_png(rows, planners, out / "summary.png")
+    return results
+
+
+def planner_stats(rows: Sequence[dict], planner: str) -> dict:
+    mine = [r for r in rows if r["planner"] == planner]
+    counts = {s: sum(r["status"] == s for r in mine) for s in STATUSES}
+    ratios = [r["length_ratio"] for r in mine if r["length_ratio"] is not None]
+    times = [r["time_ratio"] for r in mine if r["time_ratio"] is not None]
+    p50 = [r["planning_ms_p50"] for r in mine if r["status"] != "error"]
+    p95 = [r["planning_ms_p95"] for r in mine if r["status"] != "error"]
+    return {
+        "runs": len(mine), **counts,
+        "time_ratio_mean": float(np.mean(times)) if times else None,
+        "ratio_mean": float(np.mean(ratios)) if ratios else None, "ratio_worst": float(np.max(ratios)) if ratios else None,
+        "p50_median": float(np.median(p50)) if p50 else None, "p95_median": float(np.median(p95)) if p95 else None,
+        "score": float(np.mean([r["score"] for r in mine])) if mine else None,
+        "wall": float(sum(r["wall_time"] for r in mine)),
+        "ratios": ratios, "p50s": p50,
+    }
+
+
+def summary_markdown(rows: Sequence[dict], planners: Sequence[str], expected: int | None = None) -> str:
+    modes = sorted({r["mode"] for r in rows})
+    worlds = sorted({r["world"] for r in rows})
+    lines = ["# Benchmark summary", ""]
+    lines.append(f"{len(rows)} runs{f' of {expected}' if expected is not None and expected != len(rows) else ''} "
+                 f"on {len(worlds)} worlds, mode {', '.join(modes) or '-'}.")
+    lines.append("")
+    lines.append("| planner | runs | arrived | collision | timeout | unreachable | error | length ratio mean | worst "
+                 "| time ratio mean | planning ms p50 (median) | p95 (median) | BARN score | wall s |")
+    lines.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for p in planners:
+        s = planner_stats(rows, p)
+        lines.append(f"| {p} | {s['runs']} | {s['arrived']} | {s['collision']} | {s['timeout']} | {s['unreachable']} | {s['error']} "
+                     f"| {_fmt(s['ratio_mean'])} | {_fmt(s['ratio_worst'])} | {_fmt(s['time_ratio_mean'])} | {_fmt(s['p50_median'], 2)} | {_fmt(s['p95_median'], 2)} "
+                     f"| {_fmt(s['score'])} | {_fmt(s['wall'], 0)} |")
+    cats = sorted({r["category"] for r in rows})
+    if len(cats) > 1:
+        lines += ["", "Arrivals by world category (arrived / runs):", ""]
+        lines.append("| planner | " + " | ".join(cats) + " |")
+        lines.append("|---|" + "---:|" * len(cats))
+        for p in planners:
+            cells = []
+            for c in cats:
+                mine = [r for r in rows if r["planner"] == p and r["category"] == c]
+                cells.append(f"{sum(r['status'] == 'arrived' for r in mine)}/{len(mine)}")
+            lines.append(f"| {p} | " + " | ".join(cells) + " |")
+    lines += ["", *seed_table(rows, planners)]
+    bad = [r for r in rows if r["status"] != "arrived"]
+    if bad:
+        lines += ["", "Runs that did not arrive:", ""]
+        for r in sorted(bad, key=lambda r: (r["planner"], r["world"], r["seed"])):
+            msg = (r["message"] or "").replace("|", "/")
+            lines.append(f"- {r['planner']} on {r['world']} (seed {r['seed']}): {r['status']}" + (f" - {msg}" if msg else ""))
+    lines += [
+        "",
+        ("Length ratio: metres driven / the A* optimum on the true static grid (arrived runs only); time ratio: "
+         "simulated time / T_opt (arrived runs only). "
+         "BARN score: mean over runs of 1[arrived]·T_opt / clip(T, 2·T_opt, 8·T_opt), T_opt = optimum / V_R, "
+         "T the run's simulated time (at most 0.5). Planning times: the median over runs of each run's p50 / p95 per decision."),
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def _seed_independent(row: dict) -> bool:
+    """A run the seed does not change (grid world, noise-free sensor): it stands for every seed."""
+    return row["mode"] != "physics" or not (row["range_sigma"] or row["dropout"])
+
+
+def _count(items, noun: str) -> str:
+    return f"{len(items)} {noun}{'' if len(items) == 1 else 's'}"
+
+
+def per_seed(rows: Sequence[dict]) -> dict[int, list[dict]]:
+    """The rows of each seed; a world's seed-independent run (it ran once) counts for every seed."""
+    seeds = sorted({r["seed"] for r in rows if not _seed_independent(r)}) or sorted({r["seed"] for r in rows})
+    out = {s: [r for r in rows if r["seed"] == s and not _seed_independent(r)] for s in seeds}
+    for r in rows:
+        if _seed_independent(r):
+            for s in seeds:
+                out[s].append(r)
+    return out
+
+
+SEED_METRICS = (  # (column, per-seed value from that seed's rows, digits)
+    ("arrived %", lambda rs: 100.0 * sum(r["status"] == "arrived" for r in rs) / len(rs), 1),
+    ("collision %", lambda rs: 100.0 * sum(r["status"] == "collision" for r in rs) / len(rs), 1),
+    ("length ratio", lambda rs: _mean_of(rs, "length_ratio"), 3),
+    ("time ratio", lambda rs: _mean_of(rs, "time_ratio"), 3),
+    ("BARN score", lambda rs: _mean_of(rs, "score"), 3),
+)
+
+
+def _mean_of(rows: Sequence[dict], key: str) -> float | None:
+    values = [r[key] for r in rows if r[key] is not None]
+    return float(np.mean(values)) if values else None
+
+
+def seed_spread(rows: Sequence[dict], metric) -> tuple[float, float, float, int] | None:
+    """(mean, min, max, seeds) over seeds of a metric computed from each seed's rows; None without a value."""
+    values = [v for rs in per_seed(rows).values() if rs and (v := metric(rs)) is not None]
+    if not values:
+        return None
+    return float(np.mean(values)), float(np.min(values)), float(np.max(values)), len(values)
+
+
+def seed_table(rows: Sequence[dict], planners: Sequence[str]) -> list[str]:
+    """summary.md's table over seeds: per planner and category, each metric's mean [min–max] over the seeds."""
+    noisy = sorted({r["world"] for r in rows if not _seed_independent(r)})
+    fixed = sorted({r["world"] for r in rows if _seed_independent(r)})
+    seeds = sorted({r["seed"] for r in rows if not _seed_independent(r)})
+    span = "-" if not seeds else (f"{seeds[0]}" if len(seeds) == 1 else f"{seeds[0]}–{seeds[-1]}" if seeds == list(range(seeds[0], seeds[-1] + 1)) else ", ".join(map(str, seeds)))
+    text = [(f"Over seeds: each metric per seed (over the category's worlds), then its mean [min–max] over the seeds. "
+            f"Seeds {span} on {_count(noisy, 'world')} with a noisy sensor")]
+    if fixed:
+        text[0] += (f"; {_count(fixed, 'world')} whose runs do not depend on the seed (noise-free sensor or grid world) "
+                    "ran once, standing for every seed")
+    text[0] += "."
+    cols = [m[0] for m in SEED_METRICS]
+    text += ["", "| planner | category | worlds | seeds | " + " | ".join(cols) + " |", "|---|---|---:|---:|" + "---:|" * len(cols)]
+    for p in planners:
+        for c in sorted({r["category"] for r in rows if r["planner"] == p}):
+            mine = [r for r in rows if r["planner"] == p and r["category"] == c]
+            cells, n_seeds = [], 0
+            for _, metric, digits in SEED_METRICS:
+                st = seed_spread(mine, metric)
+                if st is None:
+                    cells.append("")
+                    continue
+                mean, lo, hi, n_seeds = st
+                cells.append(_fmt(mean, digits) + (f" [{_fmt(lo, digits)}–{_fmt(hi, digits)}]" if n_seeds > 1 else ""))
+            text.append(f"| {p} | {c} | {len({r['world'] for r in mine})} | {n_seeds} | " + " | ".join(cells) + " |")
+    return text
+
+
+def report_line(report: BenchReport) -> str:
+    counts = {s: sum(r.status == s for r in report.results) for s in STATUSES}
+    told = ", ".join(f"{n} {s}" for s, n in counts.items() if n)
+    return (f"{report.out}: {len(report.results)} runs ({report.executed} run now, {report.skipped} already done): {told or 'none'}; "
+            f"wall {_hms(report.wall_time)}; {report.summary_md}")
