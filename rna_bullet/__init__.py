@@ -4,6 +4,11 @@
     world = rna_bullet.load_world("worlds/default.toml")
     result = rna_bullet.run(world, planner="rna", seed=0, mode="physics")
     print(result.status, result.to_json()[:80])
+
+``run`` is one :class:`Episode` (reset, tick until done) over a backend, PyBullet physics or
+the paper's grid world (docs/architecture.md); planners are found by name in a registry
+(``register_planner``); ``rna_bullet.env.NavEnv`` is a gymnasium environment over it.
+Importing the package, loading worlds and grid-world runs do not import PyBullet.
 """
 
 from .episode import Episode, RunConfig, run

@@ -108,7 +108,7 @@ def parse_noise(text: str | None) -> tuple[float, float] | None:
     except ValueError:
         raise UsageError(f"--noise {text}: give SIGMA[,DROPOUT] in metres and as a fraction (e.g. 0.02,0.05), or off") from None
     sigma, dropout = values[0], values[1] if len(values) == 2 else 0.0
-    from .runner import RunConfig
+    from .episode import RunConfig
 
     try:
         RunConfig(range_sigma=sigma, dropout=dropout)  # the [sensor] table's own checks
@@ -122,7 +122,7 @@ def cmd_run(args) -> int:
 
     if args.mode == "physics":
         _import_pybullet_quietly()
-    from .runner import RunConfig
+    from .episode import RunConfig
 
     if args.planner not in planner_names():
         raise UsageError(f"--planner {args.planner}: unknown planner (known: {', '.join(planner_names())})")
@@ -159,7 +159,7 @@ def cmd_run(args) -> int:
 
 def _run(args, world, config, out, record, video, plot, plot_config) -> int:
     """The run itself, once every input is checked and every output folder proven writable."""
-    from .runner import run
+    from .episode import run
 
     observers = []
     if record is not None:

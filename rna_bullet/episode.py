@@ -264,8 +264,8 @@ class Episode:
 
     ``planner`` is a registry name (a fresh planner per reset) or a ready
     :class:`~rna_bullet.planning.base.Planner` (used as it is); ``backend`` a mode
-    ("physics", "grid") or a :class:`Backend` of one's own (then the caller builds
-    a new one per reset: ``backend`` may also be a callable returning one).
+    ("physics", "grid"), a :class:`Backend` of one's own, or a factory of one (called
+    at every reset: a backend instance serves one run).
     """
 
     def __init__(self, world: World | str | Path, planner: str | Planner = "rna", config: RunConfig | None = None,
@@ -344,7 +344,7 @@ class Episode:
         arg = self._backend_arg
         if isinstance(arg, str):
             return _backend_for(arg, self.world, self.config, self.geometry)
-        return arg() if callable(arg) and not hasattr(arg, "spawn") else arg
+        return arg if hasattr(arg, "spawn") and not isinstance(arg, type) else arg()  # an instance, or a factory
 
     # ------------------------------------------------------------------ the loop
 

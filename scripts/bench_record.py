@@ -29,9 +29,9 @@ from pathlib import Path
 
 from verdict import Verdicts, add_verdict_flag
 
+from rna_bullet.episode import run
 from rna_bullet.record.plot import plot_run
 from rna_bullet.record.video import VIEWS, VideoConfig, VideoRecorder
-from rna_bullet.runner import run
 from rna_bullet.world import load_world, resolve_world_path
 
 

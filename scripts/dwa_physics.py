@@ -3,7 +3,7 @@
     python scripts/dwa_physics.py [--seed 0] [--noise 0.0] [--compare] [WORLD ...]
 
 A stand-in for the loop's integration (issue 17): the same PyBullet simulation,
-lidar, memory grid and tracker as ``rna_bullet.runner`` builds them, and the
+lidar, memory grid and tracker as ``rna_bullet.episode`` builds them, and the
 DWA controller (``rna_bullet.control.dwa``) driving the wheels directly at the
 loop's 60 Hz control ticks (it decides every 1/20 s and holds its command in
 between). A clear-map request is honoured by starting a fresh memory grid.
@@ -23,11 +23,11 @@ from dataclasses import replace
 import numpy as np
 
 from rna_bullet.control.dwa import DWAConfig, DWAController
+from rna_bullet.episode import RunConfig, run
 from rna_bullet.perception.mapping import MemoryGrid
 from rna_bullet.perception.tracking import Tracker, TrackerConfig
 from rna_bullet.planning.base import PlannerConfig
 from rna_bullet.robot_model import RobotGeometry
-from rna_bullet.runner import RunConfig, run
 from rna_bullet.sim.lidar import Lidar, LidarConfig
 from rna_bullet.sim.physics import PHYSICS_HZ, Simulation
 from rna_bullet.world import disc_cells, load_world, resolve_world_path

@@ -20,7 +20,7 @@ import argparse
 import math
 import time
 
-from rna_bullet.runner import RunConfig, run
+from rna_bullet.episode import RunConfig, run
 from rna_bullet.world import load_world, shipped_worlds
 
 SCAN_STEPS = 24  # 240 Hz physics / 10 Hz scans: the shipped worlds' sensor rate

@@ -34,7 +34,7 @@ def _first_worlds(n: int) -> list[Path]:
 
 
 def test_barn_world_imports_and_rna_arrives_without_contact_on_the_pinned_worlds():
-    from rna_bullet.runner import run
+    from rna_bullet.episode import run
 
     outcomes = {}
     for grid in _first_worlds(N_WORLDS):

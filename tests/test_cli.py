@@ -107,12 +107,12 @@ def test_a_name_too_long_for_the_system_is_one_line_in_every_command(tmp_path, c
 ], ids=["run --out", "run --record", "run --plot", "import -o", "bench --out"])
 def test_an_unwritable_output_is_refused_in_one_line_before_anything_runs(tmp_path, capsys, monkeypatch, argv):
     import rna_bullet.bench
-    import rna_bullet.runner
+    import rna_bullet.episode
 
     def must_not_run(*a, **k):
         raise AssertionError("the run started before its outputs were checked")
 
-    monkeypatch.setattr(rna_bullet.runner, "run", must_not_run)
+    monkeypatch.setattr(rna_bullet.episode, "run", must_not_run)
     monkeypatch.setattr(rna_bullet.bench, "run_bench", must_not_run)
     blocker = tmp_path / "a_file"
     blocker.write_text("in the way")
@@ -295,7 +295,7 @@ def test_a_physics_episode_that_fails_while_being_built_is_an_error_result_and_l
 
 
 def test_the_run_api_refuses_a_negative_seed_in_every_mode(tmp_path):
-    from rna_bullet.runner import run
+    from rna_bullet.episode import run
     from rna_bullet.world import load_world
 
     world = load_world(write(tmp_path))

@@ -47,19 +47,19 @@ def test_run_exits_1_when_the_robot_does_not_arrive():
 
 
 def test_bench_exits_1_when_a_job_ends_in_error_and_0_when_none_does(tmp_path, monkeypatch, capsys):
-    import rna_bullet.runner
+    import rna_bullet.episode
 
     worlds = [str(SHIPPED_WORLDS / "bench" / f"{n}.toml") for n in ("maze_0", "clutter_d05_0")]
     args = ["bench", *worlds, "--planners", "dstar-lite", "--mode", "grid", "--workers", "0", "--quiet"]
     assert main([*args, "--out", str(tmp_path / "ok")]) == 0
-    real = rna_bullet.runner.run
+    real = rna_bullet.episode.run
 
     def failing_on_maze(world, *a, **kw):
         if world.name == "maze_0":
             raise RuntimeError("injected planner failure")
         return real(world, *a, **kw)
 
-    monkeypatch.setattr(rna_bullet.runner, "run", failing_on_maze)
+    monkeypatch.setattr(rna_bullet.episode, "run", failing_on_maze)
     assert main([*args, "--out", str(tmp_path / "bad")]) == 1
     runs = {p.stem.split("__")[0]: json.loads(p.read_text()) for p in (tmp_path / "bad" / "runs").glob("*.json")}
     assert runs["maze_0"]["status"] == "error" and "injected planner failure" in runs["maze_0"]["message"]
@@ -154,7 +154,7 @@ phase = 0.5
 NOISY_RUN = """
 import json, sys
 import rna_bullet
-from rna_bullet.runner import RunConfig
+from rna_bullet.episode import RunConfig
 r = rna_bullet.run(sys.argv[1], planner="rna", seed=int(sys.argv[2]), config=RunConfig(range_sigma=0.03, dropout=0.1))
 print(json.dumps({"status": r.status, "contacts": len(r.collisions), "predicted": r.predicted_collisions,
                   "trajectory": r.trajectory}))

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from oracles import shortest_length
 
+from rna_bullet.episode import run
 from rna_bullet.result import RunResult, validate_result_dict
-from rna_bullet.runner import run
 from rna_bullet.world import load_world, shipped_worlds, static_occupancy
 
 WORLDS = {p.stem: p for p in shipped_worlds()}

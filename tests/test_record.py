@@ -97,7 +97,7 @@ class Spy:
 
 @pytest.fixture(scope="module")
 def recorded_run(tmp_path_factory):
-    from rna_bullet.runner import run
+    from rna_bullet.episode import run
 
     world = small_world()
     out = tmp_path_factory.mktemp("rec") / "nested" / "run.mp4"
@@ -199,7 +199,7 @@ def test_caption_text_is_readable_and_has_descenders(recorded_run):
 
 
 def test_recording_does_not_change_the_trajectory(recorded_run):
-    from rna_bullet.runner import run
+    from rna_bullet.episode import run
 
     world, result = recorded_run.world, recorded_run.result
     plain = run(world, planner="rna", seed=0)
@@ -519,7 +519,7 @@ def test_interrupted_or_abandoned_recordings_leave_no_file(fake, tmp_path):
     with pytest.raises(KeyboardInterrupt):
         try:
             raise KeyboardInterrupt
-        finally:  # as runner.run calls on_end while Ctrl-C propagates
+        finally:  # as Episode.run calls on_end while Ctrl-C propagates
             rec.on_end(view(0.5), None)
     assert list(tmp_path.iterdir()) == []
 

@@ -1,7 +1,7 @@
 """The interface every planner implements: memory grid + robot + goal + tracks → Decision.
 
-Pure numpy. The episode runner (physics) and the grid-world mode both call
-``Planner.decide`` once per robot step (paper Section 3.3) and act on the
+Pure numpy. The episode loop (rna_bullet.episode), in physics and in the grid world alike, calls
+``Planner.decide`` once per robot step (paper Section 3.3) and acts on the
 returned :class:`Decision`; recordings and logs read the rest of it.
 """
 
