@@ -18,7 +18,9 @@ or one wait). The rules, in the order a tick applies them:
   (``replan_radius``), after every observation while it waits, and, after an
   observation, when it was pushed off the route's cells, a cell of the route is
   found blocked, or a tracked mover will cut the route (3.2,
-  :func:`rna_bullet.planning.prediction.route_is_safe`);
+  :func:`rna_bullet.planning.prediction.route_is_safe`); a controller (a planner
+  registered with ``drives=True``, e.g. ``dwa``) is asked for a wheel command every
+  period instead, and a caller of ``tick(command)`` drives itself;
 * **unreachable**: the planner says so on the planning map and again on the
   evidence alone (a held cell only steadies the plan), for ``unreachable_patience``
   seconds in a row; meanwhile the robot holds its cell;
