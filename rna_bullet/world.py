@@ -8,6 +8,7 @@ navigator never sees it (it learns obstacles from its own scans).
 from __future__ import annotations
 
 import bisect
+import difflib
 import itertools
 import json
 import math
@@ -456,9 +457,18 @@ def _show(value) -> str:
 
 
 def load_world(path: str | Path) -> World:
-    """Read and validate a world file (FORMATS.md); raises :class:`WorldError` with a one-line message."""
-    path = Path(path)
-    raw = read_input(path, MAX_FILE_BYTES, "world file")
+    """Read and validate a world file (docs/world-format.md), or the shipped world of that name ("default", "maze.toml").
+
+    Raises :class:`WorldError` with a one-line message; for a name that is neither a file nor a
+    shipped world, the message suggests the close shipped names and lists them all.
+    """
+    path = resolve_world_path(path)
+    try:
+        raw = read_input(path, MAX_FILE_BYTES, "world file")
+    except WorldError as exc:
+        if exc.problem != "no such file":
+            raise
+        raise WorldError(exc.file, "", unknown_world_problem(path)) from None
     return world_from_dict(parse_toml(raw, str(path)), file=str(path), default_name=path.stem)
 
 
@@ -701,17 +711,113 @@ def _check_endpoints(world: World, r: _Reader) -> None:
 
 
 def shipped_worlds() -> list[Path]:
-    """The worlds shipped with the package (worlds/*.toml)."""
+    """The worlds shipped with the package (worlds/*.toml; the benchmark suite is the folder worlds/bench)."""
     return sorted(SHIPPED_WORLDS.glob("*.toml"))
 
 
+def _shipped(name: str) -> Path | None:
+    """The shipped world file (or folder, as "bench") of a bare name, or None."""
+    if name in ("", ".", "..") or "\0" in name:
+        return None
+    for candidate in (SHIPPED_WORLDS / name, SHIPPED_WORLDS / f"{name}.toml"):
+        if os.path.exists(candidate) and (candidate.suffix == ".toml" or os.path.isdir(candidate)):
+            return candidate
+    return None
+
+
 def resolve_world_path(name: str | Path) -> Path:
-    """A path as given, or the shipped world of that name when no such file exists."""
+    """A path as given when it exists; else, for a bare name ("maze", "maze.toml", "bench"), the shipped
+    world file or folder of that name; else the path as given (whose reading then fails)."""
     p = Path(name)
     if os.path.exists(p):  # (os.path.exists, unlike Path.exists, says False for a name too long instead of raising)
         return p
-    candidate = SHIPPED_WORLDS / (p.name if p.suffix == ".toml" else p.name + ".toml")
-    return candidate if os.path.exists(candidate) else p
+    if len(p.parts) == 1:
+        return _shipped(p.name) or p
+    return p
+
+
+def unknown_world_problem(name: str | Path) -> str:
+    """Why ``name`` names no world, for a one-line error: the close shipped names (difflib) and all of them."""
+    p = Path(name)
+    names = [q.stem for q in shipped_worlds()]
+    if len(p.parts) > 1:  # a path: no guessing, unless the file's name is a shipped one
+        hint = f" (a shipped world has that name: give it as {p.stem})" if _shipped(p.name) else ""
+        return f"no such file{hint}"
+    close = difflib.get_close_matches(p.stem, names, n=3, cutoff=0.6)
+    guess = f"did you mean {' or '.join(close)}? " if close else ""
+    return f"no such file, nor a shipped world of that name ({guess}shipped: {', '.join(names)}; rna-bullet list describes them)"
+
+
+# --------------------------------------------------------------------------- warnings
+
+
+def mover_obstacle_crossings(world: World) -> list[tuple[int, int, list[str]]]:
+    """Where a mover's scripted path runs through static obstacles: (mover, segment, obstacle names) for
+    each segment along which the mover's disc overlaps a box or a static cylinder (segment k joins
+    path[k] to path[k + 1]; for a "loop", the last joins the last waypoint to the first).
+
+    Movers are scripted and pass through anything in their way, so such a world is accepted, but
+    ``rna-bullet check`` warns about it. Exact geometry: segment-to-disc and segment-to-rotated-box
+    distances against the mover's radius.
+    """
+    boxes, cyls = world.boxes, world.cylinders
+    if not world.movers or not (boxes or cyls):
+        return []
+    names = [f"box[{k}]" for k in range(len(boxes))] + [f"cylinder[{k}]" for k in range(len(cyls))]
+    b_c = np.array([b.center for b in boxes], dtype=float).reshape(-1, 2)
+    b_h = np.array([b.size for b in boxes], dtype=float).reshape(-1, 2) / 2
+    b_yaw = np.radians(np.array([b.yaw for b in boxes], dtype=float))
+    cos, sin = np.cos(b_yaw), np.sin(b_yaw)
+    c_c = np.array([c.center for c in cyls], dtype=float).reshape(-1, 2)
+    c_r = np.array([c.radius for c in cyls], dtype=float)
+    found = []
+    for m, mover in enumerate(world.movers):
+        pts = list(mover.path) + ([mover.path[0]] if mover.mode == "loop" else [])
+        for k, (a, b) in enumerate(itertools.pairwise(pts)):
+            a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+            # boxes: the segment in each box's frame, against the axis-aligned rectangle [-h, h]
+            la = np.stack([cos * (a[0] - b_c[:, 0]) + sin * (a[1] - b_c[:, 1]), -sin * (a[0] - b_c[:, 0]) + cos * (a[1] - b_c[:, 1])], 1)
+            lb = np.stack([cos * (b[0] - b_c[:, 0]) + sin * (b[1] - b_c[:, 1]), -sin * (b[0] - b_c[:, 0]) + cos * (b[1] - b_c[:, 1])], 1)
+            d_box = _segment_rectangle_distance(la, lb, b_h)
+            d_cyl = _point_segment_distance(c_c, a, b) - c_r
+            hit = np.flatnonzero(np.concatenate([d_box, d_cyl]) < mover.radius - 1e-9)
+            if len(hit):
+                found.append((m, k, [names[q] for q in hit]))
+    return found
+
+
+def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distances from points p (N, 2) to the segment a-b (each of a, b: (2,) or (N, 2))."""
+    ab = b - a
+    den = np.sum(ab * ab, axis=-1)
+    u = np.clip(np.sum((p - a) * ab, axis=-1) / np.where(den > 0, den, 1.0), 0.0, 1.0)
+    return np.hypot(*(p - (a + u[..., None] * ab)).T)
+
+
+def _segment_rectangle_distance(a: np.ndarray, b: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Distances between segments a-b (N, 2 each) and the rectangles [-h, h] (N, 2); 0 where they meet."""
+    # do they meet? Liang-Barsky clipping of the segment to the rectangle
+    d = b - a
+    t0, t1 = np.zeros(len(a)), np.ones(len(a))
+    for axis in (0, 1):
+        for sign in (-1.0, 1.0):  # the half-planes sign·x <= h
+            num = h[:, axis] - sign * a[:, axis]
+            den = sign * d[:, axis]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = num / den
+            t1 = np.where(den > 0, np.minimum(t1, t), t1)
+            t0 = np.where(den < 0, np.maximum(t0, t), t0)
+            t1 = np.where((den == 0) & (num < 0), -1.0, t1)  # parallel and outside
+    meets = t0 <= t1
+    # otherwise: the least of the endpoints' distances to the rectangle and the corners' to the segment
+    def to_rect(p):
+        return np.hypot(*np.maximum(np.abs(p) - h, 0.0).T)
+
+    best = np.minimum(to_rect(a), to_rect(b))
+    for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+        corner = h * np.array([sx, sy], dtype=float)
+        best = np.minimum(best, _point_segment_distance(corner, a, b))
+    return np.where(meets, 0.0, best)
 
 
 # --------------------------------------------------------------------------- writing

@@ -239,7 +239,7 @@ def default() -> World:
     cylinders = (Cylinder(center=(7.25, 3.25), radius=0.35), Cylinder(center=(11.25, 9.75), radius=0.4), Cylinder(center=(16.75, 4.25), radius=0.3))
     movers = (
         Mover(radius=0.3, path=((7.25, 5.0), (7.25, 12.5)), speed=0.35, phase=3.0),
-        Mover(radius=0.3, path=((10.0, 1.5), (19.0, 1.5), (19.0, 6.5), (10.0, 6.5)), speed=0.4, mode="loop", phase=4.0),
+        Mover(radius=0.3, path=((10.0, 1.5), (19.0, 1.5), (19.0, 5.5), (10.0, 5.5)), speed=0.4, mode="loop", phase=4.0),  # clear of the wall at y >= 6
     )
     return World(
         name="default",
