@@ -45,7 +45,7 @@ from .io import atomic_write_text, own_temporaries_removed, prepare_output, writ
 from .planning import PLANNERS
 from .record.summary import write_summary_png
 from .result import STATUSES, RunResult
-from .world import World, load_world, resolve_world_path, static_occupancy, world_from_dict
+from .world import World, load_world, resolve_world_path, static_occupancy, unknown_world_problem, world_from_dict
 
 MODES = ("physics", "grid")
 CSV_COLUMNS = (
@@ -121,17 +121,16 @@ def find_worlds(items: Iterable[str | Path]) -> list[Path]:
     """World files from files, folders (their *.toml, sorted) and names of shipped worlds; BenchError if none."""
     paths: list[Path] = []
     for item in items:
-        p = Path(item)
+        p = resolve_world_path(item)  # a path, or a shipped world's (or the shipped suite's, "bench") name
         if os.path.isdir(p):  # (False, not an OSError, for a name too long)
             found = sorted(p.glob("*.toml"))
             if not found:
                 raise BenchError(f"{p}: no world files (*.toml) in this folder")
             paths += found
         else:
-            q = resolve_world_path(item)
-            if not os.path.exists(q):
-                raise BenchError(f"{item}: no such world file or folder")
-            paths.append(q)
+            if not os.path.exists(p):
+                raise BenchError(f"{item}: {unknown_world_problem(item, 'no such world file or folder')}")
+            paths.append(p)
     if not paths:
         raise BenchError("no worlds given")
     return list(dict.fromkeys(paths))
@@ -322,12 +321,17 @@ class DaskExecutor(_Executor):
 
 
 class Progress:
-    """One line on stderr, rewritten with \\r: done/total, skipped, errors, elapsed, estimate of what is left."""
+    """Progress on stderr: done/total, skipped, errors, elapsed, estimate of what is left.
+
+    On a terminal one line is redrawn with \\r; otherwise (a file, a pipe, CI's log) each finished
+    run is a plain line of its own, so a log holds no carriage returns.
+    """
 
     def __init__(self, total: int, skipped: int, stream=None, enabled: bool = True):
         self.total, self.skipped, self.done, self.errors = total, skipped, 0, 0
         self.stream = stream or sys.stderr
         self.enabled = enabled
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.t0 = time.monotonic()
         self.last = ""
 
@@ -335,7 +339,7 @@ class Progress:
         if status is not None:
             self.done += 1
             self.errors += status == "error"
-        if not self.enabled:
+        if not self.enabled or (status is None and not self.tty):
             return
         n = self.total - self.skipped
         frac = self.done / n if n else 1.0
@@ -344,17 +348,20 @@ class Progress:
         bar = "#" * filled + "." * (width - filled)
         el = time.monotonic() - self.t0
         eta = f", ~{_hms(el / self.done * (n - self.done))} left" if self.done else ""
-        line = f"[{bar}] {self.done}/{n} runs{f' ({self.skipped} done before)' if self.skipped else ''}" \
+        line = f"{f'[{bar}] ' if self.tty else ''}{self.done}/{n} runs{f' ({self.skipped} done before)' if self.skipped else ''}" \
                f"{f', {self.errors} errors' if self.errors else ''}, {_hms(el)}{eta}"
         if label:
             line += f"  {label}"
         line = line[:150]
-        self.stream.write("\r" + line + " " * max(0, len(self.last) - len(line)))
+        if self.tty:
+            self.stream.write("\r" + line + " " * max(0, len(self.last) - len(line)))
+        else:
+            self.stream.write(line + "\n")
         self.stream.flush()
         self.last = line
 
     def finish(self) -> None:
-        if self.enabled:
+        if self.enabled and self.tty:
             self.stream.write("\n")
             self.stream.flush()
 

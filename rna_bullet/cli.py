@@ -1,4 +1,4 @@
-"""The command line: ``rna-bullet check | run | bench | import``.
+"""The command line: ``rna-bullet list | check | run | bench | import`` (docs/cli.md).
 
 Exit codes: 0 success (a run arrived), 1 a run that did not arrive, 2 bad input,
 130 interrupted (Ctrl-C), 143 terminated (SIGTERM, handled as Ctrl-C is).
@@ -15,6 +15,7 @@ import re
 import signal
 import sys
 import threading
+import warnings
 from pathlib import Path
 
 from .io import own_temporaries_removed, prepare_output, write_problem
@@ -36,8 +37,7 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {self.prog}: {printable(message, 300)} (see {self.prog} --help)\n")
 
 
-def _world_summary(path: Path) -> str:
-    w = load_world(path)
+def _world_summary(path: Path, w) -> str:
     nx, ny = w.grid.shape
     return (
         f"{printable(str(path), 200)}: {printable(w.name)}: {w.size[0]:g} x {w.size[1]:g} m, {nx} x {ny} cells of {w.cell:g} m, "
@@ -45,15 +45,49 @@ def _world_summary(path: Path) -> str:
     )
 
 
+def _warn(message: str) -> None:
+    """A warning: one line on stderr; the command goes on (and its exit code is not changed)."""
+    print(f"warning: {printable(message, 500)}", file=sys.stderr)
+
+
 def cmd_check(args) -> int:
+    from .world import mover_obstacle_crossings
+
     status = 0
     for name in args.worlds:
+        path = resolve_world_path(name)
         try:
-            print(_world_summary(resolve_world_path(name)))
+            world = load_world(path)
         except WorldError as exc:
             print(f"error: {exc}", file=sys.stderr)
             status = 2
+            continue
+        print(_world_summary(path, world))
+        for m, k, hit in mover_obstacle_crossings(world):
+            mover = world.movers[m]
+            end = 0 if k + 1 == len(mover.path) else k + 1  # a loop's closing segment
+            names = ", ".join(hit[:3]) + (f" and {len(hit) - 3} more" if len(hit) > 3 else "")
+            _warn(f"{printable(str(path), 200)}: mover[{m}].path: the way from path[{k}] to path[{end}] runs through {names} "
+                  f"(a scripted mover passes through static obstacles; the world is used as it is)")
     return status
+
+
+def cmd_list(args) -> int:
+    """The shipped worlds (usable by name anywhere), with their sizes, tags and descriptions."""
+    from .world import SHIPPED_WORLDS, shipped_worlds
+
+    worlds = [load_world(p) for p in shipped_worlds()]
+    width = max(len(w.name) for w in worlds)
+    print(f"shipped worlds ({printable(str(SHIPPED_WORLDS), 200)}); give one by name, as in: rna-bullet run {worlds[0].name}")
+    for w in worlds:
+        tags = f" [{', '.join(w.tags)}]" if w.tags else ""
+        movers = f", {len(w.movers)} movers" if w.movers else ""
+        print(f"  {w.name:<{width}}  {w.size[0]:g} x {w.size[1]:g} m{movers}{tags}: {printable(w.description.strip(), 300)}")
+    suite = sorted((SHIPPED_WORLDS / "bench").glob("*.toml"))
+    if suite:
+        print(f"and the benchmark suite 'bench': {len(suite)} worlds in {printable(str(SHIPPED_WORLDS / 'bench'), 200)} "
+              f"(rna-bullet bench bench --mode grid)")
+    return 0
 
 
 def _out_path(value: str | None, suffix: str | tuple[str, ...], option: str) -> Path | None:
@@ -104,6 +138,16 @@ def _import_pybullet_quietly() -> None:
         os.close(saved)
 
 
+RECORD_OPTIONS = (("--fps", "fps"), ("--width", "width"), ("--height", "height"), ("--view", "view"), ("--text-size", "text_size"))
+
+
+def _needs(args, options, output: str, what: str) -> None:
+    """Options that only shape an output are refused without it: they would silently do nothing."""
+    idle = [flag for flag, key in options if getattr(args, key) is not None]
+    if idle:
+        raise UsageError(f"{', '.join(idle)}: no effect without {output} ({'they shape' if len(idle) > 1 else 'it shapes'} {what})")
+
+
 def cmd_run(args) -> int:
     from .planning import PLANNERS
 
@@ -116,19 +160,25 @@ def cmd_run(args) -> int:
     plot = _out_path(args.plot, (".png", ".svg", ".pdf"), "--plot")
     if args.mode == "grid" and (record or plot):
         raise UsageError("--record and --plot need --mode physics (the grid world has no camera)")
+    if args.mode == "grid" and args.verbose:
+        raise UsageError("-v needs --mode physics (the grid world's loop takes no observers yet)")
+    if record is None:
+        _needs(args, RECORD_OPTIONS, "--record", "the recording")
+    if plot is None:
+        _needs(args, (("--plot-width", "plot_width"),), "--plot", "the picture")
     video = plot_config = None
     if record is not None:
         from .record.video import VideoConfig
 
         try:
-            video = VideoConfig(fps=args.fps, width=args.width, height=args.height, view=args.view, text_size=args.text_size)
+            video = VideoConfig(**{key: getattr(args, key) for _, key in RECORD_OPTIONS if getattr(args, key) is not None})
         except ValueError as exc:
             raise UsageError(f"--record: {exc}") from None
     if plot is not None:
         from .record.plot import PlotConfig
 
         try:
-            plot_config = PlotConfig(width=args.plot_width)
+            plot_config = PlotConfig() if args.plot_width is None else PlotConfig(width=args.plot_width)
         except ValueError as exc:
             raise UsageError(f"--plot-width: {exc}") from None
     world = load_world(resolve_world_path(args.world))
@@ -147,6 +197,10 @@ def _run(args, world, out, record, video, plot, plot_config) -> int:
         from .record.video import VideoRecorder
 
         observers.append(VideoRecorder(record, world, video))
+    if args.verbose:
+        from .record.decisions import DecisionLog
+
+        observers.append(DecisionLog(world))
     result = run(world, planner=args.planner, seed=args.seed, mode=args.mode, observers=observers)
     if out is not None:
         result.save(out)
@@ -161,7 +215,7 @@ def _run(args, world, out, record, video, plot, plot_config) -> int:
 
 def cmd_import(args) -> int:
     """Import a ROS map.yaml, a MovingAI .map (+ .scen) or a BARN grid_N.npy into a world file (importers/)."""
-    from .importers import import_map
+    from .importers import MapWarning, import_map
     from .importers.boxes import parse_point
     from .world import save_world
 
@@ -172,12 +226,18 @@ def cmd_import(args) -> int:
         raise UsageError(str(exc)) from None
     out = _out_path(args.out, ".toml", "-o") or Path(Path(args.source).stem + ".toml")
     _prepare(out, "-o")
-    with own_temporaries_removed([out.parent]):
-        imported = import_map(
-            args.source, cell=args.cell, start=start, goal=goal, scen=args.scen, problem=args.problem,
-            unknown=args.unknown, margin=args.margin, resolution=args.resolution, name=args.name,
-        )
-        save_world(imported.world, out)
+    with own_temporaries_removed([out.parent]), warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MapWarning)
+        try:
+            imported = import_map(
+                args.source, cell=args.cell, start=start, goal=goal, scen=args.scen, problem=args.problem,
+                unknown=args.unknown, margin=args.margin, resolution=args.resolution, name=args.name,
+            )
+            save_world(imported.world, out)
+        finally:  # what the map's reader warned about, before the error if there is one
+            for w in caught:
+                if issubclass(w.category, MapWarning):
+                    _warn(str(w.message))
     if not args.quiet:
         print(f"{printable(str(out), 200)}: {printable(imported.summary(), 400)}")
     return 0
@@ -199,11 +259,21 @@ def cmd_bench(args) -> int:
     return 1 if report.errors or any(r.status == "error" for r in report.results) else 0
 
 
+DOCS = "docs/cli.md (the command line), docs/world-format.md, docs/results.md, docs/algorithm.md"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="rna-bullet", description="The RNA navigator in PyBullet: check worlds, run, benchmark, import maps.")
+    from . import __version__
+
+    parser = _Parser(prog="rna-bullet", description="The RNA navigator in PyBullet: list and check worlds, run, benchmark, import maps.",
+                     epilog=f"Reference, in the repository: {DOCS}.")
+    parser.add_argument("--version", action="version", version=f"rna-bullet {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    p = sub.add_parser("check", help="validate world files and print a one-line summary of each")
+    p = sub.add_parser("list", help="list the shipped worlds (usable by name anywhere) with their descriptions and tags")
+    p.set_defaults(func=cmd_list)
+
+    p = sub.add_parser("check", help="validate world files and print a one-line summary of each (warnings on stderr, exit 0)")
     p.add_argument("worlds", nargs="+", metavar="WORLD", help="world files (.toml) or names of shipped worlds")
     p.set_defaults(func=cmd_check)
 
@@ -215,13 +285,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="FILE.json", help="write the run result (FORMATS.md) here")
     p.add_argument("--record", metavar="FILE.mp4", help="write an MP4 recording of the run")
     p.add_argument("--plot", metavar="FILE.png", help="write a picture of the whole run: .png, or vector .svg / .pdf")
-    p.add_argument("--fps", type=float, default=10.0, help="recording frames per simulated second (default 10)")
-    p.add_argument("--width", type=int, default=640, help="width of each recording panel in pixels, even (default 640; the frame is twice as wide)")
-    p.add_argument("--height", type=int, default=480, help="height of the recording in pixels, even (default 480)")
-    p.add_argument("--text-size", type=int, help="recording caption and legend text in pixels (default 15 at --height 480, less below)")
-    p.add_argument("--plot-width", type=int, default=1000, help="width of the --plot picture in pixels (default 1000; height follows the field)")
-    p.add_argument("--view", choices=("auto", "world", "follow"), default="auto",
-                   help="recording's 3-D camera: the whole field, following the robot, or auto (default): the whole field when it fits")
+    p.add_argument("--fps", type=float, help="with --record: frames per simulated second (default 10)")
+    p.add_argument("--width", type=int, help="with --record: width of each panel in pixels, even (default 640; the frame is twice as wide)")
+    p.add_argument("--height", type=int, help="with --record: height of the recording in pixels, even (default 480)")
+    p.add_argument("--text-size", type=int, help="with --record: caption and legend text in pixels (default 15 at --height 480, less below)")
+    p.add_argument("--view", choices=("auto", "world", "follow"),
+                   help="with --record: the 3-D camera: the whole field, following the robot, or auto (default): the whole field when it fits")
+    p.add_argument("--plot-width", type=int, help="with --plot: width of the picture in pixels (default 1000; height follows the field)")
+    p.add_argument("-v", "--verbose", action="store_true",
+                   help="log every decision on stderr, one line each: t, cell, status, next cell, sub-goal, predicted collisions")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     p.set_defaults(func=cmd_run)
 

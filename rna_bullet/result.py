@@ -29,9 +29,9 @@ def planning_stats(ms: list[float]) -> dict[str, float]:
     }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class RunResult:
-    """One run of one planner on one world (FORMATS.md "Run result"), plus a few extra fields."""
+    """One run of one planner on one world (docs/results.md: FORMATS.md's run result plus a few extra fields)."""
 
     world: str
     world_file: str
@@ -63,6 +63,17 @@ class RunResult:
     def __post_init__(self):
         if len(self.trajectory) == 1:  # a run of no duration (start = goal, an error at t = 0): its one pose, at start and end
             object.__setattr__(self, "trajectory", (tuple(self.trajectory[0]),) * 2)
+
+    def __repr__(self) -> str:
+        """A short repr (a notebook shows this): the outcome and counts, not the trajectory's samples."""
+        return (f"RunResult(world={self.world!r}, planner={self.planner!r}, mode={self.mode!r}, seed={self.seed}, "
+                f"status={self.status!r}, sim_time={self.sim_time:.2f}, path_length={self.path_length:.2f}, "
+                f"min_clearance={self.min_clearance:.3f}, decisions={self.decisions}, collisions={len(self.collisions)}, "
+                f"trajectory=<{len(self.trajectory)} samples>)")
+
+    def trajectory_array(self) -> np.ndarray:
+        """The trajectory as a float array of shape (n, 4): columns t (s), x, y (m), yaw (degrees)."""
+        return np.asarray(self.trajectory, dtype=float).reshape(-1, 4)
 
     def to_dict(self) -> dict:
         d = asdict(self)

@@ -736,16 +736,16 @@ def resolve_world_path(name: str | Path) -> Path:
     return p
 
 
-def unknown_world_problem(name: str | Path) -> str:
+def unknown_world_problem(name: str | Path, what: str = "no such file") -> str:
     """Why ``name`` names no world, for a one-line error: the close shipped names (difflib) and all of them."""
     p = Path(name)
     names = [q.stem for q in shipped_worlds()]
     if len(p.parts) > 1:  # a path: no guessing, unless the file's name is a shipped one
         hint = f" (a shipped world has that name: give it as {p.stem})" if _shipped(p.name) else ""
-        return f"no such file{hint}"
+        return f"{what}{hint}"
     close = difflib.get_close_matches(p.stem, names, n=3, cutoff=0.6)
     guess = f"did you mean {' or '.join(close)}? " if close else ""
-    return f"no such file, nor a shipped world of that name ({guess}shipped: {', '.join(names)}; rna-bullet list describes them)"
+    return f"{what}, nor a shipped world of that name ({guess}shipped: {', '.join(names)}; rna-bullet list describes them)"
 
 
 # --------------------------------------------------------------------------- warnings

@@ -470,7 +470,7 @@ def run_case(case: Case, timeout: float, memory_mb: int, steps: int) -> Outcome:
         return Outcome(case, "crash", seconds, rss, f"signal {os.WTERMSIG(status)}; " + err)
     code = os.WEXITSTATUS(status)
     if code == 0:
-        return Outcome(case, "accepted" if not err.strip() else "bad-refusal", seconds, rss, err)
+        return Outcome(case, "accepted" if _only_warnings(err) else "bad-refusal", seconds, rss, err)
     if code == 2:
         return Outcome(case, "refused" if _good_refusal(case, err) else "bad-refusal", seconds, rss, err)
     if code == 3 or "Traceback" in err:
@@ -485,9 +485,15 @@ def _read(p: Path) -> str:
         return ""
 
 
+def _only_warnings(err: str) -> bool:
+    """Nothing on stderr but whole ``warning: ...`` lines (check's mover paths, import's ignored map.yaml keys)."""
+    return not err.strip() or (err.endswith("\n") and all(line.startswith("warning: ") for line in err.splitlines()))
+
+
 def _good_refusal(case: Case, err: str) -> bool:
-    """Exactly one line, ``error: ...``, naming one of the case's files (as the messages show names)."""
-    lines = err.splitlines()
+    """Exactly one line, ``error: ...``, naming one of the case's files (as the messages show names), after
+    any ``warning: ...`` lines."""
+    lines = [line for line in err.splitlines() if not line.startswith("warning: ")]
     if len(lines) != 1 or not lines[0].startswith("error: ") or not err.endswith("\n"):
         return False
     names = {printable(str(p), 200) for p in case.files} | {printable(str(case.folder / "imported.toml"), 200)}

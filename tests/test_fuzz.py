@@ -206,6 +206,7 @@ def test_barn_npy_headers_are_checked_before_the_data_is_read(tmp_path, shape, d
                                        "negate: 0", "negate: 2", "occupied_thresh: 0.65", "free_thresh: 0.2", "mode: raw", "mode: [a]",
                                        "  nested: 1", "a: {b: 1}", "x" * 3000 + ": 1"]), max_size=9),
        pgm=st.sampled_from([b"P5\n3 2\n255\n" + bytes([254] * 6), b"P5\n100000000000 1\n255\n\xfe", b"P2\n2 1\n255\n254 0\n", b"P6\n", b""]))
+@pytest.mark.filterwarnings("ignore::rna_bullet.importers.MapWarning")  # unknown keys ("a", "nested") are ignored with a warning
 def test_ros_maps_import_or_are_refused_in_one_line(tmp_path, lines, pgm):
     (tmp_path / "m.pgm").write_bytes(pgm)
     path = tmp_path / "map.yaml"

@@ -13,7 +13,7 @@ import pytest
 
 from rna_bullet.cli import main as cli_main
 from rna_bullet.grid import SQRT2
-from rna_bullet.importers import import_map
+from rna_bullet.importers import MapWarning, import_map
 from rna_bullet.importers.boxes import rectangles, resample
 from rna_bullet.importers.movingai import read_scen
 from rna_bullet.importers.ros_map import FREE, OCCUPIED, UNKNOWN, classify, read_pgm
@@ -379,7 +379,6 @@ def test_yaml_errors(tmp_path):
         ({"mode": "fancy"}, "mode: must be trinary, scale or raw"),
         ({"resolution": "-1"}, "resolution: must be positive"),
         ({"image": "nope.pgm"}, "no such image file"),
-        ({"colour": "red"}, "colour: unknown field"),
         ({"occupied_thresh": "1.5"}, "occupied_thresh: must lie in"),
     ]
     for changes, needle in cases:
@@ -388,7 +387,7 @@ def test_yaml_errors(tmp_path):
         assert needle in msg, (changes, msg)
         assert "m.yaml" in msg or "nope.pgm" in msg
     y = tmp_path / "n.yaml"
-    y.write_text("image: m.pgm\norigin:\n  - 0\n")
+    y.write_text("image: m.pgm\norigin:\nresolution: 0.5\n")
     assert "origin: has no value" in _err(tmp_path, source=y)
     (tmp_path / "bad.pgm").write_bytes(b"P5\n4 4\n255\n" + bytes(3))
     y = write(image="bad.pgm")
@@ -515,3 +514,46 @@ def test_an_imported_world_always_passes_check_even_from_a_long_file_name(tmp_pa
     assert cli_main(["import", str(m), "--start", "0,0", "--goal", "4,2", "-o", str(out), "--quiet"]) == 0
     w = load_world(out)
     assert len(w.name) <= 200 and w.name.startswith("nnn") and "..." in w.name
+
+
+# --------------------------------------------------------------------------- map.yaml through PyYAML (issue 16)
+
+
+def test_map_yaml_unknown_keys_are_warned_about_and_ignored_as_map_server_does(tmp_path):
+    (tmp_path / "m.pgm").write_bytes(b"P5\n2 2\n255\n" + bytes([254] * 4))
+    y = tmp_path / "m.yaml"
+    y.write_text(YAML.format(image="m.pgm", res=0.5) + "colour: red\nextra: {nested: [1, 2]}\n")
+    with pytest.warns(MapWarning) as caught:
+        imp = import_map(y, start=(0.2, 0.2), goal=(0.7, 0.7))
+    assert [str(w.message).split(": ")[1] for w in caught] == ["colour", "extra"]
+    assert all("unknown field, ignored" in str(w.message) and "\n" not in str(w.message) for w in caught)
+    assert imp.world.size == (1.0, 1.0) and not imp.world.boxes  # the map itself, all free
+    proc = subprocess.run([sys.executable, "-m", "rna_bullet.cli", "import", str(y), "--start", "0.2,0.2", "--goal", "0.7,0.7",
+                           "-o", str(tmp_path / "w.toml")], capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert [line.split(": ")[0] for line in proc.stderr.splitlines()] == ["warning", "warning"]
+    assert load_world(tmp_path / "w.toml").size == (1.0, 1.0)
+
+
+@pytest.mark.parametrize("text, needle", [
+    (YAML.format(image="m.pgm", res=0.5) + "resolution: 0.25\n", "resolution: given twice (lines 2 and 7)"),
+    ("image: m.pgm\nresolution: [0.5\n", "line 3: not valid YAML"),
+    ("- image: m.pgm\n", "must be a mapping of 'key: value' fields (line 1)"),
+    ("image: !!python/object/apply:os.system [echo]\n", "not valid YAML"),
+    ("resolution: " + "1" * 5000 + "\n", "an integer of more than 4300 digits"),
+    ("a: " + "[" * 5000 + "]" * 5000 + "\n", "nested too deeply"),
+])
+def test_map_yaml_that_is_not_a_flat_mapping_is_refused_in_one_line(tmp_path, text, needle):
+    y = tmp_path / "m.yaml"
+    y.write_text(text)
+    msg = _err(tmp_path, source=y, start=(0.2, 0.2), goal=(0.7, 0.7))
+    assert needle in msg and msg.startswith(str(y)), msg
+
+
+def test_map_yaml_block_lists_and_exponent_numbers_read_as_map_server_reads_them(tmp_path):
+    (tmp_path / "m.pgm").write_bytes(b"P5\n2 2\n255\n" + bytes([254] * 4))
+    y = tmp_path / "m.yaml"
+    y.write_text("image: m.pgm\nresolution: 5e-1\norigin:\n  - -1.0\n  - 2e0\n  - 0\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    imp = import_map(y, start=(-0.8, 2.2), goal=(-0.3, 2.7))
+    assert imp.source_cell == 0.5 and imp.shift == (1.0, -2.0)
+    assert imp.world.start_cell == (0, 0) and imp.world.goal_cell == (1, 1)

@@ -67,6 +67,13 @@ MAX_NPY_BYTES = 2**20  # a BARN grid_N.npy (30 x 30)
 MIN_RESOLUTION = 1e-4  # metres per pixel or map cell (resample to a world cell of at least MIN_CELL with --cell)
 
 
+class MapWarning(UserWarning):
+    """Something in a source map that the importer ignores, as the map's own tools do (an unknown map.yaml key).
+
+    Issued with :func:`warnings.warn`; ``rna-bullet import`` prints each as one ``warning:`` line on stderr.
+    """
+
+
 @dataclass(frozen=True)
 class Imported:
     """An imported map: the world, its grids and how it was placed."""
@@ -257,4 +264,4 @@ def with_name(imported: Imported, name: str) -> Imported:
     return replace(imported, world=replace(imported.world, name=name))
 
 
-__all__ = ["UNKNOWN_CHOICES", "Imported", "finish", "grid_world", "import_map"]
+__all__ = ["UNKNOWN_CHOICES", "Imported", "MapWarning", "finish", "grid_world", "import_map"]

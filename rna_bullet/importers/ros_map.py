@@ -22,11 +22,13 @@ The semantics are those of map_server (ROS 1) / nav2_map_server (ROS 2):
     101..255 unknown. As in nav2, ``negate`` does not apply to raw maps.
 * Unknown cells become free or occupied (``--unknown``, default occupied).
 
-The yaml is read by a small strict parser (no PyYAML dependency): one
-``key: value`` per line, ``#`` comments, values a number, a bool, a (quoted or
-bare) string, or a flat inline list ``[a, b, c]``. Anything else — nesting,
-multi-line values, duplicate or unknown keys — is refused with the file, line
-and field.
+The yaml is read with PyYAML's safe loader (``yaml.safe_load``'s own two steps, so that a
+key given twice is caught with its line instead of the last one silently winning). Keys
+map_server does not read are ignored with a :class:`~rna_bullet.importers.MapWarning`, as
+map_server ignores them; every field it reads is checked, each problem a one-line
+:class:`~rna_bullet.world.WorldError` naming the file and the field. Numbers may be
+written as YAML 1.1 leaves them strings (``5e-2``, without a dot): they are read as
+numbers, as map_server's yaml-cpp does.
 """
 
 from __future__ import annotations
@@ -34,16 +36,18 @@ from __future__ import annotations
 import math
 import os
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
 
-from ..world import WorldError, read_input
+from ..world import WorldError, _show, printable, read_input
 from . import (
     MAX_MAP_BYTES,
     MAX_MAP_PIXELS,
     MAX_P2_PIXELS,
     MAX_YAML_BYTES,
+    MapWarning,
     check_cell,
     check_map_shape,
     check_margin,
@@ -59,77 +63,69 @@ MODES = ("trinary", "scale", "raw")
 FREE, OCCUPIED, UNKNOWN = 0, 1, 2
 
 
-# --------------------------------------------------------------------------- yaml subset
-
-
-def _scalar(text: str):
-    t = text.strip()
-    if len(t) >= 2 and t[0] == t[-1] and t[0] in "\"'":
-        return t[1:-1]
-    low = t.lower()
-    if low in ("true", "yes", "on"):
-        return True
-    if low in ("false", "no", "off"):
-        return False
-    try:
-        if re.fullmatch(r"[-+]?\d+", t):
-            return int(t) if len(t) <= 18 else float(t)  # a longer integer as a float (maybe inf), never a digit-limit error
-        return float(t)
-    except ValueError:
-        return t
-
-
-def _strip_comment(line: str) -> str:
-    """Drop a ``#`` comment (not inside quotes)."""
-    quote = None
-    for k, ch in enumerate(line):
-        if quote:
-            if ch == quote:
-                quote = None
-        elif ch in "\"'":
-            quote = ch
-        elif ch == "#" and (k == 0 or line[k - 1] in " \t"):
-            return line[:k]
-    return line
+# --------------------------------------------------------------------------- map.yaml
 
 
 def parse_map_yaml(text: str, file: str) -> dict:
-    """The flat ``key: value`` subset of YAML that map.yaml files use."""
-    out: dict = {}
-    for lineno, raw in enumerate(text.splitlines(), 1):
-        line = _strip_comment(raw).rstrip()
-        if not line.strip() or line.strip() in ("---", "..."):
-            continue
-        if line[0] in " \t":
-            raise WorldError(file, f"line {lineno}", "indented or nested YAML is not supported (map.yaml is flat key: value)")
-        m = re.fullmatch(r"([A-Za-z_][A-Za-z0-9_]*)\s*:\s*(.*)", line)
-        if not m:
-            raise WorldError(file, f"line {lineno}", f"expected 'key: value', got {raw.strip()[:40]!r}")
-        key, value = m.group(1), m.group(2).strip()
-        if key in out:
-            raise WorldError(file, key, f"given twice (line {lineno})")
-        if key not in KNOWN_KEYS:
-            raise WorldError(file, key, f"unknown field (known: {', '.join(KNOWN_KEYS)})")
-        if value == "":
-            raise WorldError(file, key, "has no value (multi-line values are not supported)")
-        if value.startswith("["):
-            if not value.endswith("]"):
-                raise WorldError(file, key, f"unterminated list {value[:40]!r}")
-            inner = value[1:-1].strip()
-            if "[" in inner or "]" in inner or "{" in inner:
-                raise WorldError(file, key, "nested lists are not supported")
-            out[key] = [_scalar(v) for v in inner.split(",")] if inner else []
-        elif value.startswith(("{", "|", ">")):
-            raise WorldError(file, key, f"unsupported YAML value {value[:40]!r}")
+    """map.yaml's text → its top-level mapping, by PyYAML's safe loader; a key given twice is refused
+    with its line, unknown keys are warned about (:class:`MapWarning`) and dropped."""
+    import yaml
+
+    loader = yaml.SafeLoader(text)
+    try:
+        node = loader.get_single_node()  # yaml.safe_load = get_single_node + construct_document
+        if node is None:
+            return {}
+        if not isinstance(node, yaml.MappingNode):
+            raise WorldError(file, "", f"must be a mapping of 'key: value' fields (line {node.start_mark.line + 1})")
+        seen: dict = {}
+        for key_node, _ in node.value:
+            if isinstance(key_node, yaml.ScalarNode):
+                if key_node.value in seen:
+                    raise WorldError(file, key_node.value, f"given twice (lines {seen[key_node.value]} and {key_node.start_mark.line + 1})")
+                seen[key_node.value] = key_node.start_mark.line + 1
+        data = loader.construct_document(node)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or type(exc).__name__
+        raise WorldError(file, where, f"not valid YAML ({problem})") from None
+    except ValueError as exc:  # an integer past the interpreter's digit limit
+        why = "an integer of more than 4300 digits" if "digits" in str(exc) else str(exc)
+        raise WorldError(file, "", f"not valid YAML for a map ({why})") from None
+    except RecursionError:
+        raise WorldError(file, "", "not valid YAML for a map (nested too deeply)") from None
+    finally:
+        loader.dispose()
+    out = {}
+    for key, value in data.items():
+        if key in KNOWN_KEYS:
+            out[key] = value
         else:
-            out[key] = _scalar(value)
+            warnings.warn(MapWarning(f"{printable(file, 200)}: {printable(str(key), 80)}: unknown field, ignored as map_server ignores it "
+                                     f"(read: {', '.join(KNOWN_KEYS)})"), stacklevel=2)
     return out
 
 
+def _as_number(v):
+    """A YAML value as a number when it is one: ints, floats, and the strings YAML 1.1 leaves for ``5e-2``."""
+    if isinstance(v, str):
+        try:
+            return float(v)
+        except ValueError:
+            return v
+    if isinstance(v, int) and not isinstance(v, bool):
+        try:
+            return float(v)
+        except OverflowError:  # an integer beyond the float range
+            return math.inf
+    return v
+
+
 def _number(data: dict, key: str, file: str, lo: float | None = None, hi: float | None = None, positive: bool = False) -> float:
-    v = data[key]
+    v = _as_number(data[key])
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise WorldError(file, key, f"must be a finite number, got {str(v)[:40]!r}")
+        raise WorldError(file, key, f"must be a finite number, got {_show(v)}")
     if positive and v <= 0:
         raise WorldError(file, key, f"must be positive, got {v!r}")
     if (lo is not None and v < lo) or (hi is not None and v > hi):
@@ -145,19 +141,23 @@ def read_map_yaml(path: Path) -> dict:
     except UnicodeDecodeError:
         raise WorldError(file, "", "not a YAML text file (not UTF-8)") from None
     data = parse_map_yaml(text, file)
+    for key, value in data.items():
+        if value is None:
+            raise WorldError(file, key, "has no value")
     for key in REQUIRED_KEYS:
         if key not in data:
             raise WorldError(file, key, "required field is missing")
     image = data["image"]
     if not isinstance(image, str) or not image:
-        raise WorldError(file, "image", f"must be a file name, got {str(image)[:40]!r}")
+        raise WorldError(file, "image", f"must be a file name, got {_show(image)}")
     res = check_resolution(_number(data, "resolution", file, positive=True), file, "resolution")
     origin = data["origin"]
     if not isinstance(origin, list) or len(origin) != 3:
-        raise WorldError(file, "origin", f"must be a list [x, y, yaw], got {str(origin)[:40]!r}")
+        raise WorldError(file, "origin", f"must be a list [x, y, yaw], got {_show(origin)}")
+    origin = [_as_number(v) for v in origin]
     for k, v in enumerate(origin):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or abs(v) > MAX_ORIGIN:
-            raise WorldError(file, f"origin[{k}]", f"must be a number within ±{MAX_ORIGIN:g}, got {str(v)[:40]!r}")
+            raise WorldError(file, f"origin[{k}]", f"must be a number within ±{MAX_ORIGIN:g}, got {_show(v)}")
     if abs(origin[2]) > 1e-9:
         raise WorldError(
             file,
@@ -168,14 +168,14 @@ def read_map_yaml(path: Path) -> dict:
     if negate in (0, 1, True, False) and not isinstance(negate, float):
         negate = bool(negate)
     else:
-        raise WorldError(file, "negate", f"must be 0 or 1, got {str(negate)[:40]!r}")
+        raise WorldError(file, "negate", f"must be 0 or 1, got {_show(negate)}")
     occ_th = _number(data, "occupied_thresh", file, 0.0, 1.0)
     free_th = _number(data, "free_thresh", file, 0.0, 1.0)
     if free_th > occ_th:
         raise WorldError(file, "free_thresh", f"{free_th:g} exceeds occupied_thresh {occ_th:g}")
     mode = data.get("mode", "trinary")
     if mode not in MODES:
-        raise WorldError(file, "mode", f"must be trinary, scale or raw, got {str(mode)[:40]!r}")
+        raise WorldError(file, "mode", f"must be trinary, scale or raw, got {_show(mode)}")
     image_path = Path(image)
     if not image_path.is_absolute():
         image_path = path.parent / image_path
