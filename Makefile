@@ -19,8 +19,14 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	touch $(STAMP) $(RUN_STAMP)
 
 demo: $(RUN_STAMP)
-	$(BIN)/rna-bullet check worlds/default.toml
-	$(BIN)/rna-bullet run worlds/default.toml --out out/demo.json --record out/demo.mp4 --plot out/demo.png
+	$(BIN)/rna-bullet check default
+	$(BIN)/rna-bullet run default --out out/demo.json --record out/demo.mp4 --plot out/demo.png
+	@echo ""
+	@echo "make demo wrote:"
+	@echo "  $(CURDIR)/out/demo.json  the run result (docs/results.md)"
+	@echo "  $(CURDIR)/out/demo.mp4   the recording: the 3-D scene beside the planner's view"
+	@echo "  $(CURDIR)/out/demo.png   the whole run in one picture"
+	@echo "To have rna-bullet on your PATH:  . .venv/bin/activate   (then: rna-bullet list, rna-bullet --help, docs/cli.md)"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

@@ -259,30 +259,31 @@ def cmd_bench(args) -> int:
     return 1 if report.errors or any(r.status == "error" for r in report.results) else 0
 
 
-DOCS = "docs/cli.md (the command line), docs/world-format.md, docs/results.md, docs/algorithm.md"
+DOCS = ("The reference is in the repository's docs/: cli.md (the command line), world-format.md (world files),\n"
+        "results.md (run results and a bench's files), algorithm.md (RNA and where the code goes beyond the paper).")
 
 
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
     parser = _Parser(prog="rna-bullet", description="The RNA navigator in PyBullet: list and check worlds, run, benchmark, import maps.",
-                     epilog=f"Reference, in the repository: {DOCS}.")
+                     epilog=DOCS, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"rna-bullet {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    p = sub.add_parser("list", help="list the shipped worlds (usable by name anywhere) with their descriptions and tags")
+    p = sub.add_parser("list", epilog="docs/cli.md, section 'rna-bullet list', describes every option.", help="list the shipped worlds (usable by name anywhere) with their descriptions and tags")
     p.set_defaults(func=cmd_list)
 
-    p = sub.add_parser("check", help="validate world files and print a one-line summary of each (warnings on stderr, exit 0)")
+    p = sub.add_parser("check", epilog="docs/cli.md, section 'rna-bullet check', describes every option.", help="validate world files and print a one-line summary of each (warnings on stderr, exit 0)")
     p.add_argument("worlds", nargs="+", metavar="WORLD", help="world files (.toml) or names of shipped worlds")
     p.set_defaults(func=cmd_check)
 
-    p = sub.add_parser("run", help="navigate one world and print a one-line summary (exit 0 on arrival, 1 otherwise)")
+    p = sub.add_parser("run", epilog="docs/cli.md, section 'rna-bullet run', describes every option.", help="navigate one world and print a one-line summary (exit 0 on arrival, 1 otherwise)")
     p.add_argument("world", metavar="WORLD", help="a world file (.toml) or the name of a shipped world")
     p.add_argument("--planner", default="rna", help="rna (default), rna-paper, dstar-lite or astar-oracle")
     p.add_argument("--seed", type=_seed, default=0, help="seed of the run's random generator (sensor noise), >= 0; default 0")
     p.add_argument("--mode", choices=("physics", "grid"), default="physics", help="PyBullet physics (default) or the paper's grid world")
-    p.add_argument("--out", metavar="FILE.json", help="write the run result (FORMATS.md) here")
+    p.add_argument("--out", metavar="FILE.json", help="write the run result (docs/results.md) here")
     p.add_argument("--record", metavar="FILE.mp4", help="write an MP4 recording of the run")
     p.add_argument("--plot", metavar="FILE.png", help="write a picture of the whole run: .png, or vector .svg / .pdf")
     p.add_argument("--fps", type=float, help="with --record: frames per simulated second (default 10)")
@@ -297,7 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="print nothing")
     p.set_defaults(func=cmd_run)
 
-    p = sub.add_parser("bench", help="run planners x worlds x seeds as parallel jobs; write JSONs, results.csv, summary.md, summary.png")
+    p = sub.add_parser("bench", epilog="docs/cli.md, section 'rna-bullet bench', describes every option.", help="run planners x worlds x seeds as parallel jobs; write JSONs, results.csv, summary.md, summary.png")
     p.add_argument("worlds", nargs="+", metavar="WORLD_OR_DIR", help="world files, folders of them (*.toml) or names of shipped worlds")
     p.add_argument("--planners", default="rna,rna-paper,dstar-lite,astar-oracle", help="comma-separated planners (default: all four)")
     p.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per world and planner (default 1)")
@@ -309,7 +310,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress line, no summary line")
     p.set_defaults(func=cmd_bench)
 
-    p = sub.add_parser("import", help="import a ROS map.yaml, a MovingAI .map (+ .scen) or a BARN grid_N.npy into a world file")
+    p = sub.add_parser("import", epilog="docs/cli.md, section 'rna-bullet import', describes every option.", help="import a ROS map.yaml, a MovingAI .map (+ .scen) or a BARN grid_N.npy into a world file")
     p.add_argument("source", metavar="SOURCE", help="map.yaml (ROS map_server), NAME.map (MovingAI) or grid_N.npy (BARN)")
     p.add_argument("--cell", type=float, metavar="METRES", help="resample to this coarser cell (default: the map's own: ROS resolution, BARN 0.15 m, MovingAI --resolution)")
     p.add_argument("--start", metavar="X,Y", help="start in the source's frame: ROS map-frame metres, BARN metres, MovingAI map cell (column, row from the top)")

@@ -110,7 +110,7 @@ def test_run_records_an_mp4_and_plots_a_png_through_the_command_line(tmp_path, c
 def test_the_readmes_msac_call_runs_as_shown_and_finds_a_shortest_path():
     block = re.search(r"```python\n(.*?)```", README.read_text(), re.DOTALL).group(1).splitlines()
     assert block[0] == "import rna_bullet"
-    start = next(k for k, line in enumerate(block) if "blocked" in line or "numpy" in line)
+    start = block.index("import numpy as np")  # the msac example: the lines from there on
     code = "\n".join([block[0], *block[start:]])
     assert "rna_bullet.msac(" in code
     scope: dict = {}
