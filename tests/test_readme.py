@@ -30,7 +30,7 @@ NOT_CODE = ("", "toml", "json")  # plain fences (the layout) and data shown, not
 
 def fenced_blocks() -> list[tuple[str, str]]:
     """(language, text) of every fenced block, in order."""
-    return [(m.group(1), m.group(2)) for m in re.finditer(r"^```(\w*)\n(.*?)^```", README.read_text(encoding="utf-8"), re.M | re.S)]
+    return [(m.group(1), m.group(2)) for m in re.finditer(r"^```(\w*)\n(.*?)^```", README.read_text(encoding="utf-8"), re.MULTILINE | re.DOTALL)]
 
 
 def run_blocks() -> list[tuple[str, str]]:
@@ -72,7 +72,7 @@ def write_small_ros_map(folder: Path) -> None:
     """map.yaml + map.pgm: a free 4 x 4 m square with a wall across the middle, open at its right end."""
     pixels = bytearray([254] * PGM_SIDE * PGM_SIDE)
     for row in range(38, 42):
-        for col in range(0, 60):
+        for col in range(60):
             pixels[row * PGM_SIDE + col] = 0
     (folder / "map.pgm").write_bytes(f"P5\n{PGM_SIDE} {PGM_SIDE}\n255\n".encode() + bytes(pixels))
     (folder / "map.yaml").write_text("image: map.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
