@@ -32,7 +32,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest
 
 lint: $(STAMP)
-	$(BIN)/ruff check rna_bullet tests scripts
+	$(BIN)/ruff check rna_bullet tests scripts examples
 
 worlds: $(STAMP)
 	$(BIN)/python scripts/make_worlds.py

@@ -1,7 +1,7 @@
 """rna_bullet: the RNA navigator (Robot Navigation Ants) on a differential-drive robot in PyBullet.
 
     import rna_bullet
-    world = rna_bullet.load_world("worlds/default.toml")
+    world = rna_bullet.load_world("default")  # a shipped world by name, or any .toml path
     result = rna_bullet.run(world, planner="rna", seed=0, mode="physics")
     print(result.status, result.to_json()[:80])
 """

@@ -7,7 +7,7 @@ Jobs go through a ``concurrent.futures``-style executor: a local
 futures have the same interface: ``submit``, ``wait``). A job carries the world
 file's text, so a remote worker needs no shared folder; the main process writes
 every result, atomically, as ``runs/<world>__<planner>__<mode>__s<seed>.json``
-(FORMATS.md). At the end (and on Ctrl-C) ``results.csv``, ``summary.md`` and
+(docs/results.md). At the end (and on Ctrl-C) ``results.csv``, ``summary.md`` and
 ``summary.png`` are written from the JSON files present.
 
 Robustness: a job that raises, or whose worker process dies (BrokenProcessPool,
@@ -81,7 +81,7 @@ class Job:
 
 
 def error_result(job: Job, message: str, world: World | None = None, wall_time: float = 0.0) -> RunResult:
-    """A FORMATS.md result of status "error" for a job that produced none (it raised, or its process died)."""
+    """A run result of status "error" for a job that produced none (it raised, or its process died)."""
     from .result import error_result as make_error
 
     if world is None:

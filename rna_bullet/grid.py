@@ -4,7 +4,7 @@ Conventions used everywhere in rna_bullet:
 
 * A grid array is indexed ``a[i, j]`` with ``i`` the column (x) and ``j`` the
   row (y), shape ``(nx, ny)``; cell ``(0, 0)`` is the lower-left one, at the
-  world's origin (ALGORITHM.md Section 1).
+  world's origin (docs/algorithm.md Section 1).
 * The centre of cell ``(i, j)`` is ``((i + 0.5)·δ, (j + 0.5)·δ)``.
 * A straight move costs 1 and a diagonal move √2, in units of δ; a diagonal
   move is admissible only when both cells it passes between are free
@@ -119,7 +119,7 @@ def move_graph(blocked: np.ndarray, neighbourhood: int, source: np.ndarray | Non
 
 
 def inflation_cells(footprint_radius: float, safety_margin: float, cell: float) -> int:
-    """k of ALGORITHM.md Section 1: ceil((ρ + margin)/δ − 1/2), and 0 when the robot fits a cell."""
+    """k of docs/algorithm.md Section 1: ceil((ρ + margin)/δ − 1/2), and 0 when the robot fits a cell."""
     reach = footprint_radius + safety_margin
     if reach <= cell / 2.0:
         return 0

@@ -1,4 +1,4 @@
-"""The run result of FORMATS.md: one type for physics and grid-world runs, JSON in and out."""
+"""The run result (docs/results.md): one type for physics and grid-world runs, JSON in and out."""
 
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ def planning_stats(ms: list[float]) -> dict[str, float]:
 
 @dataclass(frozen=True, repr=False)
 class RunResult:
-    """One run of one planner on one world (docs/results.md: FORMATS.md's run result plus a few extra fields)."""
+    """One run of one planner on one world (docs/results.md: the fields of the spec plus a few extras)."""
 
     world: str
     world_file: str
@@ -48,7 +48,7 @@ class RunResult:
     planning_ms: dict
     predicted_collisions: int
     trajectory: tuple[tuple[float, float, float, float], ...]
-    # Extras (FORMATS.md allows added fields):
+    # Extras (the format allows added fields; docs/results.md, "Our extra fields"):
     mode: str = "physics"
     message: str = ""  # why a run ended as it did (the error for status "error")
     subgoals: tuple[tuple[float, int, int], ...] = ()  # [t, i, j] each time the local target changed
@@ -133,7 +133,7 @@ class RunResult:
 
 def error_result(world, planner: str, seed: int, mode: str, message: str, wall_time: float = 0.0,
                  world_name: str | None = None, world_file: str | None = None) -> RunResult:
-    """A FORMATS.md result of status "error" for a run that produced none (it could not start, it raised,
+    """A run result of status "error" for a run that produced none (it could not start, it raised,
     or its process died): the robot at its spawn pose (the origin when ``world`` is None), nothing measured
     (``min_clearance`` 0). The one place that makes such results, for the runner and the bench alike."""
     from .robot_model import RobotGeometry
@@ -149,7 +149,7 @@ def error_result(world, planner: str, seed: int, mode: str, message: str, wall_t
 
 
 def validate_result_dict(d: dict) -> list[str]:
-    """Problems of a run-result dict against FORMATS.md (empty when it conforms); for tests and checkers."""
+    """Problems of a run-result dict against the format of docs/results.md (empty when it conforms); for tests and checkers."""
     problems = []
     types = {
         "format": int, "world": str, "world_file": str, "planner": str, "seed": int, "status": str, "sim_time": (int, float),

@@ -1,4 +1,4 @@
-"""World files (FORMATS.md): TOML → frozen dataclasses, validation, and mover motion.
+"""World files (docs/world-format.md): TOML → frozen dataclasses, validation, and mover motion.
 
 Everything here is pure Python/numpy: the simulation builds bodies from a
 :class:`World`, the grid-world mode and the tests use its geometry, and the
@@ -114,7 +114,7 @@ class Cylinder:
 
 @dataclass(frozen=True)
 class Mover:
-    """A cylinder moved by script along a polyline (FORMATS.md): position is a pure function of t."""
+    """A cylinder moved by script along a polyline (docs/world-format.md, [[mover]]): position is a pure function of t."""
 
     radius: float
     path: tuple[tuple[float, float], ...]
@@ -834,7 +834,7 @@ def _pt(p) -> str:
 
 
 def dump_world(world: World) -> str:
-    """The world as TOML text in the FORMATS.md layout (the inverse of :func:`load_world`)."""
+    """The world as TOML text in the layout of docs/world-format.md (the inverse of :func:`load_world`)."""
     out = [f"name = {_quote(world.name)}"]
     if world.description:
         out.append(f"description = {_quote(world.description)}")

@@ -15,7 +15,7 @@ Each case runs in its own child process (``os.fork`` of this one, so the imports
 with its address space capped by ``resource.setrlimit(RLIMIT_AS)``: ``rna-bullet check`` (or
 ``rna-bullet import`` then ``check`` of the written world) through ``rna_bullet.cli.main``, and
 for an accepted world a short grid run (``run_gridworld``, ``--steps`` decisions) whose result
-must satisfy FORMATS.md. A case fails when it raises (a traceback), runs longer than
+must satisfy docs/results.md. A case fails when it raises (a traceback), runs longer than
 ``--timeout`` seconds (a hang), dies by a signal, writes a refusal that is not exactly one line
 ``error: ...`` naming one of its files, or peaks above ``--max-rss-mb`` (the children's
 ``ru_maxrss``, which counts the pages shared with this process too). Exit status 1 if any fails.

@@ -4,7 +4,7 @@ The look-ahead point is where a circle of radius L_d about the robot first
 leaves the path polyline; the curvature that reaches it is κ = 2·sin(α)/L_d
 with α the bearing of that point in the robot's frame (Coulter 1992). The
 robot drives at V_R, slows as |α| grows and turns in place when |α| is large
-(ALGORITHM.md, "Controller and physics"). A differential drive drives as well
+(docs/algorithm.md, "Controller and physics"). A differential drive drives as well
 backwards as forwards: when the path lies behind, the robot reverses along it
 rather than turning round (as Nav2's regulated pure pursuit may), which halves
 the worst turn in place and keeps it from dawdling on the spot when a moving

@@ -22,7 +22,7 @@ Conventions common to all importers:
   unknown pixels get (``--unknown``).
 * Start and goal must be free on the grid dilated by the robot's footprint
   (read from the URDF) plus the world's ``[robot] safety_margin`` — the
-  planners' inflation of ALGORITHM.md Section 1 — with the field's boundary
+  planners' inflation of docs/algorithm.md Section 1 — with the field's boundary
   counted as a wall, and connected on that grid (8-connected, no corner
   cutting). Otherwise a one-line :class:`~rna_bullet.world.WorldError`.
 

@@ -14,7 +14,7 @@ All grids follow :mod:`rna_bullet.grid`: ``a[i, j]`` with ``i`` the column (x),
   is a harder problem), but on maps a few times to tens of times fewer
   rectangles than cells.
 * :func:`check_endpoints` — start and goal free on the inflated grid and
-  connected (ALGORITHM.md Section 1).
+  connected (docs/algorithm.md Section 1).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The robot's memory grid (ALGORITHM.md Section 2): evidence from ray scans, with clearing.
+"""The robot's memory grid (docs/algorithm.md Section 2): evidence from ray scans, with clearing.
 
 Every ray of a scan is rasterised into the δ-grid by the project's one exact
 traversal (:func:`rna_bullet.grid.traverse_rays`): the cells it passes through

@@ -1,4 +1,4 @@
-"""Moving-obstacle tracking from scan points alone (ALGORITHM.md Section 2, paper 3.2).
+"""Moving-obstacle tracking from scan points alone (docs/algorithm.md Section 2, paper 3.2).
 
 Per scan: the hit points are cut into clusters where consecutive rays' hits
 lie more than ``cluster_gap`` apart; each cluster that could be a mover (a

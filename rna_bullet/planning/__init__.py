@@ -2,7 +2,7 @@
 
 ``make_planner(name, config)`` is the one way to get a navigator by name:
 
-* ``rna``: RNA with the memory-based sub-goal (ALGORITHM.md 3.1 [beyond]);
+* ``rna``: RNA with the memory-based sub-goal (docs/algorithm.md 3.1 [beyond]);
 * ``rna-paper``: RNA with the paper's sub-goal rule;
 * ``dstar-lite``: D* Lite with the free-space assumption (baseline);
 * ``astar-oracle``: A* on the true static map (baseline; needs ``true_static``).

@@ -7,7 +7,7 @@ and the cell that ant came from. An ant arriving with a length no shorter than
 the mark dies; the others mark the cell and walk on to every admissible
 neighbour. A cell holding marks of both groups is a meeting: a complete path of
 length mark_A + mark_B. The search ends when no meeting can be shorter than the
-best one, or when a group has no ants left (ALGORITHM.md Section 4).
+best one, or when a group has no ants left (docs/algorithm.md Section 4).
 
 Rounds. The ants of a group walk in rounds: round k holds the ants whose
 walked length lies in [k, k+1). Every move costs at least 1, so an ant of round

@@ -1,7 +1,7 @@
 """The RNA decision (paper Section 3.3): sub-goal → MSAC → collision prediction → one step.
 
 ``RNAPlanner`` is the navigator behind the names ``rna`` (memory-based sub-goal,
-ALGORITHM.md 3.1 [beyond]) and ``rna-paper`` (the paper's sub-goal rule). Each
+docs/algorithm.md 3.1 [beyond]) and ``rna-paper`` (the paper's sub-goal rule). Each
 call to :meth:`RNAPlanner.decide` is one pass of the global loop:
 
 1. arrived when the robot's cell is the goal's;
@@ -13,7 +13,7 @@ call to :meth:`RNAPlanner.decide` is one pass of the global loop:
    neighbouring cell that keeps the largest predicted distance.
 
 Planning uses the memory occupancy dilated by the robot's footprint
-(ALGORITHM.md Section 1). Two reliefs keep that from trapping the robot: when
+(docs/algorithm.md Section 1). Two reliefs keep that from trapping the robot: when
 the robot stands closer than ρ + margin to an obstacle, its window is inflated
 only to the robot's own clearance (it may move along or away, never closer);
 and the cells within the inflation radius of the goal are not inflated (the

@@ -8,7 +8,7 @@
   shortest distance from c to g_end on the memory grid (unknown taken as free)
   and d_VD the length of the shortest path to c inside VD; the best-scored
   reachable ring cell wins. :class:`DistanceField` keeps h and repairs it
-  incrementally where the map changed. ALGORITHM.md scores octile(P_R, c) +
+  incrementally where the map changed. The project's spec scores octile(P_R, c) +
   h(c); octile is only a lower bound of d_VD when obstacles stand in VD, and
   with it the choice can flip between two cells from one step to the next (a
   warehouse aisle with the way out behind the robot did exactly that). With

@@ -1,4 +1,4 @@
-"""A planar 2-D lidar: one ``rayTestBatch`` per scan from the robot's base (ALGORITHM.md Section 2).
+"""A planar 2-D lidar: one ``rayTestBatch`` per scan from the robot's base (docs/algorithm.md Section 2).
 
 The rays fan out over 360° in the horizontal plane at a fixed height above
 the ground, starting just outside the robot's footprint so the robot never
@@ -47,7 +47,7 @@ class LidarConfig:
 
         Square VD: every cell within Chebyshev distance r of the robot's cell,
         whose far corners lie (r + ½)·δ·√2 from that cell's centre (the
-        r·δ·√2 of ALGORITHM.md Section 2 reaches the corner cells' centres);
+        r·δ·√2 of docs/algorithm.md Section 2 reaches the corner cells' centres);
         circle VD: (r + ½)·δ.
         """
         r, d = world.robot.visual_range, world.cell

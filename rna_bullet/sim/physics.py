@@ -2,7 +2,7 @@
 
 It builds the ground, boundary walls, boxes, static cylinders and scripted
 movers; steps at a fixed 240 Hz, moving the movers kinematically as the pure
-function of time of FORMATS.md; reports robot contacts under the bodies' names
+function of time of docs/world-format.md; reports robot contacts under the bodies' names
 in the world's terms; and measures the robot's clearance. Ground truth lives
 here and only here: the navigator sees the world through the lidar alone.
 """
@@ -37,7 +37,7 @@ _COLOURS = {
 
 @dataclass(frozen=True)
 class Contact:
-    """A contact between the robot and a body other than the ground (FORMATS.md `collisions`)."""
+    """A contact between the robot and a body other than the ground (`collisions` of docs/results.md)."""
 
     t: float
     body: str  # "box[3]", "cylinder[0]", "mover[1]" or "wall"
