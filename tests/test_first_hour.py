@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_cli_paths import SHORT_WORLD
 
 import rna_bullet
 from rna_bullet.bench import Progress, find_worlds
@@ -31,14 +32,7 @@ from rna_bullet.world import (
 ROOT = Path(__file__).resolve().parents[1]
 CLI = [sys.executable, "-m", "rna_bullet.cli"]
 
-SMALL = """name = "small"
-size = [4.0, 3.0]
-start = [0.75, 0.75]
-goal = [3.25, 2.25]
-[[box]]
-center = [2.0, 1.0]
-size = [0.5, 1.0]
-"""
+SMALL = SHORT_WORLD  # 4 x 3 m, one box between start and goal
 
 
 def one_line_error(proc) -> str:
@@ -76,7 +70,7 @@ def test_load_world_takes_a_shipped_name_from_any_folder(tmp_path, monkeypatch):
 def test_a_local_file_wins_over_a_shipped_world_of_the_same_name(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "maze.toml").write_text(SMALL)
-    assert load_world("maze.toml").name == "small"
+    assert load_world("maze.toml").name == "short"
     assert load_world("maze").name == "maze"  # a bare name without a file of that name: the shipped one
 
 
@@ -147,7 +141,7 @@ def test_verbose_logs_one_line_per_decision_without_changing_the_run(tmp_path):
 
 
 def _mover_world(path, extra: str = "") -> str:
-    return SMALL.replace('name = "small"', 'name = "m"') + f'[[mover]]\nradius = 0.2\npath = {path}\nspeed = 0.3\n{extra}'
+    return SMALL.replace('name = "short"', 'name = "m"') + f'[[mover]]\nradius = 0.2\npath = {path}\nspeed = 0.3\n{extra}'
 
 
 def test_check_warns_about_a_mover_path_through_a_box_and_still_accepts_the_world(tmp_path):

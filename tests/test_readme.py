@@ -6,11 +6,13 @@ A command that is expected to fail says so in its comment, ``# exits N: why``, a
 other command must exit 0, and every file it names with ``--out``, ``--plot``, ``--record`` or ``-o`` must
 exist afterwards. ``make`` targets are the exception: ``make test`` is this suite and ``make demo`` records a
 minute-long video, so they are dry-run (``make -n``) in the repository, which shows the target exists and
-what it would run. The README names a user's ``map.yaml``; the folder gets a small one (4 x 4 m, a wall).
+what it would run. The README names a user's ``map.yaml``; the folder gets the small one that
+examples/import_ros_map.py writes.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import re
@@ -65,18 +67,12 @@ def outputs_named(command: str) -> list[str]:
     return re.findall(r"(?:--out|--plot|--record|-o)\s+(\S+)", command.split("#")[0])
 
 
-PGM_SIDE = 80  # pixels of 0.05 m: 4 x 4 m
-
-
-def write_small_ros_map(folder: Path) -> None:
-    """map.yaml + map.pgm: a free 4 x 4 m square with a wall across the middle, open at its right end."""
-    pixels = bytearray([254] * PGM_SIDE * PGM_SIDE)
-    for row in range(38, 42):
-        for col in range(60):
-            pixels[row * PGM_SIDE + col] = 0
-    (folder / "map.pgm").write_bytes(f"P5\n{PGM_SIDE} {PGM_SIDE}\n255\n".encode() + bytes(pixels))
-    (folder / "map.yaml").write_text("image: map.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
-                                     "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
+def write_small_ros_map(folder: Path) -> Path:
+    """The map examples/import_ros_map.py writes (4 x 4 m, a wall across, the map frame's origin at (-2, -2))."""
+    spec = importlib.util.spec_from_file_location("import_ros_map", ROOT / "examples" / "import_ros_map.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    return example.write_map(folder)
 
 
 @pytest.fixture(scope="module")
