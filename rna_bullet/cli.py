@@ -85,8 +85,8 @@ def cmd_list(args) -> int:
         print(f"  {w.name:<{width}}  {w.size[0]:g} x {w.size[1]:g} m{movers}{tags}: {printable(w.description.strip(), 300)}")
     suite = sorted((SHIPPED_WORLDS / "bench").glob("*.toml"))
     if suite:
-        print(f"and the benchmark suite 'bench': {len(suite)} worlds in {printable(str(SHIPPED_WORLDS / 'bench'), 200)} "
-              f"(rna-bullet bench bench --mode grid)")
+        print(f"and the benchmark suite, by the name bench: {len(suite)} worlds in {printable(str(SHIPPED_WORLDS / 'bench'), 200)} "
+              f"(rna-bullet bench bench --mode grid runs them all)")
     return 0
 
 
