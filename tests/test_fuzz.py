@@ -57,6 +57,18 @@ values = st.recursive(scalars, lambda inner: st.lists(inner, max_size=4) | st.di
 odd_keys = st.one_of(st.text(min_size=1, max_size=20), st.just("k" * 100_000), st.just("new\nline"), st.sampled_from(["colour", "Size", "size "]))
 
 
+def _clear_of_endpoints(box: dict, w: dict, cell: float) -> bool:
+    """Whether the box's circumscribed disc keeps off the start's and the goal's cell squares."""
+    reach = math.hypot(*box["size"]) / 2
+    for p in (w["start"], w["goal"]):
+        lo = [math.floor(v / cell) * cell for v in p]
+        dx = max(lo[0] - box["center"][0], 0.0, box["center"][0] - lo[0] - cell)
+        dy = max(lo[1] - box["center"][1], 0.0, box["center"][1] - lo[1] - cell)
+        if math.hypot(dx, dy) <= reach:
+            return False
+    return True
+
+
 @st.composite
 def valid_worlds(draw, max_cells: int = MAX_GRID_CELLS):
     """Worlds that load (start, goal and a few shapes well apart), small enough to run quickly."""
@@ -70,6 +82,7 @@ def valid_worlds(draw, max_cells: int = MAX_GRID_CELLS):
     w["box"] = [{"center": [draw(st.floats(0.4, 0.6)) * sx, draw(st.floats(0.2, 0.8)) * sy],
                  "size": [draw(st.floats(0.1, 1.0)), draw(st.floats(0.1, 1.0))], "yaw": draw(st.floats(-90, 90))}
                 for _ in range(draw(st.integers(0, 3)))]
+    w["box"] = [b for b in w["box"] if _clear_of_endpoints(b, w, cell)]  # start and goal must stay free to load
     w["mover"] = [{"radius": draw(st.floats(0.1, 0.4)), "speed": draw(st.floats(0.1, MAX_MOVER_SPEED)),
                    "path": [[0.5 * sx, 0.3 * sy], [0.5 * sx, 0.7 * sy]]} for _ in range(draw(st.integers(0, 2)))]
     w["walls"] = draw(st.booleans())
