@@ -84,6 +84,37 @@ def test_robot_touching_the_boundary_reports_wall_and_a_mover_reports_its_name()
         assert names == {"mover[0]"}
 
 
+def _mover_passing_the_robot_at(gap: float):
+    """Run a 0.3 m mover past the resting robot so its surface passes ``gap`` metres from the base disc;
+    return the contacts reported and the smallest distance PyBullet reported for a robot–mover point."""
+    rho = RobotGeometry.from_urdf().footprint_radius
+    y = 5.25 + rho + 0.3 + gap
+    w = world(mover=[{"radius": 0.3, "path": [[0.5, y], [3.0, y]], "speed": 0.2}])
+    contacts, nearest = [], math.inf
+    with Simulation(w) as sim:
+        sim.robot.drive(0.0, 0.0)
+        for _ in range(12 * PHYSICS_HZ):
+            contacts += sim.step()
+            for cp in p.getContactPoints(bodyA=sim.robot.body_id, bodyB=sim.mover_ids[0], physicsClientId=sim.client):
+                nearest = min(nearest, cp[8])
+        clearance = sim.min_clearance
+    return contacts, nearest, clearance
+
+
+def test_a_near_miss_of_5_mm_is_no_contact_while_pybullet_reports_its_point():
+    contacts, nearest, clearance = _mover_passing_the_robot_at(0.005)
+    assert 0.0 < nearest < 0.01  # PyBullet's manifold did hold the near point, with a positive distance ...
+    assert contacts == []  # ... and it is no contact
+    assert clearance == pytest.approx(0.005, abs=2e-3)  # min_clearance from the true shapes
+
+
+def test_a_real_touch_of_the_same_mover_is_a_contact():
+    contacts, nearest, clearance = _mover_passing_the_robot_at(-0.005)
+    assert nearest <= 0.0
+    assert {c.body for c in contacts} == {"mover[0]"}
+    assert clearance < 0.0
+
+
 def test_robot_at_rest_in_an_empty_world_reports_no_contact_for_a_minute():
     with Simulation(world()) as sim:
         sim.robot.drive(0.0, 0.0)

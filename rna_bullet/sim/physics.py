@@ -25,6 +25,8 @@ DT = 1.0 / PHYSICS_HZ
 SOLVER_ITERATIONS = 20
 WALL_THICKNESS = 0.2
 WALL_HEIGHT = 1.0
+#: A contact point counts when its distance (getContactPoints field 8) is at most this: touching or overlapping.
+CONTACT_DISTANCE = 0.0
 
 _COLOURS = {
     "wall": (0.55, 0.55, 0.55, 1.0),
@@ -184,11 +186,16 @@ class Simulation:
         self.min_clearance = best - rho
 
     def robot_contacts(self) -> list[Contact]:
-        """Every contact point between the robot and a non-ground body, one per body, named."""
+        """Every contact between the robot and a non-ground body, one per body, named.
+
+        ``getContactPoints`` also returns the manifold's points that are still apart, up to the
+        contact processing threshold (a few centimetres); only a point whose distance (field 8)
+        is ≤ 0 is a contact: a near miss is no collision (physics is the judge).
+        """
         seen: dict[str, Contact] = {}
         for cp in p.getContactPoints(bodyA=self.robot.body_id, physicsClientId=self.client):
             other = cp[2]
-            if other == self.ground_id or other == self.robot.body_id:
+            if other == self.ground_id or other == self.robot.body_id or cp[8] > CONTACT_DISTANCE:
                 continue
             name = self.names.get(other, f"body[{other}]")
             if name not in seen:
