@@ -3,7 +3,7 @@
     python scripts/make_bench_worlds.py            # rewrite the suite
     python scripts/make_bench_worlds.py OUT_DIR    # write it elsewhere
 
-The suite reuses the generators of scripts/make_worlds.py (clutter, maze, rooms,
+The suite (47 worlds) reuses the generators of scripts/make_worlds.py (clutter, maze, rooms,
 u_trap, crossing, dynamic_dense) and adds a few parameterised ones (U-traps of
 several sizes, grids of rooms with random doors, random movers over a field),
 turned to several orientations. Every world is tagged with its category
@@ -12,11 +12,22 @@ and the goal is reachable from the start on the true grid. A generated world
 that is not reachable (dense clutter can close the way) is replaced by the next
 seed of the same generator, and the seed actually used is in its description:
 nothing is tuned by hand.
+
+The dynamic suite (rna_bullet/worlds/bench/dynamic/*.toml, category "movers" and
+"dynabarn") holds worlds made for moving obstacles: 4 to 10 scripted movers
+on pingpong segments and closed loops (triangles, rectangles) at 0.15-0.4 m/s,
+radii 0.2-0.45 m, crossing the start-goal corridor and each other, each
+keeping 1.6 m from the start and the goal and 0.6 m from every static obstacle
+(walls included) so that waiting or stepping aside is always possible; and
+DynaBARN-style worlds: BARN grids (../shared/benchmarks/barn/grid_files, every
+21st in numerical order) with 2-4 movers on free lanes. Without the BARN files
+the DynaBARN worlds present are left as they are.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import sys
 from pathlib import Path
@@ -27,6 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import make_worlds as mw  # the shipped worlds' generators
 
+from rna_bullet.sim.physics import StaticGeometry
 from rna_bullet.world import (
     SHIPPED_WORLDS,
     Mover,
@@ -39,6 +51,8 @@ from rna_bullet.world import (
 )
 
 BENCH_DIR = SHIPPED_WORLDS / "bench"
+DYNAMIC_SUBDIR = "dynamic"  # the dynamic suite, beside the suite: BENCH_DIR / DYNAMIC_SUBDIR
+BARN_GRIDS = Path(__file__).resolve().parents[1] / ".." / "shared" / "benchmarks" / "barn" / "grid_files"
 FIELD_MAX = 24.0  # every world fits in 24 x 24 m (the shipped U-trap is 24 m wide)
 
 
@@ -289,13 +303,221 @@ def suite() -> list[World]:
     return worlds
 
 
-def main(out_dir: Path = BENCH_DIR) -> int:
+# --------------------------------------------------------------------------- the dynamic suite
+
+MOVER_SPEEDS = (0.15, 0.4)  # m/s (the robot's V_R is 0.5)
+MOVER_RADII = (0.2, 0.25, 0.3, 0.35, 0.4, 0.45)
+ENDPOINT_CLEARANCE = 1.6  # metres from a mover's disc to the start and the goal
+STATIC_CLEARANCE = 0.6  # metres from a mover's disc to every static obstacle and wall
+
+
+def lane_points(m: Mover, spacing: float = 0.05) -> np.ndarray:
+    """Points along a mover's walked polyline, at most ``spacing`` apart (its whole lane)."""
+    pts, _ = m._walk
+    out = [np.asarray(pts[0], dtype=float)]
+    for a, b in zip(pts[:-1], pts[1:]):
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        n = max(int(math.ceil(np.linalg.norm(b - a) / spacing)), 1)
+        out += [a + (b - a) * (k / n) for k in range(1, n + 1)]
+    return np.asarray(out)
+
+
+def lane_clearances(m: Mover, world: World, geometry: StaticGeometry) -> tuple[float, float]:
+    """The least distance from the mover's disc along its lane to (static obstacles and walls, start and goal)."""
+    pts = lane_points(m)
+    static = min(geometry.distance(q) for q in pts) - m.radius
+    if not world.walls:
+        static = min(static, float(np.min(np.minimum(pts, np.asarray(world.size) - pts))) - m.radius)
+    ends = min(float(np.min(np.hypot(*(pts - np.asarray(e)).T))) for e in (world.spawn_point, world.goal)) - m.radius
+    return static, ends
+
+
+def _segments(m: Mover) -> list[tuple[np.ndarray, np.ndarray]]:
+    pts, _ = m._walk
+    return [(np.asarray(a, dtype=float), np.asarray(b, dtype=float)) for a, b in zip(pts[:-1], pts[1:])]
+
+
+def _cross(p, q, a, b) -> bool:
+    """Do segments p-q and a-b intersect (properly)?"""
+    def side(u, v, w):
+        return (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0])
+    return side(p, q, a) * side(p, q, b) < 0 and side(a, b, p) * side(a, b, q) < 0
+
+
+def lanes_cross(m: Mover, n: Mover) -> bool:
+    return any(_cross(p, q, a, b) for p, q in _segments(m) for a, b in _segments(n))
+
+
+def crosses_corridor(m: Mover, world: World) -> bool:
+    s, g = np.asarray(world.spawn_point), np.asarray(world.goal)
+    return any(_cross(p, q, s, g) for p, q in _segments(m))
+
+
+def random_mover(rng: np.random.Generator, world: World, kind: str) -> Mover:
+    """One mover across the start-goal line: a pingpong segment, or a triangle or rectangle loop about a point on it."""
+    s, g = np.asarray(world.spawn_point), np.asarray(world.goal)
+    along = (g - s) / np.linalg.norm(g - s)
+    normal = np.array([-along[1], along[0]])
+    c = s + rng.uniform(0.15, 0.85) * (g - s) + rng.uniform(-0.8, 0.8) * normal
+    radius = float(rng.choice(MOVER_RADII))
+    speed = round(float(rng.uniform(*MOVER_SPEEDS)), 2)
+    if kind == "pingpong":
+        ang = rng.uniform(-np.pi / 4, np.pi / 4)
+        d = np.cos(ang) * normal + np.sin(ang) * along
+        half = rng.uniform(1.5, 4.0)
+        pts = [c - half * d, c + half * d]
+    elif kind == "triangle":
+        r = rng.uniform(1.2, 2.5)
+        a0 = rng.uniform(0, 2 * np.pi)
+        pts = [c + r * np.array([np.cos(a0 + q * 2 * np.pi / 3), np.sin(a0 + q * 2 * np.pi / 3)]) for q in range(3)]
+    else:  # a rectangle, turned
+        hw, hh, a0 = rng.uniform(0.8, 2.2), rng.uniform(0.8, 2.2), rng.uniform(0, np.pi)
+        u, v = np.array([np.cos(a0), np.sin(a0)]), np.array([-np.sin(a0), np.cos(a0)])
+        pts = [c + sx * hw * u + sy * hh * v for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    m = Mover(radius=radius, path=tuple((round(float(x), 2), round(float(y), 2)) for x, y in pts), speed=speed,
+              mode="pingpong" if kind == "pingpong" else "loop")
+    return dataclasses.replace(m, phase=round(float(rng.uniform(0.0, m.length)), 2))
+
+
+def _clear_around(world: World, movers, margin: float) -> World:
+    """The world without the static obstacles whose cells come within ``margin`` of a mover's lane (and its disc)."""
+    grid = world.grid
+    lanes = np.zeros(grid.shape, dtype=bool)
+    for m in movers:
+        for q in lane_points(m, spacing=0.1):
+            lanes |= disc_cell_overlap(tuple(q), m.radius + margin, grid)
+    boxes = tuple(b for b in world.boxes if not np.any(lanes & box_cell_overlap(b, grid)))
+    cylinders = tuple(c for c in world.cylinders if not np.any(lanes & disc_cell_overlap(c.center, c.radius, grid)))
+    return dataclasses.replace(world, boxes=boxes, cylinders=cylinders, movers=tuple(movers))
+
+
+def mover_world(k: int, seed: int) -> World:
+    """Dynamic world k: an open or lightly cluttered field with 4-10 movers (seeded)."""
+    rng = np.random.default_rng(seed)
+    n = 4 + k % 7
+    w, h = float(rng.choice([12.0, 14.0, 16.0, 18.0])), float(rng.choice([10.0, 12.0, 14.0]))
+    if rng.random() < 0.5:  # across the field, or corner to corner
+        start, goal = (1.25, round(float(rng.uniform(2.0, h - 2.0)) * 2) / 2 + 0.25), (w - 1.25, round(float(rng.uniform(2.0, h - 2.0)) * 2) / 2 + 0.25)
+    else:
+        start, goal = (1.25, 1.25), (w - 1.25, h - 1.25)
+    if rng.random() < 0.5:
+        start, goal = goal, start
+    density = float(rng.choice([0.0, 0.0, 0.05, 0.08]))
+    base = mw.clutter(seed=seed, density=density, size=(w, h)) if density else World(name="f", size=(w, h), start=start, goal=goal)
+    base = dataclasses.replace(base, start=start, goal=goal)
+    base = dataclasses.replace(base, boxes=tuple(b for b in base.boxes if _off(b.center, max(b.size) / 2 + 0.8, start, goal)),
+                               cylinders=tuple(c for c in base.cylinders if _off(c.center, c.radius + 0.8, start, goal)))
+    walls_only = dataclasses.replace(base, boxes=(), cylinders=())
+    geometry = StaticGeometry(walls_only)
+    kinds = ("pingpong", "triangle", "pingpong", "rectangle")
+    movers: list[Mover] = []
+    for i in range(n):
+        for _attempt in range(4000):
+            m = random_mover(rng, base, kinds[i % len(kinds)])
+            st, ends = lane_clearances(m, walls_only, geometry)
+            if st >= STATIC_CLEARANCE and ends >= ENDPOINT_CLEARANCE and crosses_corridor(m, base):
+                movers.append(m)
+                break
+        else:
+            raise RuntimeError(f"dynamic world {k}: no room for mover {i} (seed {seed})")
+    world = _clear_around(base, movers, STATIC_CLEARANCE)
+    geometry = StaticGeometry(world)
+    for m in world.movers:  # checked against the exact shapes, after clearing
+        st, ends = lane_clearances(m, world, geometry)
+        assert st >= STATIC_CLEARANCE - 1e-9 and ends >= ENDPOINT_CLEARANCE - 1e-9, (k, seed)
+    if not any(lanes_cross(a, b) for a, b in itertools.combinations(world.movers, 2)):
+        raise ValueError("no two lanes cross")
+    if not mw.reachable(world):
+        raise ValueError("not reachable")
+    return world
+
+
+def _off(center, reach: float, *points) -> bool:
+    return all(math.dist(center, q) > reach for q in points)
+
+
+def dynabarn_world(grid_file: Path, seed: int) -> World:
+    """A BARN world (the importer's placement) with 2-4 movers on free lanes of the field (seeded).
+
+    A lane is a straight segment grown from a random point both ways while the mover's disc keeps
+    DYNABARN_CLEARANCE from every cylinder and wall and ENDPOINT_CLEARANCE from the start and the goal.
+    """
+    from rna_bullet.importers import import_map
+
+    rng = np.random.default_rng(seed)
+    world = import_map(grid_file).world
+    geometry = StaticGeometry(world)
+    n = int(rng.integers(2, 5))
+    movers: list[Mover] = []
+    for i in range(n):
+        for _attempt in range(4000):
+            radius = float(rng.choice((0.2, 0.25, 0.3)))
+            c = np.array([rng.uniform(0.5, world.size[0] - 0.5), rng.uniform(4.5, 11.5)])
+            ang = float(rng.choice([0.0, np.pi / 2])) + rng.uniform(-0.3, 0.3)
+            d = np.array([np.cos(ang), np.sin(ang)])
+
+            def ok(q, radius=radius):
+                return (geometry.distance(tuple(q)) - radius >= DYNABARN_CLEARANCE
+                        and min(math.dist(q, world.spawn_point), math.dist(q, world.goal)) - radius >= ENDPOINT_CLEARANCE)
+
+            if not ok(c):
+                continue
+            ends = []
+            for sign in (-1.0, 1.0):
+                s = 0.0
+                while s < 2.5 and ok(c + sign * (s + 0.05) * d):
+                    s += 0.05
+                ends.append(c + sign * s * d)
+            if math.dist(*ends) < 1.5:
+                continue
+            m = Mover(radius=radius, path=tuple((round(float(x), 2), round(float(y), 2)) for x, y in ends),
+                      speed=round(float(rng.uniform(*MOVER_SPEEDS)), 2))
+            m = dataclasses.replace(m, phase=round(float(rng.uniform(0.0, m.length)), 2))
+            st, e = lane_clearances(m, world, geometry)
+            if st >= DYNABARN_CLEARANCE - 1e-9 and e >= ENDPOINT_CLEARANCE - 1e-9:
+                movers.append(m)
+                break
+        else:
+            raise RuntimeError(f"{grid_file.name}: no free lane for mover {i} (seed {seed})")
+    return dataclasses.replace(world, movers=tuple(movers))
+
+
+DYNABARN_CLEARANCE = 0.25  # metres from a DynaBARN mover's disc to the cylinders: BARN's lanes are narrow
+N_MOVER_WORLDS = 52
+
+
+def dynamic_suite(barn_grids: Path | None = BARN_GRIDS) -> list[World]:
+    """The dynamic suite: N_MOVER_WORLDS worlds with 4-10 movers, and the DynaBARN worlds when BARN is there."""
+    worlds: list[World] = []
+    for k in range(N_MOVER_WORLDS):
+        for attempt in range(100):
+            seed = 9000 + k + 1000 * attempt
+            try:
+                w = mover_world(k, seed)
+            except (ValueError, RuntimeError):
+                continue
+            break
+        else:
+            raise RuntimeError(f"dynamic world {k}: no valid seed")
+        desc = (f"{len(w.movers)} scripted movers (pingpong and loops) across the start-goal corridor, "
+                f"{STATIC_CLEARANCE:g} m off static obstacles, {ENDPOINT_CLEARANCE:g} m off start and goal (seed {seed}).")
+        worlds.append(named(dataclasses.replace(w, time_limit=None), f"movers_{k:02d}", "movers", desc, ("dynamic",)))
+    if barn_grids is not None and barn_grids.is_dir():
+        grids = sorted(barn_grids.glob("grid_*.npy"), key=lambda q: int(q.stem.split("_")[1]))[::21]
+        for k, grid in enumerate(grids):
+            w = dynabarn_world(grid, seed=9500 + k)
+            desc = f"{w.description}; {len(w.movers)} movers on free lanes (seed {9500 + k})"
+            worlds.append(named(w, f"dynabarn_{grid.stem.split('_')[1]}", "dynabarn", desc, ("dynamic",)))
+    return worlds
+
+
+def write_suite(worlds: list[World], out_dir: Path, keep=lambda name: False) -> int:
+    """Write the worlds to out_dir (stale files removed unless ``keep(name)``), each validated as written."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    worlds = suite()
     names = [w.name for w in worlds]
     assert len(set(names)) == len(names), "world names must be unique"
     for stale in out_dir.glob("*.toml"):
-        if stale.stem not in names:
+        if stale.stem not in names and not keep(stale.stem):
             stale.unlink()
     for world in worlds:
         assert world.size[0] <= FIELD_MAX and world.size[1] <= FIELD_MAX, world.name
@@ -308,6 +530,16 @@ def main(out_dir: Path = BENCH_DIR) -> int:
               f"{len(loaded.cylinders)} cylinders, {len(loaded.movers)} movers")
     print(f"{len(worlds)} worlds in {out_dir}")
     return 0
+
+
+def main(out_dir: Path = BENCH_DIR, barn_grids: Path | None = BARN_GRIDS) -> int:
+    """The suite in out_dir, the dynamic suite in out_dir/dynamic."""
+    if write_suite(suite(), out_dir):
+        return 1
+    barn = barn_grids is not None and barn_grids.is_dir()
+    if not barn:
+        print(f"{barn_grids}: no BARN grids; the DynaBARN worlds present are kept as they are", file=sys.stderr)
+    return write_suite(dynamic_suite(barn_grids), out_dir / DYNAMIC_SUBDIR, keep=lambda name: not barn and name.startswith("dynabarn_"))
 
 
 if __name__ == "__main__":

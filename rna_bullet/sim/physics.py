@@ -76,7 +76,7 @@ class Simulation:
         except Exception:
             p.disconnect(self.client)
             raise
-        self._static_geometry = _StaticGeometry(world)
+        self._static_geometry = StaticGeometry(world)
         x, y, _ = self.robot.pose()
         self._static_probe = (x, y, self._static_geometry.distance((x, y)))
         self.min_clearance = self.clearance()  # the smallest clearance since t = 0, kept by step()
@@ -237,7 +237,7 @@ class Simulation:
             pass
 
 
-class _StaticGeometry:
+class StaticGeometry:
     """Exact planar distances to the world's static shapes, vectorised (for clearance)."""
 
     def __init__(self, world: World):
