@@ -479,9 +479,14 @@ def dynabarn_world(grid_file: Path, seed: int) -> World:
                 break
         else:
             raise RuntimeError(f"{grid_file.name}: no free lane for mover {i} (seed {seed})")
-    return dataclasses.replace(world, movers=tuple(movers))
+    robot = dataclasses.replace(world.robot, visual_range=DYNABARN_VISUAL_RANGE)
+    return dataclasses.replace(world, movers=tuple(movers), robot=robot)
 
 
+#: BARN's 0.15 m cells with the default r = 6 give a lidar of 1.4 m: a mover closing at 0.85 m/s would be
+#: in sight for 1.6 s, less than tracking needs to confirm it. r = 20 (3 m, lidar 4.4 m) is the reach the
+#: 0.5 m worlds have with r = 6.
+DYNABARN_VISUAL_RANGE = 20
 DYNABARN_CLEARANCE = 0.25  # metres from a DynaBARN mover's disc to the cylinders: BARN's lanes are narrow
 N_MOVER_WORLDS = 52
 
