@@ -20,17 +20,18 @@ from typing import Protocol
 
 import numpy as np
 
-from .control.pure_pursuit import ControllerState, PurePursuitConfig, closest_segment, heading_error, pure_pursuit
+from .control.pure_pursuit import ControllerState, PurePursuitConfig, closest_segment, pure_pursuit
 from .grid import Cell
 from .perception.mapping import MemoryGrid
 from .perception.tracking import Tracker, TrackerConfig
 from .planning import make_planner
-from .planning.base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
-from .planning.prediction import Motion, predict
+from .planning.base import OCCUPIED, Decision, MovingObstacle, PlannerConfig, TurnModel
+from .planning.prediction import route_is_safe
 from .result import RunResult, planning_stats
 from .robot_model import RobotGeometry
 from .sim.lidar import Lidar, LidarConfig, Scan
 from .sim.physics import PHYSICS_HZ, Contact, Simulation
+from .sim.robot import ACCELERATION
 from .world import World, disc_cells, load_world, static_occupancy
 
 MODES = ("physics", "grid")
@@ -126,9 +127,11 @@ class _PhysicsEpisode:
         geom = RobotGeometry.from_urdf()
         self.grid = world.grid
         self.control = config.controller or PurePursuitConfig(speed=world.robot.speed)
-        # The planner's prediction counts the time the robot needs to turn (3.2 on a real robot).
-        self.pcfg = replace(PlannerConfig.for_world(world, geom.footprint_radius),
-                            turn_rate=self.control.max_yaw_rate, reverse=self.control.allow_reverse)
+        # The planner's prediction counts the time the robot needs to turn and to accelerate (3.2 on a real robot).
+        c = self.control
+        turn = TurnModel(max_rate=c.max_yaw_rate, gain=c.turn_gain, done=c.turn_done_angle, reverse=c.allow_reverse,
+                         hysteresis=c.reverse_hysteresis)
+        self.pcfg = replace(PlannerConfig.for_world(world, geom.footprint_radius), turn=turn, acceleration=ACCELERATION)
         truth = static_occupancy(world) if planner == "astar-oracle" else None  # the oracle's privilege, by definition
         self.planner = make_planner(planner, self.pcfg, true_static=truth)  # bad names fail before PyBullet starts
         self.sim = Simulation(world, geom)
@@ -240,20 +243,15 @@ class _PhysicsEpisode:
 
     def _route_is_safe(self, pose) -> bool:
         """Collision prediction (3.2) for the rest of the route as the robot will really drive it:
-        from where it stands, after turning toward the route if it must, at V_R."""
-        route = self.route
+        from where it stands, turning toward the route if it must (planning.prediction.route_is_safe)."""
         here = np.asarray(pose[:2], dtype=float)
-        k0, _ = closest_segment(route, here)
-        points = np.vstack([here[None, :], route[k0 + 1 :]])
-        legs = np.hypot(*np.diff(points, axis=0).T)
-        turn = abs(heading_error(pose, points[1], self.control, self.controller_state.reverse)[0]) if legs[0] > 1e-6 else 0.0
-        delay = turn / self.control.max_yaw_rate if turn > self.control.turn_in_place_angle else 0.0
-        times = self.sim.t + delay + np.concatenate([[0.0], np.cumsum(legs)]) / self.pcfg.speed
-        if delay:  # standing while it turns
-            points, times = np.vstack([here[None, :], points]), np.concatenate([[self.sim.t], times])
-        cells = tuple(self.grid.cell_of(q) for q in points)
-        motion = Motion(cells, points, times)
-        return not predict(motion, self.tracks, self.pcfg.robot_radius, self.pcfg.safety_margin)
+        k0, _ = closest_segment(self.route, here)
+        points = np.vstack([here[None, :], self.route[k0 + 1 :]])
+        return route_is_safe(self.pcfg, points, self.sim.t, self._driving_heading(pose), self.tracks, self.grid)
+
+    def _driving_heading(self, pose) -> float:
+        """The direction the robot drives in: its yaw, or the reverse while it drives backwards."""
+        return pose[2] + math.pi if self.controller_state.reverse else pose[2]
 
     def _to_go(self, pose) -> float:
         """Distance still to go along the route's first leg to its end (lateral offset ignored)."""
@@ -268,10 +266,11 @@ class _PhysicsEpisode:
         """Plan (3.3 steps 2–5) from the cell the robot is in; returns a final status or None."""
         cell = self.grid.cell_of(pose)
         t0 = time.perf_counter()
-        decision = self.planner.decide(self.memory.planning_state, cell, self.goal_cell, self.tracks, self.sim.t, heading=pose[2])
+        where = {"heading": self._driving_heading(pose), "position": (pose[0], pose[1])}
+        decision = self.planner.decide(self.memory.planning_state, cell, self.goal_cell, self.tracks, self.sim.t, **where)
         if decision.status == "unreachable" and self.memory.planning_state is not self.memory.state:
             # Held cells only steady the plan; that the goal is enclosed must follow from the evidence itself.
-            decision = self.planner.decide(self.memory.state, cell, self.goal_cell, self.tracks, self.sim.t, heading=pose[2])
+            decision = self.planner.decide(self.memory.state, cell, self.goal_cell, self.tracks, self.sim.t, **where)
         dt = time.perf_counter() - t0
         self.timing.planning += dt
         self.timing.planning_ms.append(dt * 1e3)
@@ -290,7 +289,15 @@ class _PhysicsEpisode:
                 return "unreachable"
             return None
         self.unreachable_since = None
-        if decision.status == "move" and decision.next_cell is not None:
+        if decision.status == "move" and decision.next_cell is not None and decision.evaded:
+            # An escape from a mover: straight from where the robot stands, as it was predicted.
+            here = np.asarray(pose[:2], dtype=float)
+            end = np.asarray(self.grid.center(decision.next_cell), dtype=float)
+            self.route = np.vstack([here, end])
+            steps = np.linspace(0.0, 1.0, 9)[:, None]
+            self.route_cells = {cell, *(self.grid.cell_of(q) for q in here + (end - here) * steps)}
+            self.target = tuple(decision.next_cell)
+        elif decision.status == "move" and decision.next_cell is not None:
             cells = list(decision.path[1:]) if len(decision.path) > 1 else [decision.next_cell]
             if cells[0] != decision.next_cell:  # an evasive step off the planned path
                 cells = [decision.next_cell]
@@ -302,12 +309,15 @@ class _PhysicsEpisode:
                 self.route = np.vstack([here[None, :], self.route])  # reach this cell's centre first
             self.route_cells = {cell, *cells}
             self.target = tuple(decision.next_cell)
+        elif decision.status == "wait" and (decision.predicted_collisions or decision.evaded):
+            self._hold(cell, pose)  # waiting for a mover: where it stands, as the prediction judged it
         else:  # "wait" (or "arrived" by cell while the base is not yet within δ/2): hold at the cell's centre
             self._hold(cell)
         return None
 
-    def _hold(self, cell: Cell) -> None:
-        self.route = np.asarray([self.grid.center(cell)])
+    def _hold(self, cell: Cell, pose=None) -> None:
+        """Stand still at the cell's centre, or where the robot is when ``pose`` is given."""
+        self.route = np.asarray([self.grid.center(cell) if pose is None else pose[:2]], dtype=float)
         self.route_cells = {cell}
         self.target = None
 

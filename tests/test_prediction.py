@@ -8,7 +8,14 @@ import numpy as np
 
 from rna_bullet.grid import GridSpec, allowed_moves
 from rna_bullet.planning.base import FREE, OCCUPIED, MovingObstacle, PlannerConfig
-from rna_bullet.planning.prediction import WAIT_HORIZON_STEPS, clearance_of, path_motion, predict, waiting_is_safe
+from rna_bullet.planning.prediction import (
+    ESCAPE_HORIZON_STEPS,
+    WAIT_HORIZON_STEPS,
+    clearance_of,
+    path_motion,
+    predict,
+    waiting_is_safe,
+)
 from rna_bullet.planning.rna import RNAPlanner
 
 CELL, SPEED, RHO, MARGIN = 0.5, 0.5, 0.17, 0.05  # one step of δ takes 1 s
@@ -113,13 +120,20 @@ def test_next_cell_is_never_one_the_prediction_says_will_be_hit_random_scenes():
             assert waiting_is_safe(robot, t, WAIT_HORIZON_STEPS * CELL / SPEED, movers, grid, RHO, MARGIN)
         elif d.evaded:
             checked["evaded"] += 1
-            # the choice keeps the largest predicted margin over waiting and every admissible neighbour
+            # the choice keeps the largest predicted margin over standing, every admissible neighbour and
+            # every cell two straight steps away over free cells, each judged until the escape horizon
             blocked = occ.copy()
-            options = [robot] + [(robot[0] + di, robot[1] + dj) for di, dj, _, ok in allowed_moves(blocked, 8) if ok[robot]]
+            steps = [(di, dj) for di, dj, _, ok in allowed_moves(blocked, 8) if ok[robot]]
+            options = [robot] + [(robot[0] + di, robot[1] + dj) for di, dj in steps]
+            options += [(robot[0] + 2 * di, robot[1] + 2 * dj) for di, dj in steps
+                        if 0 <= robot[0] + 2 * di < shape[0] and 0 <= robot[1] + 2 * dj < shape[1]
+                        and not blocked[robot[0] + 2 * di, robot[1] + 2 * dj] and not (di and dj and (
+                            blocked[robot[0] + 2 * di, robot[1] + dj] or blocked[robot[0] + di, robot[1] + 2 * dj]))]
+            horizon = ESCAPE_HORIZON_STEPS * CELL / SPEED
 
-            def margin(c, robot=robot, t=t, movers=movers):
+            def margin(c, robot=robot, t=t, movers=movers, horizon=horizon):
                 dur = math.hypot(c[0] - robot[0], c[1] - robot[1]) * CELL / SPEED
-                return clearance_of(centre(robot), centre(c), t, dur, CELL / SPEED, movers, RHO, MARGIN)
+                return clearance_of(centre(robot), centre(c), t, dur, horizon - dur, movers, RHO, MARGIN)
 
             chosen = d.next_cell if d.status == "move" else robot
             assert margin(chosen) >= max(margin(c) for c in options) - 1e-9

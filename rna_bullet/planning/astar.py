@@ -133,6 +133,7 @@ class AStarOraclePlanner:
         movers: Sequence[MovingObstacle],
         t: float,
         heading: float | None = None,
+        position: tuple[float, float] | None = None,
     ) -> Decision:
         robot_cell, goal_cell = tuple(robot_cell), tuple(goal_cell)
         if robot_cell == goal_cell:
@@ -147,4 +148,4 @@ class AStarOraclePlanner:
                 break
         blocked = self.blocked.copy()
         blocked[robot_cell] = False
-        return avoid_movers(self.config, blocked, tuple(local), movers, t, heading)
+        return avoid_movers(self.config, blocked, tuple(local), movers, t, heading, position)

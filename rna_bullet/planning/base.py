@@ -38,6 +38,38 @@ class MovingObstacle:
 
 
 @dataclass(frozen=True)
+class TurnModel:
+    """How the robot turns before it drives off in a new direction: the one turn-time model of every
+    prediction (planners and the episode's route check), the pure pursuit controller's law.
+
+    The robot turns on the spot at min(gain·α, max_rate) until the heading error α is below ``done``;
+    a differential drive reverses instead when that needs ``hysteresis`` less turning (ALGORITHM.md,
+    "Controller and physics"). ``max_rate = inf`` turns at once (the grid world).
+    """
+
+    max_rate: float = math.inf  # rad/s
+    gain: float = 4.0  # 1/s
+    done: float = math.radians(6)
+    reverse: bool = True
+    hysteresis: float = math.radians(30)
+
+    def angle(self, heading: float, direction: float) -> float:
+        """The angle (radians) the robot turns from driving heading ``heading`` to drive along ``direction``."""
+        forward = abs((direction - heading + math.pi) % (2 * math.pi) - math.pi)
+        backward = math.pi - forward
+        return backward if self.reverse and backward < forward - self.hysteresis else forward
+
+    def seconds(self, angle: float) -> float:
+        """Seconds a turn by ``angle`` takes: at the rate limit down to max_rate/gain, then exponentially to ``done``."""
+        if not math.isfinite(self.max_rate) or angle <= self.done:
+            return 0.0
+        knee = self.max_rate / self.gain
+        if angle > knee:
+            return (angle - knee) / self.max_rate + math.log(knee / self.done) / self.gain
+        return math.log(angle / self.done) / self.gain
+
+
+@dataclass(frozen=True)
 class PlannerConfig:
     """What a planner knows of the robot and its grid (from the world's [robot] table and the URDF)."""
 
@@ -50,8 +82,8 @@ class PlannerConfig:
     robot_radius: float = 0.17  # footprint radius ρ, metres
     safety_margin: float = 0.05  # metres, for inflation and collision prediction
     max_replans: int = 3  # 3.2: re-plan a few times at most
-    turn_rate: float = math.inf  # rad/s the robot turns on the spot (inf: at once, as in the grid world)
-    reverse: bool = True  # the robot may drive backwards (then it never turns more than 90°)
+    turn: TurnModel = TurnModel()  # how long it turns before driving off (default: at once, as in the grid world)
+    acceleration: float = math.inf  # m/s² from standstill to V_R (inf: at once, as in the grid world)
 
     @classmethod
     def for_world(cls, world, robot_radius: float) -> PlannerConfig:
@@ -111,5 +143,6 @@ class Planner(Protocol):
         goal_cell: Cell,
         movers: Sequence[MovingObstacle],
         t: float,
-        heading: float | None = None,  # the robot's yaw (radians), for the time it needs to turn
+        heading: float | None = None,  # the robot's driving heading (radians), for the time it needs to turn
+        position: tuple[float, float] | None = None,  # where the robot stands (metres; default its cell's centre)
     ) -> Decision: ...

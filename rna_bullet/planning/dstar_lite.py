@@ -388,6 +388,7 @@ class DStarLitePlanner:
         movers: Sequence[MovingObstacle],
         t: float,
         heading: float | None = None,
+        position: tuple[float, float] | None = None,
     ) -> Decision:
         robot_cell, goal_cell = tuple(robot_cell), tuple(goal_cell)
         if robot_cell == goal_cell:
@@ -397,7 +398,7 @@ class DStarLitePlanner:
             return Decision(status="unreachable", next_cell=None, path=(robot_cell,), subgoal=goal_cell)
         cfg = self.config
         path = self.search.path(robot_cell, keep=lambda c: in_vd(c, robot_cell, cfg.visual_range, cfg.vd_shape))
-        return avoid_movers(cfg, blocked, tuple(path), movers, t, heading)
+        return avoid_movers(cfg, blocked, tuple(path), movers, t, heading, position)
 
 
 def avoid_movers(
@@ -407,6 +408,7 @@ def avoid_movers(
     movers: Sequence[MovingObstacle],
     t: float,
     heading: float | None = None,
+    position: tuple[float, float] | None = None,
 ) -> Decision:
     """The baselines' mover handling: :func:`~rna_bullet.planning.prediction.avoid` on a local static path.
 
@@ -425,4 +427,4 @@ def avoid_movers(
         return msac_in_vd(b, lo, vd, robot, target, c.neighbourhood).path
 
     grid = GridSpec(cell=c.cell, shape=tuple(blocked.shape))
-    return avoid(c, grid, static, lo, robot, path, movers, t, replan, heading).decision(target)
+    return avoid(c, grid, static, lo, robot, path, movers, t, replan, heading, position).decision(target)

@@ -26,50 +26,84 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..grid import Cell, GridSpec, move_allowed, move_cost, moves
+from ..grid import Cell, GridSpec, move_allowed, moves
 from .base import Decision, MovingObstacle, PlannerConfig, PredictedCollision
 
-WAIT_HORIZON_STEPS = 2  # waiting is safe when no collision is predicted over this many robot steps
+WAIT_HORIZON_STEPS = 3  # waiting is safe when no collision is predicted over this many robot steps
+ESCAPE_HORIZON_STEPS = 4  # an escape is judged over this many robot steps: its turn, its drive, then standing
 #: Seconds by which the robot may run off its V_R schedule (turning in place, accelerating, re-planning);
 #: a mover covers speed × this much more, so its collision distance grows by that.
 TIMING_SLACK = 0.5
+#: ... and the slack grows by this fraction of the time ahead: the further ahead, the less sure the schedule
+#: (the robot's, which re-plans, and the tracked mover's, whose velocity is an estimate).
+TIMING_DRIFT = 0.1
 
 
-def collision_distance(mover: MovingObstacle, robot_radius: float, safety_margin: float) -> float:
+def collision_distance(mover: MovingObstacle, robot_radius: float, safety_margin: float, ahead: float | np.ndarray = 0.0):
     """Centre distance below which the robot and a mover are predicted to collide (3.2): the sum of
-    their radii, the safety margin, and the way the mover covers in the robot's timing slack."""
-    return robot_radius + mover.radius + safety_margin + math.hypot(*mover.velocity) * TIMING_SLACK
+    their radii, the safety margin, and the way the mover covers in the robot's timing slack
+    (TIMING_SLACK plus TIMING_DRIFT of the ``ahead`` seconds from now)."""
+    return robot_radius + mover.radius + safety_margin + math.hypot(*mover.velocity) * (TIMING_SLACK + TIMING_DRIFT * ahead)
 
 
 @dataclass(frozen=True)
 class Motion:
-    """The robot's planned motion: cell centres (metres) and the times it is at them."""
+    """The robot's planned motion: points (metres; cell centres along a path) and the times it is at them."""
 
     cells: tuple[Cell, ...]
-    points: np.ndarray  # (n, 2) centres
-    times: np.ndarray  # (n,) absolute times
+    points: np.ndarray  # (n, 2)
+    times: np.ndarray  # (n,) absolute times; a point repeated is the robot standing (turning)
 
 
 def turn_time(config: PlannerConfig, heading: float | None, a: Cell, b: Cell) -> float:
     """Seconds the robot stands in cell a turning before it can drive to b (0 without a heading)."""
-    if heading is None or not math.isfinite(config.turn_rate) or a == b:
+    if heading is None or a == b:
         return 0.0
-    angle = abs((math.atan2(b[1] - a[1], b[0] - a[0]) - heading + math.pi) % (2 * math.pi) - math.pi)
-    if config.reverse:
-        angle = min(angle, math.pi - angle)
-    return angle / config.turn_rate
+    return config.turn.seconds(config.turn.angle(heading, math.atan2(b[1] - a[1], b[0] - a[0])))
+
+
+def motion_along(points: np.ndarray, t0: float, grid: GridSpec, config: PlannerConfig, heading: float | None,
+                 delay: float = 0.0) -> Motion:
+    """How the robot really drives a polyline from where it stands (points[0]): ``delay`` seconds
+    standing, a turn from its driving ``heading`` toward the first leg and at every bend (the
+    turn model of ``config``), the lag of accelerating from standstill after each, and V_R on
+    the legs (3.2 [beyond]: the paper's robot moves one cell per step at V_R)."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    lag = config.speed / (2.0 * config.acceleration) if math.isfinite(config.acceleration) else 0.0
+    out, times = [pts[0]], [t0]
+    t = t0 + delay
+    if delay > 0 and len(pts) > 1:
+        out.append(pts[0])
+        times.append(t)
+    still = True  # standing: the next leg starts from rest
+    drive = heading
+    for a, b in itertools.pairwise(pts):
+        leg = float(np.hypot(*(b - a)))
+        if leg < 1e-9:
+            continue
+        direction = math.atan2(b[1] - a[1], b[0] - a[0])
+        stand = config.turn.seconds(config.turn.angle(drive, direction)) if drive is not None else 0.0
+        if stand > 0:
+            still = True
+        stand += lag if still else 0.0
+        if stand > 0:
+            t += stand
+            out.append(a)
+            times.append(t)
+        t += leg / config.speed
+        out.append(b)
+        times.append(t)
+        drive = direction  # the driving heading is the direction of travel, forwards or backwards
+        still = False
+    pts_out = np.asarray(out)
+    return Motion(tuple(grid.cell_of(q) for q in pts_out), pts_out, np.asarray(times))
 
 
 def path_motion(path: Sequence[Cell], t0: float, grid: GridSpec, speed: float, delay: float = 0.0) -> Motion:
-    """The robot's times along the path: ``delay`` seconds in its cell (turning), then one step of δ
-    (straight) or δ√2 (diagonal) at V_R (3.2)."""
-    cells = tuple((int(i), int(j)) for i, j in path)
-    steps = [move_cost(b[0] - a[0], b[1] - a[1]) * grid.cell / speed for a, b in itertools.pairwise(cells)]
-    if delay > 0 and len(cells) > 1:
-        cells = cells[:1] + cells
-        steps = [delay, *steps]
-    times = t0 + np.concatenate([[0.0], np.cumsum(steps)])
-    return Motion(cells, grid.centers(np.array(cells).reshape(-1, 2)), times)
+    """The robot's times along a cell path from its first cell's centre: ``delay`` seconds standing
+    (turning), then one step of δ (straight) or δ√2 (diagonal) at V_R (3.2), turning at once."""
+    cells = np.array([(int(i), int(j)) for i, j in path]).reshape(-1, 2)
+    return motion_along(grid.centers(cells), t0, grid, PlannerConfig(cell=grid.cell, speed=speed), None, delay)
 
 
 def closest_approach(a: np.ndarray, b: np.ndarray, ta: np.ndarray, tb: np.ndarray,
@@ -88,23 +122,45 @@ def closest_approach(a: np.ndarray, b: np.ndarray, ta: np.ndarray, tb: np.ndarra
     return dist, ta + tau
 
 
+def _margins(motion: Motion, mover: MovingObstacle, robot_radius: float, safety_margin: float):
+    """Per segment of the motion: closest approach − collision distance (at the segment's end), and its time."""
+    a, b = motion.points[:-1], motion.points[1:]
+    ta, tb = motion.times[:-1], motion.times[1:]
+    dist, when = closest_approach(a, b, ta, tb, mover)
+    return dist - collision_distance(mover, robot_radius, safety_margin, tb - motion.times[0]), dist, when
+
+
 def predict(motion: Motion, movers: Sequence[MovingObstacle], robot_radius: float,
             safety_margin: float) -> tuple[PredictedCollision, ...]:
     """The first predicted collision with each mover along the motion (at most one per mover)."""
-    if len(motion.cells) < 2 or not movers:
+    if len(motion.points) < 2 or not movers:
         return ()
-    a, b = motion.points[:-1], motion.points[1:]
     ta, tb = motion.times[:-1], motion.times[1:]
     found = []
     for k, m in enumerate(movers):
-        dist, when = closest_approach(a, b, ta, tb, m)
-        hit = np.flatnonzero(dist < collision_distance(m, robot_radius, safety_margin))
+        margin, dist, when = _margins(motion, m, robot_radius, safety_margin)
+        hit = np.flatnonzero(margin < 0)
         if len(hit):
             s = int(hit[0])
             t = float(when[s])
             cell = motion.cells[s] if t - ta[s] <= tb[s] - t else motion.cells[s + 1]
             found.append(PredictedCollision(t=t, position=m.position_at(t), cell=cell, distance=float(dist[s]), mover=k))
     return tuple(sorted(found, key=lambda c: c.t))
+
+
+def least_margin(motion: Motion, movers: Sequence[MovingObstacle], robot_radius: float, safety_margin: float) -> float:
+    """The least predicted margin (distance − collision distance) over the motion and every mover; inf without movers."""
+    if len(motion.points) < 2:
+        return math.inf
+    return min((float(_margins(motion, m, robot_radius, safety_margin)[0].min()) for m in movers), default=math.inf)
+
+
+def route_is_safe(config: PlannerConfig, points: np.ndarray, t: float, heading: float | None,
+                  movers: Sequence[MovingObstacle], grid: GridSpec) -> bool:
+    """Whether the rest of a route, driven as the robot really drives it from where it stands
+    (points[0], driving heading ``heading``), is predicted collision-free (3.2)."""
+    motion = motion_along(points, t, grid, config, heading)
+    return not predict(motion, movers, config.robot_radius, config.safety_margin)
 
 
 def temporary_obstacles(collision: PredictedCollision, mover: MovingObstacle, grid: GridSpec, robot_radius: float,
@@ -132,37 +188,78 @@ def clearance_of(start: tuple[float, float], end: tuple[float, float], t0: float
 
     Positive: no collision predicted over any of it.
     """
-    a = np.array([start, start, end], dtype=float)
-    b = np.array([start, end, end], dtype=float)
-    ta = np.array([t0, t0 + delay, t0 + delay + duration])
-    tb = np.array([t0 + delay, t0 + delay + duration, t0 + delay + duration + dwell])
-    worst = math.inf
-    for m in movers:
-        dist, _ = closest_approach(a, b, ta, tb, m)
-        worst = min(worst, float(dist.min()) - collision_distance(m, robot_radius, safety_margin))
-    return worst
+    points = np.array([start, start, end, end], dtype=float)
+    times = t0 + np.cumsum([0.0, delay, duration, dwell])
+    return least_margin(Motion(((0, 0),) * 4, points, times), movers, robot_radius, safety_margin)
 
 
 def waiting_is_safe(robot_cell: Cell, t: float, horizon: float, movers: Sequence[MovingObstacle], grid: GridSpec,
-                    robot_radius: float, safety_margin: float) -> bool:
-    """Whether staying in the robot's cell for ``horizon`` seconds is predicted collision-free (3.2)."""
-    c = grid.center(robot_cell)
+                    robot_radius: float, safety_margin: float, position: tuple[float, float] | None = None) -> bool:
+    """Whether standing where the robot is (its cell's centre by default) for ``horizon`` seconds is
+    predicted collision-free (3.2)."""
+    c = grid.center(robot_cell) if position is None else position
     return clearance_of(c, c, t, 0.0, horizon, movers, robot_radius, safety_margin) > 0.0
 
 
-def evasion_step(robot_cell: Cell, candidates: Sequence[Cell], t: float, step_time: float, movers: Sequence[MovingObstacle],
-                 grid: GridSpec, robot_radius: float, safety_margin: float,
-                 delay: Callable[[Cell], float] = lambda c: 0.0) -> tuple[Cell, float]:
-    """The cell (a neighbour, or the robot's own for waiting) keeping the largest predicted distance (3.2);
-    ``delay(c)``: how long the robot turns before it can drive to c."""
-    start = grid.center(robot_cell)
-    best, best_margin = robot_cell, -math.inf
-    for c in candidates:
-        duration = 0.0 if c == robot_cell else move_cost(c[0] - robot_cell[0], c[1] - robot_cell[1]) * step_time
-        margin = clearance_of(start, grid.center(c), t, duration, step_time, movers, robot_radius, safety_margin,
-                              0.0 if c == robot_cell else delay(c))
-        if margin > best_margin:
-            best, best_margin = c, margin
+def escape_options(config: PlannerConfig, static: np.ndarray, origin: Cell, robot: Cell, position: np.ndarray,
+                   heading: float | None) -> list[Cell]:
+    """The cells an escape may drive to straight from where the robot stands: the admissible neighbours,
+    two cells straight on, and the cells one and two steps along its heading both ways (the drive
+    reverses without turning). Every cell the straight line crosses must be free of static obstacles."""
+    c = config
+    local = (robot[0] - origin[0], robot[1] - origin[1])
+    out = []
+    for di, dj in moves(c.neighbourhood):
+        if move_allowed(static, local, di, dj):
+            out.append((robot[0] + di, robot[1] + dj))
+            if 0 <= local[0] + 2 * di < static.shape[0] and 0 <= local[1] + 2 * dj < static.shape[1] \
+                    and move_allowed(static, (local[0] + di, local[1] + dj), di, dj):
+                out.append((robot[0] + 2 * di, robot[1] + 2 * dj))
+    if heading is not None:
+        u = np.array([math.cos(heading), math.sin(heading)])
+        for s in (-2.0, -1.0, 1.0, 2.0):
+            q = position + s * c.cell * u
+            out.append((math.floor(q[0] / c.cell), math.floor(q[1] / c.cell)))
+    seen, keep = set(), []
+    for cell in out:
+        if cell in seen or cell == robot:
+            continue
+        seen.add(cell)
+        if _line_free(static, origin, position, (np.asarray(cell) + 0.5) * c.cell, c.cell):
+            keep.append(cell)
+    return keep
+
+
+def _line_free(static: np.ndarray, origin: Cell, a: np.ndarray, b: np.ndarray, cell: float) -> bool:
+    """No static-blocked window cell on the straight line a → b (sampled every quarter cell), all inside the window."""
+    n = max(math.ceil(float(np.hypot(*(b - a))) / (0.25 * cell)), 1)
+    q = a + (b - a) * (np.arange(1, n + 1) / n)[:, None]
+    ij = np.floor(q / cell).astype(int) - np.asarray(origin)
+    if (ij < 0).any() or (ij[:, 0] >= static.shape[0]).any() or (ij[:, 1] >= static.shape[1]).any():
+        return False
+    return not static[ij[:, 0], ij[:, 1]].any()
+
+
+def escape(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cell, robot: Cell,
+           movers: Sequence[MovingObstacle], t: float, heading: float | None = None,
+           position: tuple[float, float] | None = None) -> tuple[Cell, float]:
+    """The escape (3.2 [beyond]) that keeps the largest predicted margin from every mover over
+    ESCAPE_HORIZON_STEPS steps: standing where it is (the robot's own cell is returned), or driving
+    straight to one of :func:`escape_options` — turning first as the turn model says, then standing
+    there — judged with the same prediction as a normal step. Returns the cell and its margin."""
+    c = config
+    here = np.asarray(grid.center(robot) if position is None else position, dtype=float)
+    end = t + ESCAPE_HORIZON_STEPS * c.cell / c.speed
+    stay = Motion((robot, robot), np.array([here, here]), np.array([t, end]))
+    best, best_margin = robot, least_margin(stay, movers, c.robot_radius, c.safety_margin)
+    for cell in escape_options(c, static, origin, robot, here, heading):
+        motion = motion_along(np.array([here, grid.center(cell)]), t, grid, c, heading)
+        if motion.times[-1] < end:
+            motion = Motion(motion.cells + motion.cells[-1:], np.vstack([motion.points, motion.points[-1:]]),
+                            np.append(motion.times, end))
+        margin = least_margin(motion, movers, c.robot_radius, c.safety_margin)
+        if margin > best_margin + 1e-9:
+            best, best_margin = cell, margin
     return best, best_margin
 
 
@@ -187,34 +284,36 @@ class Avoidance:
 
 def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cell, robot: Cell, path: Sequence[Cell],
           movers: Sequence[MovingObstacle], t: float, replan: Callable[[np.ndarray], Sequence[Cell]],
-          heading: float | None = None) -> Avoidance:
+          heading: float | None = None, position: tuple[float, float] | None = None) -> Avoidance:
     """The collision-avoidance loop of one decision (paper 3.2), shared by every planner.
 
     ``static`` is the static blocked grid of a window of the field whose cell (0, 0)
     is the field cell ``origin`` (the window must hold the robot's neighbours);
     ``path`` is the planner's static path in field cells, robot first (() when it
-    has none). Collisions with the movers are predicted along the path; the
-    cells around each predicted collision become temporary obstacles, and
+    has none). Collisions with the movers are predicted along the path as the
+    robot will drive it (:func:`motion_along`: from ``position``, by default its
+    cell's centre, turning from its driving ``heading`` first and at every bend);
+    the cells around each predicted collision become temporary obstacles, and
     ``replan(blocked)`` — ``blocked`` being ``static`` plus every temporary
     obstacle so far, in window coordinates — returns the next path in field
     cells (() when there is none), ``config.max_replans`` times at most. The
     first path with no predicted collision is taken. With none left the robot
-    waits when waiting is predicted safe for WAIT_HORIZON_STEPS steps, else it
-    takes the neighbouring cell (or its own) that keeps the largest predicted
-    distance from the movers. With the robot's ``heading`` (and a finite
-    ``config.turn_rate``), every prediction counts the time it first stands
-    turning toward its first step.
+    waits where it stands when that is predicted safe for WAIT_HORIZON_STEPS
+    steps; else it escapes (:func:`escape`): backs away along its heading,
+    drives to a neighbour or two cells straight on, or stands, whichever keeps
+    the largest predicted margin from every mover.
     """
     c = config
     current = tuple(path)
     if not movers and current:
         return Avoidance("move", current[1], current, (), (), 0, False)
+    here = np.asarray(grid.center(robot) if position is None else position, dtype=float)
     temporary: set[Cell] = set()
     collisions: list[PredictedCollision] = []
     replans = 0
     while current:
-        delay = turn_time(c, heading, current[0], current[1]) if len(current) > 1 else 0.0
-        found = predict(path_motion(current, t, grid, c.speed, delay), movers, c.robot_radius, c.safety_margin)
+        points = np.vstack([here[None, :], grid.centers(np.asarray(current[1:]).reshape(-1, 2))])
+        found = predict(motion_along(points, t, grid, c, heading), movers, c.robot_radius, c.safety_margin)
         if not found:
             return Avoidance("move", current[1], current, tuple(sorted(temporary)), tuple(collisions), replans, False)
         collisions.extend(found)
@@ -230,16 +329,12 @@ def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cel
         replans += 1
         current = tuple(replan(blocked))
 
-    # No collision-free path: wait if that is safe, else step to the safest neighbouring cell.
+    # No collision-free path: wait where it stands if that is safe, else escape.
     seen = (tuple(sorted(temporary)), tuple(collisions), replans)
     step_time = c.cell / c.speed
-    if waiting_is_safe(robot, t, WAIT_HORIZON_STEPS * step_time, movers, grid, c.robot_radius, c.safety_margin):
+    if waiting_is_safe(robot, t, WAIT_HORIZON_STEPS * step_time, movers, grid, c.robot_radius, c.safety_margin, tuple(here)):
         return Avoidance("wait", None, (robot,), *seen, False)
-    local = (robot[0] - origin[0], robot[1] - origin[1])
-    options = [robot] + [(robot[0] + di, robot[1] + dj) for di, dj in moves(c.neighbourhood)
-                         if move_allowed(static, local, di, dj)]
-    best, _ = evasion_step(robot, options, t, step_time, movers, grid, c.robot_radius, c.safety_margin,
-                           lambda cell: turn_time(c, heading, robot, cell))
+    best, _ = escape(c, grid, static, origin, robot, movers, t, heading, tuple(here))
     if best == robot:
         return Avoidance("wait", None, (robot,), *seen, True)
     return Avoidance("move", best, (robot, best), *seen, True)

@@ -135,7 +135,7 @@ class RNAPlanner:
         return msac_in_vd(blocked, view.origin, view.vd, view.robot, target, self.config.neighbourhood)
 
     def decide(self, memory: np.ndarray, robot_cell: Cell, goal_cell: Cell, movers: Sequence[MovingObstacle],
-               t: float, heading: float | None = None) -> Decision:
+               t: float, heading: float | None = None, position: tuple[float, float] | None = None) -> Decision:
         c = self.config
         robot = (int(robot_cell[0]), int(robot_cell[1]))
         goal = (int(goal_cell[0]), int(goal_cell[1]))
@@ -175,5 +175,5 @@ class RNAPlanner:
             marked = res.marked
             return res.path
 
-        out = avoid(c, self.grid, static, view.origin, robot, res.path, movers, t, replan, heading)
+        out = avoid(c, self.grid, static, view.origin, robot, res.path, movers, t, replan, heading, position)
         return out.decision(target, marked=marked)
