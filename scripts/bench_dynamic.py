@@ -1,15 +1,15 @@
 """Benchmark: the dynamic suite with a noisy lidar, against the same worlds without their movers.
 
     .venv/bin/python scripts/bench_dynamic.py [--planners rna,dstar-lite,rna-paper] [--seeds 3]
-        [--sigma 0.02] [--dropout 0.05] [--out out/bench_dynamic] [--worlds DIR_OR_FILES ...] [--no-static]
+        [--sigma 0.02] [--dropout 0.05] [--out out/bench_dynamic] [--worlds DIR_OR_FILES ...] [--static-seeds N]
 
 Runs `rna-bullet bench`'s jobs (rna_bullet.bench: the same result files, results.csv,
 summary.md and summary.png) in physics with ``RunConfig(range_sigma=σ, dropout=p)``
 (the command line has no noise option yet), first on the worlds as they are
 (``OUT/movers``), then on copies without their movers (``OUT/static``), and prints
-per planner: runs, arrivals, runs with a contact, timeouts, other endings, and
-the mean time to goal with and without movers over the (world, seed) pairs that
-arrived in both. One worker process at a time by default (the machine is shared).
+per planner (and per world family): runs, arrivals, runs with a contact,
+timeouts, other endings, and the mean time to goal with movers against the same
+world without them (its mean over the static seeds that arrived). One worker process at a time by default (the machine is shared).
 """
 
 from __future__ import annotations
@@ -68,21 +68,25 @@ def static_copies(paths: list[Path], folder: Path) -> list[Path]:
     return out
 
 
-def table(moving: list, static: list, planners: list[str]) -> str:
-    """Per planner: the counts, and the mean time to goal with / without movers on the pairs that arrived in both."""
-    by_key = {(r.world, r.planner, r.seed): r for r in static}
-    lines = ["| planner | runs | arrived | arrival % | runs with contact | timeout | other | mean time to goal, movers (s) "
-             "| same worlds without movers (s) | ratio | pairs |",
+def table(moving: list, static: list, planners: list[str], category=None) -> str:
+    """Per planner: the counts, and the mean time to goal with movers against the same world without them
+    (its mean over the static seeds that arrived), over the runs that arrived in both."""
+    static_time: dict = {}
+    for r in static:
+        if r.status == "arrived":
+            static_time.setdefault((r.world, r.planner), []).append(r.sim_time)
+    lines = [("| planner | runs | arrived | arrival % | runs with contact | timeout | other | mean time to goal, movers (s) "
+             "| same worlds without movers (s) | ratio | pairs |"),
              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for p in planners:
-        mine = [r for r in moving if r.planner == p]
+        mine = [r for r in moving if r.planner == p and (category is None or category(r.world))]
         n = len(mine)
         arrived = sum(r.status == "arrived" for r in mine)
         contact = sum(bool(r.collisions) or r.status == "collision" for r in mine)
         timeout = sum(r.status == "timeout" for r in mine)
         other = n - arrived - contact - timeout
-        pairs = [(r.sim_time, by_key[(r.world, p, r.seed)].sim_time) for r in mine
-                 if r.status == "arrived" and (r.world, p, r.seed) in by_key and by_key[(r.world, p, r.seed)].status == "arrived"]
+        pairs = [(r.sim_time, float(np.mean(static_time[(r.world, p)]))) for r in mine
+                 if r.status == "arrived" and (r.world, p) in static_time]
         tm = float(np.mean([a for a, _ in pairs])) if pairs else math.nan
         ts = float(np.mean([b for _, b in pairs])) if pairs else math.nan
         pct = 100.0 * arrived / n if n else math.nan
@@ -100,20 +104,21 @@ def main(argv=None) -> int:
     ap.add_argument("--dropout", type=float, default=0.05)
     ap.add_argument("--out", default="out/bench_dynamic")
     ap.add_argument("--workers", type=int, default=1)
-    ap.add_argument("--no-static", action="store_true", help="skip the runs without movers")
+    ap.add_argument("--static-seeds", type=int, default=None, help="seeds of the runs without movers (default: --seeds; 0: none)")
     args = ap.parse_args(argv)
     planners = parse_planners(args.planners)
     out = Path(args.out)
     paths = find_worlds(args.worlds)
     job_fn = NoisyJob(args.sigma, args.dropout)
     results = {}
-    for part, part_paths in (("movers", paths), ("static", None)):
+    static_seeds = args.seeds if args.static_seeds is None else args.static_seeds
+    for part, part_paths, seeds in (("movers", paths, args.seeds), ("static", None, static_seeds)):
         if part == "static":
-            if args.no_static:
+            if not seeds:
                 results[part] = []
                 break
             part_paths = static_copies(paths, out / "static_worlds")
-        jobs, worlds = make_jobs(part_paths, planners, args.seeds, "physics")
+        jobs, worlds = make_jobs(part_paths, planners, seeds, "physics")
         executor = PoolExecutor(args.workers)
         try:
             report = run_bench(jobs, worlds, out / part, executor, job_fn=job_fn)
@@ -124,6 +129,11 @@ def main(argv=None) -> int:
     print(f"Dynamic suite, physics, lidar σ = {args.sigma:g} m, dropout {args.dropout:.0%}, seeds 0..{args.seeds - 1}, "
           f"{len(paths)} worlds")
     print(table(results["movers"], results["static"], planners))
+    cats = sorted({r.world.split("_")[0] for r in results["movers"]})
+    if len(cats) > 1:
+        for cat in cats:
+            print(f"\nWorlds {cat}_*:")
+            print(table(results["movers"], results["static"], planners, category=lambda w, cat=cat: w.split("_")[0] == cat))
     return 0
 
 

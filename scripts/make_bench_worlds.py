@@ -315,9 +315,9 @@ def lane_points(m: Mover, spacing: float = 0.05) -> np.ndarray:
     """Points along a mover's walked polyline, at most ``spacing`` apart (its whole lane)."""
     pts, _ = m._walk
     out = [np.asarray(pts[0], dtype=float)]
-    for a, b in zip(pts[:-1], pts[1:]):
+    for a, b in itertools.pairwise(pts):
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-        n = max(int(math.ceil(np.linalg.norm(b - a) / spacing)), 1)
+        n = max(math.ceil(np.linalg.norm(b - a) / spacing), 1)
         out += [a + (b - a) * (k / n) for k in range(1, n + 1)]
     return np.asarray(out)
 
@@ -334,7 +334,7 @@ def lane_clearances(m: Mover, world: World, geometry: StaticGeometry) -> tuple[f
 
 def _segments(m: Mover) -> list[tuple[np.ndarray, np.ndarray]]:
     pts, _ = m._walk
-    return [(np.asarray(a, dtype=float), np.asarray(b, dtype=float)) for a, b in zip(pts[:-1], pts[1:])]
+    return [(np.asarray(a, dtype=float), np.asarray(b, dtype=float)) for a, b in itertools.pairwise(pts)]
 
 
 def _cross(p, q, a, b) -> bool:
