@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 import math
 import os
@@ -13,6 +14,7 @@ import time
 from pathlib import Path
 
 import imageio.v3 as iio
+import numpy as np
 import pytest
 
 from rna_bullet import bench
@@ -242,6 +244,73 @@ def test_barn_score():
 # --------------------------------------------------------------------------- the suite
 
 SUITE = sorted(BENCH_DIR.glob("*.toml"))
+DYNAMIC_SUITE = sorted((BENCH_DIR / "dynamic").glob("*.toml"))
+
+
+def _lane(m, step: float = 0.05):
+    """Positions of a mover over one period of its walk, at most ``step`` metres apart."""
+    period = (2 if m.mode == "pingpong" else 1) * m.length / m.speed
+    return np.array([m.position(float(t)) for t in np.arange(0.0, period, step / m.speed)])
+
+
+def _segments_cross(p, q, a, b) -> bool:
+    def side(u, v, w):
+        return (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0])
+    return side(p, q, a) * side(p, q, b) < 0 and side(a, b, p) * side(a, b, q) < 0
+
+
+def _legs(m):
+    pts = list(m.path) + ([m.path[0]] if m.mode == "loop" else [])
+    return list(itertools.pairwise(pts))
+
+
+def test_the_dynamic_suite_has_60_worlds_of_4_to_10_crossing_movers_that_leave_room_to_wait():
+    from rna_bullet.sim.physics import StaticGeometry
+
+    assert len(DYNAMIC_SUITE) >= 60
+    worlds = [load_world(p) for p in DYNAMIC_SUITE]
+    cats = {w.tags[0] for w in worlds}
+    assert cats == {"movers", "dynabarn"}
+    movers = [w for w in worlds if w.tags[0] == "movers"]
+    assert {len(w.movers) for w in movers} == set(range(4, 11))
+    kinds = set()
+    for w in movers:
+        geometry = StaticGeometry(w)
+        s, g = w.spawn_point, w.goal
+        crossing_pairs = 0
+        for k, m in enumerate(w.movers):
+            assert 0.15 <= m.speed <= 0.4 and 0.2 <= m.radius <= 0.45, (w.name, k)
+            kinds.add((m.mode, len(m.path)))
+            lane = _lane(m)
+            gaps = [geometry.distance(tuple(q)) - m.radius for q in lane]
+            assert min(gaps) >= 0.6 - 0.01, (w.name, k, min(gaps))  # walls and static obstacles (exact shapes)
+            for e in (s, g):
+                assert np.min(np.hypot(*(lane - np.asarray(e)).T)) - m.radius >= 1.6 - 0.01, (w.name, k)
+            assert any(_segments_cross(a, b, s, g) for a, b in _legs(m)), f"{w.name}: mover {k} misses the corridor"
+            crossing_pairs += sum(any(_segments_cross(a, b, c, d) for a, b in _legs(m) for c, d in _legs(n))
+                                  for n in w.movers[k + 1:])
+        assert crossing_pairs >= 1, f"{w.name}: no two lanes cross"
+    assert {("pingpong", 2), ("loop", 3), ("loop", 4)} <= kinds  # segments, triangles, rectangles
+    barn = [w for w in worlds if w.tags[0] == "dynabarn"]
+    assert len(barn) >= 10
+    for w in barn:
+        assert 2 <= len(w.movers) <= 4 and w.cylinders, w.name
+        geometry = StaticGeometry(w)
+        for m in w.movers:
+            assert 0.15 <= m.speed <= 0.4
+            assert min(geometry.distance(tuple(q)) - m.radius for q in _lane(m)) > 0.2, w.name  # a free lane
+    for w in worlds:
+        assert math.isfinite(bench.oracle_length(w)), f"{w.name}: goal not reachable"
+
+
+def test_bench_reports_the_dynamic_suite_as_its_own_categories(tmp_path):
+    picked = [str(DYNAMIC_SUITE[0]), str(DYNAMIC_SUITE[-1]), str(BENCH_DIR / "maze_0.toml")]
+    report = bench.bench_command(picked, planners="rna", mode="grid", out=str(tmp_path / "o"), workers=0, progress=False)
+    text = report.summary_md.read_text()
+    header = next(line for line in text.splitlines() if line.startswith("| planner | ") and "maze" in line)
+    assert [c.strip() for c in header.strip("|").split("|")][1:] == ["dynabarn", "maze", "movers"]
+    with report.csv.open() as f:
+        assert {r["category"] for r in csv.DictReader(f)} == {"dynabarn", "maze", "movers"}
 
 
 def test_the_suite_has_at_least_40_worlds_of_every_category_all_reachable():
@@ -284,6 +353,13 @@ def test_the_suite_is_what_the_seeded_script_writes(tmp_path):
     shipped = {p.name: p.read_text() for p in SUITE}
     assert set(fresh) == set(shipped)
     stale = [n for n in shipped if "_shipped" not in n and fresh[n] != shipped[n]]
+    assert not stale, f"{stale}: differ from what the script writes; run python scripts/make_bench_worlds.py"
+    fresh = {p.name: p.read_text() for p in (tmp_path / "dynamic").glob("*.toml")}
+    shipped = {p.name: p.read_text() for p in DYNAMIC_SUITE}
+    if not make_bench_worlds.BARN_GRIDS.is_dir():  # the DynaBARN worlds need the BARN grids
+        shipped = {n: t for n, t in shipped.items() if not n.startswith("dynabarn_")}
+    assert set(fresh) == set(shipped)
+    stale = [n for n in shipped if fresh[n] != shipped[n]]
     assert not stale, f"{stale}: differ from what the script writes; run python scripts/make_bench_worlds.py"
 
 
