@@ -8,7 +8,11 @@ graph, the graph's construction included; medians and their ratio.
 Part 2 walks a robot a few steps through random clutter on fields of 50², 200²
 and 1000² cells, sensing a square of radius r around it into the memory grid
 before each decision, and reports the median (and first) decision time of
-each planner. Deterministic: every random draw comes from a seeded Generator.
+each planner. Part 3 is what avoiding moving obstacles costs: decisions in
+random cluttered scenes with 0 (the baseline), 1, 4 and 10 movers heading at
+the robot, with the physics robot's turn model, p50 / p95 per decision and
+their ratio to the baseline, and how often the outcome was a move, a wait or
+an escape. Deterministic: every random draw comes from a seeded Generator.
 """
 
 from __future__ import annotations
@@ -108,13 +112,68 @@ def bench_planners(steps: int) -> None:
         print(f"{name:>13} " + " ".join(f"{c:>17}" for c in cells))
 
 
+def _physics_config(n: int) -> PlannerConfig:
+    """The planner configuration the physics loop uses (its controller's turn model, the robot's acceleration)."""
+    try:
+        from rna_bullet.planning.base import TurnModel
+    except ImportError:  # older trees: a turn rate only
+        return PlannerConfig(cell=0.5, shape=(n, n), visual_range=6, turn_rate=2.0)
+    return PlannerConfig(cell=0.5, shape=(n, n), visual_range=6, turn=TurnModel(max_rate=2.0), acceleration=5.0)
+
+
+def bench_movers(trials: int) -> None:
+    from rna_bullet.planning.base import MovingObstacle
+
+    n = 40
+    print(f"\nDecision time with moving obstacles (ms), {trials} random scenes of {n}² cells with ~10% clutter, "
+          "movers within 3 m heading at the robot")
+    print(f"{'planner':>11} {'movers':>6} {'p50':>7} {'p95':>7} {'p50/base':>8} {'p95/base':>8} {'move':>5} {'wait':>5} {'escape':>6}")
+    for name in ("rna", "dstar-lite", "rna-paper"):
+        base = None
+        for k in (0, 1, 4, 10):
+            rng = np.random.default_rng(77)
+            times, counts = [], {"move": 0, "wait": 0, "escape": 0}
+            for _ in range(trials):
+                occ = clutter(n, rng)
+                robot = (int(rng.integers(8, n - 8)), int(rng.integers(8, n - 8)))
+                goal = (int(rng.integers(n)), int(rng.integers(n)))
+                occ[robot[0] - 1:robot[0] + 2, robot[1] - 1:robot[1] + 2] = False
+                occ[goal] = False
+                memory = np.where(occ, OCCUPIED, FREE).astype(np.uint8)
+                here = ((robot[0] + 0.5) * 0.5, (robot[1] + 0.5) * 0.5)
+                movers = []
+                for _m in range(k):
+                    a, dist, speed = rng.uniform(0, 2 * np.pi), rng.uniform(0.8, 3.0), rng.uniform(0.15, 0.4)
+                    p = (here[0] + dist * np.cos(a), here[1] + dist * np.sin(a))
+                    aim = np.arctan2(here[1] - p[1], here[0] - p[0]) + rng.uniform(-0.4, 0.4)
+                    movers.append(MovingObstacle(position=p, velocity=(speed * np.cos(aim), speed * np.sin(aim)),
+                                                 radius=float(rng.uniform(0.2, 0.45)), t=0.0))
+                heading = float(rng.uniform(-np.pi, np.pi))
+                planner = make_planner(name, _physics_config(n))
+                try:
+                    t0 = time.perf_counter()
+                    d = planner.decide(memory, robot, goal, movers, 0.0, heading=heading, position=here)
+                except TypeError:  # older trees: no position
+                    t0 = time.perf_counter()
+                    d = planner.decide(memory, robot, goal, movers, 0.0, heading=heading)
+                times.append(time.perf_counter() - t0)
+                counts["escape" if d.evaded else d.status if d.status in counts else "wait"] += 1
+            p50, p95 = np.percentile(times, 50) * 1e3, np.percentile(times, 95) * 1e3
+            base = base or (p50, p95)
+            print(f"{name:>11} {k:>6} {p50:>7.2f} {p95:>7.2f} {p50 / base[0]:>8.2f} {p95 / base[1]:>8.2f} "
+                  f"{counts['move']:>5} {counts['wait']:>5} {counts['escape']:>6}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer trials and steps")
+    ap.add_argument("--movers-only", action="store_true", help="part 3 only")
     args = ap.parse_args()
     t0 = time.perf_counter()
-    bench_msac(40 if args.quick else 150)
-    bench_planners(8 if args.quick else 25)
+    if not args.movers_only:
+        bench_msac(40 if args.quick else 150)
+        bench_planners(8 if args.quick else 25)
+    bench_movers(60 if args.quick else 200)
     print(f"\ntotal {time.perf_counter() - t0:.0f} s")
 
 
