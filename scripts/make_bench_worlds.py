@@ -439,7 +439,8 @@ def _off(center, reach: float, *points) -> bool:
 def dynabarn_world(grid_file: Path, seed: int) -> World:
     """A BARN world (the importer's placement) with 2-4 movers on free lanes of the field (seeded).
 
-    A lane is a straight segment grown from a random point both ways while the mover's disc keeps
+    A lane is a straight segment across the field (the robot's way runs along it), grown from a random
+    point both ways while the mover's disc keeps
     DYNABARN_CLEARANCE from every cylinder and wall and ENDPOINT_CLEARANCE from the start and the goal.
     """
     from rna_bullet.importers import import_map
@@ -453,7 +454,7 @@ def dynabarn_world(grid_file: Path, seed: int) -> World:
         for _attempt in range(4000):
             radius = float(rng.choice((0.2, 0.25, 0.3)))
             c = np.array([rng.uniform(0.5, world.size[0] - 0.5), rng.uniform(4.5, 11.5)])
-            ang = float(rng.choice([0.0, np.pi / 2])) + rng.uniform(-0.3, 0.3)
+            ang = rng.uniform(-DYNABARN_LANE_ANGLE, DYNABARN_LANE_ANGLE)  # across the field: the robot's way is along y
             d = np.array([np.cos(ang), np.sin(ang)])
 
             def ok(q, radius=radius):
@@ -487,6 +488,9 @@ def dynabarn_world(grid_file: Path, seed: int) -> World:
 #: in sight for 1.6 s, less than tracking needs to confirm it. r = 20 (3 m, lidar 4.4 m) is the reach the
 #: 0.5 m worlds have with r = 6.
 DYNABARN_VISUAL_RANGE = 20
+#: Lanes run across the field (within this of the x axis): a mover pacing along a one-robot-wide passage
+#: of BARN would leave the robot only following and retreating before it, never a gap to wait for.
+DYNABARN_LANE_ANGLE = 0.35
 DYNABARN_CLEARANCE = 0.25  # metres from a DynaBARN mover's disc to the cylinders: BARN's lanes are narrow
 N_MOVER_WORLDS = 52
 
