@@ -2,19 +2,26 @@
 
 Within one robot step every moving obstacle is taken to move in a straight line
 at constant velocity, p + v·t [paper]. The robot walks the planned path at V_R
-(δ or δ√2 per step) from its cell centre at time t. On each path segment the
-relative motion of robot and obstacle is linear, so their closest approach has
-a closed form; a collision is predicted where it falls below
-robot_radius + obstacle radius + safety_margin [spec], plus the way the
-obstacle covers in TIMING_SLACK seconds [beyond]: a physical robot runs off
-its V_R schedule (it turns in place, accelerates, re-plans), and without that
-slack a prediction that just passes lets a mover clip it. Any number of
+(δ or δ√2 per step) [paper]; on a physical robot [beyond] it does so from
+where it stands, first turning on the spot toward the path (and at every bend)
+as its controller does, with the lag of speeding up from standstill
+(:func:`motion_along`, the one motion model of every prediction: the planners'
+path check and the episode's check of the route it drives, :func:`route_is_safe`).
+On each piece of the motion the relative motion of robot and obstacle is
+linear, so their closest approach has a closed form; a collision is predicted
+where it falls below robot_radius + obstacle radius + safety_margin [spec],
+plus the way the obstacle covers in TIMING_SLACK seconds, growing by
+TIMING_DRIFT of the time ahead [beyond]: a physical robot runs off its
+schedule (it re-plans) and a tracked velocity is an estimate. Any number of
 obstacles is handled [beyond].
 
 :func:`avoid` is the one avoidance loop every planner runs on its static local
 path: predict → temporary obstacles → re-plan (a few times at most) → wait
-when that is safe, else evade. Only the re-plan differs between planners (RNA
-also re-chooses its sub-goal), so the planner hands it in as a callback.
+where the robot stands when that is predicted safe, else escape (:func:`escape`:
+back away along the heading, a neighbour, two cells straight on, or stand,
+whichever keeps the largest predicted margin). Waiting is judged with the same
+prediction as moving. Only the re-plan differs between planners (RNA also
+re-chooses its sub-goal), so the planner hands it in as a callback.
 """
 
 from __future__ import annotations
@@ -53,13 +60,6 @@ class Motion:
     cells: tuple[Cell, ...]
     points: np.ndarray  # (n, 2)
     times: np.ndarray  # (n,) absolute times; a point repeated is the robot standing (turning)
-
-
-def turn_time(config: PlannerConfig, heading: float | None, a: Cell, b: Cell) -> float:
-    """Seconds the robot stands in cell a turning before it can drive to b (0 without a heading)."""
-    if heading is None or a == b:
-        return 0.0
-    return config.turn.seconds(config.turn.angle(heading, math.atan2(b[1] - a[1], b[0] - a[0])))
 
 
 def motion_along(points: np.ndarray, t0: float, grid: GridSpec, config: PlannerConfig, heading: float | None,
