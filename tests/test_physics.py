@@ -194,3 +194,37 @@ def test_tracked_minimum_clearance_equals_the_minimum_measured_at_every_step():
             brute = min(brute, sim.clearance())
         assert sim.min_clearance == pytest.approx(brute, abs=1e-12)
         assert brute < 0.5  # the drive did pass close to something
+
+
+@pytest.mark.parametrize("degrees", [45, 90, 180])
+def test_the_turn_model_of_the_predictions_matches_the_controller_turning_in_physics(degrees):
+    """planning.base.TurnModel (shared by every prediction) against the pure pursuit controller turning
+    the physics robot on the spot toward a route at that angle (forward only, so 180° is a full turn)."""
+    from rna_bullet.control.pure_pursuit import ControllerState, PurePursuitConfig, pure_pursuit
+    from rna_bullet.planning.base import TurnModel
+
+    cfg = PurePursuitConfig(speed=0.5, allow_reverse=False)
+    with Simulation(world(start_yaw=0.0)) as sim:
+        x, y, _ = sim.robot.pose()
+        a = math.radians(degrees)
+        route = np.array([[x, y], [x + 2.0 * math.cos(a), y + 2.0 * math.sin(a)]])
+        state, done = ControllerState(), None
+        for _ in range(6 * 60):
+            v, omega, state = pure_pursuit(sim.robot.pose(), route, cfg, state)
+            sim.robot.drive(v, omega)
+            sim.step(PHYSICS_HZ // 60)
+            if not state.turning:
+                done = sim.t
+                break
+    model = TurnModel(max_rate=cfg.max_yaw_rate, gain=cfg.turn_gain, done=cfg.turn_done_angle, reverse=False)
+    assert done is not None
+    assert done == pytest.approx(model.seconds(a), abs=0.12)
+
+
+def test_the_robot_reaches_its_speed_within_the_acceleration_the_predictions_assume():
+    from rna_bullet.sim.robot import ACCELERATION
+
+    with Simulation(world()) as sim:
+        sim.robot.drive(0.5, 0.0)
+        sim.step(round(1.2 * 0.5 / ACCELERATION * PHYSICS_HZ))
+        assert sim.robot.velocity()[0] >= 0.95 * 0.5

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from rna_bullet.grid import GridSpec, allowed_moves
 from rna_bullet.planning.base import FREE, OCCUPIED, MovingObstacle, PlannerConfig
@@ -168,3 +169,43 @@ def test_inflation_on_a_fine_grid_keeps_the_robot_radius_plus_margin_from_every_
         robot = d.next_cell
         steps += 1
     assert robot == goal
+
+
+def test_a_crossing_that_clears_at_once_is_refused_when_the_robot_must_first_turn():
+    """3.2 at the real speed: the robot faces north and must turn 90° before it drives east; a mover
+    crossing the row ahead that it would just clear when starting at once hits it after the turn."""
+    from rna_bullet.planning.base import TurnModel
+    from rna_bullet.planning.prediction import motion_along
+
+    grid = GridSpec(cell=CELL, shape=(40, 21))
+    path = [(5, 10), (6, 10), (7, 10), (8, 10), (9, 10)]
+    cx, cy = centre((8, 10))
+    # at once the robot is at (8, 10) at t = 3 s; the mover reaches the row there at t = 6 s
+    mover = MovingObstacle(position=(cx, cy - 0.4 * 6.0), velocity=(0.0, 0.4), radius=0.25, t=0.0)
+    at_once = PlannerConfig(cell=CELL, shape=(40, 21), speed=SPEED, robot_radius=RHO, safety_margin=MARGIN)
+    turning = PlannerConfig(cell=CELL, shape=(40, 21), speed=SPEED, robot_radius=RHO, safety_margin=MARGIN,
+                            turn=TurnModel(max_rate=2.0), acceleration=5.0)
+    points = grid.centers(np.asarray(path))
+    assert predict(motion_along(points, 0.0, grid, at_once, math.pi / 2), [mover], RHO, MARGIN) == ()
+    late = motion_along(points, 0.0, grid, turning, math.pi / 2)
+    assert late.times[1] == pytest.approx(TurnModel(max_rate=2.0).seconds(math.pi / 2) + 0.05)
+    assert predict(late, [mover], RHO, MARGIN)
+    d = RNAPlanner(turning).decide(free_memory((40, 21)), (5, 10), (30, 10), [mover], 0.0, heading=math.pi / 2)
+    if d.status == "move" and not d.evaded:
+        here = grid.center((5, 10))
+        pts = np.vstack([np.asarray(here)[None, :], grid.centers(np.asarray(d.path[1:]))])
+        assert predict(motion_along(pts, 0.0, grid, turning, math.pi / 2), [mover], RHO, MARGIN) == ()
+    assert d.status == "wait" or d.path != tuple(path)
+
+
+def test_the_turn_model_reverses_when_that_turns_less_and_never_turns_more_than_needed():
+    from rna_bullet.planning.base import TurnModel
+
+    turn = TurnModel(max_rate=2.0)
+    assert turn.angle(0.0, math.radians(20)) == pytest.approx(math.radians(20))
+    assert turn.angle(0.0, math.radians(170)) == pytest.approx(math.radians(10))  # backwards
+    assert turn.angle(0.0, math.radians(100)) == pytest.approx(math.radians(100))  # 80° back is not 30° better
+    assert TurnModel(max_rate=2.0, reverse=False).angle(0.0, math.pi) == pytest.approx(math.pi)
+    assert turn.seconds(math.radians(5)) == 0.0
+    assert turn.seconds(math.pi) > turn.seconds(math.pi / 2) > turn.seconds(math.radians(20)) > 0
+    assert TurnModel().seconds(math.pi) == 0.0  # the grid world turns at once
