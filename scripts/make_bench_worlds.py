@@ -491,7 +491,9 @@ DYNABARN_VISUAL_RANGE = 20
 #: Lanes run across the field (within this of the x axis): a mover pacing along a one-robot-wide passage
 #: of BARN would leave the robot only following and retreating before it, never a gap to wait for.
 DYNABARN_LANE_ANGLE = 0.35
-DYNABARN_CLEARANCE = 0.25  # metres from a DynaBARN mover's disc to the cylinders: BARN's lanes are narrow
+#: metres from a DynaBARN mover's disc to the cylinders and walls: at 0.25 m the lidar's hits of a mover
+#: reversing at its lane's end beside a wall merged with the wall's and its track was lost there.
+DYNABARN_CLEARANCE = 0.4
 N_MOVER_WORLDS = 52
 
 

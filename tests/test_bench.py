@@ -298,7 +298,7 @@ def test_the_dynamic_suite_has_60_worlds_of_4_to_10_crossing_movers_that_leave_r
         geometry = StaticGeometry(w)
         for m in w.movers:
             assert 0.15 <= m.speed <= 0.4
-            assert min(geometry.distance(tuple(q)) - m.radius for q in _lane(m)) > 0.2, w.name  # a free lane
+            assert min(geometry.distance(tuple(q)) - m.radius for q in _lane(m)) >= 0.4 - 0.01, w.name  # a free lane
     for w in worlds:
         assert math.isfinite(bench.oracle_length(w)), f"{w.name}: goal not reachable"
 

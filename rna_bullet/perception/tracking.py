@@ -52,6 +52,7 @@ class TrackerConfig:
     confirm: int = 3  # consecutive scans above the threshold to declare a track moving
     gate: float = 0.6  # metres between a track's predicted centre and a cluster's
     max_coast: float = 0.6  # seconds a track survives unseen
+    moving_coast: float = 1.5  # ... a moving one, still reported (extrapolated): a mover lost in a merge is still there
     established_scans: int = 15  # hit-scans of an occupied cell that make it long-standing static
     established_fraction: float = 0.5
     range_margin: float = 0.3  # metres: clusters reaching this close to the max range are not fitted
@@ -240,7 +241,7 @@ class Tracker:
                 cands.append((ray_idx, c[0], c[1]))
             elif len(ray_idx) >= cfg.min_points:
                 rejected.append(ray_idx)
-        live = [tr for tr in self.tracks if t - tr.t[-1] <= cfg.max_coast]
+        live = [tr for tr in self.tracks if t - tr.t[-1] <= (cfg.moving_coast if tr.moving else cfg.max_coast)]
         # gated nearest neighbour, best pairs first
         pairs = []
         for a, tr in enumerate(live):
@@ -289,6 +290,9 @@ class Tracker:
             if tr.moving and tr.t[-1] == t:
                 out.append(MovingObstacle(position=tr.position, velocity=tr.velocity, radius=tr.radius, t=t))
                 moving_idx.append(tr.indices)
+            elif tr.moving:  # unseen this scan (merged with another object, dropped rays): where it should be now
+                p = tr.predict(t)
+                out.append(MovingObstacle(position=(float(p[0]), float(p[1])), velocity=tr.velocity, radius=tr.radius, t=t))
         self.moving_indices = np.concatenate(moving_idx) if moving_idx else np.zeros(0, dtype=np.int64)
         return out
 
