@@ -10,8 +10,8 @@ import pytest
 from rna_bullet.grid import GridSpec, allowed_moves
 from rna_bullet.planning.base import FREE, OCCUPIED, MovingObstacle, PlannerConfig
 from rna_bullet.planning.prediction import (
-    ESCAPE_HORIZON_STEPS,
-    WAIT_HORIZON_STEPS,
+    ESCAPE_HORIZON,
+    WAIT_HORIZON,
     clearance_of,
     path_motion,
     predict,
@@ -118,11 +118,12 @@ def test_next_cell_is_never_one_the_prediction_says_will_be_hit_random_scenes():
             assert predict(path_motion(d.path, t, grid, SPEED), movers, RHO, MARGIN) == ()
         elif d.status == "wait" and not d.evaded:
             checked["wait"] += 1
-            assert waiting_is_safe(robot, t, WAIT_HORIZON_STEPS * CELL / SPEED, movers, grid, RHO, MARGIN)
+            assert waiting_is_safe(robot, t, WAIT_HORIZON, movers, grid, RHO, MARGIN)
         elif d.evaded:
             checked["evaded"] += 1
             # the choice keeps the largest predicted margin over standing, every admissible neighbour and
-            # every cell two straight steps away over free cells, each judged until the escape horizon
+            # every cell two straight steps away over free cells (0.5 and 1 m at δ = 0.5 m), each judged
+            # until the escape horizon
             blocked = occ.copy()
             steps = [(di, dj) for di, dj, _, ok in allowed_moves(blocked, 8) if ok[robot]]
             options = [robot] + [(robot[0] + di, robot[1] + dj) for di, dj in steps]
@@ -130,7 +131,7 @@ def test_next_cell_is_never_one_the_prediction_says_will_be_hit_random_scenes():
                         if 0 <= robot[0] + 2 * di < shape[0] and 0 <= robot[1] + 2 * dj < shape[1]
                         and not blocked[robot[0] + 2 * di, robot[1] + 2 * dj] and not (di and dj and (
                             blocked[robot[0] + 2 * di, robot[1] + dj] or blocked[robot[0] + di, robot[1] + 2 * dj]))]
-            horizon = ESCAPE_HORIZON_STEPS * CELL / SPEED
+            horizon = ESCAPE_HORIZON
 
             def margin(c, robot=robot, t=t, movers=movers, horizon=horizon):
                 dur = math.hypot(c[0] - robot[0], c[1] - robot[1]) * CELL / SPEED

@@ -36,8 +36,12 @@ import numpy as np
 from ..grid import Cell, GridSpec, move_allowed, moves
 from .base import Decision, MovingObstacle, PlannerConfig, PredictedCollision
 
-WAIT_HORIZON_STEPS = 3  # waiting is safe when no collision is predicted over this many robot steps
-ESCAPE_HORIZON_STEPS = 4  # an escape is judged over this many robot steps: its turn, its drive, then standing
+#: Seconds (not steps: on a 0.15 m grid three steps are 0.9 s): waiting is safe when no collision is
+#: predicted for this long; an escape is judged over ESCAPE_HORIZON seconds (its turn, its drive, then
+#: standing) and drives straight for ESCAPE_REACH metres (at least one cell).
+WAIT_HORIZON = 3.0
+ESCAPE_HORIZON = 4.0
+ESCAPE_REACH = (0.5, 1.0)
 #: Seconds by which the robot may run off its V_R schedule (turning in place, accelerating, re-planning);
 #: a mover covers speed × this much more, so its collision distance grows by that.
 TIMING_SLACK = 0.5
@@ -203,23 +207,25 @@ def waiting_is_safe(robot_cell: Cell, t: float, horizon: float, movers: Sequence
 
 def escape_options(config: PlannerConfig, static: np.ndarray, origin: Cell, robot: Cell, position: np.ndarray,
                    heading: float | None) -> list[Cell]:
-    """The cells an escape may drive to straight from where the robot stands: the admissible neighbours,
-    two cells straight on, and the cells one and two steps along its heading both ways (the drive
+    """The cells an escape may drive to straight from where the robot stands: ESCAPE_REACH metres (whole
+    cells, at least one) along each admissible move, and that far along its heading both ways (the drive
     reverses without turning). Every cell the straight line crosses must be free of static obstacles."""
     c = config
+    reach = [max(1, round(r / c.cell)) for r in ESCAPE_REACH]
     local = (robot[0] - origin[0], robot[1] - origin[1])
     out = []
     for di, dj in moves(c.neighbourhood):
-        if move_allowed(static, local, di, dj):
-            out.append((robot[0] + di, robot[1] + dj))
-            if 0 <= local[0] + 2 * di < static.shape[0] and 0 <= local[1] + 2 * dj < static.shape[1] \
-                    and move_allowed(static, (local[0] + di, local[1] + dj), di, dj):
-                out.append((robot[0] + 2 * di, robot[1] + 2 * dj))
+        k, at = 0, local
+        while k < max(reach):
+            if not move_allowed(static, at, di, dj):
+                break
+            k, at = k + 1, (at[0] + di, at[1] + dj)
+            if k in reach:
+                out.append((robot[0] + k * di, robot[1] + k * dj))
     if heading is not None:
         u = np.array([math.cos(heading), math.sin(heading)])
-        for s in (-2.0, -1.0, 1.0, 2.0):
-            q = position + s * c.cell * u
-            out.append((math.floor(q[0] / c.cell), math.floor(q[1] / c.cell)))
+        for s in (*(-r for r in reversed(ESCAPE_REACH)), *ESCAPE_REACH):
+            out.append(tuple(int(v) for v in np.floor((position + s * u) / c.cell)))
     seen, keep = set(), []
     for cell in out:
         if cell in seen or cell == robot:
@@ -244,12 +250,12 @@ def escape(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Ce
            movers: Sequence[MovingObstacle], t: float, heading: float | None = None,
            position: tuple[float, float] | None = None) -> tuple[Cell, float]:
     """The escape (3.2 [beyond]) that keeps the largest predicted margin from every mover over
-    ESCAPE_HORIZON_STEPS steps: standing where it is (the robot's own cell is returned), or driving
+    ESCAPE_HORIZON seconds: standing where it is (the robot's own cell is returned), or driving
     straight to one of :func:`escape_options` — turning first as the turn model says, then standing
     there — judged with the same prediction as a normal step. Returns the cell and its margin."""
     c = config
     here = np.asarray(grid.center(robot) if position is None else position, dtype=float)
-    end = t + ESCAPE_HORIZON_STEPS * c.cell / c.speed
+    end = t + ESCAPE_HORIZON
     stay = Motion((robot, robot), np.array([here, here]), np.array([t, end]))
     best, best_margin = robot, least_margin(stay, movers, c.robot_radius, c.safety_margin)
     for cell in escape_options(c, static, origin, robot, here, heading):
@@ -298,8 +304,8 @@ def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cel
     obstacle so far, in window coordinates — returns the next path in field
     cells (() when there is none), ``config.max_replans`` times at most. The
     first path with no predicted collision is taken. With none left the robot
-    waits where it stands when that is predicted safe for WAIT_HORIZON_STEPS
-    steps; else it escapes (:func:`escape`): backs away along its heading,
+    waits where it stands when that is predicted safe for WAIT_HORIZON
+    seconds; else it escapes (:func:`escape`): backs away along its heading,
     drives to a neighbour or two cells straight on, or stands, whichever keeps
     the largest predicted margin from every mover.
     """
@@ -331,8 +337,7 @@ def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cel
 
     # No collision-free path: wait where it stands if that is safe, else escape.
     seen = (tuple(sorted(temporary)), tuple(collisions), replans)
-    step_time = c.cell / c.speed
-    if waiting_is_safe(robot, t, WAIT_HORIZON_STEPS * step_time, movers, grid, c.robot_radius, c.safety_margin, tuple(here)):
+    if waiting_is_safe(robot, t, WAIT_HORIZON, movers, grid, c.robot_radius, c.safety_margin, tuple(here)):
         return Avoidance("wait", None, (robot,), *seen, False)
     best, _ = escape(c, grid, static, origin, robot, movers, t, heading, tuple(here))
     if best == robot:
