@@ -12,7 +12,8 @@ each planner. Part 3 is what avoiding moving obstacles costs: decisions in
 random cluttered scenes with 0 (the baseline), 1, 4 and 10 movers heading at
 the robot, with the physics robot's turn model, p50 / p95 per decision and
 their ratio to the baseline, and how often the outcome was a move, a wait or
-an escape. Deterministic: every random draw comes from a seeded Generator.
+an escape; in CPU seconds of the deciding thread (time.thread_time), so that
+other processes on a shared machine do not move the numbers. Deterministic: every random draw comes from a seeded Generator.
 """
 
 from __future__ import annotations
@@ -125,7 +126,7 @@ def bench_movers(trials: int) -> None:
     from rna_bullet.planning.base import MovingObstacle
 
     n = 40
-    print(f"\nDecision time with moving obstacles (ms), {trials} random scenes of {n}² cells with ~10% clutter, "
+    print(f"\nDecision CPU time with moving obstacles (ms), {trials} random scenes of {n}² cells with ~10% clutter, "
           "movers within 3 m heading at the robot")
     print(f"{'planner':>11} {'movers':>6} {'p50':>7} {'p95':>7} {'p50/base':>8} {'p95/base':>8} {'move':>5} {'wait':>5} {'escape':>6}")
     for name in ("rna", "dstar-lite", "rna-paper"):
@@ -151,12 +152,12 @@ def bench_movers(trials: int) -> None:
                 heading = float(rng.uniform(-np.pi, np.pi))
                 planner = make_planner(name, _physics_config(n))
                 try:
-                    t0 = time.perf_counter()
+                    t0 = time.thread_time()
                     d = planner.decide(memory, robot, goal, movers, 0.0, heading=heading, position=here)
                 except TypeError:  # older trees: no position
-                    t0 = time.perf_counter()
+                    t0 = time.thread_time()
                     d = planner.decide(memory, robot, goal, movers, 0.0, heading=heading)
-                times.append(time.perf_counter() - t0)
+                times.append(time.thread_time() - t0)
                 counts["escape" if d.evaded else d.status if d.status in counts else "wait"] += 1
             p50, p95 = np.percentile(times, 50) * 1e3, np.percentile(times, 95) * 1e3
             base = base or (p50, p95)
