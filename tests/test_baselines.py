@@ -11,13 +11,13 @@ import itertools
 
 import numpy as np
 import pytest
-from oracles import footprint_cells, least_margin, move_is_legal, robot_segments, shortest_length
+from oracles import Drive, footprint_cells, least_margin, move_is_legal, path_points, robot_motion, shortest_length
 from oracles import planning_blocked as oracle_planning_blocked
 
 from rna_bullet.planning.astar import AStarOraclePlanner
 from rna_bullet.planning.base import FREE, OCCUPIED, UNKNOWN, MovingObstacle, PlannerConfig
 from rna_bullet.planning.dstar_lite import DStarLite, DStarLitePlanner, path_length
-from rna_bullet.planning.prediction import WAIT_HORIZON_STEPS
+from rna_bullet.planning.prediction import WAIT_HORIZON
 
 
 def dijkstra_distance(blocked: np.ndarray, start, goal, neighbourhood: int) -> float:
@@ -274,8 +274,9 @@ def test_baselines_replan_around_a_predicted_collision_with_a_mover(make):
     assert all(c[1] == 5 for c in plain.path)
     # A mover comes down across that line and reaches it at (3.25, 2.75) when the robot does (t ≈ 3 s).
     mover = MovingObstacle(position=(3.25, 2.75 + 0.4 * 3.0), velocity=(0.0, -0.4), radius=0.3, t=0.0)
-    def margin(cells, dwell=0.0):
-        return least_margin(robot_segments(cells, 0.0, cfg.cell, cfg.speed, dwell=dwell), [mover], cfg.robot_radius, cfg.safety_margin)
+    def margin(cells, until=None):
+        motion = robot_motion(path_points(cells, cfg.cell), 0.0, Drive(cfg.speed), until=until)
+        return least_margin(motion, [mover], cfg.robot_radius, cfg.safety_margin)
 
     assert margin(plain.path) < 0
     d = planner.decide(memory, robot, goal, [mover], 0.0)
@@ -285,4 +286,4 @@ def test_baselines_replan_around_a_predicted_collision_with_a_mover(make):
         assert margin(d.path) > 0
     else:
         assert d.status == "wait" and not d.evaded
-        assert margin([robot], dwell=WAIT_HORIZON_STEPS * cfg.cell / cfg.speed) > 0
+        assert margin([robot], until=WAIT_HORIZON) > 0

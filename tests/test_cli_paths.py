@@ -155,17 +155,18 @@ NOISY_RUN = """
 import json, sys
 import rna_bullet
 from rna_bullet.runner import RunConfig
-r = rna_bullet.run(sys.argv[1], planner="rna", seed=int(sys.argv[2]), config=RunConfig(range_sigma=0.03, dropout=0.1))
+r = rna_bullet.run(sys.argv[1], planner="rna", seed=int(sys.argv[2]), config=RunConfig(range_sigma=0.05, dropout=0.2))
 print(json.dumps({"status": r.status, "contacts": len(r.collisions), "predicted": r.predicted_collisions,
                   "trajectory": r.trajectory}))
 """
 
 
 def test_noisy_closed_loop_runs_arrive_repeat_across_processes_with_one_seed_and_change_with_another(tmp_path):
-    """A mover crosses the robot's line; the lidar has 3 cm range noise and drops 10 % of its rays, so the
+    """A mover crosses the robot's line; the lidar has 5 cm range noise and drops 20 % of its rays, so the
     tracks, and with them the predictions and the drive, depend on the noise. Two processes with seed 1
     give the same physics trajectory to the last bit; seed 2, in a third, gives another; all arrive
-    without contact."""
+    without contact. (At 3 cm and 10 %, with issue 11's prediction, seeds 1-6 all drove the same
+    trajectory here: the noise changed the tracks and the predictions, never a decision.)"""
     world = tmp_path / "crossed.toml"
     world.write_text(CROSSED_WORLD)
     procs = [subprocess.Popen([sys.executable, "-c", NOISY_RUN, str(world), seed], stdout=subprocess.PIPE,

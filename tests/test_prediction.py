@@ -5,13 +5,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from oracles import MOVE_RULES, least_margin, robot_segments
+import pytest
+from oracles import Drive, cell_centre, escape_choices, least_margin, path_points, robot_motion, start_lag, turn_seconds
 
-from rna_bullet.planning.base import FREE, OCCUPIED, MovingObstacle, PlannerConfig
-from rna_bullet.planning.prediction import WAIT_HORIZON_STEPS
+from rna_bullet.grid import GridSpec
+from rna_bullet.planning.base import FREE, OCCUPIED, MovingObstacle, PlannerConfig, TurnModel
+from rna_bullet.planning.prediction import ESCAPE_HORIZON, ESCAPE_REACH, WAIT_HORIZON, motion_along, predict
 from rna_bullet.planning.rna import RNAPlanner
 
 CELL, SPEED, RHO, MARGIN = 0.5, 0.5, 0.17, 0.05  # one step of δ takes 1 s
+GRID_DRIVE = Drive(SPEED)  # the grid world's drive (the planners' default): turns and speeds up at once
 
 
 def config(shape, r=6, **kw):
@@ -23,12 +26,13 @@ def free_memory(shape):
 
 
 def centre(cell):
-    return ((cell[0] + 0.5) * CELL, (cell[1] + 0.5) * CELL)
+    return cell_centre(cell, CELL)
 
 
-def path_is_safe(path, t, movers):
-    """No mover within collision distance along the path, by the closed form of tests/oracles.py."""
-    return least_margin(robot_segments(path, t, CELL, SPEED), movers, RHO, MARGIN) > 0
+def path_is_safe(path, t, movers, drive=GRID_DRIVE, heading=None):
+    """No mover within collision distance along the path driven from its first cell's centre, by the
+    closed form and the drive of tests/oracles.py."""
+    return least_margin(robot_motion(path_points(path, CELL), t, drive, heading), movers, RHO, MARGIN) > 0
 
 
 def test_mover_crossing_the_path_ahead_changes_the_plan_or_makes_the_robot_wait():
@@ -77,10 +81,11 @@ def test_head_on_mover_in_open_space_is_side_stepped():
         d = planner.decide(memory, robot, goal, [head_on], t)
         if d.status == "move":
             step = math.hypot(d.next_cell[0] - robot[0], d.next_cell[1] - robot[1]) * CELL / SPEED
-            worst = min(worst, least_margin(robot_segments([robot, d.next_cell], t, CELL, SPEED), [head_on], RHO, MARGIN))
+            step_motion = robot_motion([centre(robot), centre(d.next_cell)], t, GRID_DRIVE)
+            worst = min(worst, least_margin(step_motion, [head_on], RHO, MARGIN))
             robot, t = d.next_cell, t + step
         else:
-            worst = min(worst, least_margin(robot_segments([robot], t, CELL, SPEED, dwell=1.0), [head_on], RHO, MARGIN))
+            worst = min(worst, least_margin(robot_motion([centre(robot)], t, GRID_DRIVE, until=t + 1.0), [head_on], RHO, MARGIN))
             t += 1.0
     assert worst > 0.0
 
@@ -109,19 +114,16 @@ def test_next_cell_is_never_one_the_prediction_says_will_be_hit_random_scenes():
             assert path_is_safe(d.path, t, movers)
         elif d.status == "wait" and not d.evaded:
             checked["wait"] += 1
-            stay = robot_segments([robot], t, CELL, SPEED, dwell=WAIT_HORIZON_STEPS * CELL / SPEED)
-            assert least_margin(stay, movers, RHO, MARGIN) > 0
+            assert least_margin(robot_motion([centre(robot)], t, GRID_DRIVE, until=t + WAIT_HORIZON), movers, RHO, MARGIN) > 0
         elif d.evaded:
             checked["evaded"] += 1
-            # the choice keeps the largest closed-form margin over waiting and every legal neighbour
-            options = [robot] + [(robot[0] + di, robot[1] + dj) for di, dj in MOVE_RULES[8]
-                                 if 0 <= robot[0] + di < shape[0] and 0 <= robot[1] + dj < shape[1]
-                                 and not occ[robot[0] + di, robot[1] + dj]
-                                 and not (di and dj and (occ[robot[0] + di, robot[1]] or occ[robot[0], robot[1] + dj]))]
+            # the choice keeps the largest closed-form margin over ESCAPE_HORIZON of standing and every escape
+            # the rule allows (ESCAPE_REACH along each legal move: 1 and 2 cells at δ = 0.5 m; no heading here)
+            options = [robot, *escape_choices(occ, robot, centre(robot), None, CELL, ESCAPE_REACH)]
 
             def margin(c, robot=robot, t=t, movers=movers):
-                cells = [robot] if c == robot else [robot, c]
-                return least_margin(robot_segments(cells, t, CELL, SPEED, dwell=CELL / SPEED), movers, RHO, MARGIN)
+                points = [centre(robot)] if c == robot else [centre(robot), centre(c)]
+                return least_margin(robot_motion(points, t, GRID_DRIVE, until=t + ESCAPE_HORIZON), movers, RHO, MARGIN)
 
             chosen = d.next_cell if d.status == "move" else robot
             assert margin(chosen) >= max(margin(c) for c in options) - 1e-9
@@ -156,3 +158,40 @@ def test_inflation_on_a_fine_grid_keeps_the_robot_radius_plus_margin_from_every_
         robot = d.next_cell
         steps += 1
     assert robot == goal
+
+
+def test_a_crossing_that_clears_at_once_is_refused_when_the_robot_must_first_turn():
+    """3.2 at the real speed: the robot faces north and must turn 90° before it drives east; a mover
+    crossing the row ahead that it would just clear when starting at once hits it after the turn. The
+    scene is checked with the oracle's drive, the package's prediction against it, the decision by it."""
+    grid = GridSpec(cell=CELL, shape=(40, 21))
+    path = [(5, 10), (6, 10), (7, 10), (8, 10), (9, 10)]
+    cx, cy = centre((8, 10))
+    # at once the robot is at (8, 10) at t = 3 s; the mover reaches the row there at t = 6 s
+    mover = MovingObstacle(position=(cx, cy - 0.4 * 6.0), velocity=(0.0, 0.4), radius=0.25, t=0.0)
+    at_once = PlannerConfig(cell=CELL, shape=(40, 21), speed=SPEED, robot_radius=RHO, safety_margin=MARGIN)
+    turning = PlannerConfig(cell=CELL, shape=(40, 21), speed=SPEED, robot_radius=RHO, safety_margin=MARGIN,
+                            turn=TurnModel(max_rate=2.0), acceleration=5.0)
+    drive = Drive(SPEED, max_rate=2.0, acceleration=5.0)  # the same drive as ``turning``, for the oracle
+    assert path_is_safe(path, 0.0, [mover], GRID_DRIVE, math.pi / 2)
+    assert not path_is_safe(path, 0.0, [mover], drive, math.pi / 2)
+    points = grid.centers(np.asarray(path))
+    assert predict(motion_along(points, 0.0, grid, at_once, math.pi / 2), [mover], RHO, MARGIN) == ()
+    late = motion_along(points, 0.0, grid, turning, math.pi / 2)
+    assert late.times[1] == pytest.approx(turn_seconds(drive, math.pi / 2) + start_lag(drive))
+    assert predict(late, [mover], RHO, MARGIN)
+    d = RNAPlanner(turning).decide(free_memory((40, 21)), (5, 10), (30, 10), [mover], 0.0, heading=math.pi / 2)
+    if d.status == "move" and not d.evaded:
+        assert path_is_safe(d.path, 0.0, [mover], drive, math.pi / 2)
+    assert d.status == "wait" or d.path != tuple(path)
+
+
+def test_the_turn_model_reverses_when_that_turns_less_and_never_turns_more_than_needed():
+    turn = TurnModel(max_rate=2.0)
+    assert turn.angle(0.0, math.radians(20)) == pytest.approx(math.radians(20))
+    assert turn.angle(0.0, math.radians(170)) == pytest.approx(math.radians(10))  # backwards
+    assert turn.angle(0.0, math.radians(100)) == pytest.approx(math.radians(100))  # 80° back is not 30° better
+    assert TurnModel(max_rate=2.0, reverse=False).angle(0.0, math.pi) == pytest.approx(math.pi)
+    assert turn.seconds(math.radians(5)) == 0.0
+    assert turn.seconds(math.pi) > turn.seconds(math.pi / 2) > turn.seconds(math.radians(20)) > 0
+    assert TurnModel().seconds(math.pi) == 0.0  # the grid world turns at once
