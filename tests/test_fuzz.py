@@ -79,8 +79,11 @@ def valid_worlds(draw, max_cells: int = MAX_GRID_CELLS):
     if draw(st.booleans()):
         w["robot"] = {"speed": draw(st.floats(MIN_ROBOT_SPEED, MAX_ROBOT_SPEED)), "visual_range": draw(st.integers(1, 8)),
                       "vd_shape": draw(st.sampled_from(["square", "circle"])), "neighbourhood": draw(st.sampled_from([4, 8]))}
+    # a box's centre is at least 0.4·sx − δ along x from the start's and the goal's cells, so a box of side
+    # below √2 of that, turned any way, stays clear of both (a larger one may cover the goal's cell at sx = 3)
+    side = min(1.0, 0.99 * math.sqrt(2) * (0.4 * sx - cell))
     w["box"] = [{"center": [draw(st.floats(0.4, 0.6)) * sx, draw(st.floats(0.2, 0.8)) * sy],
-                 "size": [draw(st.floats(0.1, 1.0)), draw(st.floats(0.1, 1.0))], "yaw": draw(st.floats(-90, 90))}
+                 "size": [draw(st.floats(0.1, side)), draw(st.floats(0.1, side))], "yaw": draw(st.floats(-90, 90))}
                 for _ in range(draw(st.integers(0, 3)))]
     w["box"] = [b for b in w["box"] if _clear_of_endpoints(b, w, cell)]  # start and goal must stay free to load
     w["mover"] = [{"radius": draw(st.floats(0.1, 0.4)), "speed": draw(st.floats(0.1, MAX_MOVER_SPEED)),
