@@ -727,12 +727,12 @@ def _shipped(name: str) -> Path | None:
 
 def resolve_world_path(name: str | Path) -> Path:
     """A path as given when it exists; else, for a bare name ("maze", "maze.toml", "bench"), the shipped
-    world file or folder of that name; else the path as given (whose reading then fails)."""
+    world file or folder of that name (also below the shipped folder: "bench/dynamic"); else the path as given (whose reading then fails)."""
     p = Path(name)
     if os.path.exists(p):  # (os.path.exists, unlike Path.exists, says False for a name too long instead of raising)
         return p
-    if len(p.parts) == 1:
-        return _shipped(p.name) or p
+    if not p.is_absolute() and ".." not in p.parts:  # "maze", or a shipped folder's world or folder: "bench/dynamic"
+        return _shipped(p.as_posix()) or p
     return p
 
 

@@ -82,6 +82,15 @@ def test_every_shipped_world_is_found_by_its_name_and_an_unknown_name_is_one_lin
     assert err.startswith("error: no_such_world") and err.count("\n") == 1
 
 
+def test_a_world_below_the_shipped_folder_is_found_by_its_relative_name(capsys):
+    dynamic = sorted((SHIPPED_WORLDS / "bench" / "dynamic").glob("*.toml"))
+    assert len(dynamic) >= 60
+    assert main(["check", f"bench/dynamic/{dynamic[0].stem}"]) == 0
+    assert capsys.readouterr().out.startswith(str(dynamic[0]))
+    assert main(["check", "bench/dynamic/no_such_world"]) == 2
+    assert capsys.readouterr().err.startswith("error: bench/dynamic/no_such_world")
+
+
 def test_run_records_an_mp4_and_plots_a_png_through_the_command_line(tmp_path, capsys):
     world = tmp_path / "short.toml"
     world.write_text(SHORT_WORLD)
