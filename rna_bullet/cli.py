@@ -1,4 +1,4 @@
-"""The command line: ``rna-bullet check | run | bench | import``.
+"""The command line: ``rna-bullet list | check | run | bench | import`` (docs/cli.md).
 
 Exit codes: 0 success (a run arrived), 1 a run that did not arrive, 2 bad input,
 130 interrupted (Ctrl-C), 143 terminated (SIGTERM, handled as Ctrl-C is).
@@ -15,6 +15,7 @@ import re
 import signal
 import sys
 import threading
+import warnings
 from pathlib import Path
 
 from .io import own_temporaries_removed, prepare_output, write_problem
@@ -36,8 +37,7 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {self.prog}: {printable(message, 300)} (see {self.prog} --help)\n")
 
 
-def _world_summary(path: Path) -> str:
-    w = load_world(path)
+def _world_summary(path: Path, w) -> str:
     nx, ny = w.grid.shape
     return (
         f"{printable(str(path), 200)}: {printable(w.name)}: {w.size[0]:g} x {w.size[1]:g} m, {nx} x {ny} cells of {w.cell:g} m, "
@@ -45,15 +45,49 @@ def _world_summary(path: Path) -> str:
     )
 
 
+def _warn(message: str) -> None:
+    """A warning: one line on stderr; the command goes on (and its exit code is not changed)."""
+    print(f"warning: {printable(message, 500)}", file=sys.stderr)
+
+
 def cmd_check(args) -> int:
+    from .world import mover_obstacle_crossings
+
     status = 0
     for name in args.worlds:
+        path = resolve_world_path(name)
         try:
-            print(_world_summary(resolve_world_path(name)))
+            world = load_world(path)
         except WorldError as exc:
             print(f"error: {exc}", file=sys.stderr)
             status = 2
+            continue
+        print(_world_summary(path, world))
+        for m, k, hit in mover_obstacle_crossings(world):
+            mover = world.movers[m]
+            end = 0 if k + 1 == len(mover.path) else k + 1  # a loop's closing segment
+            names = ", ".join(hit[:3]) + (f" and {len(hit) - 3} more" if len(hit) > 3 else "")
+            _warn(f"{printable(str(path), 200)}: mover[{m}].path: the way from path[{k}] to path[{end}] runs through {names} "
+                  f"(a scripted mover passes through static obstacles; the world is used as it is)")
     return status
+
+
+def cmd_list(args) -> int:
+    """The shipped worlds (usable by name anywhere), with their sizes, tags and descriptions."""
+    from .world import SHIPPED_WORLDS, shipped_worlds
+
+    worlds = [load_world(p) for p in shipped_worlds()]
+    width = max(len(w.name) for w in worlds)
+    print(f"shipped worlds ({printable(str(SHIPPED_WORLDS), 200)}); give one by name, as in: rna-bullet run {worlds[0].name}")
+    for w in worlds:
+        tags = f" [{', '.join(w.tags)}]" if w.tags else ""
+        movers = f", {len(w.movers)} movers" if w.movers else ""
+        print(f"  {w.name:<{width}}  {w.size[0]:g} x {w.size[1]:g} m{movers}{tags}: {printable(w.description.strip(), 300)}")
+    suite = sorted((SHIPPED_WORLDS / "bench").glob("*.toml"))
+    if suite:
+        print(f"and the benchmark suite, by the name bench: {len(suite)} worlds in {printable(str(SHIPPED_WORLDS / 'bench'), 200)} "
+              f"(rna-bullet bench bench --mode grid runs them all)")
+    return 0
 
 
 def _out_path(value: str | None, suffix: str | tuple[str, ...], option: str) -> Path | None:
@@ -117,6 +151,16 @@ def parse_noise(text: str | None) -> tuple[float, float] | None:
     return sigma, dropout
 
 
+RECORD_OPTIONS = (("--fps", "fps"), ("--width", "width"), ("--height", "height"), ("--view", "view"), ("--text-size", "text_size"))
+
+
+def _needs(args, options, output: str, what: str) -> None:
+    """Options that only shape an output are refused without it: they would silently do nothing."""
+    idle = [flag for flag, key in options if getattr(args, key) is not None]
+    if idle:
+        raise UsageError(f"{', '.join(idle)}: no effect without {output} ({'they shape' if len(idle) > 1 else 'it shapes'} {what})")
+
+
 def cmd_run(args) -> int:
     from .planning import planner_names, planner_spec
 
@@ -135,19 +179,23 @@ def cmd_run(args) -> int:
     plot = _out_path(args.plot, (".png", ".svg", ".pdf"), "--plot")
     if args.mode == "grid" and noise is not None:
         raise UsageError("--noise needs --mode physics (the grid world has no lidar)")
+    if record is None:
+        _needs(args, RECORD_OPTIONS, "--record", "the recording")
+    if plot is None:
+        _needs(args, (("--plot-width", "plot_width"),), "--plot", "the picture")
     video = plot_config = None
     if record is not None:
         from .record.video import VideoConfig
 
         try:
-            video = VideoConfig(fps=args.fps, width=args.width, height=args.height, view=args.view, text_size=args.text_size)
+            video = VideoConfig(**{key: getattr(args, key) for _, key in RECORD_OPTIONS if getattr(args, key) is not None})
         except ValueError as exc:
             raise UsageError(f"--record: {exc}") from None
     if plot is not None:
         from .record.plot import PlotConfig
 
         try:
-            plot_config = PlotConfig(width=args.plot_width)
+            plot_config = PlotConfig() if args.plot_width is None else PlotConfig(width=args.plot_width)
         except ValueError as exc:
             raise UsageError(f"--plot-width: {exc}") from None
     world = load_world(resolve_world_path(args.world))
@@ -166,6 +214,10 @@ def _run(args, world, config, out, record, video, plot, plot_config) -> int:
         from .record.video import VideoRecorder
 
         observers.append(VideoRecorder(record, world, video))
+    if args.verbose:
+        from .record.decisions import DecisionLog
+
+        observers.append(DecisionLog(world))
     result = run(world, planner=args.planner, seed=args.seed, mode=args.mode, config=config, observers=observers)
     if out is not None:
         result.save(out)
@@ -180,7 +232,7 @@ def _run(args, world, config, out, record, video, plot, plot_config) -> int:
 
 def cmd_import(args) -> int:
     """Import a ROS map.yaml, a MovingAI .map (+ .scen) or a BARN grid_N.npy into a world file (importers/)."""
-    from .importers import import_map
+    from .importers import MapWarning, import_map
     from .importers.boxes import parse_point
     from .world import save_world
 
@@ -191,12 +243,18 @@ def cmd_import(args) -> int:
         raise UsageError(str(exc)) from None
     out = _out_path(args.out, ".toml", "-o") or Path(Path(args.source).stem + ".toml")
     _prepare(out, "-o")
-    with own_temporaries_removed([out.parent]):
-        imported = import_map(
-            args.source, cell=args.cell, start=start, goal=goal, scen=args.scen, problem=args.problem,
-            unknown=args.unknown, margin=args.margin, resolution=args.resolution, name=args.name,
-        )
-        save_world(imported.world, out)
+    with own_temporaries_removed([out.parent]), warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MapWarning)
+        try:
+            imported = import_map(
+                args.source, cell=args.cell, start=start, goal=goal, scen=args.scen, problem=args.problem,
+                unknown=args.unknown, margin=args.margin, resolution=args.resolution, name=args.name,
+            )
+            save_world(imported.world, out)
+        finally:  # what the map's reader warned about, before the error if there is one
+            for w in caught:
+                if issubclass(w.category, MapWarning):
+                    _warn(str(w.message))
     if not args.quiet:
         print(f"{printable(str(out), 200)}: {printable(imported.summary(), 400)}")
     return 0
@@ -223,35 +281,47 @@ SEED_HELP = ("the seed drives the lidar's range noise and dropout, and nothing e
 NOISE_HELP = ("lidar range noise SIGMA (metres, Gaussian) and the fraction DROPOUT of rays that return nothing (default 0), "
               "e.g. 0.02,0.05, instead of the world's [sensor] range_sigma and dropout; 'off' for an exact sensor")
 
+DOCS = ("The reference is in the repository's docs/: cli.md (the command line), world-format.md (world files),\n"
+        "results.md (run results and a bench's files), algorithm.md (RNA and where the code goes beyond the paper).")
+
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="rna-bullet", description="The RNA navigator in PyBullet: check worlds, run, benchmark, import maps.")
+    from . import __version__
+
+    parser = _Parser(prog="rna-bullet", description="The RNA navigator in PyBullet: list and check worlds, run, benchmark, import maps.",
+                     epilog=DOCS, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"rna-bullet {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    p = sub.add_parser("check", help="validate world files and print a one-line summary of each")
+    p = sub.add_parser("list", epilog="docs/cli.md, section 'rna-bullet list', describes every option.", help="list the shipped worlds (usable by name anywhere) with their descriptions and tags")
+    p.set_defaults(func=cmd_list)
+
+    p = sub.add_parser("check", epilog="docs/cli.md, section 'rna-bullet check', describes every option.", help="validate world files and print a one-line summary of each (warnings on stderr, exit 0)")
     p.add_argument("worlds", nargs="+", metavar="WORLD", help="world files (.toml) or names of shipped worlds")
     p.set_defaults(func=cmd_check)
 
-    p = sub.add_parser("run", help="navigate one world and print a one-line summary (exit 0 on arrival, 1 otherwise)")
+    p = sub.add_parser("run", epilog="docs/cli.md, section 'rna-bullet run', describes every option.", help="navigate one world and print a one-line summary (exit 0 on arrival, 1 otherwise)")
     p.add_argument("world", metavar="WORLD", help="a world file (.toml) or the name of a shipped world")
     p.add_argument("--planner", default="rna", help="rna (default), rna-paper, dstar-lite, astar-oracle or dwa (physics only)")
     p.add_argument("--seed", type=_seed, default=0, help=SEED_HELP + "; >= 0, default 0")
     p.add_argument("--mode", choices=("physics", "grid"), default="physics", help="PyBullet physics (default) or the paper's grid world")
     p.add_argument("--noise", metavar="SIGMA[,DROPOUT]", help=NOISE_HELP)
-    p.add_argument("--out", metavar="FILE.json", help="write the run result (FORMATS.md) here")
+    p.add_argument("--out", metavar="FILE.json", help="write the run result (docs/results.md) here")
     p.add_argument("--record", metavar="FILE.mp4", help="write an MP4 recording of the run")
     p.add_argument("--plot", metavar="FILE.png", help="write a picture of the whole run: .png, or vector .svg / .pdf")
-    p.add_argument("--fps", type=float, default=10.0, help="recording frames per simulated second (default 10)")
-    p.add_argument("--width", type=int, default=640, help="width of each recording panel in pixels, even (default 640; the frame is twice as wide)")
-    p.add_argument("--height", type=int, default=480, help="height of the recording in pixels, even (default 480)")
-    p.add_argument("--text-size", type=int, help="recording caption and legend text in pixels (default 15 at --height 480, less below)")
-    p.add_argument("--plot-width", type=int, default=1000, help="width of the --plot picture in pixels (default 1000; height follows the field)")
-    p.add_argument("--view", choices=("auto", "world", "follow"), default="auto",
-                   help="recording's 3-D camera: the whole field, following the robot, or auto (default): the whole field when it fits")
+    p.add_argument("--fps", type=float, help="with --record: frames per simulated second (default 10)")
+    p.add_argument("--width", type=int, help="with --record: width of each panel in pixels, even (default 640; the frame is twice as wide)")
+    p.add_argument("--height", type=int, help="with --record: height of the recording in pixels, even (default 480)")
+    p.add_argument("--text-size", type=int, help="with --record: caption and legend text in pixels (default 15 at --height 480, less below)")
+    p.add_argument("--view", choices=("auto", "world", "follow"),
+                   help="with --record: the 3-D camera: the whole field, following the robot, or auto (default): the whole field when it fits")
+    p.add_argument("--plot-width", type=int, help="with --plot: width of the picture in pixels (default 1000; height follows the field)")
+    p.add_argument("-v", "--verbose", action="store_true",
+                   help="log every decision on stderr, one line each: t, cell, status, next cell, sub-goal, predicted collisions")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     p.set_defaults(func=cmd_run)
 
-    p = sub.add_parser("bench", help="run planners x worlds x seeds as parallel jobs; write JSONs, results.csv, summary.md, summary.png")
+    p = sub.add_parser("bench", epilog="docs/cli.md, section 'rna-bullet bench', describes every option.", help="run planners x worlds x seeds as parallel jobs; write JSONs, results.csv, summary.md, summary.png")
     p.add_argument("worlds", nargs="+", metavar="WORLD_OR_DIR", help="world files, folders of them (*.toml) or names of shipped worlds")
     p.add_argument("--planners", default="rna,rna-paper,dstar-lite,astar-oracle", help="comma-separated planners (default: all four)")
     p.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per world and planner (default 1). " + SEED_HELP
@@ -265,7 +335,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress line, no summary line")
     p.set_defaults(func=cmd_bench)
 
-    p = sub.add_parser("import", help="import a ROS map.yaml, a MovingAI .map (+ .scen) or a BARN grid_N.npy into a world file")
+    p = sub.add_parser("import", epilog="docs/cli.md, section 'rna-bullet import', describes every option.", help="import a ROS map.yaml, a MovingAI .map (+ .scen) or a BARN grid_N.npy into a world file")
     p.add_argument("source", metavar="SOURCE", help="map.yaml (ROS map_server), NAME.map (MovingAI) or grid_N.npy (BARN)")
     p.add_argument("--cell", type=float, metavar="METRES", help="resample to this coarser cell (default: the map's own: ROS resolution, BARN 0.15 m, MovingAI --resolution)")
     p.add_argument("--start", metavar="X,Y", help="start in the source's frame: ROS map-frame metres, BARN metres, MovingAI map cell (column, row from the top)")

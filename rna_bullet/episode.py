@@ -70,7 +70,7 @@ class RunConfig:
     dropout: float | None = None  # fraction of dropped rays
     lidar_threads: int = 0  # rayTestBatch threads (0: all cores; rays are independent, so results do not change)
     control_hz: float = 60.0  # pure pursuit updates per second (divides 240 Hz)
-    sample_hz: float = 20.0  # trajectory samples per second (FORMATS.md: at least every 0.05 s)
+    sample_hz: float = 20.0  # trajectory samples per second (docs/results.md: at least every 0.05 s)
     replan_radius: float = 0.1  # re-plan when this close to the next cell's centre (no stop per cell)
     hold_tolerance: float = 0.05  # while waiting, hold within this of the cell centre (at most 0.4·δ, inside the arrival radius)
     unreachable_patience: float = 2.0  # seconds the planner must keep saying "unreachable" before the run ends
@@ -145,7 +145,7 @@ class CommandError(ValueError):
 
 @dataclass(frozen=True)
 class Verdict:
-    """How a backend's period ended the run: the status, why, and the contacts (FORMATS.md ``collisions``)."""
+    """How a backend's period ended the run: the status, why, and the contacts (docs/results.md ``collisions``)."""
 
     status: str
     message: str = ""
@@ -166,11 +166,11 @@ class Backend(Protocol):
 
     mode: str  # "physics" or "grid"
     t: float  # simulated seconds since the spawn
-    trajectory: list  # [t, x, y, yaw_degrees] samples (FORMATS.md), kept by the backend as time advances
+    trajectory: list  # [t, x, y, yaw_degrees] samples (docs/results.md), kept by the backend as time advances
     timing: dict  # wall seconds of its stages ("physics", "sensing", "control")
 
     def planner_config(self, base: PlannerConfig) -> PlannerConfig:
-        """The planners' knowledge of how this backend's robot moves (its turn rate)."""
+        """The planners' knowledge of how this backend's robot moves (its turn model and acceleration)."""
         ...
 
     def spawn(self, rng: np.random.Generator) -> Verdict | None:
@@ -187,8 +187,9 @@ class Backend(Protocol):
         """The base's measured (forward speed m/s, yaw rate rad/s)."""
         ...
 
-    def turn_delay(self, pose: Pose, toward) -> float:
-        """Seconds the robot turns on the spot before it drives toward the point (route safety)."""
+    def driving_heading(self, pose: Pose) -> float | None:
+        """The direction the robot at ``pose`` drives in (its yaw, or the reverse while backing), for the
+        predictions' turn model; None when nothing constrains it (a robot that turns at once)."""
         ...
 
     def apply(self, command: Command) -> None:
@@ -231,6 +232,7 @@ class LoopView:
     mode: str = "physics"
     robot_radius: float = 0.17
     scene: Any = None  # physics: the backend's camera (sim.camera.SimScene); grid world: None
+    velocity: tuple[float, float] = (0.0, 0.0)  # the base's measured (forward m/s, yaw rate rad/s): its odometry
 
 
 class Observer(Protocol):
@@ -444,12 +446,12 @@ class Episode:
         return any(self.planning_map[c] == OCCUPIED for c in self.route_cells)  # the path ahead was found blocked
 
     def _route_is_safe(self, pose) -> bool:
-        """Collision prediction (3.2) for the rest of the route from where the robot stands."""
+        """Collision prediction (3.2) for the rest of the route as the robot will really drive it: from where
+        it stands, turning toward the route if it must (planning.prediction.route_is_safe)."""
         here = np.asarray(pose[:2], dtype=float)
         k0, _ = closest_segment(self.route, here)
         points = np.vstack([here[None, :], self.route[k0 + 1 :]])
-        return route_is_safe(self.pcfg, points, self.backend.t, self.tracks, self.grid,
-                             lambda toward: self.backend.turn_delay(pose, toward))
+        return route_is_safe(self.pcfg, points, self.backend.t, self.backend.driving_heading(pose), self.tracks, self.grid)
 
     def _to_go(self, pose) -> float:
         """Distance still to go along the route's first leg to its end (lateral offset ignored)."""
@@ -465,11 +467,12 @@ class Episode:
         cell = self.grid.cell_of(pose)
         t = self.backend.t
         t0 = time.perf_counter()
-        decision = self.planner.decide(self.planning_map, cell, self.goal_cell, self.tracks, t, heading=pose[2])
+        where = {"heading": self.backend.driving_heading(pose), "position": (pose[0], pose[1])}
+        decision = self.planner.decide(self.planning_map, cell, self.goal_cell, self.tracks, t, **where)
         evidence = self.perception.state
         if decision.status == "unreachable" and self.planning_map is not evidence:
             # Held cells only steady the plan; that the goal is enclosed must follow from the evidence itself.
-            decision = self.planner.decide(evidence, cell, self.goal_cell, self.tracks, t, heading=pose[2])
+            decision = self.planner.decide(evidence, cell, self.goal_cell, self.tracks, t, **where)
         dt = time.perf_counter() - t0
         self.timing["planning"] += dt
         self.planning_ms.append(dt * 1e3)
@@ -490,7 +493,15 @@ class Episode:
                 return "unreachable", "the planner proved the goal enclosed in the known map", ()
             return None
         self.unreachable_since = None
-        if decision.status == "move" and decision.next_cell is not None:
+        if decision.status == "move" and decision.next_cell is not None and decision.evaded:
+            # An escape from a mover: straight from where the robot stands, as it was predicted.
+            here = np.asarray(pose[:2], dtype=float)
+            end = np.asarray(self.grid.center(decision.next_cell), dtype=float)
+            self.route = np.vstack([here, end])
+            steps = np.linspace(0.0, 1.0, 9)[:, None]
+            self.route_cells = frozenset({cell, *(self.grid.cell_of(q) for q in here + (end - here) * steps)})
+            self.target = tuple(decision.next_cell)
+        elif decision.status == "move" and decision.next_cell is not None:
             cells = list(decision.path[1:]) if len(decision.path) > 1 else [decision.next_cell]
             if cells[0] != decision.next_cell:  # an evasive step off the planned path
                 cells = [decision.next_cell]
@@ -502,6 +513,8 @@ class Episode:
                 self.route = np.vstack([here[None, :], self.route])  # reach this cell's centre first
             self.route_cells = frozenset({cell, *cells})
             self.target = tuple(decision.next_cell)
+        elif decision.status == "wait" and (decision.predicted_collisions or decision.evaded):
+            self._hold(cell, pose)  # waiting for a mover: where it stands, as the prediction judged it
         else:  # "wait" (or "arrived" by cell while the base is not yet within δ/2): hold at the cell's centre
             self._hold(cell)
         return None
@@ -535,8 +548,9 @@ class Episode:
             return ("unreachable", "the planner proved the goal enclosed in the known map", ()), None
         return None, Velocity(cmd.v, cmd.omega)
 
-    def _hold(self, cell: Cell) -> None:
-        self.route = np.asarray([self.grid.center(cell)])
+    def _hold(self, cell: Cell, pose=None) -> None:
+        """Stand still at the cell's centre, or where the robot is when ``pose`` is given."""
+        self.route = np.asarray([self.grid.center(cell) if pose is None else pose[:2]], dtype=float)
         self.route_cells = frozenset({cell})
         self.target = None
 
@@ -551,6 +565,7 @@ class Episode:
             t=b.t, pose=b.pose(), memory=self.perception.state, tracks=self.tracks, decision=self.decision,
             trajectory=b.trajectory, planner=self.planner_name, status=status or self.status or "running",
             world=self.world, mode=b.mode, robot_radius=self.geometry.footprint_radius, scene=b.scene(),
+            velocity=b.velocity(),
         )
 
     def _fail_to_start(self, message: str) -> None:
@@ -574,7 +589,7 @@ class Episode:
                 self.backend.close()
 
     def _build_result(self, wall: float) -> RunResult:
-        """The one result builder (FORMATS.md), for every backend."""
+        """The one result builder (docs/results.md), for every backend."""
         b = self.backend
         judged = b.judgement()
         traj = np.asarray([s[1:3] for s in b.trajectory], dtype=float).reshape(-1, 2)
@@ -618,7 +633,7 @@ def run(
     config: RunConfig | None = None,
     observers: Sequence[Observer] = (),
 ) -> RunResult:
-    """Run one episode and return its :class:`RunResult` (FORMATS.md).
+    """Run one episode and return its :class:`RunResult` (docs/results.md).
 
     ``world`` is a :class:`World` or the path of a world file; ``planner`` a registered
     planner's name (``rna_bullet.planning.planner_names()``) or a planner object; ``mode``

@@ -2,7 +2,7 @@
 
 Perception produces them, planning and control read them, the backends (sim/,
 gridworld.py) fill them; this module imports numpy only, so no layer depends on
-another for its vocabulary (ARCHITECTURE.md's data flow world → sim → sensor →
+another for its vocabulary (docs/architecture.md; the data flow world → sim → sensor →
 grid map → planner → controller).
 """
 
@@ -41,7 +41,7 @@ class MovingObstacle:
 
 @dataclass(frozen=True)
 class Scan:
-    """One lidar sweep (ALGORITHM.md Section 2). Arrays have one entry per ray.
+    """One lidar sweep (docs/algorithm.md, sensing). Arrays have one entry per ray.
 
     ``angles``: world-frame bearing of each ray (radians); ``ranges``: distance
     from ``origin`` to the hit, ``max_range`` when nothing lies within range,

@@ -26,7 +26,7 @@ from rna_bullet.control.dwa import DWAConfig, DWAController
 from rna_bullet.episode import RunConfig, run
 from rna_bullet.perception.mapping import MemoryGrid
 from rna_bullet.perception.tracking import Tracker, TrackerConfig
-from rna_bullet.planning.base import PlannerConfig
+from rna_bullet.planning.base import PlannerConfig, TurnModel
 from rna_bullet.robot_model import RobotGeometry
 from rna_bullet.sim.lidar import Lidar, LidarConfig
 from rna_bullet.sim.physics import PHYSICS_HZ, Simulation
@@ -40,8 +40,8 @@ def run_dwa(world, seed: int = 0, noise: float = 0.0) -> dict:
     rc = RunConfig(range_sigma=noise)
     rng = np.random.default_rng(seed)
     geom = RobotGeometry.from_urdf()
-    pcfg = replace(PlannerConfig.for_world(world, geom.footprint_radius), turn_rate=2.0, reverse=True)
-    ctrl = DWAController(DWAConfig.for_robot(world.robot.speed, 2.0, reverse=pcfg.reverse), pcfg)
+    pcfg = replace(PlannerConfig.for_world(world, geom.footprint_radius), turn=TurnModel(max_rate=2.0, reverse=True))
+    ctrl = DWAController(DWAConfig.for_robot(world.robot.speed, 2.0, reverse=pcfg.turn.reverse), pcfg)
     sim = Simulation(world, geom)
     try:
         lidar = Lidar(sim.client, sim.robot.body_id, LidarConfig.for_world(

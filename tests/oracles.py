@@ -1,24 +1,36 @@
-"""Independent oracles for the tests: grid shortest paths and footprint inflation, written from the rules.
+"""Independent oracles for the tests: grid shortest paths, footprint inflation and collision prediction,
+written from the rules.
 
 Nothing here calls rna_bullet's grid code (``allowed_moves``, ``move_graph``,
-``inflate``, ``inflation_offsets``), so a bug there cannot hide in the oracle:
+``inflate``, ``inflation_offsets``) or its prediction code (``motion_along``,
+``predict``, ``least_margin``, ``clearance_of``, ``escape``), so a bug there
+cannot hide in the oracle:
 
 * the moves come from a table written here (ALGORITHM.md Section 1: a straight
   step costs 1, a diagonal √2, and a diagonal is legal only when both cells it
   passes between are free — no corner cutting), solved by scipy's Dijkstra;
 * inflation is disc-versus-square geometry in metres: a cell is blocked when a
   disc of radius ρ + margin on its centre reaches into the square of an
-  occupied cell (the closest point of the square found by clamping).
+  occupied cell (the closest point of the square found by clamping);
+* the robot's motion is re-derived from the documented drive (the controller's
+  turn law solved in closed form, reversing with its hysteresis, the lag of
+  speeding up from standing), and the closest approach of two discs moving at
+  constant velocity is the least of a parabola per piece of that motion; only
+  the prediction's documented constants (TIMING_SLACK, TIMING_DRIFT, the
+  horizons and reaches) are taken from the package, as parameters.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
+
+from rna_bullet.planning.prediction import TIMING_DRIFT, TIMING_SLACK
 
 SQRT2 = math.sqrt(2.0)
 
@@ -113,76 +125,6 @@ def planning_blocked(occupied: np.ndarray, robot, goal, reach: float, cell: floa
     return out
 
 
-# --------------------------------------------------------------------------- moving discs (paper Section 3.2)
-
-
-def closest_approach(p, v, q, u, duration: float) -> tuple[float, float]:
-    """Two points moving at constant velocity, p + v·τ and q + u·τ for τ in [0, duration]: the τ of
-    their least distance and that distance. |d + w·τ|² = a·τ² + 2b·τ + c is a parabola in τ
-    (d = p − q, w = v − u, a = w·w, b = d·w), least at τ = −b/a, clamped to the interval."""
-    dx, dy = p[0] - q[0], p[1] - q[1]
-    wx, wy = v[0] - u[0], v[1] - u[1]
-    a = wx * wx + wy * wy
-    tau = 0.0 if a == 0.0 else min(max(-(dx * wx + dy * wy) / a, 0.0), duration)
-    return tau, math.hypot(dx + wx * tau, dy + wy * tau)
-
-
-def turn_delay(heading: float | None, a, b, turn_rate: float, reverse: bool = True) -> float:
-    """Seconds a differential drive facing ``heading`` turns on the spot before it drives from cell a to b
-    (it may back up when reversing is allowed, so it never turns more than 90° then)."""
-    if heading is None or not math.isfinite(turn_rate) or tuple(a) == tuple(b):
-        return 0.0
-    angle = abs(math.remainder(math.atan2(b[1] - a[1], b[0] - a[0]) - heading, 2 * math.pi))
-    if reverse:
-        angle = min(angle, math.pi - angle)
-    return angle / turn_rate
-
-
-def robot_segments(path, t0: float, cell: float, speed: float, delay: float = 0.0, dwell: float = 0.0):
-    """The robot's planned motion as (start point, velocity, start time, duration) pieces: ``delay``
-    seconds standing on its first cell's centre (turning), one cell per step at V_R (δ straight,
-    δ√2 diagonal), then ``dwell`` seconds standing on the last cell."""
-    centres = [((i + 0.5) * cell, (j + 0.5) * cell) for i, j in path]
-    out, t = [], t0
-    if delay > 0 and len(path) > 1:
-        out.append((centres[0], (0.0, 0.0), t, delay))
-        t += delay
-    for a, b in itertools.pairwise(centres):
-        duration = math.dist(a, b) / speed
-        out.append((a, ((b[0] - a[0]) / duration, (b[1] - a[1]) / duration), t, duration))
-        t += duration
-    if dwell > 0:
-        out.append((centres[-1], (0.0, 0.0), t, dwell))
-    return out
-
-
-def collision_threshold(mover, robot_radius: float, safety_margin: float) -> float:
-    """The centre distance below which a collision is predicted (3.2): both radii, the margin, and the
-    way the mover covers in the prediction's timing slack (planning/prediction.TIMING_SLACK)."""
-    from rna_bullet.planning.prediction import TIMING_SLACK
-
-    return robot_radius + mover.radius + safety_margin + math.hypot(*mover.velocity) * TIMING_SLACK
-
-
-def approaches(segments, mover):
-    """Per motion piece: (absolute time, distance) of the robot's closest approach to the mover."""
-    out = []
-    for p, v, ts, duration in segments:
-        q = (mover.position[0] + mover.velocity[0] * (ts - mover.t), mover.position[1] + mover.velocity[1] * (ts - mover.t))
-        tau, dist = closest_approach(p, v, q, mover.velocity, duration)
-        out.append((ts + tau, dist))
-    return out
-
-
-def least_margin(segments, movers, robot_radius: float, safety_margin: float) -> float:
-    """The least (distance − collision threshold) over the motion and every mover; > 0: no collision."""
-    worst = math.inf
-    for m in movers:
-        thr = collision_threshold(m, robot_radius, safety_margin)
-        worst = min([worst] + [d - thr for _, d in approaches(segments, m)])
-    return worst
-
-
 def move_is_legal(blocked: np.ndarray, a, b, neighbourhood: int = 8) -> bool:
     """Whether the step a → b is one of the move table's and legal on the grid (free cells, no corner cut)."""
     di, dj = b[0] - a[0], b[1] - a[1]
@@ -200,3 +142,205 @@ def footprint_cells(reach: float, cell: float) -> int:
     one = np.zeros((2 * m + 1, 2 * m + 1), dtype=bool)
     one[m, m] = True
     return int(inflate_disc(one, reach, cell).sum())
+
+
+# --------------------------------------------------------------------------- the robot's drive (3.2 on a real robot)
+
+
+@dataclass(frozen=True)
+class Drive:
+    """The robot's documented drive as plain numbers (ALGORITHM.md "Controller and physics"; the pure
+    pursuit controller): legs at V_R; before a leg in a new direction it turns on the spot at
+    ω = min(gain·α, max_rate) until the heading error α is below ``done`` (max_rate = inf: at once, the
+    grid world); it drives backwards instead when that needs ``hysteresis`` less turning (``reverse``);
+    from standing it speeds up at ``acceleration`` (inf: at once)."""
+
+    speed: float
+    max_rate: float = math.inf
+    gain: float = 4.0
+    done: float = math.radians(6)
+    reverse: bool = True
+    hysteresis: float = math.radians(30)
+    acceleration: float = math.inf
+
+
+def turn_angle(drive: Drive, heading: float, direction: float) -> float:
+    """The angle the robot turns from driving along ``heading`` to driving along ``direction``: the heading
+    error nose first, or tail first (π minus it) when reversing is allowed and that is better by the hysteresis."""
+    dot = math.cos(heading) * math.cos(direction) + math.sin(heading) * math.sin(direction)
+    cross = math.cos(heading) * math.sin(direction) - math.sin(heading) * math.cos(direction)
+    nose = math.atan2(abs(cross), dot)  # in [0, π]
+    tail = math.pi - nose
+    return tail if drive.reverse and tail < nose - drive.hysteresis else nose
+
+
+def turn_seconds(drive: Drive, angle: float) -> float:
+    """Seconds the turn law dα/dt = −min(gain·α, max_rate) takes to bring the error from ``angle`` below ``done``.
+
+    Above α* = max_rate/gain the rate is the limit and α falls linearly; below α* it decays as
+    α(t) = α(t₀)·e^(−gain·(t − t₀)). So: linear down to max(α*, done), then exponential to done.
+    """
+    if not math.isfinite(drive.max_rate) or angle <= drive.done:
+        return 0.0
+    knee = max(drive.max_rate / drive.gain, drive.done)
+    linear = max(angle - knee, 0.0) / drive.max_rate
+    return linear + math.log(min(angle, knee) / drive.done) / drive.gain
+
+
+def start_lag(drive: Drive) -> float:
+    """Seconds the robot falls behind the V_R schedule when it drives off from standing: speeding up at a
+    it reaches V_R after V_R/a seconds, having covered V_R²/(2a) metres instead of V_R·V_R/a, and drives
+    the rest at V_R, so it arrives V_R/a − V_R/(2a) = V_R/(2a) late."""
+    if not math.isfinite(drive.acceleration):
+        return 0.0
+    speed_up = drive.speed / drive.acceleration
+    covered = drive.speed * speed_up / 2.0
+    return speed_up - covered / drive.speed
+
+
+def robot_motion(points, t0: float, drive: Drive, heading: float | None = None, delay: float = 0.0,
+                 until: float | None = None):
+    """The robot's motion along a polyline from where it stands (points[0]), as pieces (start point,
+    velocity, start time, duration), by the documented rules: ``delay`` seconds standing; then, per leg,
+    a stop where it must turn toward the leg (from ``heading`` before the first — none without one — and
+    from the last leg's direction of travel at every bend), lengthened by the start lag whenever it
+    drives off from standing (at the start, after any stop), then the leg at V_R; at the end, standing
+    until ``until``."""
+    pts = [(float(p[0]), float(p[1])) for p in points]
+    out, t = [], t0
+    if delay > 0 and len(pts) > 1:
+        out.append((pts[0], (0.0, 0.0), t, delay))
+        t += delay
+    standing, facing = True, heading
+    for a, b in itertools.pairwise(pts):
+        length = math.dist(a, b)
+        if length < 1e-9:
+            continue
+        direction = math.atan2(b[1] - a[1], b[0] - a[0])
+        turning = 0.0 if facing is None else turn_seconds(drive, turn_angle(drive, facing, direction))
+        standing = standing or turning > 0
+        stop = turning + (start_lag(drive) if standing else 0.0)
+        if stop > 0:
+            out.append((a, (0.0, 0.0), t, stop))
+            t += stop
+        duration = length / drive.speed
+        out.append((a, ((b[0] - a[0]) / duration, (b[1] - a[1]) / duration), t, duration))
+        t += duration
+        facing, standing = direction, False
+    if until is not None and until > t:
+        out.append((pts[-1], (0.0, 0.0), t, until - t))
+    return out
+
+
+def cell_centre(c, cell: float) -> tuple[float, float]:
+    """The centre of cell c in metres."""
+    return ((c[0] + 0.5) * cell, (c[1] + 0.5) * cell)
+
+
+def path_points(path, cell: float, position=None):
+    """A cell path as the polyline the robot drives: from ``position`` (default its first cell's centre)
+    through the centres of the rest."""
+    first = cell_centre(path[0], cell) if position is None else (float(position[0]), float(position[1]))
+    return [first] + [cell_centre(c, cell) for c in path[1:]]
+
+
+# --------------------------------------------------------------------------- moving discs (paper Section 3.2)
+
+
+def closest_approach(p, v, q, u, duration: float) -> tuple[float, float]:
+    """Two points moving at constant velocity, p + v·τ and q + u·τ for τ in [0, duration]: the τ of
+    their least distance and that distance. |d + w·τ|² = a·τ² + 2b·τ + c is a parabola in τ
+    (d = p − q, w = v − u, a = w·w, b = d·w), least at τ = −b/a, clamped to the interval."""
+    dx, dy = p[0] - q[0], p[1] - q[1]
+    wx, wy = v[0] - u[0], v[1] - u[1]
+    a = wx * wx + wy * wy
+    tau = 0.0 if a == 0.0 else min(max(-(dx * wx + dy * wy) / a, 0.0), duration)
+    return tau, math.hypot(dx + wx * tau, dy + wy * tau)
+
+
+def collision_threshold(mover, robot_radius: float, safety_margin: float, ahead: float = 0.0) -> float:
+    """The centre distance below which a collision is predicted (3.2): both radii, the margin, and the
+    way the mover covers in the timing slack, TIMING_SLACK plus TIMING_DRIFT of the ``ahead`` seconds
+    from the decision (planning/prediction's documented constants)."""
+    return robot_radius + mover.radius + safety_margin + math.hypot(*mover.velocity) * (TIMING_SLACK + TIMING_DRIFT * ahead)
+
+
+def approaches(segments, mover):
+    """Per motion piece: (absolute time, distance) of the robot's closest approach to the mover."""
+    out = []
+    for p, v, ts, duration in segments:
+        q = (mover.position[0] + mover.velocity[0] * (ts - mover.t), mover.position[1] + mover.velocity[1] * (ts - mover.t))
+        tau, dist = closest_approach(p, v, q, mover.velocity, duration)
+        out.append((ts + tau, dist))
+    return out
+
+
+def piece_margins(segments, mover, robot_radius: float, safety_margin: float, t0: float | None = None):
+    """Per piece: (time, distance, threshold) of the closest approach, the threshold's slack taken at the
+    piece's end, ``t0`` (default the first piece's start: the decision) counting as no time ahead."""
+    t0 = segments[0][2] if t0 is None else t0
+    return [(t, d, collision_threshold(mover, robot_radius, safety_margin, ts + duration - t0))
+            for (t, d), (_p, _v, ts, duration) in zip(approaches(segments, mover), segments, strict=True)]
+
+
+def least_margin(segments, movers, robot_radius: float, safety_margin: float, t0: float | None = None) -> float:
+    """The least (distance − collision threshold) over the motion and every mover; > 0: no collision."""
+    worst = math.inf
+    for m in movers:
+        worst = min([worst] + [d - thr for _, d, thr in piece_margins(segments, m, robot_radius, safety_margin, t0)])
+    return worst
+
+
+# --------------------------------------------------------------------------- escapes (3.2 [beyond])
+
+
+def crossed_cells(a, b, cell: float) -> set[tuple[int, int]]:
+    """Every cell whose square the segment a → b meets, a corner only touched included (driving through a
+    corner cuts it, which the move table forbids a diagonal), each square grown by 1e-9 δ against rounding:
+    the separating-axis test (the squares' axes, then the segment's normal) on the cells of its bounding box."""
+    eps = 1e-9 * cell
+    normal = (a[1] - b[1], b[0] - a[0])
+    out = set()
+    for i in range(math.floor(min(a[0], b[0]) / cell) - 1, math.floor(max(a[0], b[0]) / cell) + 2):
+        for j in range(math.floor(min(a[1], b[1]) / cell) - 1, math.floor(max(a[1], b[1]) / cell) + 2):
+            x0, x1, y0, y1 = i * cell - eps, (i + 1) * cell + eps, j * cell - eps, (j + 1) * cell + eps
+            if max(a[0], b[0]) < x0 or min(a[0], b[0]) > x1 or max(a[1], b[1]) < y0 or min(a[1], b[1]) > y1:
+                continue
+            side = [normal[0] * (x - a[0]) + normal[1] * (y - a[1]) for x in (x0, x1) for y in (y0, y1)]
+            if min(side) <= 0.0 <= max(side):
+                out.add((i, j))
+    return out
+
+
+def escape_choices(blocked: np.ndarray, robot, position, heading: float | None, cell: float, reach,
+                   neighbourhood: int = 8) -> list[tuple[int, int]]:
+    """The cells an escape may drive to by the documented rule (planning/prediction's escape): for each
+    reach in metres, that many whole cells (at least one) of one move repeated, every step a legal move
+    of the move table; and the cells ``reach`` metres from where the robot stands along its heading, both
+    ways. The straight line from where it stands to the cell's centre must run over free cells of the
+    grid only. The robot's own cell is standing, not an escape."""
+    nx, ny = np.shape(blocked)
+    steps = {max(1, round(r / cell)) for r in reach}
+    found = set()
+    for di, dj in MOVE_RULES[neighbourhood]:
+        at = tuple(robot)
+        for k in range(1, max(steps) + 1):
+            nxt = (at[0] + di, at[1] + dj)
+            if not move_is_legal(blocked, at, nxt, neighbourhood):
+                break
+            at = nxt
+            if k in steps:
+                found.add(at)
+    if heading is not None:
+        for r in reach:
+            for way in (1.0, -1.0):
+                x = position[0] + way * r * math.cos(heading)
+                y = position[1] + way * r * math.sin(heading)
+                found.add((math.floor(x / cell), math.floor(y / cell)))
+    found.discard(tuple(robot))
+    keep = []
+    for c in sorted(found):
+        crossed = crossed_cells(position, cell_centre(c, cell), cell)
+        if all(0 <= i < nx and 0 <= j < ny and not blocked[i, j] for i, j in crossed):
+            keep.append(c)
+    return keep

@@ -30,7 +30,7 @@ class Eastward:
     def __init__(self, config, true_static):
         self.config, self.true_static, self.calls = config, true_static, 0
 
-    def decide(self, memory, robot_cell, goal_cell, movers, t, heading=None):
+    def decide(self, memory, robot_cell, goal_cell, movers, t, heading=None, position=None):
         self.calls += 1
         nxt = (robot_cell[0] + 1, robot_cell[1])
         return Decision("move", nxt, path=(robot_cell, nxt))

@@ -7,7 +7,7 @@ Jobs go through a ``concurrent.futures``-style executor: a local
 futures have the same interface: ``submit``, ``wait``). A job carries the world
 file's text, so a remote worker needs no shared folder; the main process writes
 every result, atomically, as ``runs/<world>__<planner>__<mode>__s<seed>.json``
-(FORMATS.md). At the end (and on Ctrl-C) ``results.csv``, ``summary.md`` and
+(docs/results.md). At the end (and on Ctrl-C) ``results.csv``, ``summary.md`` and
 ``summary.png`` are written from the JSON files present.
 
 Robustness: a job that raises, or whose worker process dies (BrokenProcessPool,

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from ..planning import planner_names, planner_spec
 from ..result import RunResult
-from ..world import World, load_world, resolve_world_path, static_occupancy, world_from_dict
+from ..world import World, load_world, resolve_world_path, static_occupancy, unknown_world_problem, world_from_dict
 
 MODES = ("physics", "grid")
 
@@ -66,7 +66,7 @@ def seed_matters(world: World, mode: str, noise: tuple[float, float] | None = No
 
 
 def error_result(job: Job, message: str, world: World | None = None, wall_time: float = 0.0) -> RunResult:
-    """A FORMATS.md result of status "error" for a job that produced none (it raised, or its process died)."""
+    """A run result of status "error" for a job that produced none (it raised, or its process died)."""
     from ..result import error_result as make_error
 
     if world is None:
@@ -106,17 +106,16 @@ def find_worlds(items: Iterable[str | Path]) -> list[Path]:
     """World files from files, folders (their *.toml, sorted) and names of shipped worlds; BenchError if none."""
     paths: list[Path] = []
     for item in items:
-        p = Path(item)
+        p = resolve_world_path(item)  # a path, or a shipped world's (or the shipped suite's, "bench") name
         if os.path.isdir(p):  # (False, not an OSError, for a name too long)
             found = sorted(p.glob("*.toml"))
             if not found:
                 raise BenchError(f"{p}: no world files (*.toml) in this folder")
             paths += found
         else:
-            q = resolve_world_path(item)
-            if not os.path.exists(q):
-                raise BenchError(f"{item}: no such world file or folder")
-            paths.append(q)
+            if not os.path.exists(p):
+                raise BenchError(f"{item}: {unknown_world_problem(item, 'no such world file or folder')}")
+            paths.append(p)
     if not paths:
         raise BenchError("no worlds given")
     return list(dict.fromkeys(paths))

@@ -22,7 +22,7 @@ Conventions common to all importers:
   unknown pixels get (``--unknown``).
 * Start and goal must be free on the grid dilated by the robot's footprint
   (read from the URDF) plus the world's ``[robot] safety_margin`` — the
-  planners' inflation of ALGORITHM.md Section 1 — with the field's boundary
+  planners' inflation of docs/algorithm.md Section 1 — with the field's boundary
   counted as a wall, and connected on that grid (8-connected, no corner
   cutting). Otherwise a one-line :class:`~rna_bullet.world.WorldError`.
 
@@ -65,6 +65,13 @@ MAX_MAP_BYTES = 64 * 2**20  # a map image, a MovingAI .map or .scen file
 MAX_YAML_BYTES = 2**20  # a map.yaml
 MAX_NPY_BYTES = 2**20  # a BARN grid_N.npy (30 x 30)
 MIN_RESOLUTION = 1e-4  # metres per pixel or map cell (resample to a world cell of at least MIN_CELL with --cell)
+
+
+class MapWarning(UserWarning):
+    """Something in a source map that the importer ignores, as the map's own tools do (an unknown map.yaml key).
+
+    Issued with :func:`warnings.warn`; ``rna-bullet import`` prints each as one ``warning:`` line on stderr.
+    """
 
 
 @dataclass(frozen=True)
@@ -257,4 +264,4 @@ def with_name(imported: Imported, name: str) -> Imported:
     return replace(imported, world=replace(imported.world, name=name))
 
 
-__all__ = ["UNKNOWN_CHOICES", "Imported", "finish", "grid_world", "import_map"]
+__all__ = ["UNKNOWN_CHOICES", "Imported", "MapWarning", "finish", "grid_world", "import_map"]

@@ -1,4 +1,4 @@
-"""Moving-obstacle tracking from scan points alone (ALGORITHM.md Section 2, paper 3.2).
+"""Moving-obstacle tracking from scan points alone (docs/algorithm.md Section 2, paper 3.2).
 
 Per scan: the hit points are cut into clusters where consecutive rays' hits
 lie more than ``cluster_gap`` apart; each cluster that could be a mover (a
@@ -58,6 +58,7 @@ class TrackerConfig:
     min_significance: float = 0.0  # speed / its standard error needed as well (0: not asked; for_noise sets 3)
     gate: float = 0.6  # metres between a track's predicted centre and a cluster's
     max_coast: float = 0.6  # seconds a track survives unseen
+    moving_coast: float = 1.5  # ... a moving one, still reported (extrapolated): a mover lost in a merge is still there
     established_scans: int = 15  # hit-scans of an occupied cell that make it long-standing static
     established_fraction: float = 0.5
     range_margin: float = 0.3  # metres: clusters reaching this close to the max range are not fitted
@@ -265,7 +266,7 @@ class Tracker:
                 cands.append((ray_idx, c[0], c[1]))
             elif len(ray_idx) >= cfg.min_points:
                 rejected.append(ray_idx)
-        live = [tr for tr in self.tracks if t - tr.t[-1] <= cfg.max_coast]
+        live = [tr for tr in self.tracks if t - tr.t[-1] <= (cfg.moving_coast if tr.moving else cfg.max_coast)]
         # gated nearest neighbour, best pairs first
         pairs = []
         for a, tr in enumerate(live):
@@ -314,6 +315,9 @@ class Tracker:
             if tr.moving and tr.t[-1] == t:
                 out.append(MovingObstacle(position=tr.position, velocity=tr.velocity, radius=tr.radius, t=t))
                 moving_idx.append(tr.indices)
+            elif tr.moving:  # unseen this scan (merged with another object, dropped rays): where it should be now
+                p = tr.predict(t)
+                out.append(MovingObstacle(position=(float(p[0]), float(p[1])), velocity=tr.velocity, radius=tr.radius, t=t))
         self.moving_indices = np.concatenate(moving_idx) if moving_idx else np.zeros(0, dtype=np.int64)
         return out
 

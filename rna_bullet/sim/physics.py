@@ -2,7 +2,7 @@
 
 It builds the ground, boundary walls, boxes, static cylinders and scripted
 movers; steps at a fixed 240 Hz, moving the movers kinematically as the pure
-function of time of FORMATS.md; reports robot contacts under the bodies' names
+function of time of docs/world-format.md; reports robot contacts under the bodies' names
 in the world's terms; and measures the robot's clearance. Ground truth lives
 here and only here: the navigator sees the world through the lidar alone.
 """
@@ -22,11 +22,13 @@ from .robot import DiffDrive
 
 DT = 1.0 / PHYSICS_HZ
 SOLVER_ITERATIONS = 20
+#: A contact point counts when its distance (getContactPoints field 8) is at most this: touching or overlapping.
+CONTACT_DISTANCE = 0.0
 
 
 @dataclass(frozen=True)
 class Contact:
-    """A contact between the robot and a body other than the ground (FORMATS.md `collisions`)."""
+    """A contact between the robot and a body other than the ground (`collisions` of docs/results.md)."""
 
     t: float
     body: str  # "box[3]", "cylinder[0]", "mover[1]" or "wall"
@@ -173,11 +175,16 @@ class Simulation:
         self.min_clearance = best - rho
 
     def robot_contacts(self) -> list[Contact]:
-        """Every contact point between the robot and a non-ground body, one per body, named."""
+        """Every contact between the robot and a non-ground body, one per body, named.
+
+        ``getContactPoints`` also returns the manifold's points that are still apart, up to the
+        contact processing threshold (a few centimetres); only a point whose distance (field 8)
+        is ≤ 0 is a contact: a near miss is no collision (physics is the judge).
+        """
         seen: dict[str, Contact] = {}
         for cp in p.getContactPoints(bodyA=self.robot.body_id, physicsClientId=self.client):
             other = cp[2]
-            if other == self.ground_id or other == self.robot.body_id:
+            if other == self.ground_id or other == self.robot.body_id or cp[8] > CONTACT_DISTANCE:
                 continue
             name = self.names.get(other, f"body[{other}]")
             if name not in seen:
