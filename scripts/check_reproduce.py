@@ -143,7 +143,7 @@ def with_reference(args, passed: list[str]) -> int:
             tree = tmp / "ref"
             subprocess.run(["git", "-C", str(HERE.parent), "worktree", "add", "--detach", str(tree), args.ref], check=True)
             added = True
-        before = args.keep or tmp / "ref.json"
+        before = (args.keep or tmp / "ref.json").resolve()  # the child runs in the reference's folder
         reference_runs(tree, before, passed)
         print(f"this tree: {HERE.parent.parent}", flush=True)
         return main([*passed, "--against", str(before)])
