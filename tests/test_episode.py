@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import ast
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -141,6 +143,19 @@ def test_loading_and_running_a_world_in_the_grid_never_imports_pybullet():
             "rna_bullet.run(w, mode='grid', config=rna_bullet.RunConfig(max_decisions=3)); print('pybullet' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_pybullet_is_imported_only_under_sim():
+    """Every import statement of the package's modules (their syntax trees, nested and lazy imports included)."""
+    package = Path(rna_bullet.__file__).resolve().parent
+    importers = set()
+    for path in package.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module or ""] if isinstance(node, ast.ImportFrom) and node.level == 0 else []
+            if any(n == "pybullet" or n.startswith(("pybullet.", "pybullet_")) for n in names):
+                importers.add(path.relative_to(package).as_posix())
+    assert importers and all(f.startswith("sim/") for f in importers), sorted(importers)
 
 
 def test_the_neutral_constants_match_pybullet():

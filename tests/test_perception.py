@@ -481,6 +481,53 @@ def test_no_static_object_is_reported_moving_while_the_robot_stands_from_its_fir
         assert not reports, f"standing at x = {x}: static structure reported moving: {reports[:3]}"
 
 
+def _doorway_world():
+    """A wall across the field at x 5.7-6.0 with a 0.8 m door (y 4.1-4.9); behind it a mover of radius 0.4 paces
+    across the doorway (x = 6.7, y 2.5-6.5) and a static cylinder stands further back, both seen from the room
+    through the door only, so what is seen of them is cut off by the wall (and the static one by the mover too)."""
+    return world_from_dict({
+        "size": [10.0, 9.0], "start": [2.75, 4.5], "goal": [9.25, 4.5], "start_yaw": 0.0,
+        "box": [{"center": [5.85, 2.05], "size": [0.3, 4.1]}, {"center": [5.85, 6.95], "size": [0.3, 4.1]}],
+        "cylinder": [{"center": [8.3, 4.4], "radius": 0.3}],
+        "mover": [{"radius": 0.4, "path": [[6.7, 2.5], [6.7, 6.5]], "speed": 0.3, "mode": "pingpong", "phase": 0.0}],
+    })
+
+
+@pytest.mark.parametrize("sensor", [pytest.param({"range_sigma": 0.0, "dropout": 0.0}, id="exact"), NOISE_LEVELS[1]])
+def test_a_mover_seen_through_a_doorway_by_a_standing_robot_is_tracked_and_the_cylinder_behind_it_is_not(sensor):
+    """The robot stands in the room for 30 s. Once the wall is long-standing in its map (2 s), every scan with the
+    mover in the doorway (its true disc within the door's sight lines, at least 4 rays on it) must report it moving
+    within 0.3 m of its true centre after at most 1 s in view; the static cylinder is never reported moving. (A
+    cluster cut off by a nearer object was never tracked: the mover was mapped as a wall and the door closed.)"""
+    world = _doorway_world()
+    sim, lidar, memory = _make(world, sensor, seed=7)
+    tracker = Tracker(TrackerConfig.for_noise(sensor["range_sigma"]))
+    mover, cylinder = world.movers[0], np.asarray(world.cylinders[0].center)
+    in_view, judged, missed = None, 0, []
+    try:
+        for _ in range(300):
+            _place_robot(sim, world.spawn_point, 0.0)
+            sim.step(SCAN_STEPS)
+            scan = lidar.scan((*world.spawn_point, 0.0), sim.t)
+            found = tracker.update(scan, memory)
+            memory.update(scan, exclude=tracker.moving_indices)
+            assert not [m for m in found if math.dist(m.position, cylinder) < 0.5], f"t = {sim.t:.1f}: the cylinder reported moving"
+            true_p = np.asarray(mover.position(sim.t))
+            on_mover = scan.hit & (np.abs(np.hypot(*(scan.points - true_p).T) - mover.radius) < 0.1)
+            if sim.t < 2.0 or on_mover.sum() < 4:
+                in_view = None
+                continue
+            in_view = sim.t if in_view is None else in_view
+            if sim.t - in_view > 1.0 + 1e-9:
+                judged += 1
+                if not any(math.dist(m.position, true_p) < 0.3 for m in found):
+                    missed.append(round(sim.t, 1))
+    finally:
+        sim.close()
+    assert judged >= 40, f"the mover was in the doorway's view on only {judged} judged scans: the scene tests nothing"
+    assert len(missed) <= 0.05 * judged, f"the mover was not reported on {len(missed)} of {judged} scans: {missed[:10]}"
+
+
 def _latency_world(speed):
     # an open field; a mover of radius 0.3 walks up x = 6.5 from y = 1.5, beyond the lidar's range (4.6 m) of the
     # robot at (3.25, 5.25), into view and past it

@@ -22,7 +22,12 @@ moving and turning:
 * range: a cluster reaching the edge of the sensor's range is cut by it and
   its fitted centre slides as the robot approaches; it is not a candidate;
 * occlusion: likewise a cluster that something nearer cuts off at either end
-  (a cylinder emerging from behind a box as the robot drives by);
+  (a cylinder emerging from behind a box as the robot drives by), unless the
+  view is steady: over the fit's ``window`` the sensor's sideways motion moved
+  the cut along the object by at most ``still_motion`` (parallax), and every
+  occluder lies on long-established static cells. Then only the object's own
+  motion moves its visible arc (a mover crossing a doorway, seen by a robot
+  waiting or dodging in the room: it was mapped as a wall, and the door closed);
 * noise: with a noisy sensor a speed counts only when it stands out of its
   own standard error (the fit's residuals) by ``min_significance``, so the
   jitter of a static object's fitted centre is not motion;
@@ -62,6 +67,7 @@ class TrackerConfig:
     established_scans: int = 15  # hit-scans of an occupied cell that make it long-standing static
     established_fraction: float = 0.5
     range_margin: float = 0.3  # metres: clusters reaching this close to the max range are not fitted
+    still_motion: float = 0.05  # metres the cut of an occluded cluster may move along it over ``window`` (a steady view)
     # following a moving track through merges (its hits joined to other objects' in one rejected cluster)
     follow_gate: float = 0.3  # metres the followed centre may lie from the track's prediction
     follow_tol: float = 0.04  # metres: radial residual of a hit on the track's circle (add ~2σ with noise)
@@ -122,19 +128,25 @@ def cluster_scan(scan, gap: float) -> list[np.ndarray]:
     return out
 
 
-def occluded(scan, ray_idx: np.ndarray) -> bool:
-    """Is the cluster cut off by something nearer at either end of its sweep? True when the next ray with
-    a range beyond either end (dropped rays skipped) hit something nearer than that end: the object
-    goes on behind it, so the visible arc is not its silhouette."""
+def occluders(scan, ray_idx: np.ndarray) -> list[tuple[int, int]]:
+    """(end ray, cutting ray) for each end of the cluster's sweep that something nearer cuts off: the next ray
+    with a range beyond the end (dropped rays skipped) hit something nearer than the end (the object goes on
+    behind it, so the visible arc is not its silhouette). Empty when the cluster is seen whole."""
     ranges = scan.ranges
     n = len(ranges)
+    out = []
     for end, step in ((ray_idx[0], -1), (ray_idx[-1], 1)):
         k = (end + step) % n
         while not np.isfinite(ranges[k]) and k != end:
             k = (k + step) % n
         if k != end and scan.hit[k] and ranges[k] < ranges[end]:
-            return True
-    return False
+            out.append((int(end), int(k)))
+    return out
+
+
+def occluded(scan, ray_idx: np.ndarray) -> bool:
+    """Is the cluster cut off by something nearer at either end of its sweep (:func:`occluders`)?"""
+    return bool(occluders(scan, ray_idx))
 
 
 def fit_circle(pts: np.ndarray) -> tuple[np.ndarray, float, float]:
@@ -171,6 +183,7 @@ class Tracker:
         self.config = config or TrackerConfig()
         self.tracks: list[Track] = []
         self._next_id = 0
+        self._origins: list[tuple[float, float, float]] = []  # (t, x, y) of the sensor over the last window
         #: ray indices of this scan's hits on moving tracks (for MemoryGrid.update(exclude=...)).
         self.moving_indices = np.zeros(0, dtype=np.int64)
 
@@ -184,7 +197,8 @@ class Tracker:
             return None
         if np.max(scan.ranges[ray_idx]) > scan.max_range - cfg.range_margin:
             return None  # cut by the sensor's range: the visible arc, hence the fitted centre, slides
-        if occluded(scan, ray_idx):
+        cut = occluders(scan, ray_idx)
+        if cut and not self._steady_view(scan, cut, memory):
             return None  # cut by a nearer object: the same, as the object emerges or the robot moves
         mean = pts.mean(axis=0)
         if 2.0 * np.max(np.hypot(*(pts - mean).T)) > cfg.max_extent:
@@ -201,6 +215,24 @@ class Tracker:
         if np.hypot(*(centre - origin)) <= np.hypot(*(mean - origin)):
             return None  # a concave arc: the inside of a corner, not a cylinder
         return centre, r
+
+    def _steady_view(self, scan, cut: list[tuple[int, int]], memory) -> bool:
+        """Does the cut of an occluded cluster stay put on the object? Over the whole fit window the sensor's
+        motion across each cutting ray moved the cut along the object by at most ``still_motion`` (parallax:
+        the sideways motion times (object range − occluder range) / occluder range), and the occluding hits lie
+        on long-established static cells (not a mover passing in front)."""
+        cfg = self.config
+        if memory is None or not self._origins or scan.t - self._origins[0][0] < cfg.window - 1e-9:
+            return False
+        o = np.asarray([(ox, oy) for _, ox, oy in self._origins]) - np.asarray(scan.origin, dtype=float)
+        for end, k in cut:
+            u = (scan.points[k] - np.asarray(scan.origin, dtype=float)) / scan.ranges[k]
+            sideways = float(np.max(np.abs(o[:, 0] * u[1] - o[:, 1] * u[0])))
+            if sideways * (scan.ranges[end] - scan.ranges[k]) / scan.ranges[k] > cfg.still_motion:
+                return False
+        cells = memory.grid.cells_of(scan.points[[k for _, k in cut]])
+        i, j = cells[:, 0], cells[:, 1]
+        return bool(np.all((memory.state[i, j] == OCCUPIED) & (memory.hit_scans[i, j] >= cfg.established_scans)))
 
     # ------------------------------------------------------------------ per track
 
@@ -259,6 +291,9 @@ class Tracker:
     def update(self, scan, memory=None) -> list[MovingObstacle]:
         cfg = self.config
         t = float(scan.t)
+        self._origins.append((t, float(scan.origin[0]), float(scan.origin[1])))
+        while self._origins[0][0] < t - cfg.window - 1e-9:
+            self._origins.pop(0)
         cands, rejected = [], []
         for ray_idx in cluster_scan(scan, cfg.cluster_gap):
             c = self._candidate(scan, ray_idx, memory)
