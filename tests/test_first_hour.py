@@ -107,7 +107,7 @@ def test_bench_takes_the_shipped_suite_by_name_and_hints_at_close_names(tmp_path
     (["--text-size", "12", "--plot", "x.png"], "--text-size: no effect without --record"),
     (["--plot-width", "300"], "--plot-width: no effect without --plot (it shapes the picture)"),
     (["--plot-width", "300", "--record", "x.mp4"], "--plot-width: no effect without --plot"),
-    (["--mode", "grid", "-v"], "-v needs --mode physics"),
+    (["--mode", "grid", "--noise", "0.02"], "--noise needs --mode physics"),
 ])
 def test_options_that_would_do_nothing_are_refused_before_the_run(tmp_path, options, needle):
     proc = subprocess.run([*CLI, "run", "open_field", *options], capture_output=True, text=True, cwd=tmp_path, check=False)
@@ -118,11 +118,14 @@ def test_options_that_would_do_nothing_are_refused_before_the_run(tmp_path, opti
 # --------------------------------------------------------------------------- -v
 
 
-def test_verbose_logs_one_line_per_decision_without_changing_the_run(tmp_path):
+@pytest.mark.parametrize("mode", ["physics", "grid"])
+def test_verbose_logs_one_line_per_decision_without_changing_the_run(tmp_path, mode):
     world = tmp_path / "small.toml"
     world.write_text(SMALL)
-    plain = subprocess.run([*CLI, "run", str(world), "--out", str(tmp_path / "plain.json")], capture_output=True, text=True, check=False)
-    logged = subprocess.run([*CLI, "run", str(world), "-v", "--out", str(tmp_path / "v.json")], capture_output=True, text=True, check=False)
+    plain = subprocess.run([*CLI, "run", str(world), "--mode", mode, "--out", str(tmp_path / "plain.json")],
+                           capture_output=True, text=True, check=False)
+    logged = subprocess.run([*CLI, "run", str(world), "--mode", mode, "-v", "--out", str(tmp_path / "v.json")],
+                            capture_output=True, text=True, check=False)
     assert plain.returncode == logged.returncode == 0, logged.stderr
     a, b = (json.loads((tmp_path / f).read_text()) for f in ("plain.json", "v.json"))
     assert a["trajectory"] == b["trajectory"] and a["decisions"] == b["decisions"]  # the log only observes
