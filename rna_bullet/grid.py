@@ -316,8 +316,8 @@ def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayC
     m = int(start[-1]) if n else 0
     nx_ = int(start[n - 1]) if n else 0  # the x crossings come first
     start -= cnt
-    with np.errstate(divide="ignore"):
-        inv = 1.0 / (et - o)  # only used where an axis has crossings, so never inf there
+    den = et - o
+    inv = np.divide(1.0, den, out=np.empty_like(den), where=den != 0)  # only used where an axis has crossings
     srep = step.ravel().repeat(cnt)
     # the boundary index of the m-th crossing (0-based): c0 + 1 + m stepping +1, c0 − m stepping −1
     k = (c0 + (step > 0) - step * start.reshape(2, n)).ravel().repeat(cnt) + srep * _ramp(m)

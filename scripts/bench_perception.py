@@ -5,9 +5,13 @@ weaving through it, scanning at the lidar rate, and times per scan:
   cast    the rayTestBatch call(s) of the scan (Lidar.last_cast_seconds),
   map     MemoryGrid.update,
   track   Tracker.update,
-then prints medians, 95th percentiles and the ratios to the cast time.
+then prints medians, 95th percentiles and the ratios to the cast time, by the
+wall clock and by this thread's CPU time (the second is not disturbed by other
+processes on a shared machine; both are measured on the same scans).
 
-    .venv/bin/python scripts/bench_perception.py [--world default] [--scans 400] [--rays 360] [--noise 0.0]
+    .venv/bin/python scripts/bench_perception.py [--world default] [--scans 400] [--rays 360] [--noise SIGMA[,DROPOUT]]
+
+``--noise 0.02`` means σ = 2 cm with 5 % dropout (the issue's setting); ``--noise 0.02,0.1`` sets both.
 """
 
 from __future__ import annotations
@@ -30,41 +34,49 @@ def main() -> None:
     ap.add_argument("--world", default="default")
     ap.add_argument("--scans", type=int, default=400)
     ap.add_argument("--rays", type=int, default=360)
-    ap.add_argument("--noise", type=float, default=0.0, help="range sigma, metres (dropout 5%% when > 0)")
+    ap.add_argument("--noise", default="0", help="range sigma in metres[,dropout] (dropout 5%% when only sigma > 0 is given)")
     args = ap.parse_args()
+    parts = [float(x) for x in args.noise.split(",")]
+    sigma = parts[0]
+    dropout = parts[1] if len(parts) > 1 else (0.05 if sigma > 0 else 0.0)
 
     world = load_world(resolve_world_path(args.world))
     sim = Simulation(world)
-    cfg = LidarConfig.for_world(
-        world, sim.robot.geometry.footprint_radius, n_rays=args.rays, range_sigma=args.noise, dropout=0.05 if args.noise > 0 else 0.0
-    )
+    cfg = LidarConfig.for_world(world, sim.robot.geometry.footprint_radius, n_rays=args.rays, range_sigma=sigma, dropout=dropout)
     lidar = Lidar(sim.client, sim.robot.body_id, cfg, np.random.default_rng(0))
     memory = MemoryGrid.for_noise(world.grid, cfg.range_sigma)
     tracker = Tracker(TrackerConfig.for_noise(cfg.range_sigma))
     steps = round(PHYSICS_HZ / cfg.rate_hz)
-    cast, mapping, tracking, reports = [], [], [], 0
+    times = {clock: {"cast": [], "map": [], "track": []} for clock in ("wall", "cpu")}
+    reports = 0
     for k in range(args.scans):
         sim.robot.drive(0.3, 0.7 * math.sin(k / 15.0))
         sim.step(steps)
         scan = lidar.scan(sim.robot.pose(), sim.t)
-        cast.append(lidar.last_cast_seconds)
-        t0 = time.perf_counter()
+        times["wall"]["cast"].append(lidar.last_cast_seconds)
+        times["cpu"]["cast"].append(lidar.last_cast_cpu_seconds)
+        t0, c0 = time.perf_counter(), time.thread_time()
         movers = tracker.update(scan, memory)
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.thread_time()
         memory.update(scan, exclude=tracker.moving_indices)
-        t2 = time.perf_counter()
-        tracking.append(t1 - t0)
-        mapping.append(t2 - t1)
+        t2, c2 = time.perf_counter(), time.thread_time()
+        for clock, (a, b, c) in (("wall", (t0, t1, t2)), ("cpu", (c0, c1, c2))):
+            times[clock]["track"].append(b - a)
+            times[clock]["map"].append(c - b)
         reports += len(movers)
     sim.close()
 
-    c = np.median(cast)
-    print(f"world {world.name}: {args.scans} scans of {cfg.n_rays} rays, range {cfg.max_range:.2f} m, "
-          f"grid {world.grid.shape}, noise {cfg.range_sigma} m; moving-obstacle reports: {reports}")
-    print(f"{'':14s}{'median ms':>10s}{'p95 ms':>10s}{'median / cast':>15s}")
-    for name, xs in (("rayTestBatch", cast), ("map update", mapping), ("tracking", tracking),
-                     ("map+tracking", np.add(mapping, tracking))):
-        print(f"{name:14s}{np.median(xs) * 1e3:10.3f}{np.percentile(xs, 95) * 1e3:10.3f}{np.median(xs) / c:15.2f}")
+    print(f"world {world.name}: {args.scans} scans of {cfg.n_rays} rays, range {cfg.max_range:.2f} m, grid {world.grid.shape}, "
+          f"noise {cfg.range_sigma} m, dropout {cfg.dropout}; moving-obstacle reports: {reports}")
+    print(f"{'':14s}{'wall median ms':>15s}{'p95 ms':>9s}{'/ cast':>8s}{'CPU median ms':>15s}{'p95 ms':>9s}{'/ cast':>8s}")
+    rows = (("rayTestBatch", "cast"), ("map update", "map"), ("tracking", "track"), ("map+tracking", None))
+    for name, key in rows:
+        line = f"{name:14s}"
+        for clock, width in (("wall", 15), ("cpu", 15)):
+            t = times[clock]
+            xs = np.add(t["map"], t["track"]) if key is None else t[key]
+            line += f"{np.median(xs) * 1e3:{width}.3f}{np.percentile(xs, 95) * 1e3:9.3f}{np.median(xs) / np.median(t['cast']):8.2f}"
+        print(line)
 
 
 if __name__ == "__main__":

@@ -108,6 +108,9 @@ class MemoryGrid:
         self._ny = grid.shape[1]
         self._scratch = np.zeros(grid.shape[0] * grid.shape[1], dtype=bool)
         self._ring: np.ndarray | None = None  # (2, 2, n): each ray's neighbours, per side
+        # the evidence step per cell code 2·hit + passed (float32), the state per occupied flag
+        self._steps = np.array([0.0, -self.l_miss, self.l_hit, self.l_hit], dtype=np.float32)
+        self._states = np.array([FREE, OCCUPIED], dtype=np.uint8)
 
     @classmethod
     def for_noise(cls, grid: GridSpec, range_sigma: float, **kwargs) -> MemoryGrid:
@@ -150,7 +153,13 @@ class MemoryGrid:
         """
         ranges = np.asarray(scan.ranges, dtype=float)
         valid = np.isfinite(ranges)
-        hit = np.asarray(scan.hit, dtype=bool) & valid
+        hit = np.asarray(scan.hit, dtype=bool)
+        all_valid = bool(valid.all())
+        if not all_valid:
+            if not valid.any():
+                self.scans += 1
+                return
+            hit = hit & valid
         mark = hit
         if exclude is not None:
             ex = np.asarray(exclude)
@@ -159,18 +168,16 @@ class MemoryGrid:
             elif ex.size:
                 mark = hit.copy()
                 mark[ex.astype(np.int64)] = False
-        all_valid = bool(valid.all())
-        if not all_valid and not valid.any():
-            self.scans += 1
-            return
         origin = np.asarray(scan.origin, dtype=float)
-        angles = np.asarray(scan.angles, dtype=float)
-        all_dirs = np.empty((len(angles), 2))
-        np.cos(angles, out=all_dirs[:, 0])
-        np.sin(angles, out=all_dirs[:, 1])
-        ends = origin + ranges[:, None] * all_dirs
-        nudge = self._nudges(np.asarray(scan.points, dtype=float), hit, ranges, all_dirs)
-        ends += np.where(hit[:, None], nudge, 0.0)  # only hit points move (x + 0.0 is x)
+        dirs = getattr(scan, "directions", None)
+        if dirs is None:
+            angles = np.asarray(scan.angles, dtype=float)
+            dirs = np.empty((len(angles), 2))
+            np.cos(angles, out=dirs[:, 0])
+            np.sin(angles, out=dirs[:, 1])
+        points = np.ascontiguousarray(scan.points, dtype=float)  # origin + range·direction: where each ray ends
+        # only hit points move (x + 0.0 is x)
+        ends = points + np.where(hit[:, None], self._nudges(points, hit, ranges, dirs), 0.0)
         if not all_valid:
             idx = np.flatnonzero(valid)
             ends, hit, mark = ends[idx], hit[idx], mark[idx]
@@ -178,10 +185,11 @@ class MemoryGrid:
         # the cells as flat indices into the bounding box of the scan's cells; the hit cells: the
         # end cells of hit rays (an excluded hit cell is neither passed nor marked)
         size = cells.shape[0] * cells.shape[1]
-        hit_at = cells.last[hit]
-        seen = np.bincount(cells.flat, minlength=size)
-        passed = seen > np.bincount(cells.flat[hit_at], minlength=size)  # passed through by some ray
-        hits = np.bincount(cells.flat[cells.last[mark]], minlength=size).reshape(cells.shape)
+        at_end = cells.flat[cells.last]
+        hit_at = at_end[hit]
+        ends_hit = np.bincount(hit_at, minlength=size)
+        passed = np.bincount(cells.flat, minlength=size) > ends_hit  # passed through by some ray
+        hits = ends_hit if mark is hit else np.bincount(at_end[mark], minlength=size)
         # the part of the box inside the grid (a ray ending outside the grid marks no cell)
         (bi, bj), (nx, ny) = cells.origin, self.grid.shape
         i0, j0 = max(bi, 0), max(bj, 0)
@@ -190,29 +198,29 @@ class MemoryGrid:
             self.scans += 1
             return
         inner = (slice(i0 - bi, i0 - bi + h), slice(j0 - bj, j0 - bj + w))
-        hits = hits[inner]
+        hits = hits.reshape(cells.shape)[inner]
         is_hit = hits > 0
         passed = passed.reshape(cells.shape)[inner] & ~is_hit  # hits win within a scan
         touched = is_hit | passed
 
         box = (slice(i0, i0 + h), slice(j0, j0 + w))
         ev = self.evidence[box]
-        e = np.where(passed, ev - self.l_miss, ev)  # float32 arithmetic, as in-place updates
+        # per cell: + l_hit when hit, − l_miss when only passed, 0 when untouched (x + 0.0 is x; in float32,
+        # as in-place updates); the clamp leaves an untouched cell as it is
         if self.l_hit_single == self.l_hit:
-            e = np.where(is_hit, ev + self.l_hit, e)
+            e = ev + self._steps[is_hit.view(np.uint8) * 2 + passed.view(np.uint8)]
         else:  # a float64 increment, rounded back to float32
             inc = np.where(hits >= 2, self.l_hit, self.l_hit_single)
-            e = np.where(is_hit, (ev + inc).astype(np.float32), e)
-        e = np.clip(e, self.l_min, self.l_max)
-        np.copyto(ev, e, where=touched)
+            e = np.where(is_hit, (ev + inc).astype(np.float32), np.where(passed, ev - self.l_miss, ev))
+        np.maximum(e, self.l_min, out=e)
+        np.minimum(e, self.l_max, out=e)
+        ev[...] = e
         occ = e >= self.occ_threshold
-        np.copyto(self.state[box], np.where(occ, OCCUPIED, FREE).astype(np.uint8), where=touched)
+        np.copyto(self.state[box], self._states[occ.view(np.uint8)], where=touched)
         hs = self.hit_scans[box]
-        np.copyto(hs, np.minimum(hs, 65534) + 1, where=is_hit)
-        np.copyto(hs, 0, where=touched & ~occ)
-        t = float(getattr(scan, "t", 0.0))
+        hs[...] = np.where(touched & ~occ, 0, np.where(is_hit, np.minimum(hs, 65534) + 1, hs))
         if self.hold > 0:
-            self._update_planning_state(box, touched, occ, t)
+            self._update_planning_state(box, touched, occ, float(getattr(scan, "t", 0.0)))
         self.scans += 1
 
     def _update_planning_state(self, box, touched: np.ndarray, occ: np.ndarray, t: float) -> None:
@@ -254,78 +262,81 @@ class MemoryGrid:
     def _nudges(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray) -> np.ndarray:
         """Per ray, the displacement that moves its hit point just inside the obstacle it hit.
 
-        With ``surface_normals`` the surface's normal is estimated from the
-        neighbouring hits on the same surface (:meth:`_surface_normals`),
-        oriented away from the sensor; the hit moves ``hit_nudge`` along it.
-        Along the normal, the move crosses a cell boundary the face lies on
-        (into the obstacle's cell) and stays inside the obstacle near its
-        corners, where a move along a grazing ray would leave it. A hit
-        without close neighbours (and every hit without ``surface_normals``)
-        moves along its ray. At a silhouette edge (one neighbour close, the
-        other passing behind, see :meth:`_silhouettes`) the hit also moves
+        Without ``surface_normals`` (exact hits) a hit moves ``hit_nudge``
+        along its ray; at a silhouette edge (one neighbour close, the other
+        passing behind, see :meth:`_silhouettes`) it also moves
         ``surface_nudge`` toward the close neighbour: a ray that touches a
         convex corner marks the obstacle's cell, not the free cell beyond.
+        With ``surface_normals`` (noisy hits) see :meth:`_surface_nudges`.
 
         Only the rows of hit rays are meaningful (:meth:`update` moves hits only).
         """
-        n = len(points)
         out = self.hit_nudge * dirs
-        if n < 5:
+        if len(points) < 5:
             return out
+        if self.surface_normals:
+            return self._surface_nudges(out, points, hit, dirs)
         pts = np.where(hit[:, None], points, np.nan)
-        if not self.surface_normals:
-            return self._silhouettes(out, hit, ranges, pts, self.neighbour_gap * self.neighbour_gap)
-        rows, normal = self._surface_normals(points, hit)
-        if len(rows):
-            flip = np.where(np.einsum("ij,ij->i", normal, dirs[rows]) < 0, -self.hit_nudge, self.hit_nudge)
-            out[rows] = flip[:, None] * normal  # away from the sensor
-        # a neighbour beyond ``normal_radius`` makes no silhouette edge either
-        return self._silhouettes(out, hit, ranges, pts, min(self.neighbour_gap * self.neighbour_gap, self.normal_radius**2))
+        return self._silhouettes(out, hit, ranges, pts, self.neighbour_gap * self.neighbour_gap)
 
-    def _surface_normals(self, points: np.ndarray, hit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The hit rays that have a surface normal, and their unit normals (k, 2), either orientation.
+    def _surface_nudges(self, out: np.ndarray, points: np.ndarray, hit: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+        """Noisy hits move ``hit_nudge`` along their surface's normal, away from the sensor, and the hits
+        at either end of a stretch of surface also ``surface_nudge`` along it, inward.
+
+        Along the normal, the move crosses a cell boundary the face lies on
+        (into the obstacle's cell) and stays inside the obstacle near its
+        corners, where a move along a grazing ray would leave it; at the end
+        of a stretch (a silhouette edge, or where the surface turns out of
+        view) the move inward keeps a corner's hit off the free cell beyond.
+        A hit without a normal moves along its ray (``out`` holds that move).
 
         The normal of a hit is the direction of least spread (total least
         squares) of the hits on the same stretch of surface within
-        ``normal_radius`` of it along the sweep: consecutive hits (dropped and
+        ``normal_arc`` of it along the sweep: consecutive hits (dropped and
         missing rays skipped, the sweep closed) less than ``normal_radius``
         apart make one stretch, and a hit's window is the part of its stretch
-        whose arc length from it is at most ``normal_radius``. The windows'
-        moments come from prefix sums, so the cost does not grow with the
-        window; noise-robust where rays are dense and noisy. A hit gets a normal
-        when at least three hits span its window more than ``hit_nudge``.
+        whose arc length from it is at most ``normal_arc``. With the points as
+        complex numbers z, a window's moments are two prefix-sum differences
+        (of z and z²), so the cost does not grow with the window:
+        Σ(z − z̄)² = S(z²) − S(z)²/N has twice the angle of the direction of
+        largest spread, and its modulus is the difference of the two principal
+        spreads (times N). A hit gets a normal when at least three hits make
+        that difference exceed ``hit_nudge``² (a direction well defined at the
+        scale of the move); inward is toward its window's centroid.
         """
         rows = np.flatnonzero(hit)
         k = len(rows)
         if k < 3:
-            return rows[:0], np.zeros((0, 2))
-        q = points[rows]
-        q = q - q.mean(axis=0)  # small coordinates: the prefix sums lose no precision
-        radius = self.normal_arc
-        step = np.hypot(*(np.roll(q, -1, axis=0) - q).T)  # from each hit to the next, cyclic
-        step[step > self.normal_radius] = 4.0 * k * radius + 1.0  # a gap: no window reaches across it
-        # three laps of the closed sweep, so the windows of the middle lap need no wrapping
-        arc = np.concatenate([[0.0], np.cumsum(np.tile(step, 3))[:-1]])
-        mid = arc[k : 2 * k]
-        half = (k - 1) // 2  # each hit at most once per window
-        centre = np.arange(k, 2 * k)
-        lo = np.maximum(np.searchsorted(arc, mid - radius, "left"), centre - half)
-        hi = np.minimum(np.searchsorted(arc, mid + radius, "right"), centre + half + 1)
-        x, y = np.tile(q[:, 0], 3), np.tile(q[:, 1], 3)
-        sums = np.zeros((6, 3 * k + 1))
-        np.cumsum(np.stack([np.ones(3 * k), x, y, x * x, x * y, y * y]), axis=1, out=sums[:, 1:])
-        cnt, sx, sy, sxx, sxy, syy = sums[:, hi] - sums[:, lo]
-        mx, my = sx / cnt, sy / cnt
-        cxx, cxy, cyy = sxx / cnt - mx * mx, sxy / cnt - mx * my, syy / cnt - my * my
-        root = np.hypot(0.5 * (cxx - cyy), cxy)
-        spread = 0.5 * (cxx + cyy) + root  # the variance along the surface
-        nx, ny = cxy, 0.5 * (cxx + cyy) - root - cxx  # the eigenvector of the smaller eigenvalue
-        norm = np.hypot(nx, ny)
-        iso = norm < 1e-15  # no preferred direction (cxy = 0): take the axis of the smaller variance
-        nx, ny = np.where(iso, (cxx <= cyy).astype(float), nx), np.where(iso, (cxx > cyy).astype(float), ny)
-        norm = np.where(iso, 1.0, norm)
-        have = (cnt >= 3) & (spread > self.hit_nudge**2)
-        return rows[have], np.column_stack([nx[have] / norm[have], ny[have] / norm[have]])
+            return out
+        z = points.view(np.complex128).ravel()[rows]
+        pad = min(64, (k - 1) // 2)  # the sweep is closed: the windows wrap (at most 2·pad + 1 distinct hits)
+        zp = np.concatenate((z[k - pad :], z, z[:pad]))
+        step = np.abs(np.diff(zp))
+        gap = step > self.normal_radius
+        step[gap] = 1e6  # between stretches: no window reaches across
+        arc = np.zeros(len(zp))
+        np.cumsum(step, out=arc[1:])
+        mid = arc[pad : pad + k]
+        lo = np.searchsorted(arc, mid - self.normal_arc, "left")
+        hi = np.searchsorted(arc, mid + self.normal_arc, "right")
+        sums = np.zeros((2, len(zp) + 1), dtype=np.complex128)
+        np.cumsum(np.stack((zp, zp * zp)), axis=1, out=sums[:, 1:])
+        s1, s2 = sums[:, hi] - sums[:, lo]
+        cnt = hi - lo
+        spread2 = s2 - s1 * s1 / cnt  # Σ(z − z̄)²
+        have = np.flatnonzero((cnt >= 3) & (np.abs(spread2) > cnt * self.hit_nudge**2))
+        root = np.sqrt(spread2[have])  # along the surface
+        normal = 1j * root / np.abs(root)
+        moved = out.view(np.complex128).ravel()  # complex views of the (n, 2) arrays
+        r = rows[have]
+        away = (normal * np.conj(dirs.view(np.complex128).ravel()[r])).real
+        moved[r] = np.copysign(self.hit_nudge, away) * normal
+        end = np.flatnonzero((gap[pad - 1 : pad + k - 1] | gap[pad : pad + k]) & (cnt >= 2))  # a gap before or after
+        inward = s1[end] / cnt[end] - z[end]
+        size = np.abs(inward)
+        keep = size > 0
+        moved[rows[end[keep]]] += self.surface_nudge * inward[keep] / size[keep]
+        return out
 
     def _silhouettes(self, out, hit, ranges, pts, close2) -> np.ndarray:
         """Silhouette edges: one neighbour close on the surface, the other passing behind it.
@@ -345,15 +356,13 @@ class MemoryGrid:
         qx, qy = px[side] - px, py[side] - py  # (2, n): toward the next ray's hit, the previous one's
         d2 = qx * qx + qy * qy
         other, other_range = hit[opposite], ranges[opposite]
-        with np.errstate(invalid="ignore"):
-            close = hit & hit[side] & (d2 < close2)
-            behind = (~other & np.isfinite(other_range)) | (other & (other_range > ranges + self.neighbour_gap))
+        close = hit & hit[side] & (d2 < close2)  # (NaN, a dropped ray, compares False)
+        behind = (~other & np.isfinite(other_range)) | (other & (other_range > ranges + self.neighbour_gap))
         edge = close & behind
         if edge.any():
-            with np.errstate(invalid="ignore", divide="ignore"):
-                r = np.sqrt(d2)
-                sx = np.where(edge, self.surface_nudge * qx / r, 0.0)  # x + 0.0 is x
-                sy = np.where(edge, self.surface_nudge * qy / r, 0.0)
+            r = np.sqrt(d2)
+            sx = np.divide(self.surface_nudge * qx, r, out=np.zeros_like(qx), where=edge)  # x + 0.0 is x
+            sy = np.divide(self.surface_nudge * qy, r, out=np.zeros_like(qy), where=edge)
             out[:, 0] += sx[0]  # the next ray's side first, then the previous one's
             out[:, 0] += sx[1]
             out[:, 1] += sy[0]

@@ -112,6 +112,7 @@ class Lidar:
         k = np.arange(config.n_rays)
         self._local_angles = 2.0 * math.pi * k / config.n_rays
         self.last_cast_seconds = 0.0  # wall time of the rayTestBatch calls of the last scan
+        self.last_cast_cpu_seconds = 0.0  # and the CPU time of this thread for them (immune to other processes)
 
     def scan(self, pose, t: float) -> Scan:
         """A sweep from ``pose`` = (x, y, yaw radians) at time t.
@@ -133,7 +134,7 @@ class Lidar:
         # PyBullet 3.2.x answers at most MAX_RAY_INTERSECTION_BATCH_SIZE − 1 rays per call and silently
         # drops the rest of a full batch, so batches stay one below the constant.
         batch = p.MAX_RAY_INTERSECTION_BATCH_SIZE - 1
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         for a in range(0, n, batch):
             res = p.rayTestBatch(
                 starts[a : a + batch].tolist(), ends[a : a + batch].tolist(), numThreads=cfg.num_threads, physicsClientId=self.client
@@ -143,6 +144,7 @@ class Lidar:
             body[a : a + len(res)] = [r[0] for r in res]
             fraction[a : a + len(res)] = [r[2] for r in res]
         self.last_cast_seconds = time.perf_counter() - t0
+        self.last_cast_cpu_seconds = time.thread_time() - c0
 
         hit = body >= 0
         ranges = np.where(hit, cfg.start_offset + fraction * (cfg.max_range - cfg.start_offset), cfg.max_range)
