@@ -268,12 +268,12 @@ class BoxCells:
     with ``origin ≤ (i, j) < origin + shape``, and may reach beyond the grid;
     ``flat[k] = (i − origin[0])·shape[1] + (j − origin[1])``. The cells come in
     the same order as :class:`RayCells` (ray by ray, in visiting order), with
-    none left out: ray ``r``'s cells are ``flat[last[r − 1] + 1 : last[r] + 1]``
-    and ``flat[last[r]]`` is the cell of its end point.
+    none left out; ``end[r]`` is the flat index of the cell of ray ``r``'s end
+    point, the last of its cells.
     """
 
     flat: np.ndarray
-    last: np.ndarray
+    end: np.ndarray
     origin: tuple[int, int]
     shape: tuple[int, int]
 
@@ -336,20 +336,22 @@ def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayC
     order = np.concatenate([keys, base]).argsort(kind="stable")  # per ray: its origin, then its crossings
     # Each ray's first element is its origin's cell; its step is a jump from the previous ray's
     # last cell (c1 of the previous ray), so one cumulative sum yields absolute indices.
+    if in_box:  # one flat index (i − i0)·w + (j − j0): an x step moves it by ±w, a y step by ±1
+        if n == 0:
+            return BoxCells(flat=np.zeros(0, dtype=np.int64), end=np.zeros(0, dtype=np.int64), origin=(0, 0), shape=(0, 0))
+        lo = np.minimum(c1.min(axis=1), c0.min(axis=1))
+        hi = np.maximum(c1.max(axis=1), c0.max(axis=1))
+        h, w = int(hi[0] - lo[0]) + 1, int(hi[1] - lo[1]) + 1
+        start_cell = (c0[0] - lo[0]) * w + (c0[1] - lo[1])  # flat, per origin
+        end = (c1[0] - lo[0]) * w + (c1[1] - lo[1])
+        jump = np.concatenate([start_cell[:1], start_cell[-1:] - end[:-1] if len(start_cell) == 1 else start_cell[1:] - end[:-1]])
+        flat = np.concatenate([srep[:nx_] * w, srep[nx_:], jump])[order].cumsum()
+        return BoxCells(flat=flat, end=end, origin=(int(lo[0]), int(lo[1])), shape=(h, w))
     jump = np.empty((2, n), dtype=np.int64)
     if n:
         jump[:, 0] = c0[:, 0]
         jump[:, 1:] = (c0 if c0.shape[1] == 1 else c0[:, 1:]) - c1[:, :-1]
     per_ray = 1 + counts[0] + counts[1]
-    if in_box:  # one flat index (i − i0)·w + (j − j0): an x step moves it by ±w, a y step by ±1
-        if n == 0:
-            return BoxCells(flat=np.zeros(0, dtype=np.int64), last=np.zeros(0, dtype=np.int64), origin=(0, 0), shape=(0, 0))
-        lo = np.minimum(c1.min(axis=1), c0.min(axis=1))
-        hi = np.maximum(c1.max(axis=1), c0.max(axis=1))
-        h, w = int(hi[0] - lo[0]) + 1, int(hi[1] - lo[1]) + 1
-        jump[:, 0] -= lo
-        flat = np.concatenate([srep[:nx_] * w, srep[nx_:], jump[0] * w + jump[1]])[order].cumsum()
-        return BoxCells(flat=flat, last=per_ray.cumsum() - 1, origin=(int(lo[0]), int(lo[1])), shape=(h, w))
     zeros = np.zeros(m, dtype=np.int64)
     i = np.concatenate([srep[:nx_], zeros[nx_:], jump[0]])[order].cumsum()
     j = np.concatenate([zeros[:nx_], srep[nx_:], jump[1]])[order].cumsum()

@@ -108,8 +108,8 @@ class MemoryGrid:
         self._ny = grid.shape[1]
         self._scratch = np.zeros(grid.shape[0] * grid.shape[1], dtype=bool)
         self._ring: np.ndarray | None = None  # (2, 2, n): each ray's neighbours, per side
-        # the evidence step per cell code 2·hit + passed (float32), the state per occupied flag
-        self._steps = np.array([0.0, -self.l_miss, self.l_hit, self.l_hit], dtype=np.float32)
+        # the evidence step (float32) per cell code 2·(rays hitting it, at most 2) + passed, the state per occupied flag
+        self._steps = np.array([0.0, -self.l_miss, self.l_hit_single, 0.0, self.l_hit], dtype=np.float32)
         self._states = np.array([FREE, OCCUPIED], dtype=np.uint8)
 
     @classmethod
@@ -177,15 +177,14 @@ class MemoryGrid:
             np.sin(angles, out=dirs[:, 1])
         points = np.ascontiguousarray(scan.points, dtype=float)  # origin + range·direction: where each ray ends
         # only hit points move (x + 0.0 is x)
-        ends = points + np.where(hit[:, None], self._nudges(points, hit, ranges, dirs), 0.0)
-        if not all_valid:
-            idx = np.flatnonzero(valid)
-            ends, hit, mark = ends[idx], hit[idx], mark[idx]
+        ends = points + np.where(hit[:, None], self._nudges(points, hit, ranges, np.ascontiguousarray(dirs)), 0.0)
+        if not all_valid:  # a dropped ray ends where it starts: it passes through no cell and hits none
+            ends[~valid] = origin
         cells = traverse_rays(self.grid, origin, ends, in_box=True)
         # the cells as flat indices into the bounding box of the scan's cells; the hit cells: the
         # end cells of hit rays (an excluded hit cell is neither passed nor marked)
         size = cells.shape[0] * cells.shape[1]
-        at_end = cells.flat[cells.last]
+        at_end = cells.end
         hit_at = at_end[hit]
         ends_hit = np.bincount(hit_at, minlength=size)
         passed = np.bincount(cells.flat, minlength=size) > ends_hit  # passed through by some ray
@@ -205,13 +204,9 @@ class MemoryGrid:
 
         box = (slice(i0, i0 + h), slice(j0, j0 + w))
         ev = self.evidence[box]
-        # per cell: + l_hit when hit, − l_miss when only passed, 0 when untouched (x + 0.0 is x; in float32,
-        # as in-place updates); the clamp leaves an untouched cell as it is
-        if self.l_hit_single == self.l_hit:
-            e = ev + self._steps[is_hit.view(np.uint8) * 2 + passed.view(np.uint8)]
-        else:  # a float64 increment, rounded back to float32
-            inc = np.where(hits >= 2, self.l_hit, self.l_hit_single)
-            e = np.where(is_hit, (ev + inc).astype(np.float32), np.where(passed, ev - self.l_miss, ev))
+        # per cell: + l_hit when hit (l_hit_single by one ray only), − l_miss when only passed, 0 when untouched
+        # (x + 0.0 is x; in float32, as in-place updates); the clamp leaves an untouched cell as it is
+        e = ev + self._steps[np.minimum(hits, 2) * 2 + passed.view(np.uint8)]
         np.maximum(e, self.l_min, out=e)
         np.minimum(e, self.l_max, out=e)
         ev[...] = e

@@ -85,7 +85,8 @@ class Scan:
     from ``origin`` to the hit, ``max_range`` when nothing lies within range,
     NaN for a dropped ray; ``hit``: the ray hit something within range;
     ``points``: (N, 2) world coordinates origin + range·(cos, sin), NaN where
-    dropped (so a point keeps its ray's index).
+    dropped (so a point keeps its ray's index); ``directions``: (N, 2) the
+    unit vectors (cos, sin) of the bearings, as the points were computed.
     """
 
     t: float
@@ -95,6 +96,7 @@ class Scan:
     hit: np.ndarray
     points: np.ndarray
     max_range: float
+    directions: np.ndarray | None = None
 
     @property
     def hit_points(self) -> np.ndarray:
@@ -158,4 +160,5 @@ class Lidar:
         ranges[dropped] = np.nan
         hit &= ~dropped
         points = np.column_stack([x + ranges * c, y + ranges * s])
-        return Scan(t=float(t), origin=(x, y), angles=angles, ranges=ranges, hit=hit, points=points, max_range=cfg.max_range)
+        return Scan(t=float(t), origin=(x, y), angles=angles, ranges=ranges, hit=hit, points=points, max_range=cfg.max_range,
+                    directions=np.column_stack([c, s]))
