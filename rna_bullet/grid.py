@@ -342,9 +342,10 @@ def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayC
         lo = np.minimum(c1.min(axis=1), c0.min(axis=1))
         hi = np.maximum(c1.max(axis=1), c0.max(axis=1))
         h, w = int(hi[0] - lo[0]) + 1, int(hi[1] - lo[1]) + 1
-        start_cell = (c0[0] - lo[0]) * w + (c0[1] - lo[1])  # flat, per origin
-        end = (c1[0] - lo[0]) * w + (c1[1] - lo[1])
-        jump = np.concatenate([start_cell[:1], start_cell[-1:] - end[:-1] if len(start_cell) == 1 else start_cell[1:] - end[:-1]])
+        offset = int(lo[0]) * w + int(lo[1])
+        start_cell = c0[0] * w + c0[1] - offset  # flat, per origin
+        end = c1[0] * w + c1[1] - offset
+        jump = np.concatenate([start_cell[:1], (start_cell if len(start_cell) == 1 else start_cell[1:]) - end[:-1]])
         flat = np.concatenate([srep[:nx_] * w, srep[nx_:], jump])[order].cumsum()
         return BoxCells(flat=flat, end=end, origin=(int(lo[0]), int(lo[1])), shape=(h, w))
     jump = np.empty((2, n), dtype=np.int64)

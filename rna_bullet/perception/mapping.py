@@ -295,9 +295,9 @@ class MemoryGrid:
         (of z and z²), so the cost does not grow with the window:
         Σ(z − z̄)² = S(z²) − S(z)²/N has twice the angle of the direction of
         largest spread, and its modulus is the difference of the two principal
-        spreads (times N). A hit gets a normal when at least three hits make
-        that difference exceed ``hit_nudge``² (a direction well defined at the
-        scale of the move); inward is toward its window's centroid.
+        spreads (times N). A hit gets a normal when that difference exceeds
+        N·``hit_nudge``² (a direction well defined at the scale of the move);
+        inward is toward its window's centroid.
         """
         rows = np.flatnonzero(hit)
         k = len(rows)
@@ -319,7 +319,7 @@ class MemoryGrid:
         s1, s2 = sums[:, hi] - sums[:, lo]
         cnt = hi - lo
         spread2 = s2 - s1 * s1 / cnt  # Σ(z − z̄)²
-        have = np.flatnonzero((cnt >= 3) & (np.abs(spread2) > cnt * self.hit_nudge**2))
+        have = np.flatnonzero(np.abs(spread2) > cnt * self.hit_nudge**2)
         root = np.sqrt(spread2[have])  # along the surface
         normal = 1j * root / np.abs(root)
         moved = out.view(np.complex128).ravel()  # complex views of the (n, 2) arrays
