@@ -78,6 +78,11 @@ class RobotGeometry:
         )
 
 
+def ray_start_offset(footprint_radius: float) -> float:
+    """Where the lidar's rays start, metres from the base: just outside the robot's footprint, so it never sees itself."""
+    return footprint_radius + 0.02
+
+
 def _xyz(origin) -> tuple[float, float, float]:
     if origin is None or origin.get("xyz") is None:
         return (0.0, 0.0, 0.0)

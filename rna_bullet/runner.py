@@ -20,6 +20,7 @@ from typing import Protocol
 
 import numpy as np
 
+from .constants import PHYSICS_HZ
 from .control.pure_pursuit import ControllerState, PurePursuitConfig, closest_segment, heading_error, pure_pursuit
 from .grid import Cell
 from .perception.mapping import MemoryGrid
@@ -30,7 +31,7 @@ from .planning.prediction import Motion, predict
 from .result import RunResult, planning_stats
 from .robot_model import RobotGeometry
 from .sim.lidar import Lidar, LidarConfig, Scan
-from .sim.physics import PHYSICS_HZ, Contact, Simulation
+from .sim.physics import Contact, Simulation
 from .world import SensorConfig, World, disc_cells, load_world, sensor_problem, static_occupancy
 
 MODES = ("physics", "grid")

@@ -17,7 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .constants import MAX_RAYS, PHYSICS_HZ, WALL_HEIGHT
 from .grid import GridSpec
+from .robot_model import RobotGeometry, ray_start_offset
 
 SHIPPED_WORLDS = Path(__file__).resolve().parent / "worlds"
 
@@ -503,10 +505,6 @@ def sensor_problem(sensor: SensorConfig, world: World | None = None) -> tuple[st
     beyond the field, a sensor above the walls or an obstacle's top (it could
     not see them).
     """
-    from .robot_model import RobotGeometry
-    from .sim.lidar import MAX_RAYS, ray_start_offset
-    from .sim.physics import PHYSICS_HZ, WALL_HEIGHT
-
     s = sensor
     if isinstance(s.rays, bool) or not isinstance(s.rays, int) or s.rays < 1:
         return "rays", f"must be a positive whole number of rays, got {_show(s.rays)}"

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 import textwrap
 
 import numpy as np
@@ -10,10 +12,10 @@ import pybullet as p
 import pytest
 
 from rna_bullet.cli import main
+from rna_bullet.constants import MAX_RAYS, PHYSICS_HZ
 from rna_bullet.robot_model import RobotGeometry
 from rna_bullet.runner import RunConfig, _PhysicsEpisode, run
-from rna_bullet.sim.lidar import MAX_RAYS, LidarConfig
-from rna_bullet.sim.physics import PHYSICS_HZ
+from rna_bullet.sim.lidar import LidarConfig
 from rna_bullet.world import SensorConfig, WorldError, dump_world, load_world, world_from_dict
 
 BASE = """
@@ -125,6 +127,30 @@ def test_a_sensor_that_is_not_a_table_is_refused(tmp_path):
 def test_the_batch_limit_is_pybullets_and_a_full_batch_is_accepted(tmp_path):
     assert MAX_RAYS == p.MAX_RAY_INTERSECTION_BATCH_SIZE
     assert load_world(_write(tmp_path, f"rays = {MAX_RAYS}\n")).sensor.rays == MAX_RAYS
+
+
+def test_loading_and_checking_a_world_with_a_sensor_table_does_not_import_pybullet(tmp_path):
+    # The [sensor] limits (physics rate, ray batch, wall height) come from rna_bullet.constants, so a
+    # world file is checked without starting PyBullet: `rna-bullet check` and load_world stay light.
+    good = _write(tmp_path, "rays = 720\nrate = 20\nrange = 5.5\nheight = 0.3\nrange_sigma = 0.02\ndropout = 0.05\n")
+    bad = _write(tmp_path, "rays = 20000\n", name="bad.toml")
+    code = textwrap.dedent(f"""
+        import sys
+        from rna_bullet.cli import main
+        from rna_bullet.world import WorldError, load_world
+        assert load_world({str(good)!r}).sensor.rays == 720
+        try:
+            load_world({str(bad)!r})
+        except WorldError as exc:
+            assert "sensor.rays" in str(exc)
+        else:
+            raise AssertionError("20000 rays were accepted")
+        assert main(["check", {str(good)!r}]) == 0
+        print(sorted(m for m in sys.modules if m.split(".")[0] == "pybullet" or m.startswith("rna_bullet.sim")))
+    """)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1] == "[]"
 
 
 def test_every_rate_that_divides_240_hz_is_accepted(tmp_path):

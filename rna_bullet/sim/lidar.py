@@ -19,15 +19,11 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from ..constants import MAX_RAYS
+from ..robot_model import ray_start_offset
 from ..world import SensorConfig
 
-MAX_RAYS = p.MAX_RAY_INTERSECTION_BATCH_SIZE  # the most rays a [sensor] may cast per scan (world.sensor_problem)
 _SENSOR = SensorConfig()  # the defaults, from the one place that holds them
-
-
-def ray_start_offset(footprint_radius: float) -> float:
-    """Where the rays start, metres from the base: just outside the robot's footprint, so it never sees itself."""
-    return footprint_radius + 0.02
 
 
 @dataclass(frozen=True)
@@ -135,7 +131,7 @@ class Lidar:
         body = np.full(n, -1, dtype=np.int64)
         # PyBullet 3.2.x answers at most MAX_RAY_INTERSECTION_BATCH_SIZE − 1 rays per call and silently
         # drops the rest of a full batch, so batches stay one below the constant.
-        batch = p.MAX_RAY_INTERSECTION_BATCH_SIZE - 1
+        batch = MAX_RAYS - 1
         t0, c0 = time.perf_counter(), time.thread_time()
         for a in range(0, n, batch):
             res = p.rayTestBatch(

@@ -16,15 +16,13 @@ from typing import Self
 import numpy as np
 import pybullet as p
 
+from ..constants import PHYSICS_HZ, WALL_HEIGHT, WALL_THICKNESS
 from ..robot_model import RobotGeometry
 from ..world import World
 from .robot import DiffDrive
 
-PHYSICS_HZ = 240
 DT = 1.0 / PHYSICS_HZ
 SOLVER_ITERATIONS = 20
-WALL_THICKNESS = 0.2
-WALL_HEIGHT = 1.0
 
 _COLOURS = {
     "wall": (0.55, 0.55, 0.55, 1.0),
