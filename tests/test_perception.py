@@ -281,36 +281,47 @@ def _static_world():
     })
 
 
-@pytest.mark.parametrize("sensor", SENSORS)
-def test_static_boxes_walls_and_cylinders_are_never_reported_moving_while_the_robot_drives_and_turns(sensor):
-    world = _static_world()
-    sim, lidar, memory = _make(world, sensor)
+def _lane_poses(x: float, turn_below: float, turn_above: float, y_amp: float, scans: int = 400) -> list[tuple[float, float, float]]:
+    """Scripted motion along the lane y = 5.25, one (x, y, yaw) per 0.1 s scan: along x at 0.5 m/s while weaving
+    (heading ±0.4 rad, y ± ``y_amp``), turning on the spot (1.5 rad/s) where x passes ``turn_above`` or ``turn_below``."""
+    poses, y, yaw, direction = [], 5.25, 0.0, 1.0
+    for k in range(scans):
+        t = 0.1 * (k + 1)
+        if (direction > 0 and x > turn_above) or (direction < 0 and x < turn_below):
+            yaw += 0.15
+            if abs(math.remainder(yaw - (0.0 if direction < 0 else math.pi), 2 * math.pi)) < 0.1:
+                direction = -direction
+        else:
+            yaw = (0.0 if direction > 0 else math.pi) + 0.4 * math.sin(0.8 * t)
+            x += 0.05 * direction
+            y = 5.25 + y_amp * math.sin(0.3 * t)
+        poses.append((x, y, yaw))
+    return poses
+
+
+def _false_motion(world, sensor, poses, seed=0):
+    """Scans from each (x, y, yaw) in turn; returns every moving obstacle reported (a static world: all are false)
+    and the number of tracks held over the scans (candidates the motion filter judged)."""
+    sim, lidar, memory = _make(world, sensor, seed)
     tracker = Tracker(TrackerConfig.for_noise(sensor["range_sigma"]))
-    reports = []
-    candidates = 0
+    reports, candidates = [], 0
     try:
-        # 40 s of scripted motion through the free middle band: along x at 0.5 m/s while weaving,
-        # turning on the spot (1.5 rad/s) at both ends
-        x, y, yaw, t = 3.25, 5.25, 0.0, 0.0
-        direction = 1.0
-        for k in range(400):
-            t += 0.1
-            if (direction > 0 and x > 10.0) or (direction < 0 and x < 3.0):
-                yaw += 0.15
-                if abs(math.remainder(yaw - (0.0 if direction < 0 else math.pi), 2 * math.pi)) < 0.1:
-                    direction = -direction
-            else:
-                yaw = (0.0 if direction > 0 else math.pi) + 0.4 * math.sin(0.8 * t)
-                x += 0.05 * direction
-                y = 5.25 + 0.5 * math.sin(0.3 * t)
+        for x, y, yaw in poses:
             _place_robot(sim, (x, y), yaw)
             sim.step(SCAN_STEPS)
             scan = lidar.scan((x, y, yaw), sim.t)
-            reports += [(round(sim.t, 1), m.position, m.velocity) for m in tracker.update(scan, memory)]
+            reports += [(round(sim.t, 1), (x, y), m.position, m.velocity) for m in tracker.update(scan, memory)]
             memory.update(scan, exclude=tracker.moving_indices)
             candidates += len(tracker.tracks)
     finally:
         sim.close()
+    return reports, candidates
+
+
+@pytest.mark.parametrize("sensor", SENSORS)
+def test_static_boxes_walls_and_cylinders_are_never_reported_moving_while_the_robot_drives_and_turns(sensor):
+    # 40 s through the free middle band, turning at both ends
+    reports, candidates = _false_motion(_static_world(), sensor, _lane_poses(3.25, 3.0, 10.0, y_amp=0.5))
     assert not reports, f"static structure reported moving: {reports[:5]}"
     assert candidates > 100  # the cylinders did enter tracks (the filter was exercised, not skipped)
 
@@ -435,39 +446,12 @@ def _occluders_world():
     })
 
 
-def _false_motion(world, sensor, poses, seed):
-    """Scans from each (x, y, yaw) in turn; returns every moving obstacle reported (a static world: all are false)."""
-    sim, lidar, memory = _make(world, sensor, seed)
-    tracker = Tracker(TrackerConfig.for_noise(sensor["range_sigma"]))
-    reports = []
-    try:
-        for x, y, yaw in poses:
-            _place_robot(sim, (x, y), yaw)
-            sim.step(SCAN_STEPS)
-            scan = lidar.scan((x, y, yaw), sim.t)
-            reports += [(round(sim.t, 1), (x, y), m.position, m.velocity) for m in tracker.update(scan, memory)]
-            memory.update(scan, exclude=tracker.moving_indices)
-    finally:
-        sim.close()
-    return reports
-
-
 @pytest.mark.parametrize("sensor", NOISE_LEVELS)
 def test_no_static_object_is_reported_moving_while_the_robot_drives_past_occluders_under_noise(sensor):
     """Down the lane and back at 0.5 m/s, weaving, turning on the spot at both ends: 40 s, 400 scans."""
-    poses, x, yaw, direction = [], 1.75, 0.0, 1.0
-    for k in range(400):
-        t = 0.1 * k
-        if (direction > 0 and x > 14.0) or (direction < 0 and x < 2.0):
-            yaw += 0.15
-            if abs(math.remainder(yaw - (0.0 if direction < 0 else math.pi), 2 * math.pi)) < 0.1:
-                direction = -direction
-        else:
-            yaw = (0.0 if direction > 0 else math.pi) + 0.4 * math.sin(0.8 * t)
-            x += 0.05 * direction
-        poses.append((x, 5.25 + 0.4 * math.sin(0.3 * t), yaw))
+    poses = _lane_poses(1.75, 2.0, 14.0, y_amp=0.4)
     for seed in (0, 1):
-        reports = _false_motion(_occluders_world(), sensor, poses, seed)
+        reports, _ = _false_motion(_occluders_world(), sensor, poses, seed)
         assert not reports, f"seed {seed}: static structure reported moving: {reports[:3]}"
 
 
@@ -477,7 +461,7 @@ def test_no_static_object_is_reported_moving_while_the_robot_stands_from_its_fir
     long-standing in the map, are judged too."""
     for k, x in enumerate((1.75, 3.75, 5.75, 8.25, 10.75, 13.25)):
         poses = [(x, 5.25, 0.5 * k)] * 60
-        reports = _false_motion(_occluders_world(), sensor, poses, seed=k)
+        reports, _ = _false_motion(_occluders_world(), sensor, poses, seed=k)
         assert not reports, f"standing at x = {x}: static structure reported moving: {reports[:3]}"
 
 
