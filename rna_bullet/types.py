@@ -47,7 +47,8 @@ class Scan:
     from ``origin`` to the hit, ``max_range`` when nothing lies within range,
     NaN for a dropped ray; ``hit``: the ray hit something within range;
     ``points``: (N, 2) world coordinates origin + range·(cos, sin), NaN where
-    dropped (so a point keeps its ray's index).
+    dropped (so a point keeps its ray's index); ``directions``: (N, 2) the
+    unit vectors (cos, sin) of the bearings, as the points were computed.
     """
 
     t: float
@@ -57,6 +58,7 @@ class Scan:
     hit: np.ndarray
     points: np.ndarray
     max_range: float
+    directions: np.ndarray | None = None
 
     @property
     def hit_points(self) -> np.ndarray:

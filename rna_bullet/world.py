@@ -23,7 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .constants import MAX_RAYS, PHYSICS_HZ, WALL_HEIGHT, ray_start_offset
 from .grid import GridSpec
+from .robot_model import RobotGeometry
 
 SHIPPED_WORLDS = Path(__file__).resolve().parent / "worlds"
 
@@ -726,8 +728,6 @@ def check_limits(world: World, file: str | None = None) -> None:
     :func:`world_from_dict` checks the per-field limits as it reads; the importers, which build a
     :class:`World` themselves, call this too.
     """
-    from .robot_model import RobotGeometry
-
     r = _Reader(file or world.source)
     cells = (world.size[0] / world.cell) * (world.size[1] / world.cell)
     if not (math.isfinite(cells) and cells < 1e30):  # only for a World made in code: files have bounded sizes and cells
@@ -779,9 +779,6 @@ def sensor_problem(sensor: SensorConfig, world: World | None = None) -> tuple[st
     beyond the field, a sensor above the walls or an obstacle's top (it could
     not see them).
     """
-    from .constants import MAX_RAYS, PHYSICS_HZ, WALL_HEIGHT, ray_start_offset
-    from .robot_model import RobotGeometry
-
     s = sensor
     if isinstance(s.rays, bool) or not isinstance(s.rays, int) or s.rays < 1:
         return "rays", f"must be a positive whole number of rays, got {_show(s.rays)}"
