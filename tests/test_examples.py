@@ -24,7 +24,8 @@ def run_example(name: str, folder: Path) -> subprocess.CompletedProcess:
 
 
 def test_every_example_is_tested_here():
-    tested = {"run_and_plot.py", "compare_planners.py", "import_ros_map.py", "dask_sweep.py"}
+    tested = {"run_and_plot.py", "compare_planners.py", "import_ros_map.py", "dask_sweep.py",
+              "own_planner.py", "navenv_episode.py"}
     assert {p.name for p in EXAMPLES.glob("*.py")} == tested
 
 
@@ -67,3 +68,19 @@ def test_dask_sweep_runs_every_visual_range_on_a_local_cluster(tmp_path):
     for vr in (3, 6, 10, 14):
         assert load_world(tmp_path / "out" / "sweep_worlds" / f"u_trap_vr{vr:02d}.toml").robot.visual_range == vr
     assert "14 cells" in proc.stdout
+
+
+def _run_script(name: str, *args: str) -> str:
+    proc = subprocess.run([sys.executable, str(EXAMPLES / name), *args], capture_output=True, text=True, timeout=600, check=False)
+    assert proc.returncode == 0, f"examples/{name}:\n{proc.stdout[-2000:]}\n{proc.stderr[-3000:]}"
+    return proc.stdout
+
+
+def test_own_planner_is_registered_by_name_and_arrives_on_the_open_field_in_both_modes():
+    lines = _run_script("own_planner.py", "open_field").strip().splitlines()
+    assert len(lines) == 2 and all("greedy" in line and "arrived" in line for line in lines), lines
+
+
+def test_navenv_episode_driven_by_the_planner_ends_in_arrival():
+    out = _run_script("navenv_episode.py", "--planner", "--world", "open_field")
+    assert ": arrived," in out, out

@@ -49,6 +49,10 @@ class BenchReport:
     def summary_md(self) -> Path:
         return self.out / "summary.md"
 
+    @property
+    def summary_png(self) -> Path:
+        return self.out / "summary.png"
+
 
 def result_path(out: Path, job: Job) -> Path:
     return Path(out) / "runs" / f"{job.key}.json"
