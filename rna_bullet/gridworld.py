@@ -127,6 +127,11 @@ class GridBackend:
         if nxt is not None:
             nxt = (int(nxt[0]), int(nxt[1]))
             di, dj = nxt[0] - self.cell[0], nxt[1] - self.cell[1]
+            if max(abs(di), abs(dj)) > 1 and (di == 0 or dj == 0 or abs(di) == abs(dj)):
+                # A straight drive of several cells (an escape from a mover, 0.5 m or 1 m): the paper's
+                # robot moves one cell per step (3.2), so it takes the line's first cell and decides again there.
+                di, dj = int(np.sign(di)), int(np.sign(dj))
+                nxt = (self.cell[0] + di, self.cell[1] + dj)
             if max(abs(di), abs(dj)) != 1 or not self.grid.contains(nxt) or (self.world.robot.neighbourhood == 4 and di and dj):
                 raise CommandError(f"planner asked for a move from {self.cell} to {nxt}")
         self.target = nxt

@@ -13,7 +13,7 @@ from rna_bullet.episode import RunConfig, run
 from rna_bullet.planning.base import OCCUPIED, UNKNOWN, Decision
 from rna_bullet.result import RunResult, validate_result_dict
 from rna_bullet.robot_model import RobotGeometry
-from rna_bullet.world import load_world, resolve_world_path, shipped_worlds, static_occupancy, world_from_dict
+from rna_bullet.world import SHIPPED_WORLDS, load_world, resolve_world_path, shipped_worlds, static_occupancy, world_from_dict
 
 SHIPPED = {p.stem: load_world(p) for p in shipped_worlds()}
 STATIC_WORLDS = sorted(n for n, w in SHIPPED.items() if not w.movers)
@@ -180,7 +180,7 @@ def test_driving_into_a_static_obstacle_cell_is_a_collision_with_that_body():
 
 
 def test_a_planner_asking_for_a_jump_ends_the_run_with_error_not_an_exception():
-    run = grid_run(corridor_world(), Scripted([(2, 0)]))
+    run = grid_run(corridor_world(), Scripted([(2, 1)]))  # a knight's jump: no straight line of cells
     assert run.status == "error" and "move" in run.message
 
 
@@ -289,3 +289,19 @@ def test_every_planner_arrives_on_dynamic_worlds_never_overlapping_a_mover(name,
     assert run.extras["min_mover_distance"] >= 0.0
     assert_walk_is_legal(world, run)
     assert_length_bounded(world, run, planner)
+
+
+BENCH_DYNAMIC = sorted(p.stem for p in (SHIPPED_WORLDS / "bench").glob("dynamic_*.toml"))
+
+
+@pytest.mark.parametrize("planner", ["rna", "dstar-lite"])
+@pytest.mark.parametrize("name", BENCH_DYNAMIC)
+def test_escapes_of_several_cells_are_walked_cell_by_cell_and_the_bench_dynamic_worlds_arrive(name, planner):
+    # An escape from a mover drives 0.5 m or 1 m straight (planning.prediction.escape): on a 0.5 m grid
+    # that is a target two cells away, which the grid world refused as a jump (status error) on
+    # dynamic_open_4 and dynamic_clutter_5 until it walked such lines one cell per step.
+    world = load_world(SHIPPED_WORLDS / "bench" / f"{name}.toml")
+    run = grid_run(world, planner)
+    assert run.status == "arrived", (run.status, run.message)
+    assert run.extras["min_mover_distance"] >= 0.0
+    assert_walk_is_legal(world, run)
