@@ -323,7 +323,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", epilog="docs/cli.md, section 'rna-bullet bench', describes every option.", help="run planners x worlds x seeds as parallel jobs; write JSONs, results.csv, summary.md, summary.png")
     p.add_argument("worlds", nargs="+", metavar="WORLD_OR_DIR", help="world files, folders of them (*.toml) or names of shipped worlds")
-    p.add_argument("--planners", default="rna,rna-paper,dstar-lite,astar-oracle", help="comma-separated planners (default: all four)")
+    p.add_argument("--planners", default="rna,rna-paper,dstar-lite,astar-oracle", help="comma-separated planners (default: rna,rna-paper,dstar-lite,astar-oracle; dwa, physics only, when named)")
     p.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per world and planner (default 1). " + SEED_HELP
                    + "; a world whose runs would be identical runs once, and the bench says so")
     p.add_argument("--mode", choices=("physics", "grid"), default="physics", help="PyBullet physics (default) or the paper's grid world")
