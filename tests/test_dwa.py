@@ -343,3 +343,52 @@ def test_a_corridor_blocked_by_a_standing_obstacle_triggers_rotate_then_clear_re
     yaws = [run.poses[k][3] for k in first_spin]
     assert yaws[-1] - run.poses[first_spin[0] - 1][3] >= config.spin_angle - 0.1
     assert max(math.dist(run.poses[k][1:3], run.poses[first_spin[0]][1:3]) for k in first_spin) < 0.02
+
+
+# --------------------------------------------------------------------------- found standing near (or in) an obstacle
+
+
+def signed_square_distance_to(p, cell) -> float:
+    """Signed distance from p to the square of a cell: outside the distance, inside minus the depth."""
+    lo = np.asarray(cell, dtype=float) * CELL
+    hi = lo + CELL
+    if np.all(p >= lo) and np.all(p <= hi):
+        return -float(min(p[0] - lo[0], hi[0] - p[0], p[1] - lo[1], hi[1] - p[1]))
+    q = np.clip(p, lo, hi)
+    return float(np.hypot(*(np.asarray(p) - q)))
+
+
+LETHAL = RADIUS + CFG.footprint_padding + CFG.linear_granularity / 2  # the module's lethal distance, as documented
+
+
+def test_standing_in_a_cell_found_occupied_it_never_drives_deeper_into_it():
+    """The cell the robot stands in is found occupied (a sliver of an obstacle its rays hit only from close by):
+    at full speed toward the cell's far side, it may not go deeper, so it brakes."""
+    memory = np.full((12, 12), FREE, dtype=np.uint8)
+    memory[4, 4] = OCCUPIED  # x, y 2.0 … 2.5 m
+    ctrl = DWAController(CFG, planner_config(memory.shape))
+    pose, v0 = (2.25, 2.05, math.pi / 2), 0.5  # 5 cm inside the cell's south edge, heading north
+    cmd = ctrl.command(pose, (v0, 0.0), memory, (), (2.25, 5.25), 0.0)
+    now = signed_square_distance_to(np.array(pose[:2]), (4, 4))
+    assert all(signed_square_distance_to(p[:2], (4, 4)) >= now - 1e-9 for p in cmd.trajectory)
+    assert cmd.v == pytest.approx(v0 - CFG.decel_lim_x * CFG.control_period)  # every way ahead is deeper: it brakes
+    back = ctrl.command(pose, (0.0, 0.0), memory, (), (2.25, 0.25), 1.0)  # standing, goal to the south: it backs out
+    assert back.v < 0 and all(signed_square_distance_to(p[:2], (4, 4)) >= now - 1e-9 for p in back.trajectory)
+
+
+@pytest.mark.parametrize("yaw", [0.0, math.pi / 4])
+def test_standing_in_a_cell_found_occupied_it_keeps_the_lethal_distance_from_the_other_obstacles(yaw):
+    """Being inside (or near) one obstacle's square licenses no approach to another: each counts on its own."""
+    memory = np.full((12, 12), FREE, dtype=np.uint8)
+    memory[4, 4] = OCCUPIED  # the one it stands in
+    memory[5, 5] = OCCUPIED  # another, diagonally ahead: its corner (2.5, 2.5) 0.26 m off
+    ctrl = DWAController(CFG, planner_config(memory.shape))
+    pose = (2.45, 2.25, yaw)
+    for goal in [(2.75, 5.25), (5.25, 5.25), (5.25, 2.75)]:
+        ctrl.reset()
+        cmd = ctrl.command(pose, (0.5, 0.0), memory, (), goal, 0.0)
+        if cmd.status == "blocked" and not len(cmd.trajectory):  # no way that keeps clear: it brakes
+            assert cmd.v == pytest.approx(0.5 - CFG.decel_lim_x * CFG.control_period)
+            continue
+        least = min(signed_square_distance_to(p[:2], (5, 5)) for p in cmd.trajectory)
+        assert least >= LETHAL - 1e-9, f"goal {goal}: came within {least:.3f} m of the other square"

@@ -27,8 +27,10 @@ Each control period the controller
    enters a cell the planning grid blocks (the inflation by footprint + safety
    margin), or brings the centres closer than the radii + safety margin to a
    tracked mover propagated at its velocity (the closest approach between two
-   poses counts). A robot already closer than that may still move, but not
-   closer. The horizon is longer than any stop from an admissible speed, so Fox
+   poses counts). A robot already closer than that to some obstacles (a cell
+   found occupied late, perhaps the one it stands in) may still move, but not
+   closer to any of them (nor deeper into a square), and not within that
+   distance of the others: each obstacle counts on its own. The horizon is longer than any stop from an admissible speed, so Fox
    et al.'s admissibility (the robot can still stop before the obstacle) holds
    for every sample kept;
 5. **scores** the rest with DWB's critics — PathDist, GoalDist (progress along
@@ -342,6 +344,41 @@ class ClearanceMap:
         return np.minimum(np.sqrt(best), border)
 
 
+def signed_square_distance(points: np.ndarray, cells: np.ndarray, cell: float) -> np.ndarray:
+    """(P, M) signed distances from points to the squares of grid cells (i, j): outside the Euclidean distance,
+    inside minus the distance to the square's nearest edge."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    centres = (np.asarray(cells, dtype=float).reshape(-1, 2) + 0.5) * cell
+    q = np.abs(points[:, None, :] - centres[None]) - cell / 2.0  # (P, M, 2)
+    outside = np.hypot(np.maximum(q[..., 0], 0.0), np.maximum(q[..., 1], 0.0))
+    return outside + np.minimum(np.maximum(q[..., 0], q[..., 1]), 0.0)
+
+
+def signed_border_distance(points: np.ndarray, size: tuple[float, float]) -> np.ndarray:
+    """Distance from points to the field's border, negative outside the field."""
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    return np.minimum(np.minimum(p[:, 0], p[:, 1]), np.minimum(size[0] - p[:, 0], size[1] - p[:, 1]))
+
+
+def nearest_square_distance(points: np.ndarray, occupied: np.ndarray, cell: float, r: int) -> np.ndarray:
+    """Distance from each point to the nearest occupied square within r cells of the point's cell (inf: none)."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    nx, ny = occupied.shape
+    ij = np.floor(points / cell).astype(np.int64)
+    best = np.full(len(points), np.inf)
+    for di in range(-r, r + 1):
+        for dj in range(-r, r + 1):
+            ci, cj = ij[:, 0] + di, ij[:, 1] + dj
+            hit = (ci >= 0) & (ci < nx) & (cj >= 0) & (cj < ny)
+            hit[hit] = occupied[ci[hit], cj[hit]]
+            if not hit.any():
+                continue
+            gx = np.maximum(np.abs(points[hit, 0] - (ci[hit] + 0.5) * cell) - cell / 2.0, 0.0)
+            gy = np.maximum(np.abs(points[hit, 1] - (cj[hit] + 0.5) * cell) - cell / 2.0, 0.0)
+            best[hit] = np.minimum(best[hit], np.hypot(gx, gy))
+    return best
+
+
 # --------------------------------------------------------------------------- the global path's geometry
 
 
@@ -582,9 +619,9 @@ class DWAController:
         pts = traj[..., :2].reshape(-1, 2)
         static_c = self._clearance(pts).reshape(n, k)
         here = np.asarray(pose[:2])[None]
-        c0 = float(self._clearance(here)[0])
-        limit = min(self.lethal, c0) - 1e-9  # already closer than that: do not come closer still
-        lethal = static_c < limit
+        lethal = static_c < self.lethal
+        if float(self._clearance(here)[0]) < self.lethal:  # already that close to something: not closer to it
+            lethal = self._lethal_when_near(here[0], pts, lethal.ravel()).reshape(n, k)
         if len(self.offsets) > 1:  # the inflation blocks more than the occupied cells (in those, the clearance is 0)
             cells = grid.cells_of(pts)
             robot_cell = grid.cell_of(pose[:2])
@@ -612,6 +649,40 @@ class DWAController:
             v=float(v[best]), omega=float(w[best]), status=status, global_path=self._path,
             trajectory=np.vstack([start, traj[best]]), local_goal=self._local_goal, samples=n, admissible=int(ok.sum()),
         ), bool(static_ok.any())
+
+    def _lethal_when_near(self, here: np.ndarray, pts: np.ndarray, close: np.ndarray) -> np.ndarray:
+        """Which poses are lethal when the robot stands within the lethal distance of some known obstacles (the
+        near ones: occupied squares, the field's border): a pose may not come closer to any near one than the
+        robot is now (nor deeper into a square it stands in: signed distances), and not within the lethal
+        distance of any other. Each obstacle counts on its own, so being near one never licenses approaching
+        another. Only the ``close`` poses (within the lethal distance of something) can be lethal."""
+        cell = self.planner.cell
+        occupied = self._memory == OCCUPIED
+        r = math.ceil(self.lethal / cell - 1e-12)  # squares farther than r cells are at least the lethal distance off
+        i0, j0 = (int(a) for a in np.floor(here / cell))
+        lo_i, lo_j = max(i0 - r, 0), max(j0 - r, 0)
+        window = np.argwhere(occupied[lo_i : max(i0 + r + 1, 0), lo_j : max(j0 + r + 1, 0)]) + (lo_i, lo_j)
+        d_here = signed_square_distance(here[None], window, cell)[0]
+        near = window[d_here < self.lethal]
+        d_near = d_here[d_here < self.lethal]
+        b_here = float(signed_border_distance(here[None], self._clearance.size)[0])
+        border_near = b_here < self.lethal
+        rest = occupied.copy()
+        rest[near[:, 0], near[:, 1]] = False
+        idx = np.flatnonzero(close)
+        q = pts[idx]
+        d_rest = nearest_square_distance(q, rest, cell, r)
+        border = signed_border_distance(q, self._clearance.size)
+        bad = d_rest < self.lethal
+        if border_near:
+            bad |= border < b_here - 1e-9
+        else:
+            bad |= border < self.lethal
+        if len(near):
+            bad |= (signed_square_distance(q, near, cell) < d_near[None] - 1e-9).any(axis=1)
+        lethal = np.zeros(len(pts), dtype=bool)
+        lethal[idx] = bad
+        return lethal
 
     def _mover_clearance(self, pose, traj: np.ndarray, movers: Sequence[MovingObstacle], t: float
                          ) -> tuple[np.ndarray, np.ndarray]:
