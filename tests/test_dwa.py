@@ -392,3 +392,16 @@ def test_standing_in_a_cell_found_occupied_it_keeps_the_lethal_distance_from_the
             continue
         least = min(signed_square_distance_to(p[:2], (5, 5)) for p in cmd.trajectory)
         assert least >= LETHAL - 1e-9, f"goal {goal}: came within {least:.3f} m of the other square"
+
+
+def test_standing_in_a_cell_found_occupied_it_leaves_across_the_nearest_edge_and_arrives():
+    """The robot starts in a cell its map holds occupied, facing across it toward the goal: the global path
+    (which never blocks the robot's own cell) runs through the cell, which it may not go deeper into; the way
+    out is its nearest edge, behind it. It backs out, goes round, arrives, without a recovery."""
+    truth = np.zeros((20, 10), dtype=bool)
+    truth[4, 4] = True  # x, y 2.0 … 2.5 m
+    run = drive(truth, (2.1, 2.25), 0.0, (8.75, 2.25), t_max=40.0)
+    assert run.status == "arrived"
+    depth0 = signed_square_distance_to(np.array((2.1, 2.25)), (4, 4))  # -0.1: 10 cm inside the west edge
+    assert min(signed_square_distance_to(np.array((x, y)), (4, 4)) for _, x, y, _ in run.poses) >= depth0 - 1e-6
+    assert run.controller.recoveries == 0

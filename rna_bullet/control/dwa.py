@@ -13,7 +13,9 @@ Each control period the controller
    other planners inflate them (:func:`rna_bullet.planning.dstar_lite.planning_grid`).
    It is planned again when a cell of it is found blocked, when the robot
    strays more than a cell from it, after a map clearing, and every
-   ``replan_period`` seconds (Nav2's default navigator re-plans at 1 Hz);
+   ``replan_period`` seconds (Nav2's default navigator re-plans at 1 Hz).
+   Standing in a cell found occupied, it leads out across the cell's nearest
+   edge first, and on with that cell blocked;
 2. samples (v, ω) in the **dynamic window**: the velocities reachable from the
    current (v, ω) within one control period under the acceleration limits,
    intersected with the speed limits (Fox et al. Section 3; DWB's
@@ -473,6 +475,7 @@ class DWAController:
         self._grid_key: tuple | None = None
         self._flat: FlatGrid | None = None
         self._force_replan = False
+        self._escape: Cell | None = None  # the occupied cell the current path leads out of
         self._blocked_since: float | None = None
         self._checkpoint: tuple[float, float, float] | None = None  # (x, y, t) of the progress checker
         self._level = 0  # recoveries since the robot last made progress
@@ -575,11 +578,21 @@ class DWAController:
             ahead = self._path[self._path_index(self._s_robot):]
             blocked = any(self._blocked[c] for c in ahead if c != robot_cell)
             need = blocked or float(lateral[0]) > grid.cell
-        if not need:
+        inside = robot_cell != goal_cell and grid.contains(robot_cell) and self._memory[robot_cell] == OCCUPIED
+        if not need and not (inside and self._escape != robot_cell):
             return
         self._force_replan = False
         self._goal_cell, self._t_plan = goal_cell, t
-        self._path = self._astar(self._blocked, robot_cell, goal_cell)
+        self._escape, self._path = None, ()
+        exit_cell = self._exit_cell(pose, grid, robot_cell) if inside else None
+        if exit_cell is not None:  # standing in a cell found occupied: out across its nearest edge, never back in
+            blocked = self._blocked.copy()
+            blocked[robot_cell] = True
+            rest = self._astar(blocked, exit_cell, goal_cell)
+            if rest:
+                self._escape, self._path = robot_cell, (robot_cell, *rest)
+        if not self._path:
+            self._path = self._astar(self._blocked, robot_cell, goal_cell)
         if not self._path:
             self._line = None
             return
@@ -587,6 +600,18 @@ class DWAController:
         points[-1] = goal_xy
         self._line = _Polyline.of(points)
         self._s_robot = float(self._line.project(np.asarray(pose[:2]), 0.0, 2.0)[1][0])
+
+    def _exit_cell(self, pose, grid: GridSpec, cell: Cell) -> Cell | None:
+        """The free side neighbour of ``cell`` whose shared edge is nearest to the robot (the way out of the
+        square it stands in that goes least deeper into it), None when every side is blocked."""
+        lo = np.asarray(cell, dtype=float) * grid.cell
+        x, y = pose[0] - lo[0], pose[1] - lo[1]
+        sides = sorted([(x, (-1, 0)), (grid.cell - x, (1, 0)), (y, (0, -1)), (grid.cell - y, (0, 1))])
+        for _, (di, dj) in sides:
+            c = (cell[0] + di, cell[1] + dj)
+            if grid.contains(c) and not self._blocked[c]:
+                return c
+        return None
 
     def _astar(self, blocked: np.ndarray, start: Cell, goal: Cell) -> tuple[Cell, ...]:
         if self._flat is None or self._flat.shape != tuple(blocked.shape):
