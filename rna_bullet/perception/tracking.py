@@ -21,13 +21,17 @@ moving and turning:
   occupied for ``established_scans`` hit-scans in a row is static structure;
 * range: a cluster reaching the edge of the sensor's range is cut by it and
   its fitted centre slides as the robot approaches; it is not a candidate;
-* occlusion: likewise a cluster that something nearer cuts off at either end
-  (a cylinder emerging from behind a box as the robot drives by), unless the
-  view is steady: over the fit's ``window`` the sensor's sideways motion moved
-  the cut along the object by at most ``still_motion`` (parallax), and every
-  occluder lies on long-established static cells. Then only the object's own
-  motion moves its visible arc (a mover crossing a doorway, seen by a robot
-  waiting or dodging in the room: it was mapped as a wall, and the door closed);
+* occlusion: likewise a cluster that static structure (long-established
+  static cells) cuts off at either end (a cylinder emerging from behind a box
+  as the robot drives by), unless the view is steady: over the fit's
+  ``window`` the sensor's sideways motion moved the cut along the object by at
+  most ``still_motion`` (parallax). Then only the object's own motion moves its
+  visible arc (a mover crossing a doorway, seen by a robot waiting or dodging
+  in the room: it was mapped as a wall, and the door closed). A cut by
+  anything else (a mover passing in front, something just seen) leaves the
+  cluster a candidate: a mover half hidden by another mover must stay tracked,
+  or it is mapped as static while hidden and the map test above then keeps it
+  out for good, a slow mover until it is within a few decimetres;
 * noise: with a noisy sensor a speed counts only when it stands out of its
   own standard error (the fit's residuals) by ``min_significance``, so the
   jitter of a static object's fitted centre is not motion;
@@ -197,17 +201,14 @@ class Tracker:
             return None
         if np.max(scan.ranges[ray_idx]) > scan.max_range - cfg.range_margin:
             return None  # cut by the sensor's range: the visible arc, hence the fitted centre, slides
-        cut = occluders(scan, ray_idx)
+        cut = [(end, k) for end, k in occluders(scan, ray_idx) if self._established(scan.points[[k]], memory, near=1).all()]
         if cut and not self._steady_view(scan, cut, memory):
-            return None  # cut by a nearer object: the same, as the object emerges or the robot moves
+            return None  # cut by static structure: the same, as the object emerges or the robot moves
         mean = pts.mean(axis=0)
         if 2.0 * np.max(np.hypot(*(pts - mean).T)) > cfg.max_extent:
             return None
-        if memory is not None:
-            cells = memory.grid.cells_of(pts)
-            est = (memory.state[cells[:, 0], cells[:, 1]] == OCCUPIED) & (memory.hit_scans[cells[:, 0], cells[:, 1]] >= cfg.established_scans)
-            if est.mean() >= cfg.established_fraction:
-                return None
+        if memory is not None and self._established(pts, memory).mean() >= cfg.established_fraction:
+            return None
         centre, r, rms = fit_circle(pts)
         origin = np.asarray(scan.origin, dtype=float)
         if not (cfg.r_min <= r <= cfg.r_max) or rms > cfg.max_circle_rms:
@@ -216,11 +217,24 @@ class Tracker:
             return None  # a concave arc: the inside of a corner, not a cylinder
         return centre, r
 
+    def _established(self, pts: np.ndarray, memory, near: int = 0) -> np.ndarray:
+        """Per point: does it lie on a long-established static cell of the memory map (occupied for
+        ``established_scans`` hit-scans in a row)? All True without a map: then nothing is known to move."""
+        if memory is None:
+            return np.ones(len(pts), dtype=bool)
+        cells = memory.grid.cells_of(pts)
+        est = np.zeros(len(pts), dtype=bool)
+        nx, ny = memory.state.shape
+        for di in range(-near, near + 1):
+            for dj in range(-near, near + 1):
+                i, j = np.clip(cells[:, 0] + di, 0, nx - 1), np.clip(cells[:, 1] + dj, 0, ny - 1)
+                est |= (memory.state[i, j] == OCCUPIED) & (memory.hit_scans[i, j] >= self.config.established_scans)
+        return est
+
     def _steady_view(self, scan, cut: list[tuple[int, int]], memory) -> bool:
         """Does the cut of an occluded cluster stay put on the object? Over the whole fit window the sensor's
         motion across each cutting ray moved the cut along the object by at most ``still_motion`` (parallax:
-        the sideways motion times (object range − occluder range) / occluder range), and the occluding hits lie
-        on long-established static cells (not a mover passing in front)."""
+        the sideways motion times (object range − occluder range) / occluder range)."""
         cfg = self.config
         if memory is None or not self._origins or scan.t - self._origins[0][0] < cfg.window - 1e-9:
             return False
@@ -230,9 +244,7 @@ class Tracker:
             sideways = float(np.max(np.abs(o[:, 0] * u[1] - o[:, 1] * u[0])))
             if sideways * (scan.ranges[end] - scan.ranges[k]) / scan.ranges[k] > cfg.still_motion:
                 return False
-        cells = memory.grid.cells_of(scan.points[[k for _, k in cut]])
-        i, j = cells[:, 0], cells[:, 1]
-        return bool(np.all((memory.state[i, j] == OCCUPIED) & (memory.hit_scans[i, j] >= cfg.established_scans)))
+        return True
 
     # ------------------------------------------------------------------ per track
 
