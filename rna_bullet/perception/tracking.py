@@ -395,13 +395,13 @@ class Tracker:
             tr.position, tr.velocity, tr.fit_rms = (float(xy[-1, 0]), float(xy[-1, 1])), (0.0, 0.0), math.inf
             return
         v, pos, resid = _constant_velocity_fit(ts, xy)
-        recent = ts >= ts[-1] - cfg.window / 2
         used = ts
-        if np.hypot(*resid[-1]) > cfg.turn_residual and recent.sum() >= 3:
-            # The mover turned (a corner of its path, a reversal): the whole window would average
-            # the old heading in for a second more; its newest half says where it goes now.
-            v, pos, resid = _constant_velocity_fit(ts[recent], xy[recent])
-            used = ts[recent]
+        k = _turn_split(ts, xy, cfg.turn_residual / 4) if len(ts) >= 6 else None
+        if k is not None:
+            # The mover turned (a corner of its path, a reversal): the whole window would average the
+            # old heading in for a second more. The centres since the turn say where it goes now.
+            v, pos, resid = _constant_velocity_fit(ts[k:], xy[k:])
+            used = ts[k:]
         tr.fit_rms = float(np.sqrt(np.mean(np.sum(resid**2, axis=1))))
         tr.position = (float(pos[0]), float(pos[1]))
         tr.velocity = (float(v[0]), float(v[1]))
@@ -422,6 +422,30 @@ class Tracker:
             tr.moving = True
         elif tr.moving and tr.below >= cfg.confirm:
             tr.moving = False
+
+
+#: A turn is taken when two lines fit the centres this much better than one (an F-ratio of the
+#: residuals, 2 more parameters) and the gain stands above the noise floor: by chance, over every split
+#: of a static object's jittering centres, a ratio of 30 is rare (F(2, 6) exceeds 27 one time in 1000).
+TURN_F = 30.0
+
+
+def _turn_split(ts: np.ndarray, xy: np.ndarray, floor: float) -> int | None:
+    """Where the newest straight run of centres begins when the mover turned, else None: the split (3
+    centres or more on each side) whose two constant-velocity fits leave the least squared residual,
+    taken when it beats one line by TURN_F in the F-ratio and by ``floor``² per centre at least (so the
+    jitter of an exact fit is no turn). A reversal is seen 0.2-0.3 s after it happens, not a window later."""
+    def sse(k0: int, k1: int) -> float:
+        return float(np.sum(_constant_velocity_fit(ts[k0:k1], xy[k0:k1])[2] ** 2))
+
+    n = len(ts)
+    one = sse(0, n)
+    k = min(range(3, n - 2), key=lambda k: sse(0, k) + sse(k, n))
+    two = sse(0, k) + sse(k, n)
+    gain = one - two  # 2n coordinates; one line has 4 parameters, two lines 8
+    if gain < n * floor**2 or gain / 4.0 <= TURN_F * two / (2 * n - 8):
+        return None
+    return k
 
 
 def _constant_velocity_fit(ts: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
