@@ -14,7 +14,7 @@ import pytest
 
 from rna_bullet.grid import shifted
 from rna_bullet.perception.mapping import MemoryGrid
-from rna_bullet.perception.tracking import Tracker, TrackerConfig, cluster_scan
+from rna_bullet.perception.tracking import Tracker, TrackerConfig, cluster_scan, occluders
 from rna_bullet.planning.base import OCCUPIED
 from rna_bullet.sim.lidar import Lidar, LidarConfig
 from rna_bullet.sim.physics import Simulation
@@ -561,3 +561,92 @@ def test_a_mover_is_confirmed_within_1s_of_coming_into_view_under_noise(sensor, 
     finally:
         sim.close()
     assert in_view is not None and confirmed is not None and judged >= 10
+
+
+# ----------------------------------------------------------------------------- movers behind movers, movers reversing (issue 11)
+
+
+def _reversal_latency(speed: float, sensor: dict, seed: int, along: bool) -> float:
+    """Seconds from a pingpong mover's reversal (at 4 s) until a reported track's velocity points the new way
+    with half the mover's speed; the robot stands 2 m from the mover's start, the mover goes straight away
+    from it (``along``) or across its view."""
+    x0 = 4.0
+    path = [[x0, 4.0], [x0 + 4 * speed, 4.0]] if along else [[x0, 4.0 - 2 * speed], [x0, 4.0 + 2 * speed]]
+    world = world_from_dict({"size": [12.0, 8.0], "start": [2.0, 4.0], "goal": [11.0, 4.0], "start_yaw": 0.0,
+                             "mover": [{"radius": 0.3, "path": path, "speed": speed, "mode": "pingpong"}]})
+    sim, lidar, memory = _make(world, sensor, seed)
+    tracker = Tracker(TrackerConfig.for_noise(sensor["range_sigma"]))
+    mover, reversal = world.movers[0], 4.0
+    try:
+        while sim.t < reversal + 3.0:
+            sim.step(SCAN_STEPS)
+            scan = lidar.scan(sim.robot.pose(), sim.t)
+            found = tracker.update(scan, memory)
+            memory.update(scan, exclude=tracker.moving_indices)
+            new_way = np.asarray(mover.velocity(sim.t))
+            if sim.t > reversal + 1e-6 and any(np.dot(f.velocity, new_way) >= 0.5 * speed**2 for f in found):
+                return sim.t - reversal
+    finally:
+        sim.close()
+    return math.inf
+
+
+@pytest.mark.parametrize(("speed", "along", "sensor", "seeds"), [
+    pytest.param(0.15, True, CLEAN, (0,), id="0.15-away-clean"),
+    pytest.param(0.15, False, CLEAN, (0,), id="0.15-across-clean"),
+    pytest.param(0.25, True, CLEAN, (0,), id="0.25-away-clean"),
+    pytest.param(0.4, False, CLEAN, (0,), id="0.4-across-clean"),
+    pytest.param(0.15, False, {"range_sigma": 0.02, "dropout": 0.05}, (0, 1), id="0.15-across-2cm"),
+    pytest.param(0.25, True, {"range_sigma": 0.02, "dropout": 0.05}, (0, 1), id="0.25-away-2cm"),
+    pytest.param(0.4, False, {"range_sigma": 0.02, "dropout": 0.05}, (0, 1), id="0.4-across-2cm"),
+])
+def test_a_reversing_mover_is_reported_going_the_new_way_within_half_a_second(speed, along, sensor, seeds):
+    """A robot trailing a pingpong mover has the lag's worth of 2·v·lag less room than predicted when it turns
+    back (dynabarn_127, movers_41). The whole-window fit took 1.0-1.2 s for a 0.15 m/s mover (and with σ 2 cm
+    at 0.25 m/s); the two-run split sees it in 0.2-0.4 s. A slow mover going straight away under noise can
+    still take longer (2.2 s measured once at 0.15 m/s), so that case is not pinned here."""
+    for seed in seeds:
+        lag = _reversal_latency(speed, sensor, seed, along)
+        assert lag <= 0.5, f"seed {seed}: the track showed the reversal after {lag:.1f} s"
+
+
+def test_a_mover_emerging_half_hidden_behind_another_mover_is_tracked():
+    """Two movers climb across the robot's view, the far one from straight behind the near one and slowly
+    out from behind it, so its arc is cut by the near mover from the first scan it shows on (movers_18: a
+    mover first seen cut by other movers was never a tracking candidate, was mapped as static, and rna hit it).
+    The ground truth says which scans show the far mover's arc cut by the near one, and judges the tracks."""
+    near, far = 1.5, 3.5  # metres ahead of the robot
+    a0, a1, lead = math.radians(-35), math.radians(35), math.radians(15)
+
+    def climb(k, b0, b1):
+        return [[2.0 + k, 4.0 + k * math.tan(b0)], [2.0 + k, 4.0 + k * math.tan(b1)]]
+
+    v_near = 0.15
+    v_far = v_near * far * (math.tan(a1 + lead) - math.tan(a0)) / (near * (math.tan(a1) - math.tan(a0)))
+    world = world_from_dict({"size": [12.0, 10.0], "start": [2.0, 4.0], "goal": [11.0, 4.0], "start_yaw": 0.0, "mover": [
+        {"radius": 0.3, "path": climb(near, a0, a1), "speed": v_near, "mode": "pingpong"},
+        {"radius": 0.3, "path": climb(far, a0, a1 + lead), "speed": v_far, "mode": "pingpong"}]})
+    for sensor in (CLEAN, {"range_sigma": 0.02, "dropout": 0.05}):
+        sim, lidar, memory = _make(world, sensor)
+        tracker = Tracker(TrackerConfig.for_noise(sensor["range_sigma"]))
+        front, hidden = world.movers
+        cut = tracked = 0
+        try:
+            while sim.t < 12.0:
+                sim.step(SCAN_STEPS)
+                scan = lidar.scan(sim.robot.pose(), sim.t)
+                found = tracker.update(scan, memory)
+                memory.update(scan, exclude=tracker.moving_indices)
+                ph, pf = np.asarray(hidden.position(sim.t)), np.asarray(front.position(sim.t))
+                is_cut = False
+                for c in cluster_scan(scan, tracker.config.cluster_gap):
+                    on_hidden = np.abs(np.hypot(*(scan.points[c] - ph).T) - hidden.radius) < 0.05
+                    if on_hidden.mean() > 0.8:
+                        is_cut |= any(abs(math.dist(scan.points[k], pf) - front.radius) < 0.05 for _, k in occluders(scan, c))
+                if is_cut and sim.t > 1.5:  # after the 1.5 s a track needs to be confirmed
+                    cut += 1
+                    tracked += any(math.dist(f.position, ph) < 0.3 for f in found)
+        finally:
+            sim.close()
+        assert cut >= 20, cut  # the far mover really was cut by the near one for seconds
+        assert tracked >= 0.6 * cut, f"sigma {sensor['range_sigma']}: tracked in {tracked} of {cut} scans with its arc cut"
