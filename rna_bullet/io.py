@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 import tempfile
+import threading
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -134,3 +136,28 @@ def own_temporaries_removed(folders: Iterable[str | Path]) -> Iterator[None]:
     finally:
         for f in folders:
             remove_temporaries(f, os.getpid())
+
+
+@contextmanager
+def interrupts_deferred() -> Iterator[None]:
+    """Hold Ctrl-C and SIGTERM until the block is done, then act on them as usual (a no-op off the main thread).
+
+    For a step that must not be cut in two: starting a child process that writes a file, between its fork and
+    the code that owns it (cut there, ffmpeg outlived the run and wrote its temporary after the cleanup).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = {sig: signal.signal(sig, lambda signum, frame: caught.append(signum)) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        if caught:
+            handler = previous[caught[0]]
+            if callable(handler):
+                handler(caught[0], None)
+            elif handler == signal.SIG_DFL:
+                signal.raise_signal(caught[0])

@@ -219,6 +219,40 @@ def test_sigkill_to_run_record_leaves_a_temporary_the_next_run_removes(tmp_path)
     assert temporaries(tmp_path) == []
 
 
+def test_an_interrupt_right_after_ffmpeg_forks_leaves_no_ffmpeg_and_no_file(tmp_path, monkeypatch):
+    """The window the signal tests hit by chance under load: SIGTERM delivered inside Popen, once ffmpeg is
+    forked but before the frame writer owns it. Without deferral the interrupt left ffmpeg orphaned, and it
+    wrote its temporary after the cleanup."""
+    import imageio_ffmpeg._io as ffio
+
+    from rna_bullet.record.video import Mp4Stream
+
+    forked: list[subprocess.Popen] = []
+    real_popen = ffio.subprocess.Popen
+
+    def popen_then_sigterm(cmd, *args, **kwargs):
+        proc = real_popen(cmd, *args, **kwargs)
+        if "rawvideo" in cmd:  # the writer (not the version probe)
+            forked.append(proc)
+            signal.raise_signal(signal.SIGTERM)
+        return proc
+
+    def terminated(signum, frame):
+        raise cli.Terminated()
+
+    monkeypatch.setattr(ffio.subprocess, "Popen", popen_then_sigterm)
+    previous = signal.signal(signal.SIGTERM, terminated)
+    try:
+        with pytest.raises(cli.Terminated):
+            Mp4Stream(tmp_path / "demo.mp4", (64, 48), fps=10.0)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert len(forked) == 1
+    assert _wait_for(lambda: forked[0].poll() is not None, timeout=10)
+    time.sleep(0.2)  # an orphaned ffmpeg would create its output about now
+    assert list(tmp_path.iterdir()) == []
+
+
 def _bench(tmp_path) -> subprocess.Popen:
     return subprocess.Popen(EXE + ["bench", "default", "maze", "--planners", "rna", "--workers", "2", "--out", str(tmp_path / "b"), "--quiet"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)

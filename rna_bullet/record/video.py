@@ -44,7 +44,7 @@ from typing import Self
 import numpy as np
 
 from ..constants import SCENE_COLOURS
-from ..io import publish, temporary_sibling
+from ..io import interrupts_deferred, publish, temporary_sibling
 from . import draw
 from . import panel as planner_panel
 from .panel import BACKGROUND, PlannerPanel
@@ -174,17 +174,18 @@ class Mp4Stream:
                 quality=None, macro_block_size=2, ffmpeg_log_level="error",
                 output_params=["-crf", str(crf), "-preset", preset, "-movflags", "+faststart"],
             )
-            self._gen.send(None)  # start ffmpeg
-            if threaded:
-                self._queue = queue.Queue(maxsize=max(1, queue_frames))
-                thread = threading.Thread(target=self._pump, name=f"mp4:{self.path.name}", daemon=True)
-                thread.start()  # (waits for the thread to start: an interrupt may come here)
-                self._thread = thread
+            with interrupts_deferred():  # an interrupt between ffmpeg's fork and the generator's guard orphaned it
+                self._gen.send(None)  # start ffmpeg
+                if threaded:
+                    self._queue = queue.Queue(maxsize=max(1, queue_frames))
+                    thread = threading.Thread(target=self._pump, name=f"mp4:{self.path.name}", daemon=True)
+                    thread.start()
+                    self._thread = thread
         except BaseException:
             self.done = True
             try:
-                if self._queue is not None and self._thread is None:
-                    self._queue.put(None)  # a writer that started after all ends at once
+                if self._queue is not None:
+                    self._queue.put(None)  # a writer that started ends at once
                 if self._gen is not None:
                     self._gen.close()
             except BaseException:  # noqa: BLE001, S110 - ffmpeg may already be gone (it gets the Ctrl-C too)
