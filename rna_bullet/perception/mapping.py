@@ -287,38 +287,46 @@ class MemoryGrid:
         N·``hit_nudge``² (a direction well defined at the scale of the move);
         inward is toward its window's centroid.
         """
-        rows = np.flatnonzero(hit)
+        rows = hit.nonzero()[0]
         k = len(rows)
         if k < 3:
             return out
+        moved = out.view(np.complex128).ravel()  # complex views of the (n, 2) arrays
         z = points.view(np.complex128).ravel()[rows]
         pad = min(64, (k - 1) // 2)  # the sweep is closed: the windows wrap (at most 2·pad + 1 distinct hits)
-        zp = np.concatenate((z[k - pad :], z, z[:pad]))
-        step = np.abs(np.diff(zp))
+        size = k + 2 * pad
+        # column 0: the padded sweep zp, column 1: zp²; their prefix sums below (one cumulative sum for both)
+        sweep = np.empty((size, 2), dtype=np.complex128)
+        zp = sweep[:, 0]
+        zp[:pad], zp[pad : pad + k], zp[pad + k :] = z[k - pad :], z, z[:pad]
+        np.multiply(zp, zp, out=sweep[:, 1])
+        step = abs(zp[1:] - zp[:-1])
         gap = step > self.normal_radius
         step[gap] = 1e6  # between stretches: no window reaches across
-        arc = np.zeros(len(zp))
-        np.cumsum(step, out=arc[1:])
+        arc = np.zeros(size)
+        step.cumsum(out=arc[1:])
         mid = arc[pad : pad + k]
-        lo = np.searchsorted(arc, mid - self.normal_arc, "left")
-        hi = np.searchsorted(arc, mid + self.normal_arc, "right")
-        sums = np.zeros((2, len(zp) + 1), dtype=np.complex128)
-        np.cumsum(np.stack((zp, zp * zp)), axis=1, out=sums[:, 1:])
-        s1, s2 = sums[:, hi] - sums[:, lo]
+        lo = arc.searchsorted(mid - self.normal_arc, "left")
+        hi = arc.searchsorted(mid + self.normal_arc, "right")
+        sums = np.zeros((size + 1, 2), dtype=np.complex128)
+        sweep.cumsum(axis=0, out=sums[1:])
+        s1, s2 = (sums.take(hi, axis=0) - sums.take(lo, axis=0)).T  # (take: far cheaper than fancy indexing here)
         cnt = hi - lo
         spread2 = s2 - s1 * s1 / cnt  # Σ(z − z̄)²
-        have = np.flatnonzero(np.abs(spread2) > cnt * self.hit_nudge**2)
+        have = (abs(spread2) > cnt * self.hit_nudge**2).nonzero()[0]
         root = np.sqrt(spread2[have])  # along the surface
-        normal = 1j * root / np.abs(root)
-        moved = out.view(np.complex128).ravel()  # complex views of the (n, 2) arrays
+        normal = 1j * root / abs(root)
         r = rows[have]
-        away = (normal * np.conj(dirs.view(np.complex128).ravel()[r])).real
+        away = (normal * dirs.view(np.complex128).ravel()[r].conjugate()).real
         moved[r] = np.copysign(self.hit_nudge, away) * normal
-        end = np.flatnonzero((gap[pad - 1 : pad + k - 1] | gap[pad : pad + k]) & (cnt >= 2))  # a gap before or after
-        inward = s1[end] / cnt[end] - z[end]
-        size = np.abs(inward)
-        keep = size > 0
-        moved[rows[end[keep]]] += self.surface_nudge * inward[keep] / size[keep]
+        end = ((gap[pad - 1 : pad + k - 1] | gap[pad : pad + k]) & (cnt >= 2)).nonzero()[0]  # a gap before or after
+        if len(end):
+            inward = s1[end] / cnt[end] - z[end]
+            length = abs(inward)
+            keep = length > 0
+            if not keep.all():
+                end, inward, length = end[keep], inward[keep], length[keep]
+            moved[rows[end]] += self.surface_nudge * inward / length
         return out
 
     def _silhouettes(self, out, hit, ranges, pts, close2) -> np.ndarray:
