@@ -299,55 +299,56 @@ def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayC
     ends = np.asarray(ends, dtype=float).reshape(-1, 2)
     n = len(ends)
     d = grid.cell
-    et = np.ascontiguousarray(ends.T)  # (2, n): the x row, the y row
-    o = np.asarray(origin, dtype=float).reshape(-1, 2).T  # (2, 1), or (2, n) for one origin per ray
-    c0 = np.floor(o / d).astype(np.int64)
-    c1 = np.floor(et / d).astype(np.int64)
+    eu = np.divide(ends.T, d, out=np.empty((2, n)))  # in cells: the x row, the y row (contiguous)
+    ou = np.asarray(origin, dtype=float).reshape(-1, 2).T / d  # (2, 1), or (2, n) for one origin per ray
+    c0 = np.floor(ou).astype(np.int64)
+    c1 = np.floor(eu).astype(np.int64)
     diff = c1 - c0
     step = np.sign(diff)  # the direction the index moves in, per axis
-    counts = np.abs(diff)  # boundary crossings per axis
-    cnt = counts.ravel()  # per ray its x crossings, then per ray its y crossings
+    cnt = np.abs(diff).ravel()  # boundary crossings: per ray its x crossings, then per ray its y crossings
     start = cnt.cumsum()
     m = int(start[-1]) if n else 0
     nx_ = int(start[n - 1]) if n else 0  # the x crossings come first
     start -= cnt
-    den = et - o
-    inv = np.divide(1.0, den, out=np.empty_like(den), where=den != 0)  # only used where an axis has crossings
-    srep = step.ravel().repeat(cnt)
-    # the boundary index of the m-th crossing (0-based): c0 + 1 + m stepping +1, c0 − m stepping −1
-    k = (c0 + (step > 0) - step * start.reshape(2, n)).ravel().repeat(cnt) + srep * _ramp(m)
-    t = k * d
-    if o.shape[1] == 1:
-        t[:nx_] -= o[0, 0]
-        t[nx_:] -= o[1, 0]
-    else:
-        t -= np.broadcast_to(o, (2, n)).ravel().repeat(cnt)
-    t *= inv.ravel().repeat(cnt)
-    np.maximum(t, 0.0, out=t)  # clipped to [0, 1]
-    np.minimum(t, 1.0, out=t)
+    # Crossing times, linear in the crossing's index p over all rays (p = start .. start + cnt − 1 for a
+    # ray-axis): t = (lead + p − start)·slope, with slope = 1/|end − origin| in cells (the time between two
+    # boundaries) and lead the distance in cells from the origin to the first boundary ahead of it
+    # The sort key adds the ray's offset: 4r + 1 (x) or 4r + 1 + 1e-9 (y: at a corner, x first).
+    # (lead = 1 − f stepping up, f stepping down, with f = origin − c0 the origin's place in its cell:
+    # ½ + step·(½ − f).) Only the ray-axes with crossings use slope and lead (a zero span's slope is huge).
+    slope = 1.0 / np.maximum(np.abs(eu - ou), 1e-300)
+    lead = step * (0.5 - (ou - c0))
+    lead += 0.5 - start.reshape(2, n)
     base, crossing_base = _key_bases(n)
-    keys = crossing_base.repeat(cnt) + t
-    keys[nx_:] += 1e-9  # at a corner, x first
-    order = np.concatenate([keys, base]).argsort(kind="stable")  # per ray: its origin, then its crossings
+    first = crossing_base.reshape(2, n) + slope * lead
+    keys = np.empty(m + n)
+    np.multiply(slope.ravel().repeat(cnt), _ramp(m), out=keys[:m])
+    keys[:m] += first.ravel().repeat(cnt)
+    keys[m:] = base
+    order = keys.argsort(kind="stable")  # per ray: its origin, then its crossings
     # Each ray's first element is its origin's cell; its step is a jump from the previous ray's
     # last cell (c1 of the previous ray), so one cumulative sum yields absolute indices.
     if in_box:  # one flat index (i − i0)·w + (j − j0): an x step moves it by ±w, a y step by ±1
         if n == 0:
             return BoxCells(flat=np.zeros(0, dtype=np.int64), end=np.zeros(0, dtype=np.int64), origin=(0, 0), shape=(0, 0))
-        lo = np.minimum(c1.min(axis=1), c0.min(axis=1))
-        hi = np.maximum(c1.max(axis=1), c0.max(axis=1))
-        h, w = int(hi[0] - lo[0]) + 1, int(hi[1] - lo[1]) + 1
-        offset = int(lo[0]) * w + int(lo[1])
+        lo = [min(a, b) for a, b in zip(c1.min(axis=1).tolist(), c0.min(axis=1).tolist())]
+        hi = [max(a, b) for a, b in zip(c1.max(axis=1).tolist(), c0.max(axis=1).tolist())]
+        h, w = hi[0] - lo[0] + 1, hi[1] - lo[1] + 1
+        offset = lo[0] * w + lo[1]
         start_cell = c0[0] * w + c0[1] - offset  # flat, per origin
         end = c1[0] * w + c1[1] - offset
-        jump = np.concatenate([start_cell[:1], (start_cell if len(start_cell) == 1 else start_cell[1:]) - end[:-1]])
-        flat = np.concatenate([srep[:nx_] * w, srep[nx_:], jump])[order].cumsum()
-        return BoxCells(flat=flat, end=end, origin=(int(lo[0]), int(lo[1])), shape=(h, w))
+        steps = np.empty(m + n, dtype=np.int64)
+        steps[:m] = (step * np.array([[w], [1]])).ravel().repeat(cnt)
+        steps[m] = start_cell[0]
+        np.subtract(start_cell if len(start_cell) == 1 else start_cell[1:], end[:-1], out=steps[m + 1 :])
+        flat = steps[order].cumsum()
+        return BoxCells(flat=flat, end=end, origin=(lo[0], lo[1]), shape=(h, w))
+    srep = step.ravel().repeat(cnt)
     jump = np.empty((2, n), dtype=np.int64)
     if n:
         jump[:, 0] = c0[:, 0]
         jump[:, 1:] = (c0 if c0.shape[1] == 1 else c0[:, 1:]) - c1[:, :-1]
-    per_ray = 1 + counts[0] + counts[1]
+    per_ray = 1 + cnt[:n] + cnt[n:]
     zeros = np.zeros(m, dtype=np.int64)
     i = np.concatenate([srep[:nx_], zeros[nx_:], jump[0]])[order].cumsum()
     j = np.concatenate([zeros[:nx_], srep[nx_:], jump[1]])[order].cumsum()

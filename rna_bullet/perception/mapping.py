@@ -51,10 +51,10 @@ class MemoryGrid:
     confirmation); a seen cell is OCCUPIED when its evidence
     is at least ``occ_threshold``. ``hit_nudge`` (metres) moves each hit point
     that far into the obstacle (along the surface normal estimated from the
-    neighbouring hits, see :meth:`_nudges`) before its cell is taken, so a hit
+    neighbouring hits, see :meth:`_ends`) before its cell is taken, so a hit
     on an obstacle face lying on a cell boundary marks the obstacle's cell and
     not the free cell in front of it; with range noise σ use a few σ (see
-    :meth:`for_noise`). ``surface_nudge`` and ``neighbour_gap``: see :meth:`_nudges`.
+    :meth:`for_noise`). ``surface_nudge`` and ``neighbour_gap``: see :meth:`_ends`.
     """
 
     def __init__(
@@ -164,8 +164,7 @@ class MemoryGrid:
             np.cos(angles, out=dirs[:, 0])
             np.sin(angles, out=dirs[:, 1])
         points = np.ascontiguousarray(scan.points, dtype=float)  # origin + range·direction: where each ray ends
-        # only hit points move (x + 0.0 is x)
-        ends = points + np.where(hit[:, None], self._nudges(points, hit, ranges, np.ascontiguousarray(dirs)), 0.0)
+        ends = self._ends(points, hit, ranges, np.ascontiguousarray(dirs))
         if not all_valid:  # a dropped ray ends where it starts: it passes through no cell and hits none
             ends[~valid] = origin
         cells = traverse_rays(self.grid, origin, ends, in_box=True)
@@ -242,27 +241,25 @@ class MemoryGrid:
             if len(held):
                 self._free_holds(held)
 
-    def _nudges(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray) -> np.ndarray:
-        """Per ray, the displacement that moves its hit point just inside the obstacle it hit.
+    def _ends(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+        """Where each ray ends for the traversal: its point, a hit point moved just inside the obstacle it hit.
 
         Without ``surface_normals`` (exact hits) a hit moves ``hit_nudge``
         along its ray; at a silhouette edge (one neighbour close, the other
         passing behind, see :meth:`_silhouettes`) it also moves
         ``surface_nudge`` toward the close neighbour: a ray that touches a
         convex corner marks the obstacle's cell, not the free cell beyond.
-        With ``surface_normals`` (noisy hits) see :meth:`_surface_nudges`.
-
-        Only the rows of hit rays are meaningful (:meth:`update` moves hits only).
+        With ``surface_normals`` (noisy hits) see :meth:`_surface_ends`.
         """
+        if self.surface_normals and len(points) >= 5:
+            return self._surface_ends(points, hit, dirs)
         out = self.hit_nudge * dirs
-        if len(points) < 5:
-            return out
-        if self.surface_normals:
-            return self._surface_nudges(out, points, hit, dirs)
-        pts = np.where(hit[:, None], points, np.nan)
-        return self._silhouettes(out, hit, ranges, pts, self.neighbour_gap * self.neighbour_gap)
+        if len(points) >= 5:
+            pts = np.where(hit[:, None], points, np.nan)
+            out = self._silhouettes(out, hit, ranges, pts, self.neighbour_gap * self.neighbour_gap)
+        return points + np.where(hit[:, None], out, 0.0)  # only hit points move (x + 0.0 is x)
 
-    def _surface_nudges(self, out: np.ndarray, points: np.ndarray, hit: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+    def _surface_ends(self, points: np.ndarray, hit: np.ndarray, dirs: np.ndarray) -> np.ndarray:
         """Noisy hits move ``hit_nudge`` along their surface's normal, away from the sensor, and the hits
         at either end of a stretch of surface also ``surface_nudge`` along it, inward.
 
@@ -271,7 +268,7 @@ class MemoryGrid:
         corners, where a move along a grazing ray would leave it; at the end
         of a stretch (a silhouette edge, or where the surface turns out of
         view) the move inward keeps a corner's hit off the free cell beyond.
-        A hit without a normal moves along its ray (``out`` holds that move).
+        A hit without a normal moves along its ray.
 
         The normal of a hit is the direction of least spread (total least
         squares) of the hits on the same stretch of surface within
@@ -286,48 +283,53 @@ class MemoryGrid:
         spreads (times N). A hit gets a normal when that difference exceeds
         N·``hit_nudge``² (a direction well defined at the scale of the move);
         inward is toward its window's centroid.
+
+        All of it works on the k hit rays only (complex views of the (n, 2)
+        arrays), in a fixed number of numpy calls: the update's cost is mostly
+        their count, not their length.
         """
         rows = hit.nonzero()[0]
         k = len(rows)
-        if k < 3:
-            return out
-        moved = out.view(np.complex128).ravel()  # complex views of the (n, 2) arrays
+        ends = points.copy()
         z = points.view(np.complex128).ravel()[rows]
-        pad = min(64, (k - 1) // 2)  # the sweep is closed: the windows wrap (at most 2·pad + 1 distinct hits)
-        size = k + 2 * pad
-        # column 0: the padded sweep zp, column 1: zp²; their prefix sums below (one cumulative sum for both)
-        sweep = np.empty((size, 2), dtype=np.complex128)
-        zp = sweep[:, 0]
-        zp[:pad], zp[pad : pad + k], zp[pad + k :] = z[k - pad :], z, z[:pad]
-        np.multiply(zp, zp, out=sweep[:, 1])
-        step = abs(zp[1:] - zp[:-1])
-        gap = step > self.normal_radius
-        step[gap] = 1e6  # between stretches: no window reaches across
-        arc = np.zeros(size)
-        step.cumsum(out=arc[1:])
-        mid = arc[pad : pad + k]
-        lo = arc.searchsorted(mid - self.normal_arc, "left")
-        hi = arc.searchsorted(mid + self.normal_arc, "right")
-        sums = np.zeros((size + 1, 2), dtype=np.complex128)
-        sweep.cumsum(axis=0, out=sums[1:])
-        s1, s2 = (sums.take(hi, axis=0) - sums.take(lo, axis=0)).T  # (take: far cheaper than fancy indexing here)
-        cnt = hi - lo
-        spread2 = s2 - s1 * s1 / cnt  # Σ(z − z̄)²
-        have = (abs(spread2) > cnt * self.hit_nudge**2).nonzero()[0]
-        root = np.sqrt(spread2[have])  # along the surface
-        normal = 1j * root / abs(root)
-        r = rows[have]
-        away = (normal * dirs.view(np.complex128).ravel()[r].conjugate()).real
-        moved[r] = np.copysign(self.hit_nudge, away) * normal
-        end = ((gap[pad - 1 : pad + k - 1] | gap[pad : pad + k]) & (cnt >= 2)).nonzero()[0]  # a gap before or after
-        if len(end):
-            inward = s1[end] / cnt[end] - z[end]
-            length = abs(inward)
-            keep = length > 0
-            if not keep.all():
-                end, inward, length = end[keep], inward[keep], length[keep]
-            moved[rows[end]] += self.surface_nudge * inward / length
-        return out
+        towards = dirs.view(np.complex128).ravel()[rows]  # each hit ray's direction
+        moved = self.hit_nudge * towards  # along the ray, unless a normal is found below
+        if k >= 3:
+            pad = min(64, (k - 1) // 2)  # the sweep is closed: the windows wrap (at most 2·pad + 1 distinct hits)
+            size = k + 2 * pad
+            # column 0: the padded sweep zp, column 1: zp²; their prefix sums below (one cumulative sum for both)
+            sweep = np.empty((size, 2), dtype=np.complex128)
+            zp = sweep[:, 0]
+            zp[:pad], zp[pad : pad + k], zp[pad + k :] = z[k - pad :], z, z[:pad]
+            np.multiply(zp, zp, out=sweep[:, 1])
+            step = abs(zp[1:] - zp[:-1])
+            gap = step > self.normal_radius
+            step[gap] = 1e6  # between stretches: no window reaches across
+            arc = np.zeros(size)
+            step.cumsum(out=arc[1:])
+            mid = arc[pad : pad + k]
+            lo = arc.searchsorted(mid - self.normal_arc, "left")
+            hi = arc.searchsorted(mid + self.normal_arc, "right")
+            sums = np.zeros((size + 1, 2), dtype=np.complex128)
+            sweep.cumsum(axis=0, out=sums[1:])
+            s1, s2 = (sums.take(hi, axis=0) - sums.take(lo, axis=0)).T  # (take: far cheaper than fancy indexing here)
+            cnt = hi - lo
+            spread2 = s2 - s1 * s1 / cnt  # Σ(z − z̄)²
+            have = (abs(spread2) > cnt * self.hit_nudge**2).nonzero()[0]
+            root = np.sqrt(spread2[have])  # along the surface
+            normal = 1j * root / abs(root)
+            away = (normal * towards[have].conjugate()).real
+            moved[have] = np.copysign(self.hit_nudge, away) * normal
+            end = ((gap[pad - 1 : pad + k - 1] | gap[pad : pad + k]) & (cnt >= 2)).nonzero()[0]  # a gap before or after
+            if len(end):
+                inward = s1[end] / cnt[end] - z[end]
+                length = abs(inward)
+                if not length.all():
+                    keep = length > 0
+                    end, inward, length = end[keep], inward[keep], length[keep]
+                moved[end] += self.surface_nudge * inward / length
+        ends.view(np.complex128).ravel()[rows] = z + moved
+        return ends
 
     def _silhouettes(self, out, hit, ranges, pts, close2) -> np.ndarray:
         """Silhouette edges: one neighbour close on the surface, the other passing behind it.
