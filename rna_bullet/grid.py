@@ -331,8 +331,9 @@ def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayC
     if in_box:  # one flat index (i − i0)·w + (j − j0): an x step moves it by ±w, a y step by ±1
         if n == 0:
             return BoxCells(flat=np.zeros(0, dtype=np.int64), end=np.zeros(0, dtype=np.int64), origin=(0, 0), shape=(0, 0))
-        lo = [min(a, b) for a, b in zip(c1.min(axis=1).tolist(), c0.min(axis=1).tolist())]
-        hi = [max(a, b) for a, b in zip(c1.max(axis=1).tolist(), c0.max(axis=1).tolist())]
+        # (floor is monotone: the box's bounds are the floors of the bounds in cells)
+        lo = [math.floor(min(a, b)) for a, b in zip(eu.min(axis=1).tolist(), ou.min(axis=1).tolist())]
+        hi = [math.floor(max(a, b)) for a, b in zip(eu.max(axis=1).tolist(), ou.max(axis=1).tolist())]
         h, w = hi[0] - lo[0] + 1, hi[1] - lo[1] + 1
         offset = lo[0] * w + lo[1]
         start_cell = c0[0] * w + c0[1] - offset  # flat, per origin

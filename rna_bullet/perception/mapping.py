@@ -166,7 +166,7 @@ class MemoryGrid:
         points = np.ascontiguousarray(scan.points, dtype=float)  # origin + range·direction: where each ray ends
         ends = self._ends(points, hit, ranges, np.ascontiguousarray(dirs))
         if not all_valid:  # a dropped ray ends where it starts: it passes through no cell and hits none
-            ends[~valid] = origin
+            ends.view(np.complex128).ravel()[~valid] = complex(origin[0], origin[1])
         cells = traverse_rays(self.grid, origin, ends, in_box=True)
         # the cells as flat indices into the bounding box of the scan's cells; the hit cells: the
         # end cells of hit rays (an excluded hit cell is neither passed nor marked)
@@ -200,7 +200,8 @@ class MemoryGrid:
         occ = e >= self.occ_threshold
         np.copyto(self.state[box], self._states[occ.view(np.uint8)], where=touched)
         hs = self.hit_scans[box]
-        hs[...] = np.where(touched & ~occ, 0, np.where(is_hit, np.minimum(hs, 65534) + 1, hs))
+        np.add(hs, is_hit & (hs < 65535), out=hs)  # one more scan with a hit (saturating) ...
+        hs[touched & ~occ] = 0  # ... and none while observed free
         if self.hold > 0:
             self._update_planning_state(box, touched, occ, float(getattr(scan, "t", 0.0)))
         self.scans += 1
