@@ -310,12 +310,13 @@ def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayC
     m = int(start[-1]) if n else 0
     nx_ = int(start[n - 1]) if n else 0  # the x crossings come first
     start -= cnt
-    # Crossing times, linear in the crossing's index p over all rays (p = start .. start + cnt − 1 for a
-    # ray-axis): t = (lead + p − start)·slope, with slope = 1/|end − origin| in cells (the time between two
-    # boundaries) and lead the distance in cells from the origin to the first boundary ahead of it
-    # The sort key adds the ray's offset: 4r + 1 (x) or 4r + 1 + 1e-9 (y: at a corner, x first).
-    # (lead = 1 − f stepping up, f stepping down, with f = origin − c0 the origin's place in its cell:
-    # ½ + step·(½ − f).) Only the ray-axes with crossings use slope and lead (a zero span's slope is huge).
+    # Crossing times are linear in the crossing's index p over all rays (p = start … start + cnt − 1 for
+    # a ray-axis): t = (lead + p − start)·slope, with slope = 1/|end − origin| in cells (the time from one
+    # boundary to the next) and lead the distance in cells from the origin to the first boundary ahead:
+    # 1 − f stepping up, f stepping down (f = origin − c0, its place in its cell), i.e. ½ + step·(½ − f).
+    # The sort key adds the ray's offset, 4r + 1 (x) or 4r + 1 + 1e-9 (y: at a corner, x first), so a key
+    # is one row's first + slope·p: two repeats. (Rounding moves a crossing by about p·1e-16 cells along
+    # its ray; only ray-axes with crossings use slope, and a zero span's slope is merely huge.)
     slope = 1.0 / np.maximum(np.abs(eu - ou), 1e-300)
     lead = step * (0.5 - (ou - c0))
     lead += 0.5 - start.reshape(2, n)
