@@ -79,13 +79,25 @@ class WorldError(ValueError):
 
 @dataclass(frozen=True)
 class RobotConfig:
-    """The [robot] table: the navigator's speed and visual domain (paper Section 2)."""
+    """The [robot] table: the navigator's speed and visual domain (paper Section 2), and which robot it is.
+
+    ``model`` is a shipped robot's name ("disc", "jackal") or the absolute path of a URDF (the loader
+    resolves a path relative to the world file); :attr:`World.robot_model` reads it (robot_model.py).
+    """
 
     speed: float = DEFAULT_SPEED
     visual_range: int = DEFAULT_VISUAL_RANGE
     vd_shape: str = "square"
     neighbourhood: int = 8
     safety_margin: float = DEFAULT_SAFETY_MARGIN
+    model: str = "disc"
+
+
+@dataclass(frozen=True)
+class BarnConfig:
+    """The [barn] table of an imported BARN world: what the challenge's metric needs (rna_bullet/barn.py)."""
+
+    reference_length: float  # metres: BARN's reference path (path_N.npy) with its start and goal added at its ends
 
 
 @dataclass(frozen=True)
@@ -188,6 +200,14 @@ class World:
     source: str = "<memory>"
     description: str = ""
     tags: tuple[str, ...] = ()  # e.g. "trap", "dynamic": what the world is meant to exercise
+    barn: BarnConfig | None = None  # BARN's reference length, for the challenge's metric
+
+    @cached_property
+    def robot_model(self):
+        """The :class:`~rna_bullet.robot_model.RobotModel` of ``[robot] model`` (read once per World)."""
+        from .robot_model import load_model
+
+        return load_model(self.robot.model)
 
     @property
     def grid(self) -> GridSpec:
@@ -372,8 +392,10 @@ def point_in_box(p, box: Box) -> bool:
 
 # --------------------------------------------------------------------------- loading
 
-_TOP_FIELDS = {"name", "description", "tags", "size", "cell", "start", "goal", "start_yaw", "walls", "time_limit", "robot", "box", "cylinder", "mover"}
-_ROBOT_FIELDS = {"speed", "visual_range", "vd_shape", "neighbourhood", "safety_margin"}
+_TOP_FIELDS = {"name", "description", "tags", "size", "cell", "start", "goal", "start_yaw", "walls", "time_limit", "robot", "box", "cylinder",
+               "mover", "barn"}
+_ROBOT_FIELDS = {"speed", "visual_range", "vd_shape", "neighbourhood", "safety_margin", "model"}
+_BARN_FIELDS = {"reference_length"}
 _BOX_FIELDS = {"center", "size", "yaw", "height"}
 _CYL_FIELDS = {"center", "radius", "height"}
 _MOVER_FIELDS = {"radius", "path", "speed", "mode", "phase", "height"}
@@ -548,6 +570,7 @@ def world_from_dict(data: dict, file: str = "<memory>", default_name: str = "wor
     if not isinstance(robot_data, dict):
         r.fail("robot", f"must be a table ([robot]), got {_show(robot_data)}")
     r.table(robot_data, "robot", _ROBOT_FIELDS)
+    model = robot_model_name(robot_data.get("model", "disc"), file, r)
     speed = r.number(robot_data.get("speed", DEFAULT_SPEED), "robot.speed", positive=True, lo=MIN_ROBOT_SPEED, hi=MAX_ROBOT_SPEED, unit="m/s")
     vr = robot_data.get("visual_range", DEFAULT_VISUAL_RANGE)
     if isinstance(vr, bool) or not isinstance(vr, int) or vr < 1:
@@ -559,7 +582,13 @@ def world_from_dict(data: dict, file: str = "<memory>", default_name: str = "wor
     if isinstance(nb, bool) or nb not in (4, 8):
         r.fail("robot.neighbourhood", f"must be 4 or 8, got {_show(nb)}")
     margin = r.number(robot_data.get("safety_margin", DEFAULT_SAFETY_MARGIN), "robot.safety_margin", nonnegative=True, hi=MAX_SAFETY_MARGIN)
-    robot = RobotConfig(speed=speed, visual_range=vr, vd_shape=vd_shape, neighbourhood=int(nb), safety_margin=margin)
+    robot = RobotConfig(speed=speed, visual_range=vr, vd_shape=vd_shape, neighbourhood=int(nb), safety_margin=margin, model=model)
+    barn = None
+    if "barn" in data:
+        if not isinstance(data["barn"], dict):
+            r.fail("barn", f"must be a table ([barn]), got {_show(data['barn'])}")
+        r.table(data["barn"], "barn", _BARN_FIELDS, ("reference_length",))
+        barn = BarnConfig(reference_length=r.length(data["barn"]["reference_length"], "barn.reference_length", positive=True))
 
     boxes = []
     box_entries, cyl_entries = r.entries(data, "box", MAX_OBSTACLES), r.entries(data, "cylinder", MAX_OBSTACLES)
@@ -631,6 +660,7 @@ def world_from_dict(data: dict, file: str = "<memory>", default_name: str = "wor
         source=file,
         description=description,
         tags=tuple(tags),
+        barn=barn,
     )
     check_limits(world, file)
     _check_endpoints(world, r)
@@ -644,9 +674,8 @@ def check_limits(world: World, file: str | None = None) -> None:
     :func:`world_from_dict` checks the per-field limits as it reads; the importers, which build a
     :class:`World` themselves, call this too.
     """
-    from .robot_model import RobotGeometry
-
     r = _Reader(file or world.source)
+    model = check_robot_model(world, file)
     cells = (world.size[0] / world.cell) * (world.size[1] / world.cell)
     if not (math.isfinite(cells) and cells < 1e30):  # only for a World made in code: files have bounded sizes and cells
         r.fail("cell", f"the grid of {world.size[0]:g} x {world.size[1]:g} m in cells of {world.cell:g} m exceeds the limit of {MAX_GRID_CELLS:,} cells")
@@ -660,10 +689,47 @@ def check_limits(world: World, file: str | None = None) -> None:
     if world.robot.visual_range > max(nx, ny, DEFAULT_VISUAL_RANGE):  # a larger VD sees nothing more, but its lidar reaches far
         r.fail("robot.visual_range", f"{world.robot.visual_range} cells exceeds the limit of the grid's larger side ({max(nx, ny)} cells"
                                      f"{f', or the default {DEFAULT_VISUAL_RANGE}' if max(nx, ny) < DEFAULT_VISUAL_RANGE else ''})")
-    reach = RobotGeometry.from_urdf().footprint_radius + world.robot.safety_margin
+    reach = model.footprint_radius + world.robot.safety_margin
     if reach / world.cell > MAX_INFLATION_CELLS + 1e-9:
         r.fail("cell", f"the planners' inflation radius (footprint + safety_margin = {reach:g} m) spans {reach / world.cell:.1f} cells "
                        f"of {world.cell:g} m, over the limit of {MAX_INFLATION_CELLS} (a coarser cell or a smaller robot.safety_margin)")
+
+
+def robot_model_name(value, file: str, r: _Reader | None = None, fieldname: str = "robot.model") -> str:
+    """``[robot] model`` as the World keeps it: a shipped robot's name, or a URDF's absolute path (a relative
+    one is taken from the world file's folder, or the current one for a world made in code)."""
+    from .robot_model import MODELS
+
+    r = r or _Reader(file)
+    if not isinstance(value, str) or not value.strip():
+        r.fail(fieldname, f'must be "disc", "jackal" or the path of a URDF file, got {_show(value)}')
+    if value in MODELS:
+        return value
+    if any(unicodedata.category(ch) in ("Cc", "Cs") for ch in value):
+        r.fail(fieldname, f"must be a file name without control characters, got {_show(value)}")
+    base = Path(file).parent if file and not file.startswith("<") else Path(".")
+    p = Path(value)
+    return os.path.abspath(p if p.is_absolute() else base / p)
+
+
+def check_robot_model(world: World, file: str | None = None):
+    """The world's robot model, read and checked: a URDF it can use (one-line :class:`WorldError` on
+    ``robot.model`` otherwise) that reaches the world's cruise speed (else on ``robot.speed``)."""
+    from .robot_model import RobotModelError
+
+    r = _Reader(file or world.source)
+    try:
+        model = world.robot_model
+    except RobotModelError as exc:
+        problem = str(exc)
+    else:
+        problem = None
+    if problem is not None:
+        r.fail("robot.model", problem)
+    if world.robot.speed > model.max_speed + 1e-9:
+        r.fail("robot.speed", f"{world.robot.speed:g} m/s exceeds the robot model's maximum of {model.max_speed:g} m/s "
+                              f"(wheel <limit velocity> {model.max_wheel_speed:g} rad/s x radius {model.wheel_radius:g} m)")
+    return model
 
 
 def default_world_name(stem: str) -> str:
@@ -743,12 +809,14 @@ def dump_world(world: World) -> str:
         out.append(f"time_limit = {_num(world.time_limit)}")
     rc, default = world.robot, RobotConfig()
     robot_lines = []
-    for key in ("speed", "visual_range", "vd_shape", "neighbourhood", "safety_margin"):
+    for key in ("model", "speed", "visual_range", "vd_shape", "neighbourhood", "safety_margin"):
         v = getattr(rc, key)
         if v != getattr(default, key):
             robot_lines.append(f"{key} = {_quote(v) if isinstance(v, str) else (v if isinstance(v, int) else _num(v))}")
     if robot_lines:
         out += ["", "[robot]"] + robot_lines
+    if world.barn is not None:
+        out += ["", "[barn]", f"reference_length = {_num(world.barn.reference_length)}"]
     for b in world.boxes:
         out += ["", "[[box]]", f"center = {_pt(b.center)}", f"size = {_pt(b.size)}"]
         if b.yaw:

@@ -1,9 +1,10 @@
 <?xml version="1.0"?>
 <!-- rna_bullet's differential-drive robot: a 0.34 m base disc, two driven wheels
      (radius 0.05 m, track 0.26 m) on continuous joints, and two ball casters.
-     The code reads wheel radius, track width and footprint radius from this file.
-     Masses are those of a small indoor robot (about 3 kg); inertias are the
-     solid-body formulas for each shape. -->
+     The code reads wheel radius, track width, footprint, mass and limits from
+     this file (rna_bullet/robot_model.py): each wheel motor gives at most 2 N·m
+     and 40 rad/s (2 m/s at the rim). Masses are those of a small indoor robot
+     (2.9 kg); inertias are the solid-body formulas for each shape. -->
 <robot name="rna_diff_drive">
   <material name="body"><color rgba="0.15 0.45 0.85 1"/></material>
   <material name="tyre"><color rgba="0.1 0.1 0.1 1"/></material>
@@ -57,6 +58,7 @@
     <child link="left_wheel"/>
     <origin xyz="0 0.13 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
+    <limit effort="2.0" velocity="40.0"/>
     <dynamics damping="0.0" friction="0.0"/>
   </joint>
 
@@ -82,6 +84,7 @@
     <child link="right_wheel"/>
     <origin xyz="0 -0.13 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
+    <limit effort="2.0" velocity="40.0"/>
     <dynamics damping="0.0" friction="0.0"/>
   </joint>
 

@@ -16,7 +16,7 @@ from typing import Self
 import numpy as np
 import pybullet as p
 
-from ..robot_model import RobotGeometry
+from ..robot_model import RobotModel
 from ..world import World
 from .robot import DiffDrive
 
@@ -50,7 +50,13 @@ class Contact:
 class Simulation:
     """A World built in its own PyBullet client (DIRECT), stepped at 240 Hz."""
 
-    def __init__(self, world: World, geometry: RobotGeometry | None = None):
+    def __init__(self, world: World, geometry: RobotModel | None = None):
+        """``geometry``: the robot, by default the world's ``[robot] model``; another one is refused, so a
+        run never drives a robot the world file does not name."""
+        if geometry is not None and geometry.urdf != world.robot_model.urdf:
+            raise ValueError(f"the world's robot is {world.robot.model!r} ({world.robot_model.urdf.name}), "
+                             f"not {geometry.urdf.name}: the loop does not yet build the world's own robot model")
+        geometry = geometry or world.robot_model
         self.world = world
         self.client = p.connect(p.DIRECT)
         self.t = 0.0

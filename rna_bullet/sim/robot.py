@@ -1,4 +1,4 @@
-"""The differential-drive robot in PyBullet: URDF from package data, wheels by joint name, pose."""
+"""The differential-drive robot in PyBullet: the model's URDF, its wheels by joint name, its motors, its pose."""
 
 from __future__ import annotations
 
@@ -6,38 +6,43 @@ import math
 
 import pybullet as p
 
-from ..robot_model import DEFAULT_URDF, LEFT_WHEEL_JOINT, RIGHT_WHEEL_JOINT, RobotGeometry
-
-#: Torque limit of each wheel motor (N·m): enough to accelerate the 3 kg robot briskly.
-WHEEL_MAX_TORQUE = 2.0
+from ..robot_model import DEFAULT_URDF, RobotModel
 
 
 class DiffDrive:
     """One robot body in one physics client; all commands pass that client's id."""
 
-    def __init__(self, client: int, position: tuple[float, float], yaw: float, geometry: RobotGeometry | None = None):
+    def __init__(self, client: int, position: tuple[float, float], yaw: float, geometry: RobotModel | None = None):
         self.client = client
-        self.geometry = geometry or RobotGeometry.from_urdf(DEFAULT_URDF)
+        self.geometry = geometry or RobotModel.from_urdf(DEFAULT_URDF)
         self.body_id = p.loadURDF(
             str(self.geometry.urdf),
             basePosition=(position[0], position[1], self.geometry.axle_height),
             baseOrientation=p.getQuaternionFromEuler((0.0, 0.0, yaw)),
-            flags=p.URDF_USE_INERTIA_FROM_FILE,
+            flags=p.URDF_USE_INERTIA_FROM_FILE | (p.URDF_USE_IMPLICIT_CYLINDER if self.geometry.implicit_cylinders else 0),
             physicsClientId=client,
         )
         joints = {}
         for k in range(p.getNumJoints(self.body_id, physicsClientId=client)):
             info = p.getJointInfo(self.body_id, k, physicsClientId=client)
             joints[info[1].decode()] = k
-        self.left_joint = joints[LEFT_WHEEL_JOINT]
-        self.right_joint = joints[RIGHT_WHEEL_JOINT]
+        self.left_joint = joints[self.geometry.left_joint]
+        self.right_joint = joints[self.geometry.right_joint]
         self.set_wheel_speeds(0.0, 0.0)
 
     def set_wheel_speeds(self, left: float, right: float) -> None:
-        """Wheel angular velocities in rad/s, applied as velocity-controlled motors."""
+        """Wheel angular velocities in rad/s, applied as velocity-controlled motors of the model's torque.
+
+        A command beyond the model's maximum wheel speed is scaled down, both wheels alike, so the
+        curvature stays the one asked for.
+        """
+        fastest = max(abs(left), abs(right))
+        limit = self.geometry.max_wheel_speed
+        if fastest > limit:
+            left, right = left * limit / fastest, right * limit / fastest
         for joint, w in ((self.left_joint, left), (self.right_joint, right)):
             p.setJointMotorControl2(
-                self.body_id, joint, p.VELOCITY_CONTROL, targetVelocity=w, force=WHEEL_MAX_TORQUE, physicsClientId=self.client
+                self.body_id, joint, p.VELOCITY_CONTROL, targetVelocity=w, force=self.geometry.wheel_torque, physicsClientId=self.client
             )
 
     def wheel_speeds_for(self, v: float, omega: float) -> tuple[float, float]:
