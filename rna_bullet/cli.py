@@ -176,6 +176,7 @@ def cmd_import(args) -> int:
         imported = import_map(
             args.source, cell=args.cell, start=start, goal=goal, scen=args.scen, problem=args.problem,
             unknown=args.unknown, margin=args.margin, resolution=args.resolution, name=args.name,
+            robot=args.robot, speed=args.speed, reference=args.path,
         )
         save_world(imported.world, out)
     if not args.quiet:
@@ -248,6 +249,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--margin", type=float, metavar="METRES", help="the world's [robot] safety_margin for obstacle inflation (default 0.05)")
     p.add_argument("--resolution", type=float, metavar="METRES", help="MovingAI: metres per map cell (default 1.0)")
     p.add_argument("--name", help="the world's name (default: from the file name)")
+    p.add_argument("--robot", metavar="MODEL", help="the world's [robot] model: disc (default), jackal, or a URDF file")
+    p.add_argument("--speed", type=float, metavar="M/S", help="the world's [robot] speed, at most the model's maximum (default 0.5)")
+    p.add_argument("--path", metavar="FILE", help="BARN: the reference path path_N.npy for the challenge's metric "
+                                                   "(default: ../path_files/path_N.npy beside the grid, if there)")
     p.add_argument("-o", "--out", metavar="WORLD.toml", help="the world file to write, atomically (default: SOURCE's stem + .toml here)")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     # let "--start -2.5,-1" through: argparse takes only plain negative numbers for values, not pairs

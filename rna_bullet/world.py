@@ -695,9 +695,9 @@ def check_limits(world: World, file: str | None = None) -> None:
                        f"of {world.cell:g} m, over the limit of {MAX_INFLATION_CELLS} (a coarser cell or a smaller robot.safety_margin)")
 
 
-def robot_model_name(value, file: str, r: _Reader | None = None, fieldname: str = "robot.model") -> str:
+def robot_model_name(value, file: str, r: _Reader | None = None, fieldname: str = "robot.model", base: Path | None = None) -> str:
     """``[robot] model`` as the World keeps it: a shipped robot's name, or a URDF's absolute path (a relative
-    one is taken from the world file's folder, or the current one for a world made in code)."""
+    one is taken from ``base``, by default the world file's folder, or the current one for a world made in code)."""
     from .robot_model import MODELS
 
     r = r or _Reader(file)
@@ -707,7 +707,8 @@ def robot_model_name(value, file: str, r: _Reader | None = None, fieldname: str 
         return value
     if any(unicodedata.category(ch) in ("Cc", "Cs") for ch in value):
         r.fail(fieldname, f"must be a file name without control characters, got {_show(value)}")
-    base = Path(file).parent if file and not file.startswith("<") else Path(".")
+    if base is None:
+        base = Path(file).parent if file and not file.startswith("<") else Path(".")
     p = Path(value)
     return os.path.abspath(p if p.is_absolute() else base / p)
 

@@ -21,10 +21,14 @@ Conventions common to all importers:
   grid exactly. The field is padded up to whole coarse cells with the value
   unknown pixels get (``--unknown``).
 * Start and goal must be free on the grid dilated by the robot's footprint
-  (read from the URDF) plus the world's ``[robot] safety_margin`` — the
-  planners' inflation of ALGORITHM.md Section 1 — with the field's boundary
-  counted as a wall, and connected on that grid (8-connected, no corner
-  cutting). Otherwise a one-line :class:`~rna_bullet.world.WorldError`.
+  (the inscribed radius of ``[robot] model``, a disc's radius: what the
+  planners inflate by, see rna_bullet/footprint.py) plus the world's
+  ``[robot] safety_margin`` — the planners' inflation of ALGORITHM.md
+  Section 1 — with the field's boundary counted as a wall, and connected on
+  that grid (8-connected, no corner cutting). Otherwise a one-line
+  :class:`~rna_bullet.world.WorldError`.
+* ``robot`` (``--robot``) and ``speed`` (``--speed``) set the world's
+  ``[robot] model`` and cruise speed; by default the disc at 0.5 m/s.
 
 Errors are :class:`~rna_bullet.world.WorldError`: one line naming the file,
 the field and the problem; the command line turns them into exit code 2.
@@ -40,10 +44,13 @@ import numpy as np
 
 from ..world import (
     DEFAULT_SAFETY_MARGIN,
+    DEFAULT_SPEED,
     MAX_CELL,
     MAX_GRID_CELLS,
+    MAX_ROBOT_SPEED,
     MAX_SAFETY_MARGIN,
     MIN_CELL,
+    MIN_ROBOT_SPEED,
     RobotConfig,
     World,
     WorldError,
@@ -52,6 +59,7 @@ from ..world import (
     dump_world,
     input_status,
     parse_toml,
+    robot_model_name,
     world_from_dict,
 )
 from .boxes import boxes_from_occupancy, check_endpoints, resample
@@ -89,11 +97,33 @@ class Imported:
         )
 
 
-def robot_footprint() -> float:
-    """The robot's footprint radius, from the URDF."""
-    from ..robot_model import RobotGeometry
+def robot_footprint(world: World | None = None) -> float:
+    """The radius the planners inflate by: the inscribed radius of the world's robot model (a disc's radius;
+    by default the disc's)."""
+    from ..robot_model import load_model
 
-    return RobotGeometry.from_urdf().footprint_radius
+    return (world.robot_model if world is not None else load_model()).inscribed_radius
+
+
+def check_robot(robot: str | None, speed: float | None, file: str) -> RobotConfig:
+    """``--robot`` and ``--speed``: a robot model that loads (a URDF path taken from the current folder) and
+    a cruise speed within the world files' limits and the model's maximum; the margin is set later."""
+    from ..robot_model import RobotModelError, load_model
+
+    model = robot_model_name("disc" if robot is None else robot, file, fieldname="--robot", base=Path.cwd())
+    try:
+        vmax = load_model(model).max_speed
+    except RobotModelError as exc:
+        raise WorldError(file, "--robot", str(exc)) from None
+    if speed is None:
+        return RobotConfig(model=model, speed=min(DEFAULT_SPEED, vmax))
+    if isinstance(speed, bool) or not (isinstance(speed, (int, float)) and math.isfinite(speed)):
+        raise WorldError(file, "--speed", f"must be a number of m/s, got {speed!r}")
+    if not MIN_ROBOT_SPEED <= speed <= MAX_ROBOT_SPEED:
+        raise WorldError(file, "--speed", f"{speed:g} m/s lies outside the limits [{MIN_ROBOT_SPEED:g}, {MAX_ROBOT_SPEED:g}] m/s")
+    if speed > vmax + 1e-9:
+        raise WorldError(file, "--speed", f"{speed:g} m/s exceeds the robot model's maximum of {vmax:g} m/s")
+    return RobotConfig(model=model, speed=float(speed))
 
 
 def coarse_shape(fine_shape: tuple[int, int], fine: float, cell: float) -> tuple[int, int]:
@@ -158,6 +188,7 @@ def grid_world(
     notes: tuple[str, ...] = (),
     start_yaw: float | None = None,
     robot_radius: float | None = None,
+    robot: RobotConfig | None = None,
 ) -> Imported:
     """A world of boxes from a fine occupancy grid (origin at the field's origin), start and goal in world metres."""
     shape = coarse_shape(occ_fine.shape, fine, cell)
@@ -186,7 +217,7 @@ def grid_world(
         goal=goal,
         cell=cell,
         start_yaw=start_yaw,
-        robot=RobotConfig(safety_margin=margin),
+        robot=replace(robot or RobotConfig(), safety_margin=margin),
         boxes=boxes_from_occupancy(occ, cell),
         source=file,
         description=description,
@@ -200,7 +231,7 @@ def finish(world, occ, file, shift, fine, margin, start_field, goal_field, descr
     world = replace(world, name=default_world_name(world.name))
     check_limits(world, file)  # the world file's limits (inflation in cells, obstacle count, ...) before the grids are inflated
     grid = world.grid
-    radius = robot_footprint() if robot_radius is None else robot_radius
+    radius = robot_footprint(world) if robot_radius is None else robot_radius
 
     def describe(c):
         x, y = grid.center(c)
@@ -224,8 +255,14 @@ def import_map(
     margin: float | None = None,
     resolution: float | None = None,
     name: str | None = None,
+    robot: str | None = None,
+    speed: float | None = None,
+    reference: str | Path | None = None,
 ) -> Imported:
-    """Import SOURCE (by suffix: .yaml/.yml ROS, .map MovingAI, .npy BARN); see the module docstring."""
+    """Import SOURCE (by suffix: .yaml/.yml ROS, .map MovingAI, .npy BARN); see the module docstring.
+
+    ``reference``: BARN only, the reference path (``path_N.npy``) for the challenge's metric; by default the
+    one beside the grid (``../path_files/path_N.npy``) when it exists."""
     path = Path(source)
     file = str(path)
     if unknown not in UNKNOWN_CHOICES:
@@ -236,18 +273,22 @@ def import_map(
         raise WorldError(file, "--scen", "scenario files are for MovingAI .map files only")
     if resolution is not None and suffix != ".map":
         raise WorldError(file, "--resolution", "only MovingAI maps take a resolution (ROS maps and BARN have their own)")
+    if reference is not None and suffix != ".npy":
+        raise WorldError(file, "--path", "only BARN grids take a reference path")
+    robot_config = check_robot(robot, speed, file)
     if suffix in (".yaml", ".yml"):
         from .ros_map import import_ros_map
 
-        out = import_ros_map(path, cell=cell, start=start, goal=goal, unknown=unknown, margin=margin, name=name)
+        out = import_ros_map(path, cell=cell, start=start, goal=goal, unknown=unknown, margin=margin, name=name, robot=robot_config)
     elif suffix == ".map":
         from .movingai import import_movingai
 
-        out = import_movingai(path, cell=cell, start=start, goal=goal, scen=scen, problem=problem, margin=margin, resolution=resolution, name=name)
+        out = import_movingai(path, cell=cell, start=start, goal=goal, scen=scen, problem=problem, margin=margin, resolution=resolution,
+                              name=name, robot=robot_config)
     elif suffix == ".npy":
         from .barn import import_barn
 
-        out = import_barn(path, cell=cell, start=start, goal=goal, margin=margin, name=name)
+        out = import_barn(path, cell=cell, start=start, goal=goal, margin=margin, name=name, robot=robot_config, reference=reference)
     else:
         raise WorldError(file, "", f"unknown map type {suffix or '(no suffix)'!r}: expected a ROS map .yaml, a MovingAI .map or a BARN grid_N.npy")
     return out

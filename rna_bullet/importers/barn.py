@@ -15,29 +15,36 @@ default 0.15 m cell the grid is BARN's: grid cell (r, c) is world cell
 cell) from y = 0 to 5.1. The start (2.25, 3.0) lies on a cell corner; as for
 every world, the robot spawns at its cell's centre (2.325, 3.075).
 
-BARN's robot (a Jackal) is larger than ours: the planners inflate the
-0.15 m grid by the footprint (0.17 m) + ``[robot] safety_margin`` (default 0.05 m).
+BARN's robot is a Jackal (``--robot jackal``, 0.508 x 0.430 m); by default the
+world keeps the disc (0.17 m). The planners inflate the 0.15 m grid by the
+robot's inscribed radius + ``[robot] safety_margin`` (default 0.05 m).
+
+The reference path for the challenge's metric (rna_bullet/barn.py) is
+``path_N.npy``: given with ``reference`` (``--path``), or found beside the
+grid as ``../path_files/path_N.npy`` (the benchmark's layout). With it, and
+BARN's own start and goal, the world gets ``[barn] reference_length``.
 """
 
 from __future__ import annotations
 
 import io
 import re
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from ..world import Box, Cylinder, RobotConfig, World, WorldError, read_input, static_occupancy
+from ..barn import GOAL, START, optimal_time, reference_length
+from ..world import BarnConfig, Box, Cylinder, RobotConfig, World, WorldError, read_input, static_occupancy
 from . import MAX_NPY_BYTES, check_cell, check_margin, finish
 
 BARN_CELL = 0.15
 CYLINDER_RADIUS = 0.075
 SHIFT = (4.5, 0.0)
 FIELD = (4.5, 14.1)
-START = (-2.25, 3.0)
-GOAL = (-2.25, 13.0)
 START_YAW = 90.0
 GRID_SHAPE = (30, 30)
+MAX_PATH_CELLS = GRID_SHAPE[0] * GRID_SHAPE[1]  # a path_N.npy visits each cell at most once (its first point twice)
 
 
 def cylinder_center(r: int, c: int) -> tuple[float, float]:
@@ -45,11 +52,11 @@ def cylinder_center(r: int, c: int) -> tuple[float, float]:
     return (-4.425 + BARN_CELL * r, 5.175 + BARN_CELL * c)
 
 
-def read_grid(path: Path) -> np.ndarray:
-    """The 30 x 30 grid of a grid_N.npy. The .npy header (shape, dtype) is read and checked first, so a
-    file that claims a huge shape or holds objects is refused before its data is read; never unpickled."""
+def _read_npy(path: Path, what: str, check_header) -> np.ndarray:
+    """An integer .npy array, its header (shape, dtype) read and given to ``check_header(shape)`` first, so
+    a file that claims a huge shape or holds objects is refused before its data is read; never unpickled."""
     file = str(path)
-    raw = read_input(path, MAX_NPY_BYTES, "BARN grid_N.npy file")
+    raw = read_input(path, MAX_NPY_BYTES, what)
     fh = io.BytesIO(raw)
     try:
         version = np.lib.format.read_magic(fh)
@@ -57,23 +64,67 @@ def read_grid(path: Path) -> np.ndarray:
         shape, _fortran, dtype = read_header(fh)
     except (ValueError, OSError, EOFError, SyntaxError, RecursionError, TypeError) as exc:
         raise WorldError(file, "", f"not a numpy .npy array ({str(exc)[:60]})") from None
-    if tuple(shape) != GRID_SHAPE:
-        raise WorldError(file, "shape", f"a BARN grid is {GRID_SHAPE[0]} x {GRID_SHAPE[1]}, got {tuple(shape)}")
+    check_header(tuple(shape))
     if dtype.hasobject or dtype.kind not in "biu":
-        raise WorldError(file, "dtype", f"a BARN grid holds integers 0 and 1, got dtype {dtype}")
+        raise WorldError(file, "dtype", f"{what} holds integers, got dtype {dtype}")
     try:
-        grid = np.load(io.BytesIO(raw), allow_pickle=False)
+        return np.load(io.BytesIO(raw), allow_pickle=False)
     except (ValueError, OSError, EOFError) as exc:
         raise WorldError(file, "", f"not a numpy .npy array ({str(exc)[:60]})") from None
+
+
+def read_grid(path: Path) -> np.ndarray:
+    """The 30 x 30 grid of a grid_N.npy (0 free, 1 obstacle)."""
+    file = str(path)
+
+    def check(shape):
+        if shape != GRID_SHAPE:
+            raise WorldError(file, "shape", f"a BARN grid is {GRID_SHAPE[0]} x {GRID_SHAPE[1]}, got {shape}")
+
+    grid = _read_npy(path, "a BARN grid_N.npy file", check)
     if not np.isin(grid, (0, 1)).all():
         raise WorldError(file, "values", "a BARN grid holds 0 (free) and 1 (obstacle) only")
     return grid.astype(bool)
 
 
-def import_barn(path, *, cell=None, start=None, goal=None, margin=None, name=None) -> object:
+def read_path(path: Path) -> np.ndarray:
+    """The reference path of a path_N.npy: (N, 2) grid cells (row, column) of the 30 x 30 grid, N ≥ 2."""
+    file = str(path)
+
+    def check(shape):
+        if len(shape) != 2 or shape[1] != 2 or not 2 <= shape[0] <= MAX_PATH_CELLS + 1:
+            raise WorldError(file, "shape", f"a BARN reference path is (N, 2) cells with 2 <= N <= {MAX_PATH_CELLS + 1}, got {shape}")
+
+    cells = _read_npy(path, "a BARN path_N.npy file", check)
+    if not ((cells >= 0) & (cells < np.array(GRID_SHAPE))).all():
+        raise WorldError(file, "values", f"a BARN reference path holds cells (row, column) of the {GRID_SHAPE[0]} x {GRID_SHAPE[1]} grid")
+    return cells.astype(np.int64)
+
+
+def reference_file(grid_path: Path) -> Path | None:
+    """``../path_files/path_N.npy`` beside ``grid_files/grid_N.npy`` (the benchmark's layout), if it exists."""
+    m = re.fullmatch(r"grid_(\d+)", grid_path.stem)
+    if m is None:
+        return None
+    candidate = grid_path.parent.parent / "path_files" / f"path_{m.group(1)}.npy"
+    return candidate if candidate.is_file() else None
+
+
+def import_barn(path, *, cell=None, start=None, goal=None, margin=None, name=None, robot: RobotConfig | None = None,
+                reference=None) -> object:
     path = Path(path)
     file = str(path)
     grid = read_grid(path)
+    if reference is not None and (start is not None or goal is not None):
+        raise WorldError(str(reference), "--path", "the reference path is for BARN's own start and goal: give --path or --start/--goal")
+    if reference is None and start is None and goal is None:
+        reference = reference_file(path)
+    barn = None
+    notes = ()
+    if reference is not None:
+        length = reference_length(read_path(Path(reference)))
+        barn = BarnConfig(reference_length=round(length, 6))
+        notes = (f"reference path {Path(reference).name}: {length:.3f} m with BARN's start and goal, OT = {optimal_time(length):.3f} s at 2 m/s",)
     cell = check_cell(cell, BARN_CELL, file)
     margin = check_margin(margin, file)
     m = re.search(r"(\d+)", path.stem)
@@ -101,7 +152,7 @@ def import_barn(path, *, cell=None, start=None, goal=None, margin=None, name=Non
         goal=w_goal,
         cell=cell,
         start_yaw=START_YAW if start is None and goal is None else None,
-        robot=RobotConfig(safety_margin=margin),
+        robot=replace(robot or RobotConfig(), safety_margin=margin),
         boxes=walls,
         cylinders=cylinders,
         source=file,
@@ -110,6 +161,7 @@ def import_barn(path, *, cell=None, start=None, goal=None, margin=None, name=Non
             f"corridor walls; world = BARN + ({sx:g}, {sy:g}) m; start {list(src_start)}, goal {list(src_goal)} in BARN coordinates"
         ),
         tags=("imported", "barn"),
+        barn=barn,
     )
     occ = static_occupancy(world)
     return finish(
@@ -122,5 +174,5 @@ def import_barn(path, *, cell=None, start=None, goal=None, margin=None, name=Non
         "--start",
         "--goal",
         lambda x, y, c: f"({x:g}, {y:g}) (BARN coordinates; cell {c})",
-        (f"shift: world = BARN + ({sx:g}, {sy:g}) m; BARN grid cell (r, c) → world cell (r, 34 + c) at 0.15 m",),
+        (f"shift: world = BARN + ({sx:g}, {sy:g}) m; BARN grid cell (r, c) → world cell (r, 34 + c) at 0.15 m", *notes),
     )

@@ -132,7 +132,8 @@ def read_scen(path: str | Path) -> list[Problem]:
     return out
 
 
-def import_movingai(path, *, cell=None, start=None, goal=None, scen=None, problem=None, margin=None, resolution=None, name=None):
+def import_movingai(path, *, cell=None, start=None, goal=None, scen=None, problem=None, margin=None, resolution=None, name=None,
+                    robot=None):
     path = Path(path)
     file = str(path)
     blocked = read_map(path)
@@ -197,4 +198,5 @@ def import_movingai(path, *, cell=None, start=None, goal=None, scen=None, proble
         description=f"imported from MovingAI map {path.name} ({w} x {h} cells of {res:g} m; row 0 of the map is the top){desc_extra}",
         tags=("imported", "movingai"),
         notes=(f"map cell (column x, row y) → world cell (x, {h - 1} − y) at {res:g} m per map cell",),
+        robot=robot,
     )

@@ -307,7 +307,7 @@ def classify(values: np.ndarray, maxval: int, negate: bool, occupied_thresh: flo
 # --------------------------------------------------------------------------- import
 
 
-def import_ros_map(path, *, cell=None, start=None, goal=None, unknown="occupied", margin=None, name=None):
+def import_ros_map(path, *, cell=None, start=None, goal=None, unknown="occupied", margin=None, name=None, robot=None):
     path = Path(path)
     file = str(path)
     meta = read_map_yaml(path)
@@ -348,4 +348,5 @@ def import_ros_map(path, *, cell=None, start=None, goal=None, unknown="occupied"
         description=f"imported from ROS map {path.name} ({meta['mode']}, {res:g} m/pixel); world = map frame + ({shift[0]:g}, {shift[1]:g})",
         tags=("imported", "ros_map"),
         notes=notes,
+        robot=robot,
     )
