@@ -9,6 +9,16 @@ backwards as forwards: when the path lies behind, the robot reverses along it
 rather than turning round (as Nav2's regulated pure pursuit may), which halves
 the worst turn in place and keeps it from dawdling on the spot when a moving
 obstacle makes it step back. numpy only.
+
+``regulate`` turns on Nav2's regulated pure pursuit (Macenski et al., "Regulated
+Pure Pursuit for Robot Path Tracking", 2023; nav2_regulated_pure_pursuit_controller)
+for a robot that drives fast: the look-ahead grows with speed
+(:func:`lookahead_distance`), the speed falls on tight curvature
+(:func:`curvature_speed`) and near known obstacles (:func:`proximity_speed`,
+from the clearance the loop measures on its map), and the command changes no
+faster than the robot's acceleration limits allow (:func:`limit_acceleration`,
+as Nav2's velocity smoother with scaled velocities). Off (the default), the
+controller is exactly the fixed-look-ahead one above.
 """
 
 from __future__ import annotations
@@ -32,14 +42,127 @@ class PurePursuitConfig:
     arrive_slow_radius: float = 0.4  # metres: slow down toward the end of the path
     allow_reverse: bool = True  # drive backwards when the path lies behind
     reverse_hysteresis: float = math.radians(30)  # change direction only for this much less heading error
+    # Regulated pure pursuit (Nav2's parameter names and defaults in the comments); used only when ``regulate``.
+    regulate: bool = False
+    lookahead_time: float = 1.5  # s: L_d = |v|·lookahead_time (lookahead_time) ...
+    min_lookahead: float = 0.3  # ... clamped to [min_lookahead_dist, max_lookahead_dist]
+    max_lookahead: float = 0.9
+    curvature_lookahead: float = 0.6  # m: the curvature that regulates the speed is the one toward the path point this far
+    #   ahead, so the robot slows before a bend, not in it (use_fixed_curvature_lookahead, curvature_lookahead_dist)
+    min_turn_radius: float = 0.9  # m: below this path radius the speed falls with it (regulated_linear_scaling_min_radius)
+    min_regulated_speed: float = 0.25  # m/s: the regulated speed's floor (regulated_linear_scaling_min_speed)
+    slow_distance: float = 0.6  # m: nearer a known obstacle than this the speed falls with the distance (cost_scaling_dist)
+    slow_gain: float = 1.0  # (cost_scaling_gain)
+    max_acceleration: float = math.inf  # m/s², from the robot model
+    max_yaw_acceleration: float = math.inf  # rad/s², from the robot model
+    control_period: float = 1.0 / 60.0  # s between calls: what the acceleration limits allow per call
+
+    @classmethod
+    def for_robot(cls, model, speed: float, regulate: bool = False, **overrides) -> PurePursuitConfig:
+        """The controller of a robot model (robot_model.RobotModel) at cruise speed ``speed`` (at most its maximum).
+
+        Unregulated: today's controller, its yaw rate (2 rad/s) capped by the model's. Regulated: the yaw rate
+        that turns the robot on the spot with its wheels at the cruise speed, 2·speed / track, and the model's
+        acceleration limits.
+        """
+        if speed > model.max_speed + 1e-9:
+            raise ValueError(f"speed {speed:g} m/s exceeds the robot model's maximum of {model.max_speed:g} m/s")
+        base = cls()
+        if not regulate:
+            fields = {"speed": speed, "max_yaw_rate": min(base.max_yaw_rate, model.max_yaw_rate)}
+        else:
+            fields = {"speed": speed, "regulate": True, "max_yaw_rate": min(2.0 * speed / model.track_width, model.max_yaw_rate),
+                      "max_acceleration": model.max_acceleration, "max_yaw_acceleration": model.max_yaw_acceleration}
+        return cls(**{**fields, **overrides})
 
 
 @dataclass(frozen=True)
 class ControllerState:
-    """The controller's memory between calls: turning on the spot, and driving backwards."""
+    """The controller's memory between calls: turning on the spot, driving backwards, and (regulated) the last command."""
 
     turning: bool = False
     reverse: bool = False
+    v: float = 0.0  # the last command (regulated only: the acceleration limits start from it)
+    omega: float = 0.0
+
+
+# --------------------------------------------------------------------------- regulation (Nav2 RPP heuristics)
+
+
+def lookahead_distance(speed: float, cfg: PurePursuitConfig) -> float:
+    """L_d: the fixed ``lookahead``, or (regulated) |v|·lookahead_time clamped to [min_lookahead, max_lookahead]."""
+    if not cfg.regulate:
+        return cfg.lookahead
+    return min(max(abs(speed) * cfg.lookahead_time, cfg.min_lookahead), cfg.max_lookahead)
+
+
+def curvature_speed(v: float, curvature: float, min_radius: float) -> float:
+    """Nav2's curvature constraint: on a path radius r = 1/|κ| below ``min_radius``, v·r / min_radius."""
+    radius = math.inf if curvature == 0 else abs(1.0 / curvature)
+    return v * radius / min_radius if radius < min_radius else v
+
+
+def proximity_speed(v: float, clearance: float, slow_distance: float, gain: float = 1.0) -> float:
+    """Nav2's cost constraint, on the distance itself: nearer than ``slow_distance`` to the closest known
+    obstacle, v·gain·clearance / slow_distance (Nav2 recovers that distance from the inflation cost)."""
+    if clearance < slow_distance:
+        return v * gain * max(clearance, 0.0) / slow_distance
+    return v
+
+
+def stopping_speed(distance: float, max_acc: float, end_speed: float = 0.0) -> float:
+    """The highest speed from which the robot can still slow to ``end_speed`` within ``distance``: √(v_end² + 2·a·d)."""
+    return math.sqrt(end_speed * end_speed + 2.0 * max_acc * max(distance, 0.0))
+
+
+def distance_to_stop(path, position) -> float:
+    """How far along the path, from the robot's closest point, lies the first place it must stop: a vertex that
+    bends by more than SHARP_BEND (it turns there on the spot) or the path's end."""
+    pts = [(float(q[0]), float(q[1])) for q in path]
+    if len(pts) < 2:
+        return math.dist(pts[0], (float(position[0]), float(position[1])))
+    k0, segs = closest_segment(pts, position)
+    _, _, dx, dy, u = segs[k0]
+    ahead = (1.0 - u) * math.hypot(dx, dy)
+    heading = math.atan2(dy, dx) if dx or dy else None
+    for _, _, dx, dy, _ in segs[k0 + 1:]:
+        if not (dx or dy):
+            continue
+        if heading is not None and abs(wrap_angle(math.atan2(dy, dx) - heading)) > SHARP_BEND:
+            return ahead
+        heading = math.atan2(dy, dx)
+        ahead += math.hypot(dx, dy)
+    return ahead
+
+
+def regulated_speed(v: float, curvature: float, clearance: float, cfg: PurePursuitConfig) -> float:
+    """The speed after both constraints, as Nav2 applies them: the lower of the two, at least
+    ``min_regulated_speed``, at most ``v``."""
+    slowed = min(curvature_speed(v, curvature, cfg.min_turn_radius), proximity_speed(v, clearance, cfg.slow_distance, cfg.slow_gain))
+    return min(max(slowed, cfg.min_regulated_speed), v)
+
+
+def limit_acceleration(v: float, omega: float, v_prev: float, omega_prev: float, max_acc: float, max_yaw_acc: float,
+                       dt: float) -> tuple[float, float]:
+    """The command (v, ω) moved from the previous one by no more than the acceleration limits allow in ``dt``.
+
+    As Nav2's velocity smoother with scaled velocities: the command is first scaled by the factor η that
+    brings its most limited component within reach (so ω/v, the curvature, is kept), then each component
+    is clamped (in case η pushed another out of its own reach).
+    """
+    eta = 1.0
+    for cmd, prev, acc in ((v, v_prev, max_acc), (omega, omega_prev, max_yaw_acc)):
+        step = acc * dt
+        if abs(cmd - prev) > step and cmd != 0.0:
+            reachable = prev + math.copysign(step, cmd - prev)
+            ratio = reachable / cmd
+            if 0.0 < ratio and abs(1.0 - ratio) > abs(1.0 - eta):
+                eta = ratio
+    out = []
+    for cmd, prev, acc in ((v * eta, v_prev, max_acc), (omega * eta, omega_prev, max_yaw_acc)):
+        step = acc * dt
+        out.append(min(max(cmd, prev - step), prev + step))
+    return out[0], out[1]
 
 
 def heading_error(pose, target, cfg: PurePursuitConfig, reverse: bool) -> tuple[float, bool]:
@@ -110,24 +233,42 @@ def closest_segment(path, position) -> tuple[int, list[tuple[float, float, float
     return k0, segs
 
 
+SHARP_BEND = math.radians(50)  # a sharper bend is rounded late (corner_capture), so the robot turns there on the spot
+
+
 def corner_capture(bend: float) -> float:
     """How near a vertex the robot must come before the carrot rounds it: 15 cm for gentle bends, 5 cm for sharp."""
-    return 0.15 if bend <= math.radians(50) else 0.05
+    return 0.15 if bend <= SHARP_BEND else 0.05
 
 
 def wrap_angle(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-def pure_pursuit(pose, path: np.ndarray, cfg: PurePursuitConfig, state: ControllerState = ControllerState()
-                 ) -> tuple[float, float, ControllerState]:
+def pure_pursuit(pose, path: np.ndarray, cfg: PurePursuitConfig, state: ControllerState = ControllerState(),
+                 clearance: float = math.inf) -> tuple[float, float, ControllerState]:
     """(v, ω, state) that steer the robot at ``pose`` = (x, y, yaw) along ``path`` ((N, 2) metres).
 
-    ``state`` is what the previous call returned (turning in place; reversing).
-    v < 0 drives backwards; α is then measured from the robot's rear.
+    ``state`` is what the previous call returned (turning in place; reversing; the last command).
+    v < 0 drives backwards; α is then measured from the robot's rear. ``clearance``: the distance from the
+    robot's footprint to the nearest obstacle it knows of (regulated only).
     """
+    if cfg.regulate:
+        return _regulated(pose, path, cfg, state, clearance)
+    return _pursue(pose, path, cfg, state, cfg.lookahead)
+
+
+def _regulated(pose, path, cfg: PurePursuitConfig, state: ControllerState, clearance: float) -> tuple[float, float, ControllerState]:
+    """Regulated pure pursuit: the look-ahead from the last speed, both speed constraints, the acceleration limits."""
+    v, omega, nxt = _pursue(pose, path, cfg, state, lookahead_distance(state.v, cfg), clearance)
+    v, omega = limit_acceleration(v, omega, state.v, state.omega, cfg.max_acceleration, cfg.max_yaw_acceleration, cfg.control_period)
+    return v, omega, ControllerState(nxt.turning, nxt.reverse, v, omega)
+
+
+def _pursue(pose, path, cfg: PurePursuitConfig, state: ControllerState, lookahead: float, clearance: float = math.inf
+            ) -> tuple[float, float, ControllerState]:
     x, y, _ = pose
-    target, at_end = lookahead_point(path, (x, y), cfg.lookahead, corner_capture)
+    target, at_end = lookahead_point(path, (x, y), lookahead, corner_capture)
     dist = math.hypot(target[0] - x, target[1] - y)
     if dist < 1e-6:
         return 0.0, 0.0, ControllerState(False, state.reverse)
@@ -143,6 +284,12 @@ def pure_pursuit(pose, path: np.ndarray, cfg: PurePursuitConfig, state: Controll
         v = min(v, cfg.speed * max(0.25, dist / cfg.arrive_slow_radius))
     ld = max(dist, 1e-3)
     kappa = 2.0 * math.sin(alpha) / ld
+    if cfg.regulate:
+        ahead, _ = lookahead_point(path, (x, y), cfg.curvature_lookahead)  # rounds every bend: the curvature to come
+        bend = heading_error(pose, ahead, cfg, reverse)[0] if math.dist(ahead, (x, y)) > 1e-6 else 0.0
+        kappa_ahead = 2.0 * math.sin(bend) / max(math.dist(ahead, (x, y)), 1e-3)
+        v = min(v, regulated_speed(cfg.speed, kappa_ahead, clearance, cfg),
+                stopping_speed(distance_to_stop(path, (x, y)), cfg.max_acceleration))
     omega = kappa * v  # the yaw rate that bends the driving direction toward the target, either way round
     if abs(omega) > cfg.max_yaw_rate:  # keep the curvature, lower the speed
         v *= cfg.max_yaw_rate / abs(omega)
