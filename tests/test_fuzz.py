@@ -67,9 +67,11 @@ def valid_worlds(draw, max_cells: int = MAX_GRID_CELLS):
     if draw(st.booleans()):
         w["robot"] = {"speed": draw(st.floats(MIN_ROBOT_SPEED, MAX_ROBOT_SPEED)), "visual_range": draw(st.integers(1, 8)),
                       "vd_shape": draw(st.sampled_from(["square", "circle"])), "neighbourhood": draw(st.sampled_from([4, 8]))}
-    w["box"] = [{"center": [draw(st.floats(0.4, 0.6)) * sx, draw(st.floats(0.2, 0.8)) * sy],
-                 "size": [draw(st.floats(0.1, 1.0)), draw(st.floats(0.1, 1.0))], "yaw": draw(st.floats(-90, 90))}
-                for _ in range(draw(st.integers(0, 3)))]
+    boxes = [{"center": [draw(st.floats(0.4, 0.6)) * sx, draw(st.floats(0.2, 0.8)) * sy],
+              "size": [draw(st.floats(0.1, 1.0)), draw(st.floats(0.1, 1.0))], "yaw": draw(st.floats(-90, 90))}
+             for _ in range(draw(st.integers(0, 3)))]
+    # well apart: on a small field a box may otherwise reach into the start's or the goal's cell
+    w["box"] = [b for b in boxes if all(math.dist(b["center"], p) > math.hypot(*b["size"]) / 2 + 1.5 * cell for p in (w["start"], w["goal"]))]
     w["mover"] = [{"radius": draw(st.floats(0.1, 0.4)), "speed": draw(st.floats(0.1, MAX_MOVER_SPEED)),
                    "path": [[0.5 * sx, 0.3 * sy], [0.5 * sx, 0.7 * sy]]} for _ in range(draw(st.integers(0, 2)))]
     w["walls"] = draw(st.booleans())
