@@ -4,20 +4,18 @@
     world = rna_bullet.load_world("worlds/default.toml")
     result = rna_bullet.run(world, planner="rna", seed=0, mode="physics")
     print(result.status, result.to_json()[:80])
+
+``run`` is one :class:`Episode` (reset, tick until done) over a backend, PyBullet physics or
+the paper's grid world (docs/architecture.md); planners are found by name in a registry
+(``register_planner``); ``rna_bullet.env.NavEnv`` is a gymnasium environment over it.
+Importing the package, loading worlds and grid-world runs do not import PyBullet.
 """
 
-from .planning import PLANNERS, MSACResult, make_planner, msac
+from .episode import Episode, RunConfig, run
+from .planning import PLANNERS, MSACResult, make_planner, msac, planner_names, register_planner
 from .result import RunResult
 from .world import World, WorldError, load_world
 
-
-def __getattr__(name: str):
-    """``run`` and ``RunConfig`` load PyBullet: import them only when asked for."""
-    if name in ("run", "RunConfig"):
-        from . import runner
-
-        return getattr(runner, name)
-    raise AttributeError(f"module 'rna_bullet' has no attribute {name!r}")
-
-__all__ = ["PLANNERS", "MSACResult", "RunConfig", "RunResult", "World", "WorldError", "load_world", "make_planner", "msac", "run"]
+__all__ = ["PLANNERS", "Episode", "MSACResult", "RunConfig", "RunResult", "World", "WorldError", "load_world", "make_planner",
+           "msac", "planner_names", "register_planner", "run"]
 __version__ = "0.1.0"

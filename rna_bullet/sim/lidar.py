@@ -19,20 +19,24 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-DEFAULT_HEIGHT = 0.2  # metres above the ground: below every obstacle's top (default height 1 m)
+from ..constants import ray_start_offset
+from ..types import Scan
+from ..world import SensorConfig
+
+_SENSOR = SensorConfig()  # the defaults, from the one place that holds them
 
 
 @dataclass(frozen=True)
 class LidarConfig:
-    """The sensor: ray count, range, height, rate, and its imperfections."""
+    """The sensor: ray count, range, height, rate, and its imperfections (a world's [sensor], see for_world)."""
 
     max_range: float  # metres from the robot's base; covers the visual domain (see for_world)
-    n_rays: int = 360
-    height: float = DEFAULT_HEIGHT
-    rate_hz: float = 10.0  # scans per second; the loop decides when to call scan()
+    n_rays: int = _SENSOR.rays
+    height: float = _SENSOR.height
+    rate_hz: float = _SENSOR.rate  # scans per second; the loop decides when to call scan()
     start_offset: float = 0.25  # rays start this far from the base: outside the robot's footprint
-    range_sigma: float = 0.0  # Gaussian range noise, metres
-    dropout: float = 0.0  # fraction of rays that return nothing (NaN range)
+    range_sigma: float = _SENSOR.range_sigma  # Gaussian range noise, metres
+    dropout: float = _SENSOR.dropout  # fraction of rays that return nothing (NaN range)
     num_threads: int = 1  # rayTestBatch threads (1: deterministic and polite on shared cores)
 
     def __post_init__(self):
@@ -41,9 +45,9 @@ class LidarConfig:
         if not (0.0 <= self.dropout < 1.0) or self.range_sigma < 0:
             raise ValueError("need 0 <= dropout < 1 and range_sigma >= 0")
 
-    @classmethod
-    def for_world(cls, world, footprint_radius: float = 0.2, **kwargs) -> LidarConfig:
-        """A lidar whose range covers the whole visual domain of the world's robot.
+    @staticmethod
+    def reach(world) -> float:
+        """The distance from the robot's base to the farthest point of its visual domain.
 
         Square VD: every cell within Chebyshev distance r of the robot's cell,
         whose far corners lie (r + ½)·δ·√2 from that cell's centre (the
@@ -51,37 +55,22 @@ class LidarConfig:
         circle VD: (r + ½)·δ.
         """
         r, d = world.robot.visual_range, world.cell
-        reach = (r + 0.5) * d * (math.sqrt(2.0) if world.robot.vd_shape == "square" else 1.0)
-        kwargs.setdefault("start_offset", footprint_radius + 0.02)
-        return cls(max_range=reach, **kwargs)
+        return (r + 0.5) * d * (math.sqrt(2.0) if world.robot.vd_shape == "square" else 1.0)
+
+    @classmethod
+    def for_world(cls, world, footprint_radius: float = 0.2, sensor: SensorConfig | None = None, **kwargs) -> LidarConfig:
+        """The lidar of ``sensor`` (default: the world's [sensor] table); its range, unless set, covers
+        the whole visual domain of the world's robot (:meth:`reach`). ``kwargs`` override single fields."""
+        s = world.sensor if sensor is None else sensor
+        kwargs.setdefault("start_offset", ray_start_offset(footprint_radius))
+        kwargs.setdefault("max_range", cls.reach(world) if s.range is None else s.range)
+        for name, value in (("n_rays", s.rays), ("height", s.height), ("rate_hz", s.rate), ("range_sigma", s.range_sigma), ("dropout", s.dropout)):
+            kwargs.setdefault(name, value)
+        return cls(**kwargs)
 
     @property
     def period(self) -> float:
         return 1.0 / self.rate_hz
-
-
-@dataclass(frozen=True)
-class Scan:
-    """One sweep. Arrays have one entry per ray.
-
-    ``angles``: world-frame bearing of each ray (radians); ``ranges``: distance
-    from ``origin`` to the hit, ``max_range`` when nothing lies within range,
-    NaN for a dropped ray; ``hit``: the ray hit something within range;
-    ``points``: (N, 2) world coordinates origin + range·(cos, sin), NaN where
-    dropped (so a point keeps its ray's index).
-    """
-
-    t: float
-    origin: tuple[float, float]
-    angles: np.ndarray
-    ranges: np.ndarray
-    hit: np.ndarray
-    points: np.ndarray
-    max_range: float
-
-    @property
-    def hit_points(self) -> np.ndarray:
-        return self.points[self.hit]
 
 
 class Lidar:
