@@ -32,6 +32,9 @@ TIME_LIMIT = 100.0  # s, from the moment the robot starts to move
 GOAL_RADIUS = 1.0  # m: success once the robot is this close to the goal
 START_RADIUS = 0.1  # m: the clock starts once the robot is this far from where it stood
 CLIP = (2.0, 8.0)  # T is clipped to [2·OT, 8·OT]
+#: Seconds a run under the protocol (``bench --protocol barn``) is given beyond TIME_LIMIT: the challenge's clock
+#: starts only once the robot has moved START_RADIUS, so :func:`judge`, not the run's own limit, says when it ran out.
+CLOCK_ALLOWANCE = 10.0
 
 
 def path_point(row: float, col: float) -> tuple[float, float]:
@@ -49,14 +52,15 @@ def reference_length(path_cells, start=START, goal=GOAL) -> float:
     return float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
 
 
-def optimal_time(length: float) -> float:
-    """OT = L / 2 m/s."""
-    return length / REFERENCE_SPEED
+def optimal_time(length: float, speed: float = REFERENCE_SPEED) -> float:
+    """OT = L / 2 m/s (or L / ``speed``)."""
+    return length / speed
 
 
-def score(success: bool, time: float, length: float) -> float:
-    """success · OT / clip(T, 2·OT, 8·OT) for a run of T seconds against a reference path of L metres."""
-    ot = optimal_time(length)
+def score(success: bool, time: float, length: float, speed: float = REFERENCE_SPEED) -> float:
+    """success · OT / clip(T, 2·OT, 8·OT) for a run of T seconds against a reference path of L metres
+    (OT = L / ``speed``: the challenge's 2 m/s unless given)."""
+    ot = optimal_time(length, speed)
     if not success:
         return 0.0
     return ot / min(max(time, CLIP[0] * ot), CLIP[1] * ot)

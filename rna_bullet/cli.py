@@ -211,6 +211,7 @@ def cmd_bench(args) -> int:
         report = bench_command(
             args.worlds, planners=args.planners, seeds=args.seeds, mode=args.mode, out=args.out, workers=args.workers,
             scheduler=args.scheduler, progress=not args.quiet, retry_errors=args.retry_errors, noise=parse_noise(args.noise),
+            protocol=args.protocol,
         )
     except BenchError as exc:
         raise UsageError(str(exc)) from None
@@ -259,6 +260,9 @@ def build_parser() -> argparse.ArgumentParser:
                    + "; a world whose runs would be identical runs once, and the bench says so")
     p.add_argument("--mode", choices=("physics", "grid"), default="physics", help="PyBullet physics (default) or the paper's grid world")
     p.add_argument("--noise", metavar="SIGMA[,DROPOUT]", help=NOISE_HELP)
+    p.add_argument("--protocol", choices=("standard", "barn"), default="standard",
+                   help="standard (default): arrival at the goal cell within the world's time limit; barn: the BARN challenge's "
+                        "rules (within 1 m of the goal, 100 s, any contact fails) and its score, for imported BARN worlds")
     p.add_argument("--out", default="out/bench", metavar="DIR", help="output folder (default out/bench); runs already in it are skipped")
     p.add_argument("--workers", type=int, help="local worker processes (default: the number of CPUs; 0: run in this process)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster (tcp://host:8786); needs the 'distributed' package")

@@ -49,7 +49,6 @@ from gymnasium import spaces
 
 from .control.pure_pursuit import PurePursuitConfig
 from .episode import Episode, RunConfig, Velocity, WheelSpeeds
-from .robot_model import RobotGeometry
 from .world import World, load_world, resolve_world_path
 
 CONTROLS = ("velocity", "wheels", "planner")
@@ -80,8 +79,8 @@ class NavEnv(gym.Env):
         self.render_mode = render_mode
         self.frame_size = frame_size
         self._set_world(_load(world))
-        geom = RobotGeometry.from_urdf()
-        pp = self.config.controller or PurePursuitConfig(speed=self.world.robot.speed)
+        geom = self.world.robot_model
+        pp = self.config.controller or PurePursuitConfig.for_robot(geom, self.world.robot.speed)
         v, w = pp.speed, pp.max_yaw_rate
         if control == "velocity":
             self.action_space = spaces.Box(np.array([-v, -w], dtype=np.float32), np.array([v, w], dtype=np.float32), dtype=np.float32)
@@ -104,8 +103,8 @@ class NavEnv(gym.Env):
         from .sim.lidar import LidarConfig
 
         sensor = self.config.sensor_for(world)
-        cfg = LidarConfig.for_world(world, footprint_radius=RobotGeometry.from_urdf().footprint_radius, sensor=sensor)
-        return cfg.n_rays, cfg.max_range
+        cfg = LidarConfig.for_robot(world, world.robot_model, sensor=sensor)
+        return cfg.rays_cast, cfg.max_range
 
     def _space(self, world: World) -> spaces.Dict:
         inf = np.inf

@@ -27,7 +27,9 @@ or one wait). The rules, in the order a tick applies them:
 * **judge**: the backend ends the run at the first contact (``collision``); then,
   where the robot stands at the end of the period (and at the spawn):
   **arrival**, the base within δ/2 of the goal cell's centre (the grid world's
-  robot stands on cell centres, so there: on the goal cell), else the **time
+  robot stands on cell centres, so there: on the goal cell; with
+  ``RunConfig.goal_radius``, as the BARN protocol has it: within that of the
+  world's goal point), else the **time
   limit** (the physics backend never steps past it; a grid step may end after it)
   and ``max_decisions`` (``timeout``).
 
@@ -47,12 +49,13 @@ from typing import Any, Protocol
 import numpy as np
 
 from .constants import PHYSICS_HZ
+from .control.collision_check import KnownMap
 from .control.pure_pursuit import PurePursuitConfig, closest_segment
 from .planning import make_planner, planner_spec
 from .planning.base import Decision, Planner, PlannerConfig
 from .planning.prediction import route_is_safe
 from .result import RunResult, error_result, planning_stats
-from .robot_model import RobotGeometry
+from .robot_model import RobotModel
 from .types import OCCUPIED, Cell, MovingObstacle, Pose
 from .world import SensorConfig, World, field_edge_distance, load_world, sensor_problem, static_occupancy
 
@@ -77,6 +80,8 @@ class RunConfig:
     map_hold: float = 0.5  # seconds per occupied scan a cleared cell still reads occupied to the planner (perception.mapping)
     time_limit: float | None = None  # overrides the world's
     max_decisions: int | None = None  # end the run as "timeout" after this many decisions (None: no such limit)
+    goal_radius: float | None = None  # arrival within this many metres of the world's goal point (the BARN protocol's
+    #   1 m, rna_bullet/barn.py); None: the base within δ/2 of the goal cell's centre
     controller: PurePursuitConfig | None = None  # default: pure pursuit at the world's V_R
 
     def __post_init__(self):
@@ -85,6 +90,8 @@ class RunConfig:
                 raise ValueError(f"{name} must divide the physics rate of {PHYSICS_HZ} Hz, got {hz}")
         if self.max_decisions is not None and (isinstance(self.max_decisions, bool) or self.max_decisions < 0):
             raise ValueError(f"max_decisions must be a whole number >= 0 or None, got {self.max_decisions!r}")
+        if self.goal_radius is not None and not (isinstance(self.goal_radius, (int, float)) and 0 < self.goal_radius < math.inf):
+            raise ValueError(f"goal_radius must be a positive number of metres or None, got {self.goal_radius!r}")
         self.check_sensor(self.sensor_for(None))
 
     _SENSOR_FIELDS = (("rays", "lidar_rays"), ("rate", "lidar_rate"), ("range_sigma", "range_sigma"), ("dropout", "dropout"))
@@ -118,6 +125,7 @@ class Route:
     points: np.ndarray
     cells: frozenset[Cell]
     target: Cell | None
+    known: Any = None  # the robot's map for the controller's footprint checks (control.collision_check.KnownMap)
 
 
 @dataclass(frozen=True)
@@ -241,7 +249,7 @@ class Observer(Protocol):
 # ---------------------------------------------------------------------------- the episode
 
 
-def _backend_for(mode: str, world: World, config: RunConfig, geometry: RobotGeometry) -> Backend:
+def _backend_for(mode: str, world: World, config: RunConfig, geometry: RobotModel) -> Backend:
     if mode == "physics":
         from .sim.backend import PhysicsBackend
 
@@ -288,7 +296,7 @@ class Episode:
         self.observers = tuple(observers)
         self._backend_arg = backend
         self.mode = backend if isinstance(backend, str) else getattr(backend, "mode", "custom")
-        self.geometry = RobotGeometry.from_urdf()
+        self.geometry: RobotModel = self.world.robot_model  # the world's [robot] model: everything the loop knows of the robot
         self.backend: Backend | None = None
         self.status: str | None = None
         self._result: RunResult | None = None
@@ -324,7 +332,9 @@ class Episode:
         self.perception = self.planning_map = None
         try:
             self.backend = self._make_backend()
-            base = PlannerConfig.for_world(self.world, self.geometry.footprint_radius)
+            # Nav2's way for a footprint that is not a disc: plan on the inscribed radius (what any pose needs), and
+            # the controller checks the footprint itself while it brakes and turns (control/collision_check.py)
+            base = PlannerConfig.for_world(self.world, self.geometry.inscribed_radius)
             self.pcfg = self.backend.planner_config(base)
             if self.spec is not None:
                 truth = static_occupancy(self.world) if self.spec.needs_true_map else None  # the oracle's privilege
@@ -391,7 +401,12 @@ class Episode:
 
     def _judge(self):
         """Arrival, then the time limit and the decision limit, where the robot stands now."""
-        if math.dist(self.backend.pose()[:2], self.goal_xy) <= self.world.cell / 2:
+        here = self.backend.pose()[:2]
+        if self.config.goal_radius is None:
+            arrived = math.dist(here, self.goal_xy) <= self.world.cell / 2
+        else:
+            arrived = math.dist(here, self.world.goal) <= self.config.goal_radius
+        if arrived:
             return "arrived", "", ()
         if self.backend.t >= self.limit - 1e-9:
             return "timeout", f"time limit {self.limit:g} s reached", ()
@@ -412,7 +427,7 @@ class Episode:
                 outcome = self._decide(pose)
                 if outcome is not None:
                     return outcome
-            command = Route(self.route, self.route_cells, self.target)
+            command = Route(self.route, self.route_cells, self.target, KnownMap(self.planning_map, self.grid, self.geometry.outline))
         b.apply(command)
         verdict = b.advance(self.limit)
         if verdict is not None:

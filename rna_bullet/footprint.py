@@ -44,11 +44,27 @@ def placed(footprint: Footprint, pose, sides: int = 32) -> np.ndarray:
     return footprint.polygon(sides) @ np.array([[c, s], [-s, c]]) + np.array([x, y])
 
 
+def boundary_distance(polygon: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """How far from the base the convex, counter-clockwise polygon's boundary lies in each direction (radians,
+    base frame); the base must lie inside it (e.g. where the lidar's rays start: just beyond the outline)."""
+    a = np.asarray(polygon, dtype=float)
+    e = np.roll(a, -1, axis=0) - a
+    n = np.column_stack([e[:, 1], -e[:, 0]]) / np.hypot(e[:, 0], e[:, 1])[:, None]  # outward normals
+    u = np.column_stack([np.cos(angles), np.sin(angles)])
+    along = u @ n.T  # (rays, edges)
+    reach = np.einsum("kc,kc->k", n, a)  # each edge's distance from the base along its normal
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(along > 1e-12, reach[None, :] / along, np.inf)
+    return t.min(axis=1)
+
+
 def convex_hull(points: np.ndarray) -> np.ndarray:
-    """The convex hull of (N, 2) points, counter-clockwise, without collinear points (Andrew's monotone chain)."""
-    pts = np.unique(np.asarray(points, dtype=float), axis=0)
+    """The convex hull of (N, 2) points, counter-clockwise, without collinear points (Andrew's monotone chain).
+
+    Plain Python floats: the hulls are of two footprints (8 to 64 points) and are taken at the control rate."""
+    pts = sorted(set(map(tuple, np.asarray(points, dtype=float).reshape(-1, 2).tolist())))
     if len(pts) <= 2:
-        return pts
+        return np.array(pts, dtype=float).reshape(-1, 2)
 
     def half(seq):
         out: list = []
@@ -59,7 +75,7 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
         return out
 
     lower, upper = half(pts), half(pts[::-1])
-    return np.array(lower[:-1] + upper[:-1])
+    return np.array(lower[:-1] + upper[:-1], dtype=float)
 
 
 def _cross(o, a, b) -> float:

@@ -49,6 +49,9 @@ DEFAULT_URDF = ASSETS / "diff_drive.urdf"
 #: The robots shipped with the package, by the name ``[robot] model`` gives them.
 MODELS = {"disc": DEFAULT_URDF, "jackal": ASSETS / "jackal.urdf"}
 DEFAULT_MODEL = "disc"
+#: The field of view (degrees) of the shipped robots' lidars, which ``rna-bullet import --robot`` writes
+#: into ``[sensor] fov``: the Jackal carries a 270° lidar (as in the BARN challenge). A URDF's: 360.
+LIDAR_FOV = {"disc": 360.0, "jackal": 270.0}
 
 LEFT_WHEEL_JOINT = "left_wheel_joint"
 RIGHT_WHEEL_JOINT = "right_wheel_joint"
@@ -182,6 +185,11 @@ def model_path(model: str, base: str | Path | None = None) -> Path:
     if not p.is_absolute() and base is not None:
         p = Path(base) / p
     return p
+
+
+def lidar_fov(model: str) -> float:
+    """The lidar's field of view (degrees) of ``[robot] model``: a shipped robot's (LIDAR_FOV), else 360."""
+    return LIDAR_FOV.get(model, 360.0)
 
 
 def load_model(model: str = DEFAULT_MODEL, base: str | Path | None = None) -> RobotModel:

@@ -47,7 +47,9 @@ class Scan:
     from ``origin`` to the hit, ``max_range`` when nothing lies within range,
     NaN for a dropped ray; ``hit``: the ray hit something within range;
     ``points``: (N, 2) world coordinates origin + range·(cos, sin), NaN where
-    dropped (so a point keeps its ray's index).
+    dropped (so a point keeps its ray's index); ``closed``: the rays sweep the
+    full circle, so the last neighbours the first (a partial field of view's
+    ends do not meet: nothing is seen between them).
     """
 
     t: float
@@ -57,6 +59,7 @@ class Scan:
     hit: np.ndarray
     points: np.ndarray
     max_range: float
+    closed: bool = True
 
     @property
     def hit_points(self) -> np.ndarray:

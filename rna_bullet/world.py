@@ -114,6 +114,7 @@ class SensorConfig:
     height: float = 0.2  # metres above the ground: below every obstacle's top (default height 1 m)
     range_sigma: float = 0.0  # Gaussian range noise, metres
     dropout: float = 0.0  # fraction of rays that return nothing
+    fov: float = 360.0  # degrees of the sweep, centred on the robot's heading (the Jackal's lidar: 270)
 
     @property
     def noisy(self) -> bool:
@@ -462,7 +463,7 @@ def point_in_box(p, box: Box) -> bool:
 _TOP_FIELDS = {"name", "description", "tags", "size", "cell", "start", "goal", "start_yaw", "walls", "time_limit", "robot", "sensor", "box", "cylinder",
                "mover", "barn"}
 _ROBOT_FIELDS = {"speed", "visual_range", "vd_shape", "neighbourhood", "safety_margin", "model"}
-_SENSOR_FIELDS = {"rays", "rate", "range", "height", "range_sigma", "dropout"}
+_SENSOR_FIELDS = {"rays", "rate", "range", "height", "range_sigma", "dropout", "fov"}
 _BARN_FIELDS = {"reference_length"}
 _BOX_FIELDS = {"center", "size", "yaw", "height"}
 _CYL_FIELDS = {"center", "radius", "height"}
@@ -817,7 +818,7 @@ def _read_sensor(data: dict, r: _Reader) -> SensorConfig:
     if not isinstance(table, dict):
         r.fail("sensor", f"must be a table ([sensor]), got {_show(table)}")
     r.table(table, "sensor", _SENSOR_FIELDS)
-    values = {key: r.number(table[key], f"sensor.{key}") for key in ("rate", "range", "height", "range_sigma", "dropout") if key in table}
+    values = {key: r.number(table[key], f"sensor.{key}") for key in ("rate", "range", "height", "range_sigma", "dropout", "fov") if key in table}
     if "rays" in table:
         rays = table["rays"]
         if isinstance(rays, bool) or not isinstance(rays, int):
@@ -831,7 +832,7 @@ def sensor_problem(sensor: SensorConfig, world: World | None = None) -> tuple[st
 
     One check for a world's [sensor] table and for the settings that override
     it (RunConfig, ``--noise``): NaN or negative values, a rate that does not
-    divide the physics rate, more rays than one PyBullet ``rayTestBatch``
+    divide the physics rate, a field of view outside (0, 360] degrees, more rays than one PyBullet ``rayTestBatch``
     takes, a range that does not clear the robot's footprint or that reaches
     beyond the field, a sensor above the walls or an obstacle's top (it could
     not see them).
@@ -844,7 +845,7 @@ def sensor_problem(sensor: SensorConfig, world: World | None = None) -> tuple[st
         return "rays", f"must be a positive whole number of rays, got {_show(s.rays)}"
     if s.rays > MAX_RAYS:
         return "rays", f"must not exceed PyBullet's ray batch limit (MAX_RAY_INTERSECTION_BATCH_SIZE = {MAX_RAYS}), got {s.rays}"
-    for key in ("rate", "range", "height", "range_sigma", "dropout"):
+    for key in ("rate", "range", "height", "range_sigma", "dropout", "fov"):
         v = getattr(s, key)
         if v is None and key == "range":
             continue
@@ -858,8 +859,10 @@ def sensor_problem(sensor: SensorConfig, world: World | None = None) -> tuple[st
         return "height", f"must be positive (metres above the ground), got {_show(s.height)}"
     if not s.dropout < 1:
         return "dropout", f"must be a fraction in [0, 1), got {_show(s.dropout)}"
+    if not 0 < s.fov <= 360:
+        return "fov", f"must be a sweep of more than 0 and at most 360 degrees, got {_show(s.fov)}"
     if s.range is not None:
-        start = ray_start_offset(RobotGeometry.from_urdf().footprint_radius)
+        start = ray_start_offset((world.robot_model if world is not None else RobotGeometry.from_urdf()).footprint_radius)
         if s.range <= start:
             return "range", f"must exceed {start:g} m, where the rays start outside the robot's footprint, got {_show(s.range)}"
     if world is None:
@@ -954,7 +957,7 @@ def dump_world(world: World) -> str:
     if robot_lines:
         out += ["", "[robot]"] + robot_lines
     sensor_lines = []
-    for key in ("rays", "rate", "range", "height", "range_sigma", "dropout"):
+    for key in ("rays", "rate", "range", "height", "range_sigma", "dropout", "fov"):
         v = getattr(world.sensor, key)
         if v != getattr(SensorConfig(), key):
             sensor_lines.append(f"{key} = {v if isinstance(v, int) else _num(v)}")

@@ -242,7 +242,7 @@ def _follow(cfg, path, model, seconds=30.0):
 def test_at_two_metres_per_second_the_regulated_controller_stays_on_the_path_and_the_plain_one_does_not(path):
     jackal = load_model("jackal")
     t_reg, worst_reg, end_reg = _follow(PurePursuitConfig.for_robot(jackal, 2.0, regulate=True), path, jackal)
-    t_plain, worst_plain, _ = _follow(PurePursuitConfig.for_robot(jackal, 2.0), path, jackal)
+    t_plain, worst_plain, _ = _follow(PurePursuitConfig.for_robot(jackal, 2.0, regulate=False), path, jackal)
     assert end_reg < 0.05 and worst_reg < 0.06  # within 6 cm of the path at the robot's top speed
     assert worst_plain > 2.5 * worst_reg and worst_plain > 0.15  # the fixed 0.3 m look-ahead overshoots at 2 m/s
     assert t_reg < t_plain  # and regulation is no slower for it

@@ -36,8 +36,8 @@ def _write(tmp_path, sensor: str, name: str = "w.toml"):
 
 
 def test_a_sensor_table_sets_every_field_and_round_trips(tmp_path):
-    w = load_world(_write(tmp_path, "rays = 720\nrate = 20\nrange = 5.5\nheight = 0.3\nrange_sigma = 0.02\ndropout = 0.05\n"))
-    assert w.sensor == SensorConfig(rays=720, rate=20.0, range=5.5, height=0.3, range_sigma=0.02, dropout=0.05)
+    w = load_world(_write(tmp_path, "rays = 720\nrate = 20\nrange = 5.5\nheight = 0.3\nrange_sigma = 0.02\ndropout = 0.05\nfov = 270\n"))
+    assert w.sensor == SensorConfig(rays=720, rate=20.0, range=5.5, height=0.3, range_sigma=0.02, dropout=0.05, fov=270.0)
     assert w.sensor.noisy
     path = tmp_path / "again.toml"
     path.write_text(dump_world(w))
@@ -103,7 +103,12 @@ BAD = [
     ("dropout of one", "dropout = 1.0", "sensor.dropout: must be a fraction in [0, 1)"),
     ("negative dropout", "dropout = -0.1", "sensor.dropout: must not be negative"),
     ("dropout as text", 'dropout = "some"', "sensor.dropout: must be a number"),
-    ("unknown field", "fov = 270", "sensor.fov: unknown field"),
+    ("unknown field", "beam_width = 0.5", "sensor.beam_width: unknown field"),
+    ("zero field of view", "fov = 0", "sensor.fov: must be a sweep of more than 0 and at most 360 degrees"),
+    ("field of view over a circle", "fov = 400", "sensor.fov: must be a sweep of more than 0 and at most 360 degrees"),
+    ("negative field of view", "fov = -90", "sensor.fov: must not be negative"),
+    ("NaN field of view", "fov = nan", "sensor.fov: must be a finite number"),
+    ("field of view as text", 'fov = "270"', "sensor.fov: must be a number"),
 ]
 
 

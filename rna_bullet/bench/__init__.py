@@ -36,6 +36,7 @@ from ..world import World
 from .executors import DaskExecutor, InlineExecutor, PoolExecutor, Progress, _Executor
 from .jobs import (
     MODES,
+    PROTOCOLS,
     BenchError,
     Job,
     barn_score,
@@ -158,11 +159,12 @@ def _drive(todo: list[Job], executor: _Executor, job_fn, out: Path, report: Benc
 def bench_command(
     worlds: Sequence[str], planners: str = ",".join(PLANNERS), seeds: int = 1, mode: str = "physics", out: str = "out/bench",
     workers: int | None = None, scheduler: str | None = None, progress: bool = True, retry_errors: bool = False,
-    noise: tuple[float, float] | None = None,
+    noise: tuple[float, float] | None = None, protocol: str = "standard",
 ) -> BenchReport:
     """Everything ``rna-bullet bench`` does; all input is checked (BenchError, WorldError) before any run.
 
-    ``noise``: (range σ, dropout) for every run instead of each world's [sensor] values."""
+    ``noise``: (range σ, dropout) for every run instead of each world's [sensor] values; ``protocol``: how runs
+    are carried out and judged (jobs.PROTOCOLS: "standard", or "barn" for the BARN challenge's rules)."""
     names = parse_planners(planners)
     if seeds < 1:
         raise BenchError(f"--seeds {seeds}: must be at least 1")
@@ -181,7 +183,7 @@ def bench_command(
         except ValueError as exc:
             raise BenchError(f"--noise {noise[0]:g},{noise[1]:g}: {exc}") from None
     paths = find_worlds(worlds)
-    jobs, loaded = make_jobs(paths, names, seeds, mode, noise)  # WorldError on a bad world file
+    jobs, loaded = make_jobs(paths, names, seeds, mode, noise, protocol)  # WorldError on a bad world file
     for folder in (out_path, out_path / "runs"):  # writable before any run; temporaries of killed benches removed
         try:
             prepare_output(folder, folder=True)
@@ -203,7 +205,7 @@ def bench_command(
         executor.close()
 
 
-__all__ = ["CSV_COLUMNS", "MODES", "PLANNERS", "BenchError", "BenchReport", "DaskExecutor", "InlineExecutor", "Job", "PoolExecutor",
+__all__ = ["CSV_COLUMNS", "MODES", "PLANNERS", "PROTOCOLS", "BenchError", "BenchReport", "DaskExecutor", "InlineExecutor", "Job", "PoolExecutor",
            "barn_score", "bench_command", "error_result", "find_worlds", "make_jobs", "oracle_length", "parse_planners", "planner_stats",
            "report_line", "result_path", "rows_for", "run_bench", "run_config", "run_job", "seed_matters", "seed_note", "seed_spread",
            "seed_table", "summary_markdown", "write_reports"]

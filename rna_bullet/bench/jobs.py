@@ -39,24 +39,37 @@ class Job:
     seed: int
     mode: str
     noise: tuple[float, float] | None = None  # (range σ in metres, dropout) overriding the world's [sensor]
+    protocol: str = "standard"  # or "barn": the BARN challenge's rules (PROTOCOLS)
 
     @property
     def key(self) -> str:
         noise = "" if self.noise is None else f"__noise{self.noise[0]:g}-{self.noise[1]:g}"
-        return f"{self.world}__{self.planner}__{self.mode}__s{self.seed}{noise}"
+        protocol = "" if self.protocol == "standard" else f"__{self.protocol}"
+        return f"{self.world}__{self.planner}__{self.mode}__s{self.seed}{noise}{protocol}"
 
     def load(self) -> World:
         return world_from_dict(tomllib.loads(self.world_text), file=self.world_file, default_name=Path(self.world_file).stem)
 
     def config(self):
-        """The run's RunConfig: the world's sensor, with the job's noise when it has one."""
-        return run_config(self.noise)
+        """The run's RunConfig: the world's sensor, with the job's noise when it has one, under its protocol."""
+        return run_config(self.noise, self.protocol)
 
 
-def run_config(noise: tuple[float, float] | None):
+#: How a run is carried out and judged: "standard" (arrival at the goal cell, the world's time limit; every
+#: result field of FORMATS.md) or "barn" (the BARN challenge's rules, rna_bullet/barn.py: arrival within 1 m of
+#: the goal point, 100 s from the moment the robot moves, any contact a failure, the challenge's score).
+PROTOCOLS = ("standard", "barn")
+
+
+def run_config(noise: tuple[float, float] | None, protocol: str = "standard"):
     from ..episode import RunConfig
 
-    return RunConfig() if noise is None else RunConfig(range_sigma=noise[0], dropout=noise[1])
+    sensor = {} if noise is None else {"range_sigma": noise[0], "dropout": noise[1]}
+    if protocol == "barn":
+        from .. import barn
+
+        return RunConfig(time_limit=barn.TIME_LIMIT + barn.CLOCK_ALLOWANCE, goal_radius=barn.GOAL_RADIUS, **sensor)
+    return RunConfig(**sensor)
 
 
 def seed_matters(world: World, mode: str, noise: tuple[float, float] | None = None) -> bool:
@@ -135,13 +148,18 @@ def parse_planners(text: str | Sequence[str]) -> list[str]:
 
 def make_jobs(
     world_paths: Sequence[Path], planners: Sequence[str], seeds: int | Sequence[int], mode: str, noise: tuple[float, float] | None = None,
+    protocol: str = "standard",
 ) -> tuple[list[Job], dict[str, World]]:
     """All (world, planner, seed) jobs, every world loaded and validated first (WorldError on a bad file).
 
     A world whose runs do not depend on the seed (:func:`seed_matters`) gets the first seed only:
-    N copies of one run are not N trials."""
+    N copies of one run are not N trials. The BARN protocol needs physics and a [barn] table in every world."""
     if mode not in MODES:
         raise BenchError(f"--mode {mode}: unknown mode (known: {', '.join(MODES)})")
+    if protocol not in PROTOCOLS:
+        raise BenchError(f"--protocol {protocol}: unknown protocol (known: {', '.join(PROTOCOLS)})")
+    if protocol == "barn" and mode != "physics":
+        raise BenchError("--protocol barn needs --mode physics (the challenge judges contacts)")
     for name in planners:
         if mode not in planner_spec(name).modes:
             raise BenchError(f"--planners: {name} drives the wheels itself, so it needs --mode physics")
@@ -153,10 +171,13 @@ def make_jobs(
     texts: dict[str, str] = {}
     for path in world_paths:
         world = load_world(path)
+        if protocol == "barn" and world.barn is None:
+            raise BenchError(f"{path}: --protocol barn: the world has no [barn] reference_length "
+                             "(import BARN's grid_N.npy with its path_N.npy: rna-bullet import)")
         if world.name in worlds:
             raise BenchError(f"{path}: world name {world.name!r} is also the name of {files[world.name]}; names must be unique")
         worlds[world.name], files[world.name], texts[world.name] = world, str(path), path.read_text(encoding="utf-8")
-    jobs = [Job(name, files[name], texts[name], planner, seed, mode, noise) for name in worlds for planner in planners
+    jobs = [Job(name, files[name], texts[name], planner, seed, mode, noise, protocol) for name in worlds for planner in planners
             for seed in (seed_list if seed_matters(worlds[name], mode, noise) else seed_list[:1])]
     return jobs, worlds
 
@@ -185,10 +206,8 @@ def oracle_length(world: World, robot_radius: float | None = None) -> float:
     from ..planning.astar import astar
     from ..planning.dstar_lite import FlatGrid, planning_grid
 
-    if robot_radius is None:
-        from ..robot_model import RobotGeometry
-
-        robot_radius = RobotGeometry.from_urdf().footprint_radius
+    if robot_radius is None:  # as the planners inflate: the world's robot's inscribed radius
+        robot_radius = world.robot_model.inscribed_radius
     offsets = inflation_offsets(robot_radius, world.robot.safety_margin, world.cell)
     blocked = planning_grid(static_occupancy(world), world.start_cell, world.goal_cell, offsets)
     grid = FlatGrid(blocked.shape, world.robot.neighbourhood)
@@ -197,8 +216,10 @@ def oracle_length(world: World, robot_radius: float | None = None) -> float:
 
 
 def barn_score(status: str, sim_time: float, optimal_length: float, speed: float) -> float:
-    """1[arrived] · T_opt / clip(T, 2·T_opt, 8·T_opt), T_opt = optimal_length / speed."""
-    if status != "arrived" or not math.isfinite(optimal_length) or optimal_length <= 0:
+    """The BARN-style score of the standard protocol: 1[arrived] · T_opt / clip(T, 2·T_opt, 8·T_opt),
+    T_opt = optimal_length / speed (the challenge's formula, barn.score, on our own optimum and speed)."""
+    from ..barn import score
+
+    if not math.isfinite(optimal_length) or optimal_length <= 0:
         return 0.0
-    t_opt = optimal_length / speed
-    return t_opt / min(max(sim_time, 2 * t_opt), 8 * t_opt)
+    return score(status == "arrived", sim_time, optimal_length, speed)

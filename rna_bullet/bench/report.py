@@ -26,6 +26,7 @@ from .jobs import Job, barn_score, oracle_length, run_config
 CSV_COLUMNS = (
     "world", "category", "planner", "seed", "mode", "range_sigma", "dropout", "status", "sim_time", "path_length", "optimal_length", "length_ratio",
     "time_ratio", "min_clearance", "planning_ms_p50", "planning_ms_p95", "predicted_collisions", "wall_time", "score", "message",
+    "barn_status", "barn_time", "barn_ot", "barn_score",
 )
 
 
@@ -73,12 +74,22 @@ def _category(world: World | None) -> str:
     return world.tags[0]
 
 
-def rows_for(results: Sequence[RunResult], worlds: dict[str, World], noise: tuple[float, float] | None = None) -> list[dict]:
-    """One CSV row (a dict over CSV_COLUMNS) per result; ``noise``: the bench's --noise (the sensor columns)."""
-    from ..robot_model import RobotGeometry
+def barn_verdict(result: RunResult, world: World | None):
+    """The BARN challenge's verdict on a run (barn.judge on its trajectory, in the world's goal point), or None
+    for an error or a world without a [barn] table."""
+    from .. import barn
 
-    radius = RobotGeometry.from_urdf().footprint_radius
-    optimum = {name: oracle_length(w, radius) for name, w in worlds.items()}
+    if result.status == "error" or world is None or world.barn is None:
+        return None
+    collided = result.status == "collision" or bool(result.collisions)
+    return barn.judge(result.trajectory, world.goal, world.barn.reference_length, collided)
+
+
+def rows_for(results: Sequence[RunResult], worlds: dict[str, World], noise: tuple[float, float] | None = None,
+             protocol: str = "standard") -> list[dict]:
+    """One CSV row (a dict over CSV_COLUMNS) per result; ``noise``: the bench's --noise (the sensor columns);
+    ``protocol`` "barn": the challenge's verdict in the barn_* columns (empty otherwise)."""
+    optimum = {name: oracle_length(w) for name, w in worlds.items()}
     rows = []
     for r in results:
         world = worlds.get(r.world)
@@ -96,7 +107,15 @@ def rows_for(results: Sequence[RunResult], worlds: dict[str, World], noise: tupl
             "time_ratio": time_ratio, "min_clearance": None if r.status == "error" else r.min_clearance, "planning_ms_p50": r.planning_ms.get("p50", 0.0),
             "planning_ms_p95": r.planning_ms.get("p95", 0.0), "predicted_collisions": r.predicted_collisions,
             "wall_time": r.wall_time, "score": score, "message": r.message,
+            "barn_status": None, "barn_time": None, "barn_ot": None, "barn_score": None,
         })
+        if protocol == "barn":
+            from ..barn import optimal_time
+
+            verdict = barn_verdict(r, world)
+            rows[-1].update({"barn_status": "error", "barn_score": 0.0} if verdict is None else
+                            {"barn_status": verdict.status, "barn_time": verdict.time, "barn_score": verdict.score,
+                             "barn_ot": optimal_time(world.barn.reference_length)})
     return rows
 
 
@@ -104,7 +123,8 @@ def write_reports(jobs: Sequence[Job], worlds: dict[str, World], out: str | Path
     """results.csv, summary.md and summary.png from the JSON files present for these jobs (atomic writes)."""
     out = Path(out)
     results = [r for job in jobs if (r := _existing(result_path(out, job))) is not None]
-    rows = rows_for(results, worlds, jobs[0].noise if jobs else None)
+    protocol = jobs[0].protocol if jobs else "standard"
+    rows = rows_for(results, worlds, jobs[0].noise if jobs else None, protocol)
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=CSV_COLUMNS, lineterminator="\n")
     w.writeheader()
@@ -112,7 +132,7 @@ def write_reports(jobs: Sequence[Job], worlds: dict[str, World], out: str | Path
         w.writerow({k: _fmt(v, 4) if isinstance(v, float) else ("" if v is None else v) for k, v in row.items()})
     atomic_write_text(out / "results.csv", buf.getvalue())
     planners = list(dict.fromkeys(j.planner for j in jobs))
-    atomic_write_text(out / "summary.md", summary_markdown(rows, planners, expected=len(jobs)))
+    atomic_write_text(out / "summary.md", summary_markdown(rows, planners, expected=len(jobs), protocol=protocol))
     write_summary_png(rows, planners, out / "summary.png")
     return results
 
@@ -135,15 +155,41 @@ def planner_stats(rows: Sequence[dict], planner: str) -> dict:
     }
 
 
-def summary_markdown(rows: Sequence[dict], planners: Sequence[str], expected: int | None = None) -> str:
+BARN_STATUSES = ("succeeded", "collided", "timeout", "failed", "error")
+
+
+def barn_table(rows: Sequence[dict], planners: Sequence[str]) -> list[str]:
+    """summary.md's table of the BARN protocol: per planner the challenge's verdicts and its score."""
+    out = ["## BARN challenge", "",
+           ("The challenge's rules and metric (rna_bullet/barn.py): a run succeeds within 1 m of the goal, fails at any "
+            "contact and at 100 s on the clock that starts once the robot has moved 0.1 m; its score is "
+            "success · OT / clip(T, 2·OT, 8·OT), OT = the reference path's length / 2 m/s (at most 0.5). "
+            "The challenge score is the mean over the runs."), "",
+           "| planner | runs | success | collision | timeout | other failure | error | success % | challenge score | T / OT mean (successes) |",
+           "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for p in planners:
+        mine = [r for r in rows if r["planner"] == p]
+        n = {s: sum(r["barn_status"] == s for r in mine) for s in BARN_STATUSES}
+        ratios = [r["barn_time"] / r["barn_ot"] for r in mine if r["barn_status"] == "succeeded"]
+        out.append(f"| {p} | {len(mine)} | {n['succeeded']} | {n['collided']} | {n['timeout']} | {n['failed']} | {n['error']} "
+                   f"| {_fmt(100.0 * n['succeeded'] / len(mine) if mine else None, 1)} "
+                   f"| {_fmt(float(np.mean([r['barn_score'] for r in mine])) if mine else None)} "
+                   f"| {_fmt(float(np.mean(ratios)) if ratios else None, 2)} |")
+    return out + [""]
+
+
+def summary_markdown(rows: Sequence[dict], planners: Sequence[str], expected: int | None = None, protocol: str = "standard") -> str:
     modes = sorted({r["mode"] for r in rows})
     worlds = sorted({r["world"] for r in rows})
     lines = ["# Benchmark summary", ""]
     lines.append(f"{len(rows)} runs{f' of {expected}' if expected is not None and expected != len(rows) else ''} "
-                 f"on {len(worlds)} worlds, mode {', '.join(modes) or '-'}.")
+                 f"on {len(worlds)} worlds, mode {', '.join(modes) or '-'}"
+                 f"{', under the BARN challenge protocol' if protocol == 'barn' else ''}.")
     lines.append("")
+    if protocol == "barn":
+        lines += barn_table(rows, planners)
     lines.append("| planner | runs | arrived | collision | timeout | unreachable | error | length ratio mean | worst "
-                 "| time ratio mean | planning ms p50 (median) | p95 (median) | BARN score | wall s |")
+                 "| time ratio mean | planning ms p50 (median) | p95 (median) | BARN-style score | wall s |")
     lines.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for p in planners:
         s = planner_stats(rows, p)
@@ -172,8 +218,9 @@ def summary_markdown(rows: Sequence[dict], planners: Sequence[str], expected: in
         "",
         ("Length ratio: metres driven / the A* optimum on the true static grid (arrived runs only); time ratio: "
          "simulated time / T_opt (arrived runs only). "
-         "BARN score: mean over runs of 1[arrived]·T_opt / clip(T, 2·T_opt, 8·T_opt), T_opt = optimum / V_R, "
-         "T the run's simulated time (at most 0.5). Planning times: the median over runs of each run's p50 / p95 per decision."),
+         "BARN-style score: mean over runs of 1[arrived]·T_opt / clip(T, 2·T_opt, 8·T_opt), T_opt = optimum / V_R, "
+         "T the run's simulated time (at most 0.5; our own optimum and speed, not the challenge's: `--protocol barn` gives "
+         "the challenge's score). Planning times: the median over runs of each run's p50 / p95 per decision."),
     ]
     return "\n".join(lines) + "\n"
 
@@ -203,7 +250,7 @@ SEED_METRICS = (  # (column, per-seed value from that seed's rows, digits)
     ("collision %", lambda rs: 100.0 * sum(r["status"] == "collision" for r in rs) / len(rs), 1),
     ("length ratio", lambda rs: _mean_of(rs, "length_ratio"), 3),
     ("time ratio", lambda rs: _mean_of(rs, "time_ratio"), 3),
-    ("BARN score", lambda rs: _mean_of(rs, "score"), 3),
+    ("BARN-style score", lambda rs: _mean_of(rs, "score"), 3),
 )
 
 

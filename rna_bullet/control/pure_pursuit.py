@@ -29,6 +29,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+#: Cruise speeds above this (m/s) get regulated pure pursuit by default (PurePursuitConfig.for_robot): at the
+#: disc's 0.5 m/s the fixed 0.3 m look-ahead tracks the cell path within centimetres; at 2 m/s it overshoots
+#: every bend (tests/test_pure_pursuit.py), and the robot's braking distance is no longer negligible.
+REGULATE_ABOVE = 1.0
+
 
 @dataclass(frozen=True)
 class PurePursuitConfig:
@@ -51,28 +56,34 @@ class PurePursuitConfig:
     #   ahead, so the robot slows before a bend, not in it (use_fixed_curvature_lookahead, curvature_lookahead_dist)
     min_turn_radius: float = 0.9  # m: below this path radius the speed falls with it (regulated_linear_scaling_min_radius)
     min_regulated_speed: float = 0.25  # m/s: the regulated speed's floor (regulated_linear_scaling_min_speed)
-    slow_distance: float = 0.6  # m: nearer a known obstacle than this the speed falls with the distance (cost_scaling_dist)
+    slow_distance: float = 0.6  # m: nearer a known obstacle than this the speed falls with the distance (cost_scaling_dist,
+    #   which Nav2 measures from the base: for_robot takes the footprint's inscribed radius off, as ours is from the footprint)
     slow_gain: float = 1.0  # (cost_scaling_gain)
     max_acceleration: float = math.inf  # m/s², from the robot model
     max_yaw_acceleration: float = math.inf  # rad/s², from the robot model
     control_period: float = 1.0 / 60.0  # s between calls: what the acceleration limits allow per call
 
     @classmethod
-    def for_robot(cls, model, speed: float, regulate: bool = False, **overrides) -> PurePursuitConfig:
+    def for_robot(cls, model, speed: float, regulate: bool | None = None, **overrides) -> PurePursuitConfig:
         """The controller of a robot model (robot_model.RobotModel) at cruise speed ``speed`` (at most its maximum).
 
-        Unregulated: today's controller, its yaw rate (2 rad/s) capped by the model's. Regulated: the yaw rate
-        that turns the robot on the spot with its wheels at the cruise speed, 2·speed / track, and the model's
-        acceleration limits.
+        ``regulate`` None: regulated above REGULATE_ABOVE m/s (a fast robot) or for a footprint that is not a disc
+        (its footprint checks, collision_check.py), plain for a disc up to that speed. Plain: the
+        fixed-look-ahead controller, its yaw rate (2 rad/s) capped by the model's. Regulated: the yaw rate
+        that turns the robot on the spot with its wheels at the cruise speed, 2·speed / track, the model's
+        acceleration limits, and the proximity constraint's distance from the footprint.
         """
         if speed > model.max_speed + 1e-9:
             raise ValueError(f"speed {speed:g} m/s exceeds the robot model's maximum of {model.max_speed:g} m/s")
+        if regulate is None:
+            regulate = speed > REGULATE_ABOVE or model.outline.kind != "disc"
         base = cls()
         if not regulate:
             fields = {"speed": speed, "max_yaw_rate": min(base.max_yaw_rate, model.max_yaw_rate)}
         else:
             fields = {"speed": speed, "regulate": True, "max_yaw_rate": min(2.0 * speed / model.track_width, model.max_yaw_rate),
-                      "max_acceleration": model.max_acceleration, "max_yaw_acceleration": model.max_yaw_acceleration}
+                      "max_acceleration": model.max_acceleration, "max_yaw_acceleration": model.max_yaw_acceleration,
+                      "slow_distance": max(base.slow_distance - model.inscribed_radius, 0.0)}
         return cls(**{**fields, **overrides})
 
 
@@ -84,6 +95,7 @@ class ControllerState:
     reverse: bool = False
     v: float = 0.0  # the last command (regulated only: the acceleration limits start from it)
     omega: float = 0.0
+    turn_way: int = 0  # regulated, with a known map: the way (+1 / −1) a turn on the spot under way goes; 0 the shorter
 
 
 # --------------------------------------------------------------------------- regulation (Nav2 RPP heuristics)
@@ -246,37 +258,80 @@ def wrap_angle(a: float) -> float:
 
 
 def pure_pursuit(pose, path: np.ndarray, cfg: PurePursuitConfig, state: ControllerState = ControllerState(),
-                 clearance: float = math.inf) -> tuple[float, float, ControllerState]:
+                 clearance: float = math.inf, known=None) -> tuple[float, float, ControllerState]:
     """(v, ω, state) that steer the robot at ``pose`` = (x, y, yaw) along ``path`` ((N, 2) metres).
 
     ``state`` is what the previous call returned (turning in place; reversing; the last command).
-    v < 0 drives backwards; α is then measured from the robot's rear. ``clearance``: the distance from the
-    robot's footprint to the nearest obstacle it knows of (regulated only).
+    v < 0 drives backwards; α is then measured from the robot's rear. Regulated only: ``clearance``, the
+    distance from the robot's footprint to the nearest obstacle it knows of (when ``known`` is not given);
+    ``known``, the robot's map (control/collision_check.KnownMap), for the footprint checks and the clearance.
     """
     if cfg.regulate:
-        return _regulated(pose, path, cfg, state, clearance)
-    return _pursue(pose, path, cfg, state, cfg.lookahead)
+        return _regulated(pose, path, cfg, state, clearance, known)
+    return _pursue(pose, path, cfg, state, cfg.lookahead)[:3]
 
 
-def _regulated(pose, path, cfg: PurePursuitConfig, state: ControllerState, clearance: float) -> tuple[float, float, ControllerState]:
-    """Regulated pure pursuit: the look-ahead from the last speed, both speed constraints, the acceleration limits."""
-    v, omega, nxt = _pursue(pose, path, cfg, state, lookahead_distance(state.v, cfg), clearance)
+def _regulated(pose, path, cfg: PurePursuitConfig, state: ControllerState, clearance: float, known
+               ) -> tuple[float, float, ControllerState]:
+    """Regulated pure pursuit: the look-ahead from the last speed, both speed constraints, the footprint checks
+    on the known map (collision_check), the acceleration limits."""
+    if known is not None:
+        from . import collision_check as cc
+
+        clearance = cc.clearance(known, pose, cfg.slow_distance)
+    v, omega, nxt, alpha = _pursue(pose, path, cfg, state, lookahead_distance(state.v, cfg), clearance)
+    way = 0
+    if known is not None:
+        v, omega, way = _checked(pose, v, omega, nxt, alpha, state, cfg, known)
     v, omega = limit_acceleration(v, omega, state.v, state.omega, cfg.max_acceleration, cfg.max_yaw_acceleration, cfg.control_period)
-    return v, omega, ControllerState(nxt.turning, nxt.reverse, v, omega)
+    return v, omega, ControllerState(nxt.turning, nxt.reverse, v, omega, way)
+
+
+#: m/s: below this the regulated controller, braking for a turn on the spot, starts to turn (with a known map)
+STILL = 0.05
+
+
+def _checked(pose, v: float, omega: float, nxt: ControllerState, alpha: float, state: ControllerState, cfg: PurePursuitConfig,
+             known) -> tuple[float, float, int]:
+    """The command after the footprint checks (collision_check), and the way a turn on the spot goes.
+
+    Driving: no faster than it can stop in what is free along its arc. Turning on the spot: once it has
+    braked (straight) below STILL, the way that sweeps no known occupied cell, the shorter first (a turn under
+    way keeps its way); neither: a short straight move first, at the regulated speed's floor; none: stand."""
+    from . import collision_check as cc
+
+    if not nxt.turning:
+        speed = cc.safe_speed(known, pose, v, omega, cfg.max_acceleration, cfg.control_period)
+        if abs(v) > speed:
+            omega, v = omega * speed / abs(v), math.copysign(speed, v)
+        return v, omega, 0
+    if abs(state.v) > STILL:
+        return 0.0, 0.0, state.turn_way  # brake straight first: a turn while it still rolls sweeps more than either
+    way = cc.turn_direction(known, pose, alpha, prefer=state.turn_way if state.turning else 0)
+    if way:
+        left = abs(alpha) if way == (1 if alpha > 0 else -1) else 2.0 * math.pi - abs(alpha)  # the angle still to turn
+        return 0.0, way * min(cfg.turn_gain * left, cfg.max_yaw_rate), way
+    shift = cc.turn_shift(known, pose, alpha)
+    if shift is None:
+        return 0.0, 0.0, 0
+    creep = math.copysign(min(cfg.min_regulated_speed, cfg.speed), shift)
+    return creep, 0.0, 0
 
 
 def _pursue(pose, path, cfg: PurePursuitConfig, state: ControllerState, lookahead: float, clearance: float = math.inf
-            ) -> tuple[float, float, ControllerState]:
+            ) -> tuple[float, float, ControllerState, float]:
+    """(v, ω, state, α): the plain controller's command (with ``cfg.regulate`` its speed constraints), α the
+    heading error to the look-ahead point."""
     x, y, _ = pose
     target, at_end = lookahead_point(path, (x, y), lookahead, corner_capture)
     dist = math.hypot(target[0] - x, target[1] - y)
     if dist < 1e-6:
-        return 0.0, 0.0, ControllerState(False, state.reverse)
+        return 0.0, 0.0, ControllerState(False, state.reverse), 0.0
     alpha, reverse = heading_error(pose, target, cfg, state.reverse)
     turning = abs(alpha) >= (cfg.turn_done_angle if state.turning else cfg.turn_in_place_angle)
     if turning:
         omega = float(np.clip(cfg.turn_gain * alpha, -cfg.max_yaw_rate, cfg.max_yaw_rate))
-        return 0.0, omega, ControllerState(True, reverse)
+        return 0.0, omega, ControllerState(True, reverse), alpha
     v = cfg.speed
     if abs(alpha) > cfg.slow_angle:  # linearly down to 30 % at the turn-in-place angle
         v *= 1.0 - 0.7 * (abs(alpha) - cfg.slow_angle) / (cfg.turn_in_place_angle - cfg.slow_angle)
@@ -294,4 +349,4 @@ def _pursue(pose, path, cfg: PurePursuitConfig, state: ControllerState, lookahea
     if abs(omega) > cfg.max_yaw_rate:  # keep the curvature, lower the speed
         v *= cfg.max_yaw_rate / abs(omega)
         omega = math.copysign(cfg.max_yaw_rate, omega)
-    return (-v if reverse else v), omega, ControllerState(False, reverse)
+    return (-v if reverse else v), omega, ControllerState(False, reverse), alpha

@@ -28,7 +28,8 @@ Conventions common to all importers:
   that grid (8-connected, no corner cutting). Otherwise a one-line
   :class:`~rna_bullet.world.WorldError`.
 * ``robot`` (``--robot``) and ``speed`` (``--speed``) set the world's
-  ``[robot] model`` and cruise speed; by default the disc at 0.5 m/s.
+  ``[robot] model`` and cruise speed; by default the disc at 0.5 m/s. A shipped
+  robot's lidar sets ``[sensor] fov`` (the Jackal's 270°).
 
 Errors are :class:`~rna_bullet.world.WorldError`: one line naming the file,
 the field and the problem; the command line turns them into exit code 2.
@@ -228,7 +229,10 @@ def grid_world(
 
 def finish(world, occ, file, shift, fine, margin, start_field, goal_field, describe_source, notes, robot_radius=None) -> Imported:
     """Check start and goal on the inflated grid (see the module docstring) and package the result."""
-    world = replace(world, name=default_world_name(world.name))
+    from ..robot_model import lidar_fov
+
+    # the robot's own lidar: a shipped robot's field of view (the Jackal's 270°), else the default 360°
+    world = replace(world, name=default_world_name(world.name), sensor=replace(world.sensor, fov=lidar_fov(world.robot.model)))
     check_limits(world, file)  # the world file's limits (inflation in cells, obstacle count, ...) before the grids are inflated
     grid = world.grid
     radius = robot_footprint(world) if robot_radius is None else robot_radius

@@ -15,9 +15,9 @@ default 0.15 m cell the grid is BARN's: grid cell (r, c) is world cell
 cell) from y = 0 to 5.1. The start (2.25, 3.0) lies on a cell corner; as for
 every world, the robot spawns at its cell's centre (2.325, 3.075).
 
-BARN's robot is a Jackal (``--robot jackal``, 0.508 x 0.430 m); by default the
-world keeps the disc (0.17 m). The planners inflate the 0.15 m grid by the
-robot's inscribed radius + ``[robot] safety_margin`` (default 0.05 m).
+BARN's robot is a Jackal (``--robot jackal``, 0.508 x 0.430 m, a 270° lidar);
+by default the world keeps the disc (0.17 m). The planners inflate the 0.15 m
+grid by the robot's inscribed radius + ``[robot] safety_margin`` (default 0.05 m).
 
 The reference path for the challenge's metric (rna_bullet/barn.py) is
 ``path_N.npy``: given with ``reference`` (``--path``), or found beside the

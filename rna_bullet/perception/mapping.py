@@ -104,6 +104,7 @@ class MemoryGrid:
         self._ny = grid.shape[1]
         self._scratch = np.zeros(grid.shape[0] * grid.shape[1], dtype=bool)
         self._ring: np.ndarray | None = None  # (2, 2, n): each ray's neighbours, per side
+        self._ring_closed = True
 
     @classmethod
     def for_noise(cls, grid: GridSpec, range_sigma: float, **kwargs) -> MemoryGrid:
@@ -114,6 +115,7 @@ class MemoryGrid:
         hits need no more, and it is cheaper."""
         kwargs.setdefault("hit_nudge", max(5e-3, 4.0 * range_sigma))
         kwargs.setdefault("surface_nudge", max(5e-3, 2.0 * range_sigma))
+        kwargs.setdefault("normal_arc", min(0.5, grid.cell))
         if range_sigma > 0:
             kwargs.setdefault("l_hit_single", 0.3)
             kwargs.setdefault("surface_normals", True)
@@ -157,7 +159,7 @@ class MemoryGrid:
         np.cos(angles, out=all_dirs[:, 0])
         np.sin(angles, out=all_dirs[:, 1])
         ends = origin + ranges[:, None] * all_dirs
-        nudge = self._nudges(np.asarray(scan.points, dtype=float), hit, ranges, all_dirs)
+        nudge = self._nudges(np.asarray(scan.points, dtype=float), hit, ranges, all_dirs, getattr(scan, "closed", True))
         ends += np.where(hit[:, None], nudge, 0.0)  # only hit points move (x + 0.0 is x)
         if not all_valid:
             idx = np.flatnonzero(valid)
@@ -239,7 +241,7 @@ class MemoryGrid:
             if len(held):
                 self._free_holds(held)
 
-    def _nudges(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+    def _nudges(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray, closed: bool = True) -> np.ndarray:
         """Per ray, the displacement that moves its hit point just inside the obstacle it hit.
 
         With ``surface_normals`` the surface's normal is estimated from the
@@ -254,7 +256,8 @@ class MemoryGrid:
         ``surface_nudge`` toward the close neighbour: a ray that touches a
         convex corner marks the obstacle's cell, not the free cell beyond.
 
-        Only the rows of hit rays are meaningful (:meth:`update` moves hits only).
+        Only the rows of hit rays are meaningful (:meth:`update` moves hits only). ``closed``: the
+        rays sweep the full circle (else the first and the last ray have a neighbour on one side only).
         """
         n = len(points)
         out = self.hit_nudge * dirs
@@ -262,15 +265,15 @@ class MemoryGrid:
             return out
         pts = np.where(hit[:, None], points, np.nan)
         if not self.surface_normals:
-            return self._silhouettes(out, hit, ranges, pts, self.neighbour_gap * self.neighbour_gap)
-        rows, normal = self._surface_normals(points, hit)
+            return self._silhouettes(out, hit, ranges, pts, self.neighbour_gap * self.neighbour_gap, closed)
+        rows, normal = self._surface_normals(points, hit, closed)
         if len(rows):
             flip = np.where(np.einsum("ij,ij->i", normal, dirs[rows]) < 0, -self.hit_nudge, self.hit_nudge)
             out[rows] = flip[:, None] * normal  # away from the sensor
         # a neighbour beyond ``normal_radius`` makes no silhouette edge either
-        return self._silhouettes(out, hit, ranges, pts, min(self.neighbour_gap * self.neighbour_gap, self.normal_radius**2))
+        return self._silhouettes(out, hit, ranges, pts, min(self.neighbour_gap * self.neighbour_gap, self.normal_radius**2), closed)
 
-    def _surface_normals(self, points: np.ndarray, hit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _surface_normals(self, points: np.ndarray, hit: np.ndarray, closed: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """The hit rays that have a surface normal, and their unit normals (k, 2), either orientation.
 
         The normal of a hit is the direction of least spread (total least
@@ -292,6 +295,8 @@ class MemoryGrid:
         radius = self.normal_arc
         step = np.hypot(*(np.roll(q, -1, axis=0) - q).T)  # from each hit to the next, cyclic
         step[step > self.normal_radius] = 4.0 * k * radius + 1.0  # a gap: no window reaches across it
+        if not closed:
+            step[-1] = 4.0 * k * radius + 1.0  # a partial sweep's ends do not meet
         # three laps of the closed sweep, so the windows of the middle lap need no wrapping
         arc = np.concatenate([[0.0], np.cumsum(np.tile(step, 3))[:-1]])
         mid = arc[k : 2 * k]
@@ -315,26 +320,32 @@ class MemoryGrid:
         have = (cnt >= 3) & (spread > self.hit_nudge**2)
         return rows[have], np.column_stack([nx[have] / norm[have], ny[have] / norm[have]])
 
-    def _silhouettes(self, out, hit, ranges, pts, close2) -> np.ndarray:
+    def _silhouettes(self, out, hit, ranges, pts, close2, closed: bool = True) -> np.ndarray:
         """Silhouette edges: one neighbour close on the surface, the other passing behind it.
 
         (A neighbour that met something nearer is not taken as an edge: at a
         concave corner seen at a grazing angle the close neighbour lies on the
         other face, and a move toward it would leave the surface.) ``close2``:
-        the squared distance below which a neighbour's hit is close.
+        the squared distance below which a neighbour's hit is close. The ends of
+        a partial sweep (not ``closed``) have no neighbour beyond them: a
+        sentinel ray that saw nothing (so no edge is taken across them).
         """
         n = len(pts)
-        if self._ring is None or self._ring.shape != (2, 2, n):
+        if self._ring is None or self._ring.shape != (2, 2, n) or self._ring_closed != closed:
             k = np.arange(n)
             nxt, prv = (k + 1) % n, (k - 1) % n
+            if not closed:
+                nxt[-1], prv[0] = n, n
             self._ring = np.array([[nxt, prv], [prv, nxt]])  # per side: the close neighbour, the other one
+            self._ring_closed = closed
+        pe, he, re = (pts, hit, ranges) if closed else (np.vstack([pts, [np.nan, np.nan]]), np.append(hit, False), np.append(ranges, np.nan))
         side, opposite = self._ring
         px, py = pts[:, 0], pts[:, 1]
-        qx, qy = px[side] - px, py[side] - py  # (2, n): toward the next ray's hit, the previous one's
+        qx, qy = pe[side, 0] - px, pe[side, 1] - py  # (2, n): toward the next ray's hit, the previous one's
         d2 = qx * qx + qy * qy
-        other, other_range = hit[opposite], ranges[opposite]
+        other, other_range = he[opposite], re[opposite]
         with np.errstate(invalid="ignore"):
-            close = hit & hit[side] & (d2 < close2)
+            close = hit & he[side] & (d2 < close2)
             behind = (~other & np.isfinite(other_range)) | (other & (other_range > ranges + self.neighbour_gap))
         edge = close & behind
         if edge.any():

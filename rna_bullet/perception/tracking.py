@@ -104,12 +104,15 @@ class Track:
 
 
 def cluster_scan(scan, gap: float) -> list[np.ndarray]:
-    """Ray indices of each cluster: consecutive hits (dropped rays skipped, the sweep closed) within ``gap``."""
+    """Ray indices of each cluster: consecutive hits (dropped rays skipped; a full sweep closed, a partial
+    one cut between its ends) within ``gap``."""
     idx = np.flatnonzero(scan.hit)
     if idx.size == 0:
         return []
     pts = scan.points[idx]
     step = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)  # from each hit to the next, cyclic
+    if not getattr(scan, "closed", True):
+        step[-1] = np.inf  # the ends of a partial sweep do not meet
     cuts = np.flatnonzero(step > gap)
     if cuts.size == 0:
         return [idx]
@@ -124,13 +127,21 @@ def cluster_scan(scan, gap: float) -> list[np.ndarray]:
 def occluded(scan, ray_idx: np.ndarray) -> bool:
     """Is the cluster cut off by something nearer at either end of its sweep? True when the next ray with
     a range beyond either end (dropped rays skipped) hit something nearer than that end: the object
-    goes on behind it, so the visible arc is not its silhouette."""
+    goes on behind it, so the visible arc is not its silhouette. Likewise, in a partial sweep, when no
+    ray lies beyond an end: the field of view cuts the object there."""
     ranges = scan.ranges
     n = len(ranges)
+    closed = getattr(scan, "closed", True)
     for end, step in ((ray_idx[0], -1), (ray_idx[-1], 1)):
-        k = (end + step) % n
-        while not np.isfinite(ranges[k]) and k != end:
-            k = (k + step) % n
+        k = end + step
+        while 0 <= k < n and not np.isfinite(ranges[k]):
+            k += step
+        if not 0 <= k < n:
+            if not closed:
+                return True
+            k %= n
+            while not np.isfinite(ranges[k]) and k != end:
+                k = (k + step) % n
         if k != end and scan.hit[k] and ranges[k] < ranges[end]:
             return True
     return False

@@ -23,7 +23,7 @@ from ..constants import PHYSICS_HZ
 from ..control.pure_pursuit import ControllerState, PurePursuitConfig, heading_error, pure_pursuit
 from ..episode import CommandError, Judgement, Route, RunConfig, Velocity, Verdict, WheelSpeeds
 from ..planning.base import PlannerConfig
-from ..robot_model import RobotGeometry
+from ..robot_model import RobotModel
 from ..types import Scan
 from ..world import World
 from .camera import SimScene
@@ -36,12 +36,15 @@ class PhysicsBackend:
 
     mode = "physics"
 
-    def __init__(self, world: World, config: RunConfig, geometry: RobotGeometry | None = None):
+    def __init__(self, world: World, config: RunConfig, geometry: RobotModel | None = None):
         self.world, self.config = world, config
-        self.geometry = geometry or RobotGeometry.from_urdf()
-        self.control = config.controller or PurePursuitConfig(speed=world.robot.speed)
+        self.geometry = geometry or world.robot_model
         self.sensor = config.sensor_for(world)  # the world's [sensor], as the config overrides it
         config.check_sensor(self.sensor, world)  # before PyBullet starts
+        # The world's robot at its cruise speed: plain pure pursuit for a slow disc, regulated otherwise. It drives
+        # backwards only with a lidar that sees behind it (a full sweep): else it would back into what it never saw.
+        self.control = config.controller or PurePursuitConfig.for_robot(
+            self.geometry, world.robot.speed, control_period=1.0 / config.control_hz, allow_reverse=self.sensor.fov >= 360.0)
         self.steps_control = round(PHYSICS_HZ / config.control_hz)
         self.steps_sample = round(PHYSICS_HZ / config.sample_hz)
         self.sim: Simulation | None = None
@@ -54,7 +57,7 @@ class PhysicsBackend:
 
     def spawn(self, rng: np.random.Generator) -> Verdict | None:
         self.sim = Simulation(self.world, self.geometry)
-        cfg = LidarConfig.for_world(self.world, footprint_radius=self.geometry.footprint_radius, sensor=self.sensor,
+        cfg = LidarConfig.for_robot(self.world, self.geometry, sensor=self.sensor,
                                     num_threads=self.config.lidar_threads)
         self.lidar = Lidar(self.sim.client, self.sim.robot.body_id, cfg, rng)
         self._scene = SimScene(self.sim.client)
@@ -119,7 +122,7 @@ class PhysicsBackend:
         if cmd.target is None and math.dist(pose[:2], cmd.points[-1]) < min(self.config.hold_tolerance, 0.4 * self.world.cell):
             robot.drive(0.0, 0.0)
             return
-        v, omega, self.controller_state = pure_pursuit(pose, cmd.points, self.control, self.controller_state)
+        v, omega, self.controller_state = pure_pursuit(pose, cmd.points, self.control, self.controller_state, known=cmd.known)
         robot.drive(v, omega)
 
     def advance(self, until: float) -> Verdict | None:

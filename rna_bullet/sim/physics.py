@@ -44,7 +44,7 @@ class Simulation:
         run never drives a robot the world file does not name."""
         if geometry is not None and geometry.urdf != world.robot_model.urdf:
             raise ValueError(f"the world's robot is {world.robot.model!r} ({world.robot_model.urdf.name}), "
-                             f"not {geometry.urdf.name}: the loop does not yet build the world's own robot model")
+                             f"not {geometry.urdf.name}: a run drives the robot its world file names")
         geometry = geometry or world.robot_model
         self.world = world
         self.client = p.connect(p.DIRECT)
