@@ -204,3 +204,116 @@ def test_the_importer_accepts_a_barn_world_for_the_jackal_exactly_when_its_inscr
         assert accepted == connected, g.stem
         answers.append(accepted)
     assert any(answers) and not all(answers)
+
+
+# --------------------------------------------------------------------------- bench --protocol barn
+
+
+def _empty_barn_world(tmp_path) -> Path:
+    """An obstacle-free BARN grid with its reference path (straight up the middle column), imported for the Jackal at 2 m/s."""
+    (tmp_path / "grid_files").mkdir()
+    (tmp_path / "path_files").mkdir()
+    np.save(tmp_path / "grid_files" / "grid_0.npy", np.zeros((30, 30), dtype=np.int64))
+    np.save(tmp_path / "path_files" / "path_0.npy", np.array([[15, c] for c in range(30)], dtype=np.int64))
+    out = tmp_path / "worlds" / "barn_0.toml"
+    out.parent.mkdir()
+    assert main(["import", str(tmp_path / "grid_files" / "grid_0.npy"), "--robot", "jackal", "--speed", "2", "-o", str(out), "--quiet"]) == 0
+    return out
+
+
+def _challenge_verdict(trajectory, goal, length):
+    """The challenge's timing, written out independently: the trajectory resampled every millisecond (straight
+    lines between its samples), the clock from the first point 0.1 m off the first sample to the first point
+    within 1 m of the goal; the score success · OT / clip(T, 2·OT, 8·OT) with OT = length / 2."""
+    traj = np.asarray([s[:3] for s in trajectory], dtype=float)
+    t = np.arange(traj[0, 0], traj[-1, 0], 1e-3)
+    x, y = np.interp(t, traj[:, 0], traj[:, 1]), np.interp(t, traj[:, 0], traj[:, 2])
+    start = t[np.argmax(np.hypot(x - traj[0, 1], y - traj[0, 2]) >= 0.1)]
+    inside = np.hypot(x - goal[0], y - goal[1]) <= 1.0
+    end = t[np.argmax(inside)] if inside.any() else traj[-1, 0]
+    ot = length / 2.0
+    T = end - start
+    return T, ot / min(max(T, 2 * ot), 8 * ot)
+
+
+def test_the_barn_protocol_ends_a_run_within_1_m_of_the_goal_and_scores_it_as_the_challenge_does(tmp_path):
+    import csv
+
+    from rna_bullet.bench import bench_command
+
+    world_file = _empty_barn_world(tmp_path)
+    world = load_world(world_file)
+    report = bench_command([str(world_file)], planners="rna", protocol="barn", workers=0, out=str(tmp_path / "out"), progress=False)
+    (run_file,) = (tmp_path / "out" / "runs").glob("*.json")
+    assert run_file.name.endswith("__barn.json")
+    result = report.results[0]
+    assert result.status == "arrived" and not result.collisions
+    last = result.trajectory[-1]
+    assert 0.9 < math.dist(last[1:3], world.goal) <= 1.0  # it stopped at the goal radius, not at the goal cell
+    (row,) = list(csv.DictReader((tmp_path / "out" / "results.csv").open()))
+    T, score = _challenge_verdict(result.trajectory, world.goal, world.barn.reference_length)
+    assert row["barn_status"] == "succeeded"
+    assert float(row["barn_time"]) == pytest.approx(T, abs=2e-3)
+    assert float(row["barn_ot"]) == pytest.approx(world.barn.reference_length / 2, abs=1e-4)
+    assert float(row["barn_score"]) == pytest.approx(score, abs=1e-4)
+    assert 0.4 < score <= 0.5  # an empty field at 2 m/s: close to the best score
+    summary = (tmp_path / "out" / "summary.md").read_text()
+    assert "## BARN challenge" in summary and "under the BARN challenge protocol" in summary
+    assert f"| rna | 1 | 1 | 0 | 0 | 0 | 0 | 100.0 | {float(row['barn_score']):.3f} |" in summary
+
+
+def test_a_barn_verdict_counts_a_contact_and_a_run_out_of_time(tmp_path):
+    from rna_bullet.bench.report import barn_verdict
+    from rna_bullet.result import RunResult
+
+    world = load_world(_empty_barn_world(tmp_path))
+    base = {"world": world.name, "world_file": str(world.source), "planner": "rna", "seed": 0, "wall_time": 1.0, "decisions": 3,
+            "path_length": 1.0, "min_clearance": 0.1, "robot_radius": 0.333, "planning_ms": {}, "predicted_collisions": 0, "mode": "physics"}
+    gx, gy = world.goal
+    arrived = [(0.0, gx, gy - 10.0, 90.0), (20.0, gx, gy - 0.5, 90.0)]
+    contact = ({"t": 10.0, "body": "cylinder[3]", "position": [gx, gy - 5.0]},)
+    touched = RunResult(status="collision", sim_time=10.0, collisions=contact, trajectory=tuple(arrived[:1]) + ((10.0, gx, gy - 5.0, 90.0),), **base)
+    assert barn_verdict(touched, world).status == "collided" and barn_verdict(touched, world).score == 0.0
+    slow = [(0.0, gx, gy - 10.0, 90.0), (0.5, gx, gy - 9.8, 90.0), (110.0, gx, gy - 2.0, 90.0)]
+    late = RunResult(status="timeout", sim_time=110.0, collisions=(), trajectory=tuple(slow), **base)
+    assert barn_verdict(late, world).status == "timeout"
+    ok = RunResult(status="arrived", sim_time=20.0, collisions=(), trajectory=tuple(arrived), **base)
+    assert barn_verdict(ok, world).status == "succeeded"
+
+
+def test_the_barn_protocol_refuses_worlds_without_a_barn_table_and_the_grid_world_in_one_line(tmp_path, capsys):
+    world_file = _empty_barn_world(tmp_path)
+    out = str(tmp_path / "out")
+    assert main(["bench", "crossing", "--protocol", "barn", "--out", out, "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "--protocol barn: the world has no [barn] reference_length" in err
+    assert main(["bench", str(world_file), "--protocol", "barn", "--mode", "grid", "--out", out, "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "--protocol barn needs --mode physics" in err
+    assert not (tmp_path / "out" / "runs").exists() or not any((tmp_path / "out" / "runs").iterdir())
+
+
+# --------------------------------------------------------------------------- the Jackal at a gap, in physics
+
+
+def _gap_world(width: float):
+    """A wall across a 3 x 4 m field (y 2.0 to 2.2) with a gap of ``width`` centred at x = 1.5; the Jackal below it,
+    the goal above; 4 cm cells and no safety margin, so a gap 0.05 m wider than the Jackal is a gap for its planners."""
+    left, right = 1.5 - width / 2, 1.5 + width / 2
+    return world_from_dict({
+        "size": [3.0, 4.0], "cell": 0.04, "start": [1.5, 0.6], "goal": [1.5, 3.4], "start_yaw": 90.0,
+        "robot": {"model": "jackal", "speed": 1.0, "safety_margin": 0.0, "visual_range": 15},
+        "box": [{"center": [left / 2, 2.1], "size": [left, 0.2]}, {"center": [(right + 3.0) / 2, 2.1], "size": [3.0 - right, 0.2]}],
+    }, file="gap")
+
+
+def test_the_jackal_drives_through_a_gap_five_centimetres_wider_than_itself_and_refuses_one_narrower():
+    from rna_bullet.episode import run
+
+    width = load_model("jackal").outline.width
+    through = run(_gap_world(width + 0.05), "rna", 0)
+    assert through.status == "arrived" and not through.collisions
+    assert 0.0 < through.min_clearance <= 0.025 + 1e-3  # its footprint passed within 2.5 cm of both sides of the gap
+    refused = run(_gap_world(width - 0.05), "rna", 0)
+    assert refused.status == "unreachable" and not refused.collisions  # it found the gap too narrow and touched nothing
+    assert max(s[2] for s in refused.trajectory) < 2.0 - 0.254  # its front never entered the gap

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pybullet as p
@@ -201,3 +202,37 @@ def test_no_cell_of_the_blind_sector_is_seen_even_under_noise():
     blind = np.all([np.abs(_bearing(c, pose)) > 135.0 for c in corners], axis=0)  # every point of the cell out of view
     assert blind.sum() > 20
     assert np.all(memory.state[tuple(cells[blind].T)] == UNKNOWN) and np.any(memory.state == OCCUPIED)
+
+
+BARN_GRIDS = Path(__file__).resolve().parents[2] / "shared" / "benchmarks" / "barn" / "grid_files"
+
+
+@pytest.mark.needs_data(BARN_GRIDS)
+def test_noisy_hits_on_barns_small_cylinders_mark_no_free_cell_of_the_0_15_m_grid():
+    """BARN's cylinders (r 0.075 m) touch their 0.15 m cells' sides only at a point: a hit there falls outside the
+    cell half the time with 1 cm range noise, and the nudge into the obstacle must follow the cylinder's own surface.
+    Normals estimated over 0.5 m of arc (the default at 0.5 m cells) took the row of cylinders for one surface and
+    nudged such hits sideways: 6 false cells in the scans below, and a false cell closes a BARN passage (3 of 25
+    runs ended "unreachable"). Over one cell of arc: at most one."""
+    from rna_bullet.importers import import_map
+    from rna_bullet.world import StaticGeometry
+
+    false_cells, obstacle_cells = 0, 0
+    for n in (1, 2, 3, 4, 5):
+        w = import_map(BARN_GRIDS / f"grid_{n}.npy").world
+        truth, geo = static_occupancy(w), StaticGeometry(w)
+        sim = Simulation(w)
+        try:
+            lidar = _lidar(sim, w, 360.0, range_sigma=0.01)
+            memory = MemoryGrid.for_noise(w.grid, 0.01)
+            for x in (1.2, 2.325, 3.3):
+                for y in np.arange(4.5, 10.2, 0.05):
+                    if geo.distance((x, y)) < 0.2:
+                        continue  # poses where the robot stands clear of every obstacle
+                    _place(sim, (x, y), math.pi / 2)
+                    memory.update(lidar.scan(sim.robot.pose(), 0.0))
+        finally:
+            sim.close()
+        false_cells += int((memory.occupied & ~truth).sum())
+        obstacle_cells += int(truth.sum())
+    assert obstacle_cells > 900 and false_cells <= 1

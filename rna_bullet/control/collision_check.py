@@ -12,7 +12,8 @@ knows to be occupied:
   occupied cell, for the proximity constraint (the robot slows where it is small);
 * :func:`safe_speed`: the fastest speed along the commanded arc from which the
   robot still stops, at its acceleration limit, before its footprint reaches a
-  known occupied cell (what is free ahead bounds the stopping distance);
+  known occupied cell or one it has never seen (what it has seen free ahead
+  bounds the stopping distance: it never outruns its sensor);
 * :func:`turn_direction`: which way a turn on the spot sweeps no known occupied
   cell, the shorter way first;
 * :func:`turn_shift`: when neither does, how far to drive straight first so one does.
@@ -32,7 +33,7 @@ import numpy as np
 from ..footprint import first_collision, placed, swept_cells
 from ..grid import GridSpec
 from ..robot_model import Footprint
-from ..types import OCCUPIED
+from ..types import OCCUPIED, UNKNOWN
 
 #: Arc length between two checked poses (metres): a coarse pass, then the piece that collides finely.
 COARSE_STEP, STEP = 0.15, 0.02
@@ -63,7 +64,8 @@ class _Window:
     offset: np.ndarray  # the window's origin in world metres
 
 
-def _window(known: KnownMap, centre, reach: float, pose=None) -> _Window:
+def _window(known: KnownMap, centre, reach: float, pose=None, unknown: bool = False) -> _Window:
+    """``unknown``: cells never seen count as occupied too (where the robot may drive: what it has seen free)."""
     d = known.grid.cell
     nx, ny = known.grid.shape
     i0, j0 = math.floor((centre[0] - reach) / d), math.floor((centre[1] - reach) / d)
@@ -71,7 +73,8 @@ def _window(known: KnownMap, centre, reach: float, pose=None) -> _Window:
     blocked = np.ones((i1 - i0, j1 - j0), dtype=bool)
     a0, b0, a1, b1 = max(i0, 0), max(j0, 0), min(i1, nx), min(j1, ny)
     if a1 > a0 and b1 > b0:
-        blocked[a0 - i0:a1 - i0, b0 - j0:b1 - j0] = known.state[a0:a1, b0:b1] == OCCUPIED
+        part = known.state[a0:a1, b0:b1]
+        blocked[a0 - i0:a1 - i0, b0 - j0:b1 - j0] = (part == OCCUPIED) | (part == UNKNOWN) if unknown else part == OCCUPIED
     win = _Window(blocked, GridSpec(cell=d, shape=blocked.shape), np.array([i0 * d, j0 * d]))
     if pose is not None:  # the cells the footprint overlaps where the robot stands do not count
         blocked &= ~swept_cells(win.grid, known.footprint, [_local(win, pose)])
@@ -98,9 +101,10 @@ def arc(pose, curvature: float, length: float, step: float = STEP) -> np.ndarray
     return np.column_stack([x + (np.sin(th) - math.sin(yaw)) / curvature, y - (np.cos(th) - math.cos(yaw)) / curvature, th])
 
 
-def free_length(known: KnownMap, pose, curvature: float, length: float) -> float:
-    """How far (metres, ≤ |length|) the footprint drives along the arc before it overlaps a known occupied cell."""
-    win = _window(known, pose[:2], abs(length) + _reach(known), pose)
+def free_length(known: KnownMap, pose, curvature: float, length: float, unknown: bool = False) -> float:
+    """How far (metres, ≤ |length|) the footprint drives along the arc before it overlaps a known occupied cell
+    (``unknown``: or a cell never seen)."""
+    win = _window(known, pose[:2], abs(length) + _reach(known), pose, unknown)
     shift = np.r_[win.offset, 0.0]
     coarse = arc(pose, curvature, length, COARSE_STEP)
     k = first_collision(win.blocked, win.grid, known.footprint, coarse - shift, max_turn=TURN_STEP)
@@ -119,11 +123,12 @@ def stopping_length(speed: float, max_acceleration: float, period: float) -> flo
 
 def safe_speed(known: KnownMap, pose, v: float, omega: float, max_acceleration: float, period: float) -> float:
     """The largest |v'| ≤ |v| on the curvature ω/v from which the robot stops before its footprint meets a
-    known occupied cell: |v'|·period + v'²/(2·a) + SLACK ≤ the free length along the arc."""
+    known occupied cell or one it has never seen (it does not outrun its sensor): |v'|·period + v'²/(2·a) + SLACK
+    ≤ the free length along the arc."""
     if v == 0.0:
         return 0.0
     need = stopping_length(v, max_acceleration, period) + SLACK
-    free = free_length(known, pose, omega / v, math.copysign(need, v))
+    free = free_length(known, pose, omega / v, math.copysign(need, v), unknown=True)
     if free >= need - 1e-12:
         return abs(v)
     room = max(free - SLACK, 0.0)

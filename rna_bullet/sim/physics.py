@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 from typing import Self
 
+import numpy as np
 import pybullet as p
 
 from ..constants import PHYSICS_HZ, SCENE_COLOURS, WALL_HEIGHT, WALL_THICKNESS
@@ -22,6 +23,17 @@ from .robot import DiffDrive
 
 DT = 1.0 / PHYSICS_HZ
 SOLVER_ITERATIONS = 20
+#: Metres between two measured points of the edges of a footprint that is not a disc (min_clearance).
+OUTLINE_STEP = 0.005
+
+
+def _outline_points(polygon: np.ndarray, step: float) -> np.ndarray:
+    """The polygon's vertices and points along its edges at most ``step`` apart, (N, 2)."""
+    out = []
+    for a, b in zip(polygon, np.roll(polygon, -1, axis=0)):
+        n = max(1, math.ceil(float(np.hypot(*(b - a))) / step))
+        out.append(a + np.linspace(0.0, 1.0, n, endpoint=False)[:, None] * (b - a))
+    return np.vstack(out)
 
 
 @dataclass(frozen=True)
@@ -70,8 +82,14 @@ class Simulation:
             p.disconnect(self.client)
             raise
         self._static_geometry = StaticGeometry(world)
-        x, y, _ = self.robot.pose()
-        self._static_probe = (x, y, self._static_geometry.distance((x, y)))
+        outline = geometry.outline
+        # A footprint that is not a disc is measured by its outline: the polygon's vertices and its edges every
+        # OUTLINE_STEP metres, in the base frame (the measure is then at most OUTLINE_STEP / 2 too large).
+        self._outline = None if outline.kind == "disc" else _outline_points(outline.polygon(), OUTLINE_STEP)
+        self._reach = outline.circumscribed_radius
+        x, y, yaw = self.robot.pose()
+        self._static_probe = (x, y, self._static_geometry.distance((x, y))) if self._outline is None else \
+            (x, y, yaw, self._outline_distance((x, y, yaw)))
         self.min_clearance = self.clearance()  # the smallest clearance since t = 0, kept by step()
 
     # ------------------------------------------------------------------ building
@@ -166,6 +184,9 @@ class Simulation:
         step can lower it and the measurement is skipped. Movers are measured
         at every step.
         """
+        if self._outline is not None:
+            self._update_min_outline_clearance()
+            return
         x, y, _ = self.robot.pose()
         rho = self.robot.geometry.footprint_radius
         best = self.min_clearance + rho
@@ -177,6 +198,34 @@ class Simulation:
             self._static_probe = (x, y, d)
             best = min(best, d)
         self.min_clearance = best - rho
+
+    def _outline_distance(self, pose) -> float:
+        """Least signed distance from the outline's points at ``pose`` to a static shape (walls included)."""
+        return float(self._static_geometry.distances(self._placed(pose)).min())
+
+    def _placed(self, pose) -> np.ndarray:
+        x, y, yaw = pose
+        c, s = math.cos(yaw), math.sin(yaw)
+        return self._outline @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+
+    def _mover_gap(self, pose) -> float:
+        if not self.world.movers:
+            return math.inf
+        pts = self._placed(pose)
+        return min(float(np.hypot(*(pts - (mx, my)).T).min()) - m.radius for (mx, my), m in zip(self._mover_xy, self.world.movers))
+
+    def _update_min_outline_clearance(self) -> None:
+        """As for a disc (below), with the outline: after a move of s metres and a turn of Δθ since the last
+        measurement every point of the outline has moved at most s + R·|Δθ| (R its reach from the base)."""
+        x, y, yaw = self.robot.pose()
+        best = min(self.min_clearance, self._mover_gap((x, y, yaw)))
+        qx, qy, qyaw, d = self._static_probe
+        moved = math.hypot(x - qx, y - qy) + self._reach * abs(math.remainder(yaw - qyaw, 2 * math.pi))
+        if d - moved < best:
+            d = self._outline_distance((x, y, yaw))
+            self._static_probe = (x, y, yaw, d)
+            best = min(best, d)
+        self.min_clearance = best
 
     def robot_contacts(self) -> list[Contact]:
         """Every contact point between the robot and a non-ground body, one per body, named."""
@@ -192,7 +241,11 @@ class Simulation:
         return list(seen.values())
 
     def clearance(self) -> float:
-        """Distance from the robot's footprint disc to the nearest obstacle, walls and movers included."""
+        """Distance from the robot's footprint (a disc, or the outline's points) to the nearest obstacle, walls
+        and movers included."""
+        if self._outline is not None:
+            pose = self.robot.pose()
+            return min(self._outline_distance(pose), self._mover_gap(pose))
         x, y, _ = self.robot.pose()
         d = self._static_geometry.distance((x, y))
         for (mx, my), m in zip(self._mover_xy, self.world.movers):  # where the movers stand now
