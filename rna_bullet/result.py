@@ -130,19 +130,29 @@ def _json_value(value):
     return value
 
 
+def _robot_radius(world) -> float:
+    """The footprint radius of the world's robot (the default robot's without a world, or when its model cannot be read)."""
+    from .robot_model import RobotGeometry, RobotModelError
+
+    if world is not None:
+        try:
+            return world.robot_model.footprint_radius
+        except RobotModelError:
+            pass
+    return RobotGeometry.from_urdf().footprint_radius
+
+
 def error_result(world, planner: str, seed: int, mode: str, message: str, wall_time: float = 0.0,
                  world_name: str | None = None, world_file: str | None = None) -> RunResult:
     """A FORMATS.md result of status "error" for a run that produced none (it could not start, it raised,
     or its process died): the robot at its spawn pose (the origin when ``world`` is None), nothing measured
     (``min_clearance`` 0). The one place that makes such results, for the runner and the bench alike."""
-    from .robot_model import RobotGeometry
-
     x, y = world.spawn_point if world is not None else (0.0, 0.0)
     yaw = world.spawn_yaw if world is not None else 0.0
     return RunResult(
         world=world_name if world_name is not None else world.name, world_file=world_file if world_file is not None else world.source,
         planner=planner, seed=seed, status="error", sim_time=0.0, wall_time=wall_time, decisions=0, path_length=0.0,
-        min_clearance=0.0, robot_radius=RobotGeometry.from_urdf().footprint_radius, collisions=(), planning_ms=planning_stats([]),
+        min_clearance=0.0, robot_radius=_robot_radius(world), collisions=(), planning_ms=planning_stats([]),
         predicted_collisions=0, trajectory=((0.0, float(x), float(y), float(yaw)),) * 2, mode=mode, message=message,
     )
 

@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 from rna_bullet.control.collision_check import (
+    CREEP,
+    TURN_SLACK,
     KnownMap,
     clearance,
     free_length,
@@ -93,23 +95,35 @@ def test_backwards_the_safe_speed_looks_behind():
     assert stopping_length(back, JACKAL.max_acceleration, 1 / 60) <= 0.2 + 1e-9 < stopping_length(2.0, JACKAL.max_acceleration, 1 / 60)
 
 
-def _swept_by_turn(known, pose, turn) -> bool:
-    """Brute force: the footprint turned on the spot in steps of 0.25°, each pose's cells (no sweep between)."""
+def _swept_by_turn(known, pose, turn, margin=TURN_SLACK) -> bool:
+    """Brute force: does the footprint, turned on the spot in steps of 0.25°, come within ``margin`` of an
+    occupied cell's square? Its outline sampled every 2 mm, each point's exact distance to each square."""
     x, y, yaw = pose
-    poses = [(x, y, yaw + a) for a in np.linspace(0.0, turn, int(abs(math.degrees(turn)) * 4) + 2)]
-    cells = np.zeros(known.grid.shape, dtype=bool)
-    for q in poses:
-        cells |= swept_cells(known.grid, known.footprint, [q])
-    return bool((cells & (known.state == OCCUPIED)).any())
+    poly = JACKAL.outline.polygon()
+    outline = np.vstack([a + np.linspace(0, 1, 260, endpoint=False)[:, None] * (b - a) for a, b in zip(poly, np.roll(poly, -1, axis=0))])
+    h = CELL / 2
+    centres = (np.argwhere(known.state == OCCUPIED) + 0.5) * CELL
+    for a in np.linspace(0.0, turn, int(abs(math.degrees(turn)) * 4) + 2):
+        c, s = math.cos(yaw + a), math.sin(yaw + a)
+        pts = outline @ np.array([[c, s], [-s, c]]) + (x, y)
+        for q in centres:
+            if np.hypot(np.maximum(np.abs(pts[:, 0] - q[0]) - h, 0), np.maximum(np.abs(pts[:, 1] - q[1]) - h, 0)).min() <= margin:
+                return True
+    return False
 
 
 def test_a_turn_on_the_spot_goes_the_shorter_way_when_it_sweeps_no_known_occupied_cell():
     pose = (2.0, 2.0, 0.0)
     left = math.radians(60)
-    # cells near the robot that turning 60° left sweeps and turning 60° right does not (found by brute force)
-    ring = [(i, j) for i in range(32, 49) for j in range(32, 49)]
-    one_way = [c for c in ring if _swept_by_turn(_map(occupied=[c]), pose, left) and not _swept_by_turn(_map(occupied=[c]), pose, -left)]
-    assert len(one_way) >= 4
+    # cells near the robot that turning 60° left sweeps and turning 60° right does not, by brute force (with 2.5 cm
+    # to spare on the right: the check's sweep, hulls of poses 15° apart widened by the margin along each side, so by
+    # up to √2 times it at their corners, then taken in cells, is larger; never smaller, so whatever the brute force
+    # finds swept the check finds blocked)
+    under = swept_cells(GridSpec(cell=CELL, shape=(80, 80)), JACKAL.outline, [pose])  # cells it stands on do not count
+    ring = [(i, j) for i in range(32, 49) for j in range(32, 49) if not under[i, j]]
+    one_way = [c for c in ring if _swept_by_turn(_map(occupied=[c]), pose, left)
+               and not _swept_by_turn(_map(occupied=[c]), pose, -left, TURN_SLACK + 0.025)]
+    assert len(one_way) >= 2
     for c in one_way:
         known = _map(occupied=[c])
         assert turn_direction(known, pose, -left) == -1  # the shorter way is free
@@ -154,8 +168,8 @@ def test_at_two_metres_per_second_the_controller_brakes_straight_then_turns_with
         v, w, state = pure_pursuit((x, y, yaw), path, cfg, state, known=known)
         x, y, yaw = x + v * math.cos(yaw) * dt, y + v * math.sin(yaw) * dt, yaw + w * dt
         worst = min(worst, clearance(known, (x, y, yaw), reach=1.0))
-        if abs(w) > 0.05 and abs(v) < 0.3:
-            assert abs(v) < 0.06 or not state.turning  # on the spot only once it has all but stopped
+        if state.turning and abs(w) > 0.05:
+            assert abs(v) <= CREEP + 1e-9  # on the spot only once it has braked to a crawl
     assert worst > 0.0  # its footprint never reached the obstacle
     assert math.dist((x, y), (2.4, 3.5)) < 0.1  # and it went on to the end
 
@@ -168,3 +182,32 @@ def test_with_nothing_known_nearby_the_checks_change_no_command():
     for pose, v in (((2.0, 5.1, 0.2), 1.0), ((4.0, 4.95, -0.1), 2.0), ((3.0, 5.0, 1.2), 0.0)):
         state = ControllerState(v=v)
         assert pure_pursuit(pose, path, cfg, state, known=free)[:2] == pytest.approx(pure_pursuit(pose, path, cfg, state)[:2])
+
+
+@pytest.mark.parametrize("degrees", [45, 90, 180])
+def test_the_jackal_turning_on_the_spot_in_physics_stays_within_the_turn_checks_margin(degrees):
+    """What TURN_SLACK stands for: the physics robot does not turn exactly about its base. Turned on the spot from a
+    stand as the regulated controller turns it (ω = turn_gain · the angle left, at most its yaw rate, raised at
+    its yaw acceleration), its base stays within TURN_SLACK less what it may still roll from CREEP (v²/(2·a_max))."""
+    from rna_bullet.sim.physics import PHYSICS_HZ, Simulation
+    from rna_bullet.world import world_from_dict
+
+    cfg = PurePursuitConfig.for_robot(JACKAL, 2.0)
+    w = world_from_dict({"size": [10.0, 10.0], "start": [5.0, 5.0], "goal": [9.0, 9.0], "walls": False,
+                         "robot": {"model": "jackal", "speed": 2.0}}, file="test")
+    roll = CREEP * CREEP / (2 * JACKAL.max_acceleration)
+    with Simulation(w) as sim:
+        sim.step(PHYSICS_HZ // 5)  # settle on the ground
+        x0, y0, last = sim.robot.pose()
+        command = turned = drift = 0.0
+        while turned < math.radians(degrees) - cfg.turn_done_angle:
+            want = min(cfg.turn_gain * (math.radians(degrees) - turned), cfg.max_yaw_rate)
+            command = min(want, command + cfg.max_yaw_acceleration * cfg.control_period)
+            sim.robot.drive(0.0, command)
+            for _ in range(PHYSICS_HZ // 60):
+                sim.step()
+                x, y, yaw = sim.robot.pose()
+                turned += abs(math.remainder(yaw - last, 2 * math.pi))
+                last = yaw
+                drift = max(drift, math.hypot(x - x0, y - y0))
+    assert drift < TURN_SLACK - roll

@@ -104,6 +104,13 @@ def _blind(world, pose, half_fov, cells):
     return out
 
 
+def _track(scan, tracker, memory):
+    """One scan through perception as the loop runs it: the tracker first, then the map without the movers' hits."""
+    found = tracker.update(scan, memory)
+    memory.update(scan, exclude=tracker.moving_indices)
+    return found
+
+
 def _synthetic_scan(ranges, closed, fov_degrees=270.0):
     n = len(ranges)
     angles = np.radians(np.linspace(-fov_degrees / 2, fov_degrees / 2, n))
@@ -147,8 +154,7 @@ def test_a_static_cylinder_passing_the_edge_of_the_field_of_view_while_the_robot
             _place(sim, (5.25, 5.25), yaw)
             sim.step(SCAN_STEPS)
             scan = lidar.scan(sim.robot.pose(), sim.t)
-            reports += [m.position for m in tracker.update(scan, memory)]
-            memory.update(scan, exclude=tracker.moving_indices)
+            reports += [m.position for m in _track(scan, tracker, memory)]
             edge_scans += bool(scan.hit[0] or scan.hit[-1])
     finally:
         sim.close()
@@ -166,10 +172,7 @@ def test_a_mover_crossing_a_partial_field_of_view_is_tracked_within_10pct_speed(
     try:
         for _ in range(60):
             sim.step(SCAN_STEPS)
-            scan = lidar.scan(sim.robot.pose(), sim.t)
-            found = tracker.update(scan, memory)
-            memory.update(scan, exclude=tracker.moving_indices)
-            speeds += [math.hypot(*m.velocity) for m in found]
+            speeds += [math.hypot(*m.velocity) for m in _track(lidar.scan(sim.robot.pose(), sim.t), tracker, memory)]
     finally:
         sim.close()
     assert len(speeds) >= 20 and all(abs(s - 0.4) <= 0.04 for s in speeds[-20:])

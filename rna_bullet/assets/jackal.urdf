@@ -17,7 +17,11 @@
      what 4 m/s^2 needs, which is the acceleration limit the controller gets).
      The casters stop 2 mm above the ground, so the wheels carry the weight (on
      four points touching at once the solver gives most of it to the casters and
-     the wheels slip). <pybullet cylinders="implicit"/> asks for true cylinders:
+     the wheels slip). Each wheel's collision cylinder is 0.01 m wide (the visual one
+     0.04 m): a wide cylinder touches the ground at a point that wanders across its
+     width as the robot rocks, so the track, and with it the point it turns about,
+     moved: turning on the spot the base drifted by up to 38 mm (at 180 degrees, 2 rad/s),
+     8 mm with the narrow one. <pybullet cylinders="implicit"/> asks for true cylinders:
      PyBullet's default turns a URDF cylinder into a faceted hull, over whose
      facets a 17 kg robot hops and veers by several degrees at 2 m/s.
      Inertias are the solid-body formulas for each shape. -->
@@ -68,7 +72,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="1.5707963 0 0"/>
-      <geometry><cylinder radius="0.098" length="0.04"/></geometry>
+      <geometry><cylinder radius="0.098" length="0.01"/></geometry>
     </collision>
   </link>
   <joint name="left_wheel_joint" type="continuous">
@@ -94,7 +98,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="1.5707963 0 0"/>
-      <geometry><cylinder radius="0.098" length="0.04"/></geometry>
+      <geometry><cylinder radius="0.098" length="0.01"/></geometry>
     </collision>
   </link>
   <joint name="right_wheel_joint" type="continuous">

@@ -42,8 +42,16 @@ COARSE_STEP, STEP = 0.15, 0.02
 TURN_STEP = math.radians(15.0)
 #: What the checks keep free beyond the stopping distance (metres): the robot's own tracking of the arc.
 SLACK = 0.02
-#: The straight moves tried, each way, before a turn on the spot that is blocked both ways (metres).
-SHIFTS = (0.03, 0.06, 0.09, 0.12, 0.15)
+#: What a turn on the spot keeps free around the swept footprint (metres): a real turn is not about a fixed point
+#: (the base slips a few millimetres: on a BARN run a corner touched 5 mm beyond its 0.333 m reach), and the robot
+#: starts it while still rolling at up to CREEP.
+TURN_SLACK = 0.01
+#: The straight moves tried, each way (back first), before a turn on the spot that is blocked both ways (metres):
+#: up to 0.3 m, Nav2's back-up recovery.
+SHIFTS = tuple(0.03 * k for k in range(1, 11))
+#: m/s: the speed of those moves, and the speed below which a turn on the spot may begin (what the robot rolls on
+#: from it, 1.2 mm for the Jackal's 4 m/s², is within TURN_SLACK).
+CREEP = 0.1
 
 
 @dataclass(frozen=True)
@@ -138,9 +146,10 @@ def safe_speed(known: KnownMap, pose, v: float, omega: float, max_acceleration: 
 
 def turn_is_free(known: KnownMap, pose, turn: float) -> bool:
     """Whether turning on the spot by ``turn`` radians (its sign the direction) sweeps no known occupied cell."""
-    win = _window(known, pose[:2], _reach(known), pose)
+    win = _window(known, pose[:2], _reach(known) + TURN_SLACK, pose)
     x, y, yaw = _local(win, pose)
-    return first_collision(win.blocked, win.grid, known.footprint, [(x, y, yaw), (x, y, yaw + turn)], max_turn=TURN_STEP) is None
+    return first_collision(win.blocked, win.grid, known.footprint, [(x, y, yaw), (x, y, yaw + turn)], TURN_SLACK,
+                           max_turn=TURN_STEP) is None
 
 
 def _sweeps_once(turn: float) -> list[float]:
@@ -162,12 +171,12 @@ def turn_direction(known: KnownMap, pose, turn: float, prefer: int = 0) -> int:
 
 
 def turn_shift(known: KnownMap, pose, turn: float) -> float | None:
-    """The shortest straight move s (metres, along the heading; negative backwards) of SHIFTS after which the
-    turn by ``turn`` is free one way or the other, the move itself free; None when there is none."""
+    """The shortest straight move s (metres, along the heading; negative backwards, tried first) of SHIFTS after
+    which the turn by ``turn`` is free one way or the other, the move itself free; None when there is none."""
     x, y, yaw = pose
     for s in SHIFTS:
-        for signed in (s, -s):
-            if free_length(known, pose, 0.0, signed) < s - 1e-9:
+        for signed in (-s, s):
+            if free_length(known, pose, 0.0, math.copysign(s + SLACK, signed)) < s + SLACK - 1e-9:
                 continue
             there = (x + signed * math.cos(yaw), y + signed * math.sin(yaw), yaw)
             if turn_direction(known, there, turn):

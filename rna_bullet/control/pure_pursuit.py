@@ -287,17 +287,14 @@ def _regulated(pose, path, cfg: PurePursuitConfig, state: ControllerState, clear
     return v, omega, ControllerState(nxt.turning, nxt.reverse, v, omega, way)
 
 
-#: m/s: below this the regulated controller, braking for a turn on the spot, starts to turn (with a known map)
-STILL = 0.05
-
-
 def _checked(pose, v: float, omega: float, nxt: ControllerState, alpha: float, state: ControllerState, cfg: PurePursuitConfig,
              known) -> tuple[float, float, int]:
     """The command after the footprint checks (collision_check), and the way a turn on the spot goes.
 
     Driving: no faster than it can stop in what is free along its arc. Turning on the spot: once it has
-    braked (straight) below STILL, the way that sweeps no known occupied cell, the shorter first (a turn under
-    way keeps its way); neither: a short straight move first, at the regulated speed's floor; none: stand."""
+    braked (straight) to collision_check.CREEP or below (what it rolls on from there is within the turn check's
+    margin, TURN_SLACK), the way that sweeps no known occupied cell, the shorter first (a turn under way keeps
+    its way); neither: a straight move of up to 0.3 m first, at CREEP, the shortest that frees one; none: stand."""
     from . import collision_check as cc
 
     if not nxt.turning:
@@ -305,7 +302,8 @@ def _checked(pose, v: float, omega: float, nxt: ControllerState, alpha: float, s
         if abs(v) > speed:
             omega, v = omega * speed / abs(v), math.copysign(speed, v)
         return v, omega, 0
-    if abs(state.v) > STILL:
+    creep = min(cc.CREEP, cfg.speed)
+    if abs(state.v) > creep + 1e-9:
         return 0.0, 0.0, state.turn_way  # brake straight first: a turn while it still rolls sweeps more than either
     way = cc.turn_direction(known, pose, alpha, prefer=state.turn_way if state.turning else 0)
     if way:
@@ -314,8 +312,7 @@ def _checked(pose, v: float, omega: float, nxt: ControllerState, alpha: float, s
     shift = cc.turn_shift(known, pose, alpha)
     if shift is None:
         return 0.0, 0.0, 0
-    creep = math.copysign(min(cfg.min_regulated_speed, cfg.speed), shift)
-    return creep, 0.0, 0
+    return math.copysign(creep, shift), 0.0, 0
 
 
 def _pursue(pose, path, cfg: PurePursuitConfig, state: ControllerState, lookahead: float, clearance: float = math.inf

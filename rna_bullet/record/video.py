@@ -276,9 +276,7 @@ def resolve_view(world, config: VideoConfig) -> str:
     """The camera of ``config.view``, with "auto" made "world" or "follow" (module docstring)."""
     if config.view != "auto":
         return config.view
-    from ..robot_model import RobotGeometry
-
-    robot_px = 2 * RobotGeometry.from_urdf().footprint_radius * SceneCamera(world, config, "world").pixels_per_metre()
+    robot_px = 2 * world.robot_model.footprint_radius * SceneCamera(world, config, "world").pixels_per_metre()
     return "world" if robot_px >= MIN_ROBOT_PX else "follow"
 
 
