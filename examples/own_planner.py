@@ -23,7 +23,7 @@ class GreedyPlanner:
     def __init__(self, config, true_static=None):
         self.config, self.visited = config, set()
 
-    def decide(self, memory, robot_cell, goal_cell, movers, t, heading=None):
+    def decide(self, memory, robot_cell, goal_cell, movers, t, heading=None, position=None):
         if robot_cell == goal_cell:
             return Decision("arrived", None)
         self.visited.add(robot_cell)

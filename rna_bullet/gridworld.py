@@ -38,12 +38,12 @@ from .world import StaticGeometry, World, static_labels
 
 #: Collision sampling: the robot and a mover move at most this far relative to each other between samples.
 SAMPLE_RELATIVE_STEP = 0.01  # metres
-#: Trajectory sampling, as in FORMATS.md (at least every 0.05 s of simulated time).
+#: Trajectory sampling, as in docs/results.md (at least every 0.05 s of simulated time).
 TRAJECTORY_DT = 0.05
 
 
 def _contact(t: float, body: str, position: tuple[float, float]) -> dict:
-    """A collisions entry of the run result (FORMATS.md): {"t", "body", "position": [x, y]}."""
+    """A collisions entry of the run result (docs/results.md): {"t", "body", "position": [x, y]}."""
     return {"t": t, "body": body, "position": [position[0], position[1]]}
 
 
@@ -65,7 +65,7 @@ class GridBackend:
         self.timing = {"physics": 0.0, "sensing": 0.0, "control": 0.0}
 
     def planner_config(self, base: PlannerConfig) -> PlannerConfig:
-        return base  # the grid world's robot turns at once
+        return base  # the grid world's robot turns and reaches V_R at once (PlannerConfig's defaults)
 
     def spawn(self, rng: np.random.Generator) -> Verdict | None:
         """The robot on the start cell's centre (the generator is unused: the grid world is deterministic)."""
@@ -95,8 +95,10 @@ class GridBackend:
     def velocity(self) -> tuple[float, float]:
         return (self.speed_now, 0.0)
 
-    def turn_delay(self, pose, toward) -> float:
-        return 0.0
+    def driving_heading(self, pose) -> None:
+        """None: the grid world's robot turns at once, so no heading constrains where it can go next
+        (an escape is then one of the moves)."""
+        return
 
     # ------------------------------------------------------------------ sensing
 
@@ -125,6 +127,11 @@ class GridBackend:
         if nxt is not None:
             nxt = (int(nxt[0]), int(nxt[1]))
             di, dj = nxt[0] - self.cell[0], nxt[1] - self.cell[1]
+            if max(abs(di), abs(dj)) > 1 and (di == 0 or dj == 0 or abs(di) == abs(dj)):
+                # A straight drive of several cells (an escape from a mover, 0.5 m or 1 m): the paper's
+                # robot moves one cell per step (3.2), so it takes the line's first cell and decides again there.
+                di, dj = int(np.sign(di)), int(np.sign(dj))
+                nxt = (self.cell[0] + di, self.cell[1] + dj)
             if max(abs(di), abs(dj)) != 1 or not self.grid.contains(nxt) or (self.world.robot.neighbourhood == 4 and di and dj):
                 raise CommandError(f"planner asked for a move from {self.cell} to {nxt}")
         self.target = nxt

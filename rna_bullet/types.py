@@ -2,7 +2,7 @@
 
 Perception produces them, planning and control read them, the backends (sim/,
 gridworld.py) fill them; this module imports numpy only, so no layer depends on
-another for its vocabulary (ARCHITECTURE.md's data flow world → sim → sensor →
+another for its vocabulary (docs/architecture.md; the data flow world → sim → sensor →
 grid map → planner → controller).
 """
 
@@ -41,7 +41,7 @@ class MovingObstacle:
 
 @dataclass(frozen=True)
 class Scan:
-    """One lidar sweep (ALGORITHM.md Section 2). Arrays have one entry per ray.
+    """One lidar sweep (docs/algorithm.md, sensing). Arrays have one entry per ray.
 
     ``angles``: world-frame bearing of each ray (radians); ``ranges``: distance
     from ``origin`` to the hit, ``max_range`` when nothing lies within range,
@@ -49,7 +49,8 @@ class Scan:
     ``points``: (N, 2) world coordinates origin + range·(cos, sin), NaN where
     dropped (so a point keeps its ray's index); ``closed``: the rays sweep the
     full circle, so the last neighbours the first (a partial field of view's
-    ends do not meet: nothing is seen between them).
+    ends do not meet: nothing is seen between them); ``directions``: (N, 2) the
+    unit vectors (cos, sin) of the bearings, as the points were computed.
     """
 
     t: float
@@ -60,6 +61,7 @@ class Scan:
     points: np.ndarray
     max_range: float
     closed: bool = True
+    directions: np.ndarray | None = None
 
     @property
     def hit_points(self) -> np.ndarray:

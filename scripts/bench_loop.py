@@ -44,13 +44,19 @@ HERE = Path(__file__).resolve().parent.parent
 #: The wall time is the whole call, measured alike in both trees (world loaded before, PyBullet imported before).
 CHILD = ("import json, sys, time, pybullet, rna_bullet; w = rna_bullet.load_world(sys.argv[1]); t0 = time.perf_counter(); "
          "r = rna_bullet.run(w, planner=sys.argv[2]); wall = time.perf_counter() - t0; "
-         "print(json.dumps({'status': r.status, 'sim_time': r.sim_time, 'wall_time': wall}))")
+         "print(json.dumps({'status': r.status, 'sim_time': r.sim_time, 'wall_time': wall, 'package': rna_bullet.__file__}))")
 
 
 def timed_run(tree: Path, world: Path, planner: str) -> dict:
+    """One run in a fresh process whose rna_bullet is ``tree``'s: PYTHONPATH, and the child's working folder
+    (``python -c`` puts it first on sys.path) is the tree, so neither the caller's folder nor an
+    installed package takes its place; the child says which package it ran."""
     env = dict(os.environ, PYTHONPATH=str(tree))
-    out = subprocess.run([sys.executable, "-c", CHILD, str(world), planner], env=env, capture_output=True, text=True, check=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    out = subprocess.run([sys.executable, "-c", CHILD, str(world), planner], env=env, cwd=tree, capture_output=True, text=True, check=True)
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    if not Path(r["package"]).resolve().is_relative_to(tree.resolve()):
+        raise SystemExit(f"the run meant for {tree} imported rna_bullet from {r['package']}")
+    return r
 
 
 def compare(paths: list[Path], planner: str, other: Path, repeat: int, tolerance: float, verdicts: Verdicts) -> None:

@@ -1,7 +1,15 @@
 """Do runs reproduce their trajectories to the digit? Every shipped world, every planner, both modes.
 
-    python scripts/check_reproduce.py --write out/reproduce/before.json   # on the old code
-    python scripts/check_reproduce.py --against out/reproduce/before.json # on the new code
+    python scripts/check_reproduce.py --ref e0b8433                       # this tree against a commit, one command
+    python scripts/check_reproduce.py --write out/reproduce/before.json   # or in two: on the old code
+    python scripts/check_reproduce.py --against out/reproduce/before.json # ... then on the new code
+
+``--ref REV`` checks the commit out into a temporary ``git worktree`` (removed
+afterwards, also on an error or Ctrl-C), runs every case there first (this
+script in a child process whose ``rna_bullet`` is the worktree's, through
+PYTHONPATH), then here, and compares the two (as ``--against``); ``--ref-dir
+DIR`` takes an existing checkout instead. The runs of the reference are kept
+in ``--keep FILE`` when given.
 
 Runs every shipped world (worlds/*.toml) with every planner of ``rna_bullet.PLANNERS``
 at one fixed seed in grid mode and in physics mode, the latter once with the
@@ -26,7 +34,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -108,14 +119,56 @@ def compare(old: dict, new: dict, grid_clearance: bool) -> tuple[list[str], list
     return problems, expected
 
 
+HERE = Path(__file__).resolve()
+
+
+def reference_runs(tree: Path, out: Path, passed: list[str]) -> None:
+    """Run this script on the checkout ``tree`` (its rna_bullet through PYTHONPATH) writing its runs to ``out``."""
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    probe = subprocess.run([sys.executable, "-c", "import rna_bullet; print(rna_bullet.__file__)"], env=env, cwd=tree,
+                           capture_output=True, text=True, check=True).stdout.strip()
+    if not Path(probe).resolve().is_relative_to(tree.resolve()):
+        raise SystemExit(f"the reference's rna_bullet resolved to {probe}, not inside {tree}")
+    print(f"reference: {tree} (rna_bullet from {probe})", flush=True)
+    subprocess.run([sys.executable, str(HERE), "--write", str(out), *passed], env=env, cwd=tree, check=True)
+
+
+def with_reference(args, passed: list[str]) -> int:
+    """--ref / --ref-dir: the reference's runs first (in a temporary worktree for --ref), then this tree's, compared."""
+    tmp = Path(tempfile.mkdtemp(prefix="check_reproduce_"))
+    tree = args.ref_dir
+    added = False
+    try:
+        if tree is None:
+            tree = tmp / "ref"
+            subprocess.run(["git", "-C", str(HERE.parent), "worktree", "add", "--detach", str(tree), args.ref], check=True)
+            added = True
+        before = (args.keep or tmp / "ref.json").resolve()  # the child runs in the reference's folder
+        reference_runs(tree, before, passed)
+        print(f"this tree: {HERE.parent.parent}", flush=True)
+        return main([*passed, "--against", str(before)])
+    finally:
+        if added:
+            subprocess.run(["git", "-C", str(HERE.parent), "worktree", "remove", "--force", str(tree)], check=False)
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", type=Path, help="write the runs' behaviour to this JSON file")
     ap.add_argument("--against", type=Path, help="compare with the runs of this JSON file (exact equality)")
+    ap.add_argument("--ref", metavar="REV", help="compare with this commit's runs (in a temporary git worktree)")
+    ap.add_argument("--ref-dir", type=Path, metavar="DIR", help="compare with the runs of the checkout in DIR")
+    ap.add_argument("--keep", type=Path, metavar="FILE", help="with --ref/--ref-dir: keep the reference's runs in this file")
     ap.add_argument("--noise", default="0.02,0.05", help="SIGMA,DROPOUT of the noisy physics runs")
     ap.add_argument("--grid-clearance", action="store_true", help="also compare min_clearance of grid runs")
     ap.add_argument("--only", default="", help="run only the labels containing this text")
     args = ap.parse_args(argv)
+    if args.ref is not None or args.ref_dir is not None:
+        if args.ref is not None and args.ref_dir is not None or args.against or args.write:
+            ap.error("--ref and --ref-dir exclude each other and --write/--against")
+        passed = [f"--noise={args.noise}", f"--only={args.only}"] + (["--grid-clearance"] if args.grid_clearance else [])
+        return with_reference(args, passed)
     noise = tuple(float(x) for x in args.noise.split(","))
     runs, t0 = {}, time.perf_counter()
     for path, planner, mode, nz in cases(noise):

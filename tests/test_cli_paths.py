@@ -82,6 +82,15 @@ def test_every_shipped_world_is_found_by_its_name_and_an_unknown_name_is_one_lin
     assert err.startswith("error: no_such_world") and err.count("\n") == 1
 
 
+def test_a_world_below_the_shipped_folder_is_found_by_its_relative_name(capsys):
+    dynamic = sorted((SHIPPED_WORLDS / "bench" / "dynamic").glob("*.toml"))
+    assert len(dynamic) >= 60
+    assert main(["check", f"bench/dynamic/{dynamic[0].stem}"]) == 0
+    assert capsys.readouterr().out.startswith(str(dynamic[0]))
+    assert main(["check", "bench/dynamic/no_such_world"]) == 2
+    assert capsys.readouterr().err.startswith("error: bench/dynamic/no_such_world")
+
+
 def test_run_records_an_mp4_and_plots_a_png_through_the_command_line(tmp_path, capsys):
     world = tmp_path / "short.toml"
     world.write_text(SHORT_WORLD)
@@ -110,7 +119,7 @@ def test_run_records_an_mp4_and_plots_a_png_through_the_command_line(tmp_path, c
 def test_the_readmes_msac_call_runs_as_shown_and_finds_a_shortest_path():
     block = re.search(r"```python\n(.*?)```", README.read_text(), re.DOTALL).group(1).splitlines()
     assert block[0] == "import rna_bullet"
-    start = next(k for k, line in enumerate(block) if "blocked" in line or "numpy" in line)
+    start = block.index("import numpy as np")  # the msac example: the lines from there on
     code = "\n".join([block[0], *block[start:]])
     assert "rna_bullet.msac(" in code
     scope: dict = {}
@@ -155,17 +164,19 @@ NOISY_RUN = """
 import json, sys
 import rna_bullet
 from rna_bullet.episode import RunConfig
-r = rna_bullet.run(sys.argv[1], planner="rna", seed=int(sys.argv[2]), config=RunConfig(range_sigma=0.03, dropout=0.1))
+r = rna_bullet.run(sys.argv[1], planner="rna", seed=int(sys.argv[2]), config=RunConfig(range_sigma=0.05, dropout=0.2))
 print(json.dumps({"status": r.status, "contacts": len(r.collisions), "predicted": r.predicted_collisions,
                   "trajectory": r.trajectory}))
 """
 
 
 def test_noisy_closed_loop_runs_arrive_repeat_across_processes_with_one_seed_and_change_with_another(tmp_path):
-    """A mover crosses the robot's line; the lidar has 3 cm range noise and drops 10 % of its rays, so the
+    """A mover crosses the robot's line; the lidar has 5 cm range noise and drops 20 % of its rays, so the
     tracks, and with them the predictions and the drive, depend on the noise. Two processes with seed 1
-    give the same physics trajectory to the last bit; seed 2, in a third, gives another; all arrive
-    without contact."""
+    give the same physics trajectory and predictions to the last bit; seed 2, in a third, gives other
+    predictions (or another trajectory); all arrive without contact. (With issue 12's tracking under
+    noise, seeds 1-5 drove the same trajectory here with 5 or 6 predicted collisions, seed 6 another:
+    the noise changes the tracks and the predictions, and a decision only now and then.)"""
     world = tmp_path / "crossed.toml"
     world.write_text(CROSSED_WORLD)
     procs = [subprocess.Popen([sys.executable, "-c", NOISY_RUN, str(world), seed], stdout=subprocess.PIPE,
@@ -177,5 +188,5 @@ def test_noisy_closed_loop_runs_arrive_repeat_across_processes_with_one_seed_and
         runs.append(json.loads(out))
     assert all(r["status"] == "arrived" and r["contacts"] == 0 for r in runs), [(r["status"], r["contacts"]) for r in runs]
     assert runs[0]["predicted"] >= 1  # the mover did cut the robot's way
-    assert runs[0]["trajectory"] == runs[1]["trajectory"]
-    assert runs[0]["trajectory"] != runs[2]["trajectory"]
+    assert (runs[0]["trajectory"], runs[0]["predicted"]) == (runs[1]["trajectory"], runs[1]["predicted"])
+    assert (runs[0]["trajectory"], runs[0]["predicted"]) != (runs[2]["trajectory"], runs[2]["predicted"])

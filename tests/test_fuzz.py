@@ -57,6 +57,18 @@ values = st.recursive(scalars, lambda inner: st.lists(inner, max_size=4) | st.di
 odd_keys = st.one_of(st.text(min_size=1, max_size=20), st.just("k" * 100_000), st.just("new\nline"), st.sampled_from(["colour", "Size", "size "]))
 
 
+def _clear_of_endpoints(box: dict, w: dict, cell: float) -> bool:
+    """Whether the box's circumscribed disc keeps off the start's and the goal's cell squares."""
+    reach = math.hypot(*box["size"]) / 2
+    for p in (w["start"], w["goal"]):
+        lo = [math.floor(v / cell) * cell for v in p]
+        dx = max(lo[0] - box["center"][0], 0.0, box["center"][0] - lo[0] - cell)
+        dy = max(lo[1] - box["center"][1], 0.0, box["center"][1] - lo[1] - cell)
+        if math.hypot(dx, dy) <= reach:
+            return False
+    return True
+
+
 @st.composite
 def valid_worlds(draw, max_cells: int = MAX_GRID_CELLS):
     """Worlds that load (start, goal and a few shapes well apart), small enough to run quickly."""
@@ -67,11 +79,13 @@ def valid_worlds(draw, max_cells: int = MAX_GRID_CELLS):
     if draw(st.booleans()):
         w["robot"] = {"speed": draw(st.floats(MIN_ROBOT_SPEED, MAX_ROBOT_SPEED)), "visual_range": draw(st.integers(1, 8)),
                       "vd_shape": draw(st.sampled_from(["square", "circle"])), "neighbourhood": draw(st.sampled_from([4, 8]))}
-    boxes = [{"center": [draw(st.floats(0.4, 0.6)) * sx, draw(st.floats(0.2, 0.8)) * sy],
-              "size": [draw(st.floats(0.1, 1.0)), draw(st.floats(0.1, 1.0))], "yaw": draw(st.floats(-90, 90))}
-             for _ in range(draw(st.integers(0, 3)))]
-    # well apart: on a small field a box may otherwise reach into the start's or the goal's cell
-    w["box"] = [b for b in boxes if all(math.dist(b["center"], p) > math.hypot(*b["size"]) / 2 + 1.5 * cell for p in (w["start"], w["goal"]))]
+    # a box's centre is at least 0.4·sx − δ along x from the start's and the goal's cells, so a box of side
+    # below √2 of that, turned any way, stays clear of both (a larger one may cover the goal's cell at sx = 3)
+    side = min(1.0, 0.99 * math.sqrt(2) * (0.4 * sx - cell))
+    w["box"] = [{"center": [draw(st.floats(0.4, 0.6)) * sx, draw(st.floats(0.2, 0.8)) * sy],
+                 "size": [draw(st.floats(0.1, side)), draw(st.floats(0.1, side))], "yaw": draw(st.floats(-90, 90))}
+                for _ in range(draw(st.integers(0, 3)))]
+    w["box"] = [b for b in w["box"] if _clear_of_endpoints(b, w, cell)]  # start and goal must stay free to load
     w["mover"] = [{"radius": draw(st.floats(0.1, 0.4)), "speed": draw(st.floats(0.1, MAX_MOVER_SPEED)),
                    "path": [[0.5 * sx, 0.3 * sy], [0.5 * sx, 0.7 * sy]]} for _ in range(draw(st.integers(0, 2)))]
     w["walls"] = draw(st.booleans())
@@ -208,6 +222,7 @@ def test_barn_npy_headers_are_checked_before_the_data_is_read(tmp_path, shape, d
                                        "negate: 0", "negate: 2", "occupied_thresh: 0.65", "free_thresh: 0.2", "mode: raw", "mode: [a]",
                                        "  nested: 1", "a: {b: 1}", "x" * 3000 + ": 1"]), max_size=9),
        pgm=st.sampled_from([b"P5\n3 2\n255\n" + bytes([254] * 6), b"P5\n100000000000 1\n255\n\xfe", b"P2\n2 1\n255\n254 0\n", b"P6\n", b""]))
+@pytest.mark.filterwarnings("ignore::rna_bullet.importers.MapWarning")  # unknown keys ("a", "nested") are ignored with a warning
 def test_ros_maps_import_or_are_refused_in_one_line(tmp_path, lines, pgm):
     (tmp_path / "m.pgm").write_bytes(pgm)
     path = tmp_path / "map.yaml"

@@ -13,7 +13,7 @@ from rna_bullet.episode import RunConfig, run
 from rna_bullet.planning.base import OCCUPIED, UNKNOWN, Decision
 from rna_bullet.result import RunResult, validate_result_dict
 from rna_bullet.robot_model import RobotGeometry
-from rna_bullet.world import load_world, resolve_world_path, shipped_worlds, static_occupancy, world_from_dict
+from rna_bullet.world import SHIPPED_WORLDS, load_world, resolve_world_path, shipped_worlds, static_occupancy, world_from_dict
 
 SHIPPED = {p.stem: load_world(p) for p in shipped_worlds()}
 STATIC_WORLDS = sorted(n for n, w in SHIPPED.items() if not w.movers)
@@ -48,10 +48,13 @@ MEASURED_RATIO = {
     "open_field": {"dstar-lite": 1.000, "rna": 1.000, "rna-paper": 1.000},
     "rooms": {"dstar-lite": 1.038, "rna": 1.038, "rna-paper": 1.038},
     "u_trap": {"dstar-lite": 1.303, "rna": 1.342},
-    "crossing": {"astar-oracle": 1.000, "dstar-lite": 1.000, "rna": 1.061, "rna-paper": 1.061},
+    "crossing": {"astar-oracle": 1.000, "dstar-lite": 1.000, "rna": 1.114, "rna-paper": 1.114},
     "default": {"astar-oracle": 1.013, "dstar-lite": 1.101, "rna": 1.101, "rna-paper": 1.101},
-    "dynamic_dense": {"astar-oracle": 1.033, "dstar-lite": 1.033, "rna": 1.049, "rna-paper": 1.033},
+    "dynamic_dense": {"astar-oracle": 1.049, "dstar-lite": 1.033, "rna": 1.066, "rna-paper": 1.033},
 }
+# Re-measured when issue 11's prediction was merged: its collision distance grows by TIMING_DRIFT of the time
+# ahead, so RNA keeps further from the movers of crossing (1.061 before) and dynamic_dense (rna 1.049,
+# astar-oracle 1.033 before); with TIMING_DRIFT = 0 the walks are the earlier ones.
 LENGTH_SLACK = 0.05
 #: For a world or planner added after the table: the physics tests' bound (tests/test_loop.py). Pin it here.
 UNPINNED_RATIO = 1.3
@@ -95,7 +98,7 @@ class Scripted:
         self.moves = list(moves)
         self.seen = []  # (memory copy, movers) per decision
 
-    def decide(self, memory, robot_cell, goal_cell, movers, t, heading=None):
+    def decide(self, memory, robot_cell, goal_cell, movers, t, heading=None, position=None):
         self.seen.append((memory.copy(), list(movers), t))
         if robot_cell == goal_cell:
             return Decision(status="arrived", next_cell=None)
@@ -177,7 +180,7 @@ def test_driving_into_a_static_obstacle_cell_is_a_collision_with_that_body():
 
 
 def test_a_planner_asking_for_a_jump_ends_the_run_with_error_not_an_exception():
-    run = grid_run(corridor_world(), Scripted([(2, 0)]))
+    run = grid_run(corridor_world(), Scripted([(2, 1)]))  # a knight's jump: no straight line of cells
     assert run.status == "error" and "move" in run.message
 
 
@@ -286,3 +289,19 @@ def test_every_planner_arrives_on_dynamic_worlds_never_overlapping_a_mover(name,
     assert run.extras["min_mover_distance"] >= 0.0
     assert_walk_is_legal(world, run)
     assert_length_bounded(world, run, planner)
+
+
+BENCH_DYNAMIC = sorted(p.stem for p in (SHIPPED_WORLDS / "bench").glob("dynamic_*.toml"))
+
+
+@pytest.mark.parametrize("planner", ["rna", "dstar-lite"])
+@pytest.mark.parametrize("name", BENCH_DYNAMIC)
+def test_escapes_of_several_cells_are_walked_cell_by_cell_and_the_bench_dynamic_worlds_arrive(name, planner):
+    # An escape from a mover drives 0.5 m or 1 m straight (planning.prediction.escape): on a 0.5 m grid
+    # that is a target two cells away, which the grid world refused as a jump (status error) on
+    # dynamic_open_4 and dynamic_clutter_5 until it walked such lines one cell per step.
+    world = load_world(SHIPPED_WORLDS / "bench" / f"{name}.toml")
+    run = grid_run(world, planner)
+    assert run.status == "arrived", (run.status, run.message)
+    assert run.extras["min_mover_distance"] >= 0.0
+    assert_walk_is_legal(world, run)

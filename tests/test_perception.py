@@ -281,36 +281,47 @@ def _static_world():
     })
 
 
-@pytest.mark.parametrize("sensor", SENSORS)
-def test_static_boxes_walls_and_cylinders_are_never_reported_moving_while_the_robot_drives_and_turns(sensor):
-    world = _static_world()
-    sim, lidar, memory = _make(world, sensor)
+def _lane_poses(x: float, turn_below: float, turn_above: float, y_amp: float, scans: int = 400) -> list[tuple[float, float, float]]:
+    """Scripted motion along the lane y = 5.25, one (x, y, yaw) per 0.1 s scan: along x at 0.5 m/s while weaving
+    (heading ±0.4 rad, y ± ``y_amp``), turning on the spot (1.5 rad/s) where x passes ``turn_above`` or ``turn_below``."""
+    poses, y, yaw, direction = [], 5.25, 0.0, 1.0
+    for k in range(scans):
+        t = 0.1 * (k + 1)
+        if (direction > 0 and x > turn_above) or (direction < 0 and x < turn_below):
+            yaw += 0.15
+            if abs(math.remainder(yaw - (0.0 if direction < 0 else math.pi), 2 * math.pi)) < 0.1:
+                direction = -direction
+        else:
+            yaw = (0.0 if direction > 0 else math.pi) + 0.4 * math.sin(0.8 * t)
+            x += 0.05 * direction
+            y = 5.25 + y_amp * math.sin(0.3 * t)
+        poses.append((x, y, yaw))
+    return poses
+
+
+def _false_motion(world, sensor, poses, seed=0):
+    """Scans from each (x, y, yaw) in turn; returns every moving obstacle reported (a static world: all are false)
+    and the number of tracks held over the scans (candidates the motion filter judged)."""
+    sim, lidar, memory = _make(world, sensor, seed)
     tracker = Tracker(TrackerConfig.for_noise(sensor["range_sigma"]))
-    reports = []
-    candidates = 0
+    reports, candidates = [], 0
     try:
-        # 40 s of scripted motion through the free middle band: along x at 0.5 m/s while weaving,
-        # turning on the spot (1.5 rad/s) at both ends
-        x, y, yaw, t = 3.25, 5.25, 0.0, 0.0
-        direction = 1.0
-        for k in range(400):
-            t += 0.1
-            if (direction > 0 and x > 10.0) or (direction < 0 and x < 3.0):
-                yaw += 0.15
-                if abs(math.remainder(yaw - (0.0 if direction < 0 else math.pi), 2 * math.pi)) < 0.1:
-                    direction = -direction
-            else:
-                yaw = (0.0 if direction > 0 else math.pi) + 0.4 * math.sin(0.8 * t)
-                x += 0.05 * direction
-                y = 5.25 + 0.5 * math.sin(0.3 * t)
+        for x, y, yaw in poses:
             _place_robot(sim, (x, y), yaw)
             sim.step(SCAN_STEPS)
             scan = lidar.scan((x, y, yaw), sim.t)
-            reports += [(round(sim.t, 1), m.position, m.velocity) for m in tracker.update(scan, memory)]
+            reports += [(round(sim.t, 1), (x, y), m.position, m.velocity) for m in tracker.update(scan, memory)]
             memory.update(scan, exclude=tracker.moving_indices)
             candidates += len(tracker.tracks)
     finally:
         sim.close()
+    return reports, candidates
+
+
+@pytest.mark.parametrize("sensor", SENSORS)
+def test_static_boxes_walls_and_cylinders_are_never_reported_moving_while_the_robot_drives_and_turns(sensor):
+    # 40 s through the free middle band, turning at both ends
+    reports, candidates = _false_motion(_static_world(), sensor, _lane_poses(3.25, 3.0, 10.0, y_amp=0.5))
     assert not reports, f"static structure reported moving: {reports[:5]}"
     assert candidates > 100  # the cylinders did enter tracks (the filter was exercised, not skipped)
 
@@ -435,39 +446,12 @@ def _occluders_world():
     })
 
 
-def _false_motion(world, sensor, poses, seed):
-    """Scans from each (x, y, yaw) in turn; returns every moving obstacle reported (a static world: all are false)."""
-    sim, lidar, memory = _make(world, sensor, seed)
-    tracker = Tracker(TrackerConfig.for_noise(sensor["range_sigma"]))
-    reports = []
-    try:
-        for x, y, yaw in poses:
-            _place_robot(sim, (x, y), yaw)
-            sim.step(SCAN_STEPS)
-            scan = lidar.scan((x, y, yaw), sim.t)
-            reports += [(round(sim.t, 1), (x, y), m.position, m.velocity) for m in tracker.update(scan, memory)]
-            memory.update(scan, exclude=tracker.moving_indices)
-    finally:
-        sim.close()
-    return reports
-
-
 @pytest.mark.parametrize("sensor", NOISE_LEVELS)
 def test_no_static_object_is_reported_moving_while_the_robot_drives_past_occluders_under_noise(sensor):
     """Down the lane and back at 0.5 m/s, weaving, turning on the spot at both ends: 40 s, 400 scans."""
-    poses, x, yaw, direction = [], 1.75, 0.0, 1.0
-    for k in range(400):
-        t = 0.1 * k
-        if (direction > 0 and x > 14.0) or (direction < 0 and x < 2.0):
-            yaw += 0.15
-            if abs(math.remainder(yaw - (0.0 if direction < 0 else math.pi), 2 * math.pi)) < 0.1:
-                direction = -direction
-        else:
-            yaw = (0.0 if direction > 0 else math.pi) + 0.4 * math.sin(0.8 * t)
-            x += 0.05 * direction
-        poses.append((x, 5.25 + 0.4 * math.sin(0.3 * t), yaw))
+    poses = _lane_poses(1.75, 2.0, 14.0, y_amp=0.4)
     for seed in (0, 1):
-        reports = _false_motion(_occluders_world(), sensor, poses, seed)
+        reports, _ = _false_motion(_occluders_world(), sensor, poses, seed)
         assert not reports, f"seed {seed}: static structure reported moving: {reports[:3]}"
 
 
@@ -477,8 +461,55 @@ def test_no_static_object_is_reported_moving_while_the_robot_stands_from_its_fir
     long-standing in the map, are judged too."""
     for k, x in enumerate((1.75, 3.75, 5.75, 8.25, 10.75, 13.25)):
         poses = [(x, 5.25, 0.5 * k)] * 60
-        reports = _false_motion(_occluders_world(), sensor, poses, seed=k)
+        reports, _ = _false_motion(_occluders_world(), sensor, poses, seed=k)
         assert not reports, f"standing at x = {x}: static structure reported moving: {reports[:3]}"
+
+
+def _doorway_world():
+    """A wall across the field at x 5.7-6.0 with a 0.8 m door (y 4.1-4.9); behind it a mover of radius 0.4 paces
+    across the doorway (x = 6.7, y 2.5-6.5) and a static cylinder stands further back, both seen from the room
+    through the door only, so what is seen of them is cut off by the wall (and the static one by the mover too)."""
+    return world_from_dict({
+        "size": [10.0, 9.0], "start": [2.75, 4.5], "goal": [9.25, 4.5], "start_yaw": 0.0,
+        "box": [{"center": [5.85, 2.05], "size": [0.3, 4.1]}, {"center": [5.85, 6.95], "size": [0.3, 4.1]}],
+        "cylinder": [{"center": [8.3, 4.4], "radius": 0.3}],
+        "mover": [{"radius": 0.4, "path": [[6.7, 2.5], [6.7, 6.5]], "speed": 0.3, "mode": "pingpong", "phase": 0.0}],
+    })
+
+
+@pytest.mark.parametrize("sensor", [pytest.param({"range_sigma": 0.0, "dropout": 0.0}, id="exact"), NOISE_LEVELS[1]])
+def test_a_mover_seen_through_a_doorway_by_a_standing_robot_is_tracked_and_the_cylinder_behind_it_is_not(sensor):
+    """The robot stands in the room for 30 s. Once the wall is long-standing in its map (2 s), every scan with the
+    mover in the doorway (its true disc within the door's sight lines, at least 4 rays on it) must report it moving
+    within 0.3 m of its true centre after at most 1 s in view; the static cylinder is never reported moving. (A
+    cluster cut off by a nearer object was never tracked: the mover was mapped as a wall and the door closed.)"""
+    world = _doorway_world()
+    sim, lidar, memory = _make(world, sensor, seed=7)
+    tracker = Tracker(TrackerConfig.for_noise(sensor["range_sigma"]))
+    mover, cylinder = world.movers[0], np.asarray(world.cylinders[0].center)
+    in_view, judged, missed = None, 0, []
+    try:
+        for _ in range(300):
+            _place_robot(sim, world.spawn_point, 0.0)
+            sim.step(SCAN_STEPS)
+            scan = lidar.scan((*world.spawn_point, 0.0), sim.t)
+            found = tracker.update(scan, memory)
+            memory.update(scan, exclude=tracker.moving_indices)
+            assert not [m for m in found if math.dist(m.position, cylinder) < 0.5], f"t = {sim.t:.1f}: the cylinder reported moving"
+            true_p = np.asarray(mover.position(sim.t))
+            on_mover = scan.hit & (np.abs(np.hypot(*(scan.points - true_p).T) - mover.radius) < 0.1)
+            if sim.t < 2.0 or on_mover.sum() < 4:
+                in_view = None
+                continue
+            in_view = sim.t if in_view is None else in_view
+            if sim.t - in_view > 1.0 + 1e-9:
+                judged += 1
+                if not any(math.dist(m.position, true_p) < 0.3 for m in found):
+                    missed.append(round(sim.t, 1))
+    finally:
+        sim.close()
+    assert judged >= 40, f"the mover was in the doorway's view on only {judged} judged scans: the scene tests nothing"
+    assert len(missed) <= 0.05 * judged, f"the mover was not reported on {len(missed)} of {judged} scans: {missed[:10]}"
 
 
 def _latency_world(speed):

@@ -142,12 +142,17 @@ class DaskExecutor(_Executor):
 
 
 class Progress:
-    """One line on stderr, rewritten with \\r: done/total, skipped, errors, elapsed, estimate of what is left."""
+    """Progress on stderr: done/total, skipped, errors, elapsed, estimate of what is left.
+
+    On a terminal one line is redrawn with \\r; otherwise (a file, a pipe, CI's log) each finished
+    run is a plain line of its own, so a log holds no carriage returns.
+    """
 
     def __init__(self, total: int, skipped: int, stream=None, enabled: bool = True):
         self.total, self.skipped, self.done, self.errors = total, skipped, 0, 0
         self.stream = stream or sys.stderr
         self.enabled = enabled
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.t0 = time.monotonic()
         self.last = ""
 
@@ -155,7 +160,7 @@ class Progress:
         if status is not None:
             self.done += 1
             self.errors += status == "error"
-        if not self.enabled:
+        if not self.enabled or (status is None and not self.tty):
             return
         n = self.total - self.skipped
         frac = self.done / n if n else 1.0
@@ -164,17 +169,20 @@ class Progress:
         bar = "#" * filled + "." * (width - filled)
         el = time.monotonic() - self.t0
         eta = f", ~{_hms(el / self.done * (n - self.done))} left" if self.done else ""
-        line = f"[{bar}] {self.done}/{n} runs{f' ({self.skipped} done before)' if self.skipped else ''}" \
+        line = f"{f'[{bar}] ' if self.tty else ''}{self.done}/{n} runs{f' ({self.skipped} done before)' if self.skipped else ''}" \
                f"{f', {self.errors} errors' if self.errors else ''}, {_hms(el)}{eta}"
         if label:
             line += f"  {label}"
         line = line[:150]
-        self.stream.write("\r" + line + " " * max(0, len(self.last) - len(line)))
+        if self.tty:
+            self.stream.write("\r" + line + " " * max(0, len(self.last) - len(line)))
+        else:
+            self.stream.write(line + "\n")
         self.stream.flush()
         self.last = line
 
     def finish(self) -> None:
-        if self.enabled:
+        if self.enabled and self.tty:
             self.stream.write("\n")
             self.stream.flush()
 

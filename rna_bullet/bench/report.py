@@ -1,6 +1,6 @@
 """Benchmark reports: results.csv, summary.md and summary.png from the runs' JSON files.
 
-Every number of a run is read from its result (FORMATS.md); the length ratio is
+Every number of a run is read from its result (docs/results.md); the length ratio is
 against the A* optimum of :func:`.jobs.oracle_length`, the score BARN's
 (:func:`.jobs.barn_score`); summary.md has a table over seeds per planner and category.
 """
@@ -49,6 +49,10 @@ class BenchReport:
     @property
     def summary_md(self) -> Path:
         return self.out / "summary.md"
+
+    @property
+    def summary_png(self) -> Path:
+        return self.out / "summary.png"
 
 
 def result_path(out: Path, job: Job) -> Path:

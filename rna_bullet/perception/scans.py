@@ -1,6 +1,6 @@
 """Perception from lidar scans (physics): the memory grid, the mover tracker and the map hold.
 
-Per scan (ALGORITHM.md Section 2, paper 3.2): the tracker finds the moving
+Per scan (docs/algorithm.md, sensing; paper 3.2): the tracker finds the moving
 obstacles first, the scan then goes into the memory grid without the moving
 tracks' hits, and the cells under each track are released from the map hold
 (their hits were the mover's, not a static obstacle's; :meth:`MemoryGrid.release`).

@@ -2,7 +2,7 @@
 
 Planners are found by name in a registry (:func:`register_planner`, :func:`make_planner`):
 
-* ``rna``: RNA with the memory-based sub-goal (ALGORITHM.md 3.1 [beyond]);
+* ``rna``: RNA with the memory-based sub-goal (docs/algorithm.md 3.1 [beyond]);
 * ``rna-paper``: RNA with the paper's sub-goal rule;
 * ``dstar-lite``: D* Lite with the free-space assumption (baseline);
 * ``astar-oracle``: A* on the true static map (baseline; the one that needs the true map);
@@ -80,7 +80,7 @@ def _astar_oracle(config, true_static):
 def _dwa(config, true_static):
     from ..control.dwa import DWAConfig, DWAController
 
-    return DWAController(DWAConfig.for_robot(config.speed, config.turn_rate, reverse=config.reverse), config)
+    return DWAController(DWAConfig.for_robot(config.speed, config.turn.max_rate, reverse=config.turn.reverse), config)
 
 
 _REGISTRY: dict[str, PlannerSpec] = {

@@ -20,15 +20,16 @@ from dataclasses import replace
 import numpy as np
 
 from ..constants import PHYSICS_HZ
-from ..control.pure_pursuit import ControllerState, PurePursuitConfig, heading_error, pure_pursuit
+from ..control.pure_pursuit import ControllerState, PurePursuitConfig, pure_pursuit
 from ..episode import CommandError, Judgement, Route, RunConfig, Velocity, Verdict, WheelSpeeds
-from ..planning.base import PlannerConfig
+from ..planning.base import PlannerConfig, TurnModel
 from ..robot_model import RobotModel
 from ..types import Scan
 from ..world import World
 from .camera import SimScene
 from .lidar import Lidar, LidarConfig
 from .physics import Simulation
+from .robot import ACCELERATION
 
 
 class PhysicsBackend:
@@ -52,8 +53,15 @@ class PhysicsBackend:
         self.timing = {"physics": 0.0, "sensing": 0.0, "control": 0.0}
 
     def planner_config(self, base: PlannerConfig) -> PlannerConfig:
-        """The planner's prediction counts the time the robot needs to turn (3.2 on a real robot)."""
-        return replace(base, turn_rate=self.control.max_yaw_rate, reverse=self.control.allow_reverse)
+        """The planners' prediction counts the time the robot needs to turn and to accelerate (3.2 on a real
+        robot): pure pursuit's turn law (its rate limit, gain, done angle, reversing with its hysteresis) and
+        the acceleration from standstill: the controller's limit, the robot model's (regulated pure pursuit),
+        or without one what the shipped disc's motors give (sim/robot.py ACCELERATION, measured)."""
+        c = self.control
+        turn = TurnModel(max_rate=c.max_yaw_rate, gain=c.turn_gain, done=c.turn_done_angle, reverse=c.allow_reverse,
+                         hysteresis=c.reverse_hysteresis)
+        acceleration = c.max_acceleration if math.isfinite(c.max_acceleration) else ACCELERATION
+        return replace(base, turn=turn, acceleration=acceleration)
 
     def spawn(self, rng: np.random.Generator) -> Verdict | None:
         self.sim = Simulation(self.world, self.geometry)
@@ -96,10 +104,9 @@ class PhysicsBackend:
 
     # ------------------------------------------------------------------ acting
 
-    def turn_delay(self, pose, toward) -> float:
-        """The turn on the spot pure pursuit makes before driving toward the point, at its yaw-rate limit."""
-        turn = abs(heading_error(pose, toward, self.control, self.controller_state.reverse)[0])
-        return turn / self.control.max_yaw_rate if turn > self.control.turn_in_place_angle else 0.0
+    def driving_heading(self, pose) -> float:
+        """The direction the robot at ``pose`` drives in: its yaw, or the reverse while pure pursuit drives it backwards."""
+        return pose[2] + math.pi if self.controller_state.reverse else pose[2]
 
     def apply(self, command) -> None:
         if not isinstance(command, (Route, Velocity, WheelSpeeds)):

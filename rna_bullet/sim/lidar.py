@@ -1,4 +1,4 @@
-"""A planar 2-D lidar: one ``rayTestBatch`` per scan from the robot's base (ALGORITHM.md Section 2).
+"""A planar 2-D lidar: one ``rayTestBatch`` per scan from the robot's base (docs/algorithm.md Section 2).
 
 The rays fan out over the sensor's field of view (360°, or ``fov`` degrees
 centred on the robot's heading, a ray at both ends, spaced as ``rays`` per 360°)
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-from ..constants import ray_start_offset
+from ..constants import MAX_RAYS, ray_start_offset
 from ..footprint import boundary_distance
 from ..types import Scan
 from ..world import SensorConfig
@@ -78,7 +78,7 @@ class LidarConfig:
 
         Square VD: every cell within Chebyshev distance r of the robot's cell,
         whose far corners lie (r + ½)·δ·√2 from that cell's centre (the
-        r·δ·√2 of ALGORITHM.md Section 2 reaches the corner cells' centres);
+        r·δ·√2 of docs/algorithm.md Section 2 reaches the corner cells' centres);
         circle VD: (r + ½)·δ.
         """
         r, d = world.robot.visual_range, world.cell
@@ -123,6 +123,7 @@ class Lidar:
         else:
             self._start = ray_start_offset(boundary_distance(np.asarray(config.outline), self._local_angles))
         self.last_cast_seconds = 0.0  # wall time of the rayTestBatch calls of the last scan
+        self.last_cast_cpu_seconds = 0.0  # and the CPU time of this thread for them (immune to other processes)
 
     def scan(self, pose, t: float) -> Scan:
         """A sweep from ``pose`` = (x, y, yaw radians) at time t.
@@ -144,8 +145,8 @@ class Lidar:
         body = np.full(n, -1, dtype=np.int64)
         # PyBullet 3.2.x answers at most MAX_RAY_INTERSECTION_BATCH_SIZE − 1 rays per call and silently
         # drops the rest of a full batch, so batches stay one below the constant.
-        batch = p.MAX_RAY_INTERSECTION_BATCH_SIZE - 1
-        t0 = time.perf_counter()
+        batch = MAX_RAYS - 1
+        t0, c0 = time.perf_counter(), time.thread_time()
         for a in range(0, n, batch):
             res = p.rayTestBatch(
                 starts[a : a + batch].tolist(), ends[a : a + batch].tolist(), numThreads=cfg.num_threads, physicsClientId=self.client
@@ -155,6 +156,7 @@ class Lidar:
             body[a : a + len(res)] = [r[0] for r in res]
             fraction[a : a + len(res)] = [r[2] for r in res]
         self.last_cast_seconds = time.perf_counter() - t0
+        self.last_cast_cpu_seconds = time.thread_time() - c0
 
         hit = body >= 0
         ranges = np.where(hit, start + fraction * (cfg.max_range - start), cfg.max_range)
@@ -169,4 +171,4 @@ class Lidar:
         hit &= ~dropped
         points = np.column_stack([x + ranges * c, y + ranges * s])
         return Scan(t=float(t), origin=(x, y), angles=angles, ranges=ranges, hit=hit, points=points, max_range=cfg.max_range,
-                    closed=cfg.closed)
+                    closed=cfg.closed, directions=np.column_stack([c, s]))

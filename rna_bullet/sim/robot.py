@@ -8,6 +8,10 @@ import pybullet as p
 
 from ..robot_model import DEFAULT_URDF, RobotModel
 
+#: m/s² the shipped disc (its 2 N·m motors, plain pure pursuit) speeds up at from standstill (measured: 0 → 0.5 m/s
+#: in 0.1 s; tested): the planners' prediction for a controller without an acceleration limit of its own.
+ACCELERATION = 5.0
+
 
 class DiffDrive:
     """One robot body in one physics client; all commands pass that client's id."""
