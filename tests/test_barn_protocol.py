@@ -281,6 +281,36 @@ def test_a_barn_verdict_counts_a_contact_and_a_run_out_of_time(tmp_path):
     assert barn_verdict(ok, world).status == "succeeded"
 
 
+def test_summary_md_reports_the_challenge_score_next_to_success_collision_and_timeout_counts(tmp_path):
+    """Hand-made runs of one planner on a BARN world: one success, one contact, one run out of the challenge's
+    100 s and one that arrived only after them; summary.md counts each verdict, gives the mean of the scores an
+    independent computation finds (0 for each failure) and lists the three failures with their kinds."""
+    from rna_bullet.bench.report import rows_for, summary_markdown
+    from rna_bullet.result import RunResult
+
+    world = load_world(_empty_barn_world(tmp_path))
+    base = {"world": world.name, "world_file": str(world.source), "planner": "rna", "wall_time": 1.0, "decisions": 3,
+            "path_length": 1.0, "min_clearance": 0.1, "robot_radius": 0.333, "planning_ms": {}, "predicted_collisions": 0, "mode": "physics"}
+    gx, gy = world.goal
+    fast = ((0.0, gx, gy - 10.0, 90.0), (20.0, gx, gy - 0.5, 90.0))
+    touched = ((0.0, gx, gy - 10.0, 90.0), (10.0, gx, gy - 5.0, 90.0))
+    slow = ((0.0, gx, gy - 10.0, 90.0), (0.5, gx, gy - 9.8, 90.0), (110.0, gx, gy - 2.0, 90.0))
+    late = ((0.0, gx, gy - 10.0, 90.0), (0.5, gx, gy - 9.8, 90.0), (108.0, gx, gy - 0.95, 90.0))  # within 1 m after 107 s
+    contact = ({"t": 10.0, "body": "cylinder[3]", "position": [gx, gy - 5.0]},)
+    results = [RunResult(status="arrived", sim_time=20.0, collisions=(), trajectory=fast, seed=0, **base),
+               RunResult(status="collision", sim_time=10.0, collisions=contact, trajectory=touched, seed=1, message="hit cylinder[3]", **base),
+               RunResult(status="timeout", sim_time=110.0, collisions=(), trajectory=slow, seed=2, **base),
+               RunResult(status="arrived", sim_time=108.0, collisions=(), trajectory=late, seed=3, **base)]
+    rows = rows_for(results, {world.name: world}, protocol="barn")
+    assert [r["barn_status"] for r in rows] == ["succeeded", "collided", "timeout", "timeout"]
+    _, score = _challenge_verdict(fast, world.goal, world.barn.reference_length)
+    summary = summary_markdown(rows, ["rna"], protocol="barn")
+    assert f"| rna | 4 | 1 | 1 | 2 | 0 | 0 | 25.0 | {score / 4:.3f} |" in summary
+    assert "- rna on barn_0 (seed 1): collided (run: collision - hit cylinder[3])" in summary
+    assert "- rna on barn_0 (seed 2): timeout (run: timeout)" in summary
+    assert "- rna on barn_0 (seed 3): timeout (run: arrived)" in summary
+
+
 def test_the_barn_protocol_refuses_worlds_without_a_barn_table_and_the_grid_world_in_one_line(tmp_path, capsys):
     world_file = _empty_barn_world(tmp_path)
     out = str(tmp_path / "out")

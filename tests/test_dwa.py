@@ -184,6 +184,21 @@ def test_config_for_a_robot_scales_nav2s_limits_and_keeps_its_time_constants():
     assert DWAConfig.for_robot(0.5, 2.0, reverse=False).min_vel_x == 0.0  # Nav2's DWB example: forward only
 
 
+def test_dwa_of_a_fast_robot_keeps_to_the_robot_models_acceleration():
+    """The Jackal at 2 m/s: Nav2's scaled 19 m/s² would be beyond its motors; the planner config's acceleration
+    (the model's limit, from the physics backend) caps the linear limits, a slow disc keeps Nav2's."""
+    from rna_bullet.planning import make_planner
+    from rna_bullet.planning.base import TurnModel
+    from rna_bullet.robot_model import load_model
+
+    jackal = load_model("jackal")
+    fast = make_planner("dwa", PlannerConfig(speed=2.0, turn=TurnModel(max_rate=jackal.max_yaw_rate), acceleration=jackal.max_acceleration))
+    assert fast.config.acc_lim_x == fast.config.decel_lim_x == pytest.approx(jackal.max_acceleration)
+    assert fast.config.acc_lim_x < 2.5 * 2.0 / 0.26
+    slow = make_planner("dwa", PlannerConfig(speed=0.5, turn=TurnModel(max_rate=2.0), acceleration=5.0))
+    assert slow.config == DWAConfig()
+
+
 # --------------------------------------------------------------------------- the global path
 
 

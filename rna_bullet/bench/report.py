@@ -179,6 +179,13 @@ def barn_table(rows: Sequence[dict], planners: Sequence[str]) -> list[str]:
                    f"| {_fmt(100.0 * n['succeeded'] / len(mine) if mine else None, 1)} "
                    f"| {_fmt(float(np.mean([r['barn_score'] for r in mine])) if mine else None)} "
                    f"| {_fmt(float(np.mean(ratios)) if ratios else None, 2)} |")
+    failed = [r for r in rows if r["planner"] in planners and r["barn_status"] != "succeeded"]
+    if failed:  # a run may arrive in the standard sense and still fail the challenge (after its 100 s)
+        out += ["", "Runs the challenge fails (its verdict; the run's status and message):", ""]
+        for r in sorted(failed, key=lambda r: (r["planner"], r["world"], r["seed"])):
+            msg = (r["message"] or "").replace("|", "/")
+            out.append(f"- {r['planner']} on {r['world']} (seed {r['seed']}): {r['barn_status']} (run: {r['status']}"
+                       + (f" - {msg}" if msg else "") + ")")
     return out + [""]
 
 

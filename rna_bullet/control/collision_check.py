@@ -205,7 +205,8 @@ def clearance(known: KnownMap, pose, reach: float) -> float:
     rel = corners[:, None, :] - a[None]
     u = np.clip(np.einsum("mkc,kc->mk", rel, e) / np.einsum("kc,kc->k", e, e), 0.0, 1.0)
     best = min(best, float(np.hypot(*(rel - u[..., None] * e[None]).transpose(2, 0, 1)).min()))
-    inside = (np.cross(e[None], rel) >= 0).all(axis=1)  # a corner inside the counter-clockwise polygon
+    cross = e[None, :, 0] * rel[..., 1] - e[None, :, 1] * rel[..., 0]  # e × rel (z), per corner and edge
+    inside = (cross >= 0).all(axis=1)  # a corner inside the counter-clockwise polygon
     overlap = ((np.abs(centres[:, None, 0] - polygon[None, :, 0]) < h) & (np.abs(centres[:, None, 1] - polygon[None, :, 1]) < h)).any()
     if inside.any() or overlap:
         return 0.0

@@ -165,17 +165,21 @@ class DWAConfig:
                              f"got {self.sim_time}")
 
     @classmethod
-    def for_robot(cls, speed: float, max_yaw_rate: float, reverse: bool = True, **overrides) -> DWAConfig:
+    def for_robot(cls, speed: float, max_yaw_rate: float, reverse: bool = True, acceleration: float = math.inf,
+                  **overrides) -> DWAConfig:
         """Nav2's DWB defaults scaled to a robot of top speed ``speed`` and yaw rate ``max_yaw_rate`` that may
         drive backwards (at up to ``speed``) or not (``reverse``, as PlannerConfig.reverse).
 
         The accelerations scale with the limits, so the robot reaches full speed
         (0.10 s) and full yaw rate (0.31 s) as fast as the TurtleBot3 does with
-        Nav2's defaults; the other parameters are kept.
+        Nav2's defaults, the linear ones at most the robot's ``acceleration``
+        (PlannerConfig.acceleration: the robot model's limit); the other
+        parameters are kept.
         """
         sv, sw = speed / NAV2_MAX_VEL_X, max_yaw_rate / NAV2_MAX_VEL_THETA
+        acc = min(2.5 * sv, acceleration)
         scaled = {"max_vel_x": speed, "min_vel_x": -speed if reverse else 0.0, "max_vel_theta": max_yaw_rate,
-                  "acc_lim_x": 2.5 * sv, "decel_lim_x": 2.5 * sv, "acc_lim_theta": 3.2 * sw, "decel_lim_theta": 3.2 * sw}
+                  "acc_lim_x": acc, "decel_lim_x": acc, "acc_lim_theta": 3.2 * sw, "decel_lim_theta": 3.2 * sw}
         scaled.update(overrides)
         return cls(**scaled)
 

@@ -80,7 +80,8 @@ def _astar_oracle(config, true_static):
 def _dwa(config, true_static):
     from ..control.dwa import DWAConfig, DWAController
 
-    return DWAController(DWAConfig.for_robot(config.speed, config.turn.max_rate, reverse=config.turn.reverse), config)
+    return DWAController(DWAConfig.for_robot(config.speed, config.turn.max_rate, reverse=config.turn.reverse,
+                                             acceleration=config.acceleration), config)
 
 
 _REGISTRY: dict[str, PlannerSpec] = {
