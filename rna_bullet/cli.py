@@ -249,6 +249,7 @@ def cmd_import(args) -> int:
             imported = import_map(
                 args.source, cell=args.cell, start=start, goal=goal, scen=args.scen, problem=args.problem,
                 unknown=args.unknown, margin=args.margin, resolution=args.resolution, name=args.name,
+                robot=args.robot, speed=args.speed, reference=args.path,
             )
             save_world(imported.world, out)
         finally:  # what the map's reader warned about, before the error if there is one
@@ -268,6 +269,7 @@ def cmd_bench(args) -> int:
         report = bench_command(
             args.worlds, planners=args.planners, seeds=args.seeds, mode=args.mode, out=args.out, workers=args.workers,
             scheduler=args.scheduler, progress=not args.quiet, retry_errors=args.retry_errors, noise=parse_noise(args.noise),
+            protocol=args.protocol,
         )
     except BenchError as exc:
         raise UsageError(str(exc)) from None
@@ -328,6 +330,9 @@ def build_parser() -> argparse.ArgumentParser:
                    + "; a world whose runs would be identical runs once, and the bench says so")
     p.add_argument("--mode", choices=("physics", "grid"), default="physics", help="PyBullet physics (default) or the paper's grid world")
     p.add_argument("--noise", metavar="SIGMA[,DROPOUT]", help=NOISE_HELP)
+    p.add_argument("--protocol", choices=("standard", "barn"), default="standard",
+                   help="standard (default): arrival at the goal cell within the world's time limit; barn: the BARN challenge's "
+                        "rules (within 1 m of the goal, 100 s, any contact fails) and its score, for imported BARN worlds")
     p.add_argument("--out", default="out/bench", metavar="DIR", help="output folder (default out/bench); runs already in it are skipped")
     p.add_argument("--workers", type=int, help="local worker processes (default: the number of CPUs; 0: run in this process)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster (tcp://host:8786); needs the 'distributed' package")
@@ -346,6 +351,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--margin", type=float, metavar="METRES", help="the world's [robot] safety_margin for obstacle inflation (default 0.05)")
     p.add_argument("--resolution", type=float, metavar="METRES", help="MovingAI: metres per map cell (default 1.0)")
     p.add_argument("--name", help="the world's name (default: from the file name)")
+    p.add_argument("--robot", metavar="MODEL", help="the world's [robot] model: disc (default), jackal, or a URDF file")
+    p.add_argument("--speed", type=float, metavar="M/S", help="the world's [robot] speed, at most the model's maximum (default 0.5)")
+    p.add_argument("--path", metavar="FILE", help="BARN: the reference path path_N.npy for the challenge's metric "
+                                                   "(default: ../path_files/path_N.npy beside the grid, if there)")
     p.add_argument("-o", "--out", metavar="WORLD.toml", help="the world file to write, atomically (default: SOURCE's stem + .toml here)")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     # let "--start -2.5,-1" through: argparse takes only plain negative numbers for values, not pairs

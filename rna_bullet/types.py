@@ -47,7 +47,9 @@ class Scan:
     from ``origin`` to the hit, ``max_range`` when nothing lies within range,
     NaN for a dropped ray; ``hit``: the ray hit something within range;
     ``points``: (N, 2) world coordinates origin + range·(cos, sin), NaN where
-    dropped (so a point keeps its ray's index); ``directions``: (N, 2) the
+    dropped (so a point keeps its ray's index); ``closed``: the rays sweep the
+    full circle, so the last neighbours the first (a partial field of view's
+    ends do not meet: nothing is seen between them); ``directions``: (N, 2) the
     unit vectors (cos, sin) of the bearings, as the points were computed.
     """
 
@@ -58,6 +60,7 @@ class Scan:
     hit: np.ndarray
     points: np.ndarray
     max_range: float
+    closed: bool = True
     directions: np.ndarray | None = None
 
     @property

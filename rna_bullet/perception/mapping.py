@@ -104,6 +104,7 @@ class MemoryGrid:
         self._ny = grid.shape[1]
         self._scratch = np.zeros(grid.shape[0] * grid.shape[1], dtype=bool)
         self._ring: np.ndarray | None = None  # (2, 2, n): each ray's neighbours, per side
+        self._ring_closed = True
         # the evidence step (float32) per cell code 2·(rays hitting it, at most 2) + passed, the state per occupied flag
         self._steps = np.array([0.0, -self.l_miss, self.l_hit_single, 0.0, self.l_hit], dtype=np.float32)
         self._states = np.array([FREE, OCCUPIED], dtype=np.uint8)
@@ -117,6 +118,7 @@ class MemoryGrid:
         hits need no more, and it is cheaper."""
         kwargs.setdefault("hit_nudge", max(5e-3, 4.0 * range_sigma))
         kwargs.setdefault("surface_nudge", max(5e-3, 2.0 * range_sigma))
+        kwargs.setdefault("normal_arc", min(0.5, grid.cell))
         if range_sigma > 0:
             kwargs.setdefault("l_hit_single", 0.3)
             kwargs.setdefault("surface_normals", True)
@@ -164,7 +166,7 @@ class MemoryGrid:
             np.cos(angles, out=dirs[:, 0])
             np.sin(angles, out=dirs[:, 1])
         points = np.ascontiguousarray(scan.points, dtype=float)  # origin + range·direction: where each ray ends
-        ends = self._ends(points, hit, ranges, np.ascontiguousarray(dirs))
+        ends = self._ends(points, hit, ranges, np.ascontiguousarray(dirs), getattr(scan, "closed", True))
         if not all_valid:  # a dropped ray ends where it starts: it passes through no cell and hits none
             ends.view(np.complex128).ravel()[~valid] = complex(origin[0], origin[1])
         cells = traverse_rays(self.grid, origin, ends, in_box=True)
@@ -242,7 +244,7 @@ class MemoryGrid:
             if len(held):
                 self._free_holds(held)
 
-    def _ends(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+    def _ends(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray, closed: bool = True) -> np.ndarray:
         """Where each ray ends for the traversal: its point, a hit point moved just inside the obstacle it hit.
 
         Without ``surface_normals`` (exact hits) a hit moves ``hit_nudge``
@@ -250,17 +252,18 @@ class MemoryGrid:
         passing behind, see :meth:`_silhouettes`) it also moves
         ``surface_nudge`` toward the close neighbour: a ray that touches a
         convex corner marks the obstacle's cell, not the free cell beyond.
-        With ``surface_normals`` (noisy hits) see :meth:`_surface_ends`.
+        With ``surface_normals`` (noisy hits) see :meth:`_surface_ends`. ``closed``: the rays sweep
+        the full circle (else the first and the last ray have a neighbour on one side only).
         """
         if self.surface_normals and len(points) >= 5:
-            return self._surface_ends(points, hit, dirs)
+            return self._surface_ends(points, hit, dirs, closed)
         out = self.hit_nudge * dirs
         if len(points) >= 5:
             pts = np.where(hit[:, None], points, np.nan)
-            out = self._silhouettes(out, hit, ranges, pts, self.neighbour_gap * self.neighbour_gap)
+            out = self._silhouettes(out, hit, ranges, pts, self.neighbour_gap * self.neighbour_gap, closed)
         return points + np.where(hit[:, None], out, 0.0)  # only hit points move (x + 0.0 is x)
 
-    def _surface_ends(self, points: np.ndarray, hit: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+    def _surface_ends(self, points: np.ndarray, hit: np.ndarray, dirs: np.ndarray, closed: bool = True) -> np.ndarray:
         """Noisy hits move ``hit_nudge`` along their surface's normal, away from the sensor, and the hits
         at either end of a stretch of surface also ``surface_nudge`` along it, inward.
 
@@ -274,7 +277,7 @@ class MemoryGrid:
         The normal of a hit is the direction of least spread (total least
         squares) of the hits on the same stretch of surface within
         ``normal_arc`` of it along the sweep: consecutive hits (dropped and
-        missing rays skipped, the sweep closed) less than ``normal_radius``
+        missing rays skipped, a full sweep closed) less than ``normal_radius``
         apart make one stretch, and a hit's window is the part of its stretch
         whose arc length from it is at most ``normal_arc``. With the points as
         complex numbers z, a window's moments are two prefix-sum differences
@@ -296,7 +299,7 @@ class MemoryGrid:
         towards = dirs.view(np.complex128).ravel()[rows]  # each hit ray's direction
         moved = self.hit_nudge * towards  # along the ray, unless a normal is found below
         if k >= 3:
-            pad = min(64, (k - 1) // 2)  # the sweep is closed: the windows wrap (at most 2·pad + 1 distinct hits)
+            pad = min(64, (k - 1) // 2)  # a closed sweep's windows wrap (at most 2·pad + 1 distinct hits)
             size = k + 2 * pad
             # column 0: the padded sweep zp, column 1: zp²; their prefix sums below (one cumulative sum for both)
             sweep = np.empty((size, 2), dtype=np.complex128)
@@ -306,6 +309,9 @@ class MemoryGrid:
             step = abs(zp[1:] - zp[:-1])
             gap = step > self.normal_radius
             step[gap] = 1e6  # between stretches: no window reaches across
+            if not closed:  # a partial sweep's ends do not meet: no window wraps, and they end no stretch
+                step[[pad - 1, pad + k - 1]] = 1e6
+                gap[[pad - 1, pad + k - 1]] = False
             arc = np.zeros(size)
             step.cumsum(out=arc[1:])
             mid = arc[pad : pad + k]
@@ -332,26 +338,33 @@ class MemoryGrid:
         ends.view(np.complex128).ravel()[rows] = z + moved
         return ends
 
-    def _silhouettes(self, out, hit, ranges, pts, close2) -> np.ndarray:
+    def _silhouettes(self, out, hit, ranges, pts, close2, closed: bool = True) -> np.ndarray:
         """Silhouette edges: one neighbour close on the surface, the other passing behind it.
 
         (A neighbour that met something nearer is not taken as an edge: at a
         concave corner seen at a grazing angle the close neighbour lies on the
         other face, and a move toward it would leave the surface.) ``close2``:
-        the squared distance below which a neighbour's hit is close.
+        the squared distance below which a neighbour's hit is close. The ends of
+        a partial sweep (not ``closed``) have no neighbour beyond them: a
+        sentinel ray that saw nothing (so no edge is taken across them).
         """
         n = len(pts)
-        if self._ring is None or self._ring.shape != (2, 2, n):
+        if self._ring is None or self._ring.shape != (2, 2, n) or self._ring_closed != closed:
             k = np.arange(n)
             nxt, prv = (k + 1) % n, (k - 1) % n
+            if not closed:
+                nxt[-1], prv[0] = n, n
             self._ring = np.array([[nxt, prv], [prv, nxt]])  # per side: the close neighbour, the other one
+            self._ring_closed = closed
+        pe, he, re = (pts, hit, ranges) if closed else (np.vstack([pts, [np.nan, np.nan]]), np.append(hit, False), np.append(ranges, np.nan))
         side, opposite = self._ring
         px, py = pts[:, 0], pts[:, 1]
-        qx, qy = px[side] - px, py[side] - py  # (2, n): toward the next ray's hit, the previous one's
+        qx, qy = pe[side, 0] - px, pe[side, 1] - py  # (2, n): toward the next ray's hit, the previous one's
         d2 = qx * qx + qy * qy
-        other, other_range = hit[opposite], ranges[opposite]
-        close = hit & hit[side] & (d2 < close2)  # (NaN, a dropped ray, compares False)
-        behind = (~other & np.isfinite(other_range)) | (other & (other_range > ranges + self.neighbour_gap))
+        other, other_range = he[opposite], re[opposite]
+        with np.errstate(invalid="ignore"):
+            close = hit & he[side] & (d2 < close2)  # (NaN, a dropped ray, compares False)
+            behind = (~other & np.isfinite(other_range)) | (other & (other_range > ranges + self.neighbour_gap))
         edge = close & behind
         if edge.any():
             r = np.sqrt(d2)

@@ -115,12 +115,15 @@ class Track:
 
 
 def cluster_scan(scan, gap: float) -> list[np.ndarray]:
-    """Ray indices of each cluster: consecutive hits (dropped rays skipped, the sweep closed) within ``gap``."""
+    """Ray indices of each cluster: consecutive hits (dropped rays skipped; a full sweep closed, a partial
+    one cut between its ends) within ``gap``."""
     idx = np.flatnonzero(scan.hit)
     if idx.size == 0:
         return []
     pts = scan.points[idx]
     step = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)  # from each hit to the next, cyclic
+    if not getattr(scan, "closed", True):
+        step[-1] = np.inf  # the ends of a partial sweep do not meet
     cuts = np.flatnonzero(step > gap)
     if cuts.size == 0:
         return [idx]
@@ -132,25 +135,46 @@ def cluster_scan(scan, gap: float) -> list[np.ndarray]:
     return out
 
 
+def _beyond(scan, end: int, step: int) -> int | None:
+    """The next ray from ``end`` in direction ``step`` with a finite range (dropped rays skipped; a full
+    sweep wraps, ``end`` itself when no other has one), or None when a partial sweep ends first."""
+    ranges = scan.ranges
+    n = len(ranges)
+    k = end + step
+    while 0 <= k < n and not np.isfinite(ranges[k]):
+        k += step
+    if 0 <= k < n:
+        return k
+    if not getattr(scan, "closed", True):
+        return None
+    k %= n
+    while not np.isfinite(ranges[k]) and k != end:
+        k = (k + step) % n
+    return k
+
+
 def occluders(scan, ray_idx: np.ndarray) -> list[tuple[int, int]]:
     """(end ray, cutting ray) for each end of the cluster's sweep that something nearer cuts off: the next ray
     with a range beyond the end (dropped rays skipped) hit something nearer than the end (the object goes on
     behind it, so the visible arc is not its silhouette). Empty when the cluster is seen whole."""
-    ranges = scan.ranges
-    n = len(ranges)
     out = []
     for end, step in ((ray_idx[0], -1), (ray_idx[-1], 1)):
-        k = (end + step) % n
-        while not np.isfinite(ranges[k]) and k != end:
-            k = (k + step) % n
-        if k != end and scan.hit[k] and ranges[k] < ranges[end]:
+        k = _beyond(scan, int(end), step)
+        if k is not None and k != end and scan.hit[k] and scan.ranges[k] < scan.ranges[end]:
             out.append((int(end), int(k)))
     return out
 
 
+def cut_by_view(scan, ray_idx: np.ndarray) -> bool:
+    """Does a partial sweep's field of view cut the cluster off (no ray with a range beyond one of its ends)?
+    Its visible arc is then not its silhouette, and the cut turns with the robot."""
+    return any(_beyond(scan, int(end), step) is None for end, step in ((ray_idx[0], -1), (ray_idx[-1], 1)))
+
+
 def occluded(scan, ray_idx: np.ndarray) -> bool:
-    """Is the cluster cut off by something nearer at either end of its sweep (:func:`occluders`)?"""
-    return bool(occluders(scan, ray_idx))
+    """Is the cluster cut off at either end of its sweep: by something nearer (:func:`occluders`) or, in a
+    partial sweep, by the field of view (:func:`cut_by_view`)?"""
+    return bool(occluders(scan, ray_idx)) or cut_by_view(scan, ray_idx)
 
 
 def fit_circle(pts: np.ndarray) -> tuple[np.ndarray, float, float]:
@@ -201,6 +225,8 @@ class Tracker:
             return None
         if np.max(scan.ranges[ray_idx]) > scan.max_range - cfg.range_margin:
             return None  # cut by the sensor's range: the visible arc, hence the fitted centre, slides
+        if cut_by_view(scan, ray_idx):
+            return None  # cut by the field of view: the cut turns with the robot
         cut = [(end, k) for end, k in occluders(scan, ray_idx) if self._established(scan.points[[k]], memory, near=1).all()]
         if cut and not self._steady_view(scan, cut, memory):
             return None  # cut by static structure: the same, as the object emerges or the robot moves
