@@ -26,8 +26,8 @@ CFG = DWAConfig()
 HZ = 60.0  # the loop's control ticks; the controller decides every CFG.control_period
 
 
-def planner_config(shape) -> PlannerConfig:
-    return PlannerConfig(cell=CELL, shape=shape, robot_radius=RADIUS, safety_margin=MARGIN)
+def planner_config(shape, cell: float = CELL) -> PlannerConfig:
+    return PlannerConfig(cell=cell, shape=shape, robot_radius=RADIUS, safety_margin=MARGIN)
 
 
 # --------------------------------------------------------------------------- ground truth
@@ -57,12 +57,12 @@ class Run:
 
 
 def drive(truth: np.ndarray, start, yaw: float, goal, movers=lambda t: (), sense: float | None = 3.0,
-          t_max: float = 60.0, config: DWAConfig = CFG) -> Run:
+          t_max: float = 60.0, config: DWAConfig = CFG, cell: float = CELL) -> Run:
     """The closed loop: sense, command at HZ, honour clear_map, integrate the acceleration-limited unicycle."""
-    ctrl = DWAController(config, planner_config(truth.shape))
+    ctrl = DWAController(config, planner_config(truth.shape, cell))
     memory = np.full(truth.shape, UNKNOWN, dtype=np.uint8)
     ii, jj = np.meshgrid(np.arange(truth.shape[0]), np.arange(truth.shape[1]), indexing="ij")
-    cx, cy = (ii + 0.5) * CELL, (jj + 0.5) * CELL
+    cx, cy = (ii + 0.5) * cell, (jj + 0.5) * cell
     x, y, th = float(start[0]), float(start[1]), float(yaw)
     v = w = 0.0
     dt = 1.0 / HZ
@@ -84,7 +84,7 @@ def drive(truth: np.ndarray, start, yaw: float, goal, movers=lambda t: (), sense
             y += v * math.sin(th) * dt / 10
             th += w * dt / 10
         run.poses.append((t + dt, x, y, th))
-        if math.hypot(x - goal[0], y - goal[1]) <= CELL / 2:  # the loop's arrival rule
+        if math.hypot(x - goal[0], y - goal[1]) <= cell / 2:  # the loop's arrival rule
             run.status, run.t = "arrived", t + dt
             return run
     run.t = t_max
@@ -218,6 +218,18 @@ def test_a_goal_enclosed_in_the_known_map_is_unreachable_and_the_robot_brakes():
 
 
 # --------------------------------------------------------------------------- closed loop on plain grids
+
+
+@pytest.mark.parametrize("cell", [0.15, 0.25])
+def test_on_a_fine_grid_it_drives_onto_the_goal_though_the_tolerance_is_below_the_forward_point_distance(cell):
+    """δ/2 (0.075 m at BARN's 0.15 m) is less than forward_point_distance (0.1 m): the alignment critics, whose
+    forward point passes the goal, must not hold the robot short of it (before: it stopped 0.1 m off, for good)."""
+    truth = np.zeros((round(6.0 / cell), round(4.0 / cell)), dtype=bool)
+    goal = ((round(5.0 / cell) + 0.5) * cell, (round(2.0 / cell) + 0.5) * cell)
+    run = drive(truth, (1.0, goal[1]), 0.0, goal, t_max=20.0, cell=cell)
+    assert run.status == "arrived"
+    assert run.t < (goal[0] - 1.0) / CFG.max_vel_x + 3.0  # no stall on the way in
+    assert run.controller.recoveries == 0
 
 
 def test_arrives_on_an_open_field_at_cruise_speed_without_touching_the_border():

@@ -434,6 +434,22 @@ class _Polyline:
         return _Polyline.of(np.vstack([self.point_at(s0)[None], inner, self.point_at(s1)[None]]))
 
 
+def _carried_on(local: _Polyline, length: float, at_goal: bool) -> _Polyline:
+    """The path the alignment critics measure forward points against: ``local``, carried on by ``length`` along
+    its last leg when it ends at the goal. A rollout ending at the goal has its forward point past it; against
+    the path as it is, that point would be off the path and short of its end, and the critics would hold the
+    robot back from a goal nearer than ``length`` (the goal tolerance may be smaller: δ/2 on a fine grid)."""
+    if not at_goal:
+        return local
+    last = local.points[-1]
+    for prev in local.points[-2::-1]:
+        leg = last - prev
+        n = float(np.hypot(*leg))
+        if n > 1e-9:
+            return _Polyline.of(np.vstack([local.points, last + leg / n * length]))
+    return local
+
+
 # --------------------------------------------------------------------------- the controller
 
 
@@ -751,7 +767,7 @@ class DWAController:
         end = traj[:, -1]
         fwd = end[:, :2] + cfg.forward_point_distance * np.stack([np.cos(end[:, 2]), np.sin(end[:, 2])], axis=1)
         lat_end, s_end = local.project(end[:, :2])
-        lat_fwd, s_fwd = local.project(fwd)
+        lat_fwd, s_fwd = _carried_on(local, cfg.forward_point_distance, s0 + cfg.local_plan_length >= line.length).project(fwd)
         # DWB drops the alignment critics within forward_point_distance of the goal (the path's end).
         align = 1.0 if math.dist(self._pose[:2], line.points[-1]) > cfg.forward_point_distance else 0.0
         inflation = np.where(obstacle_c < cfg.inflation_radius,
@@ -760,7 +776,7 @@ class DWAController:
             "PathDist": cfg.path_dist_scale * lat_end / res,
             "GoalDist": cfg.goal_dist_scale * ((local.length - s_end) + lat_end) / res,
             "PathAlign": align * cfg.path_align_scale * lat_fwd / res,
-            "GoalAlign": align * cfg.goal_align_scale * ((local.length - s_fwd) + lat_fwd) / res,
+            "GoalAlign": align * cfg.goal_align_scale * (np.maximum(local.length - s_fwd, 0.0) + lat_fwd) / res,
             "BaseObstacle": cfg.obstacle_scale * inflation.sum(axis=1),
             "Speed": cfg.speed_scale * (1.0 - v / cfg.max_vel_x),
         }
