@@ -150,8 +150,13 @@ def inflate(occupied: np.ndarray, offsets: np.ndarray) -> np.ndarray:
 
 
 def inflate_except_goal(occupied: np.ndarray, offsets: np.ndarray, goal: Cell, lo: Cell = (0, 0),
-                        hi: Cell | None = None, origin: Cell = (0, 0), k: int | None = None) -> np.ndarray:
+                        hi: Cell | None = None, origin: Cell = (0, 0), k: int | None = None,
+                        field: tuple[int, int] | None = None, edge: int = 0) -> np.ndarray:
     """The planning grid of every planner: :func:`inflate`, except within k cells of the goal (its relief).
+
+    The field's boundary is a wall (physics has one there): with ``field`` (the field's shape) the
+    ``edge`` outermost cells on every side are blocked too, the cells whose centre a robot standing
+    on would reach the wall from (:func:`inflation_cells` of the footprint alone, no margin).
 
     A goal may lie near a wall, so the cells within k of it keep their raw
     occupancy. Returns the field box [lo, hi) (default: all of ``occupied``);
@@ -169,6 +174,10 @@ def inflate_except_goal(occupied: np.ndarray, offsets: np.ndarray, goal: Cell, l
     ext = occupied[elo[0] - origin[0]:ehi[0] - origin[0], elo[1] - origin[1]:ehi[1] - origin[1]]
     crop = (slice(lo[0] - elo[0], hi[0] - elo[0]), slice(lo[1] - elo[1], hi[1] - elo[1]))
     out = inflate(ext, offsets)[crop]
+    if field is not None and edge > 0:
+        i = np.arange(lo[0], hi[0])[:, None]
+        j = np.arange(lo[1], hi[1])[None, :]
+        out |= (i < edge) | (i >= field[0] - edge) | (j < edge) | (j >= field[1] - edge)
     if k:
         raw = ext[crop]
         gi0, gi1 = max(goal[0] - k, lo[0]), min(goal[0] + k + 1, hi[0])

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..grid import Cell, inflate_except_goal, inflation_offsets
+from ..grid import Cell, inflate_except_goal, inflation_cells, inflation_offsets
 from .base import Decision, MovingObstacle, PlannerConfig
 from .dstar_lite import DIAG_MINUS_UNIT, UNIT, FlatGrid, avoid_movers
 from .subgoal import in_vd
@@ -97,6 +97,7 @@ class AStarOraclePlanner:
     def __init__(self, config: PlannerConfig, true_static: np.ndarray):
         self.config = config
         self.offsets = inflation_offsets(config.robot_radius, config.safety_margin, config.cell)
+        self.edge = inflation_cells(config.robot_radius, 0.0, config.cell)  # the field's wall (grid.inflate_except_goal)
         self.true_static = np.asarray(true_static, dtype=bool).copy()
         self.grid = FlatGrid(self.true_static.shape, config.neighbourhood)
         self.blocked = np.zeros(self.true_static.shape, dtype=bool)  # set per goal by _prepare
@@ -108,7 +109,7 @@ class AStarOraclePlanner:
     def _prepare(self, robot_cell: Cell, goal_cell: Cell) -> None:
         """The planning grid for this goal and robot cell (the same dilation and reliefs as D* Lite)."""
         if self._goal != goal_cell:
-            self.blocked = inflate_except_goal(self.true_static, self.offsets, goal_cell)
+            self.blocked = inflate_except_goal(self.true_static, self.offsets, goal_cell, field=self.true_static.shape, edge=self.edge)
         self.grid.set_blocked(self.blocked)
         self.grid.blocked[self.grid.index(robot_cell)] = 0  # never strand the robot
 

@@ -29,7 +29,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..grid import SQRT2, Cell, GridSpec, inflate_except_goal, inflation_offsets, moves
+from ..grid import SQRT2, Cell, GridSpec, inflate_except_goal, inflation_cells, inflation_offsets, moves
 from .base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
 from .msac import msac_in_vd
 from .prediction import avoid
@@ -343,9 +343,10 @@ def path_length(path: Sequence[Cell]) -> float:
     return total
 
 
-def planning_grid(occupied: np.ndarray, robot_cell: Cell, goal_cell: Cell, offsets: np.ndarray) -> np.ndarray:
-    """Blocked cells for planning: :func:`~rna_bullet.grid.inflate_except_goal`, and the robot's own cell never blocked."""
-    blocked = inflate_except_goal(occupied, offsets, goal_cell)
+def planning_grid(occupied: np.ndarray, robot_cell: Cell, goal_cell: Cell, offsets: np.ndarray, edge: int = 0) -> np.ndarray:
+    """Blocked cells for planning: :func:`~rna_bullet.grid.inflate_except_goal` (the field's ``edge`` outermost
+    cells included), and the robot's own cell never blocked."""
+    blocked = inflate_except_goal(occupied, offsets, goal_cell, field=occupied.shape, edge=edge)
     blocked[robot_cell] = False
     return blocked
 
@@ -358,11 +359,12 @@ class DStarLitePlanner:
     def __init__(self, config: PlannerConfig):
         self.config = config
         self.offsets = inflation_offsets(config.robot_radius, config.safety_margin, config.cell)
+        self.edge = inflation_cells(config.robot_radius, 0.0, config.cell)  # the field's wall (grid.inflate_except_goal)
         self.search: DStarLite | None = None
         self.expansions: list[int] = []  # per decision
 
     def _static_plan(self, memory: np.ndarray, robot_cell: Cell, goal_cell: Cell) -> tuple[float, np.ndarray]:
-        blocked = planning_grid(memory == OCCUPIED, robot_cell, goal_cell, self.offsets)
+        blocked = planning_grid(memory == OCCUPIED, robot_cell, goal_cell, self.offsets, self.edge)
         s = self.search
         if s is None or s.goal_cell != tuple(goal_cell) or s.grid.shape != blocked.shape:
             self.search = DStarLite(blocked, robot_cell, goal_cell, self.config.neighbourhood)

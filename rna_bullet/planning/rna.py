@@ -60,6 +60,7 @@ class RNAPlanner:
         self.grid = GridSpec(cell=config.cell, shape=tuple(config.shape))
         self._k = inflation_cells(config.robot_radius, config.safety_margin, config.cell)
         self._offsets = inflation_offsets(config.robot_radius, config.safety_margin, config.cell)
+        self._edge = inflation_cells(config.robot_radius, 0.0, config.cell)  # edge cells the robot would reach the field's wall from
         self._step_time = config.cell / config.speed
         # rna only: h and the global planning grid it is computed on
         self._h: DistanceField | None = None
@@ -82,7 +83,7 @@ class RNAPlanner:
         ``occ`` is the occupancy of a box of the field starting at ``origin`` that covers
         [lo − k, hi + k] (clipped to the field).
         """
-        return inflate_except_goal(occ, offsets, goal, lo, hi, origin, self._k)
+        return inflate_except_goal(occ, offsets, goal, lo, hi, origin, self._k, field=self.grid.shape, edge=self._edge)
 
     def _window_blocked(self, occ: np.ndarray, origin: Cell, lo: Cell, hi: Cell, robot: Cell, goal: Cell) -> np.ndarray:
         """The window's static obstacles, with the robot's relief, and never the robot's own cell."""
@@ -94,8 +95,9 @@ class RNAPlanner:
             inside = (near[:, 0] >= 0) & (near[:, 0] < occ.shape[0]) & (near[:, 1] >= 0) & (near[:, 1] < occ.shape[1])
             near, offs = near[inside], self._offsets[inside]
             hit = occ[near[:, 0], near[:, 1]]
-            clearance = float(_gap(offs[hit], self.config.cell).min())
-            blocked = self._blocked_box(occ, origin, lo, hi, goal, inflation_offsets(clearance, 0.0, self.config.cell))
+            if hit.any():  # (blocked by the field's edge alone: nothing to relieve but its own cell)
+                clearance = float(_gap(offs[hit], self.config.cell).min())
+                blocked = self._blocked_box(occ, origin, lo, hi, goal, inflation_offsets(clearance, 0.0, self.config.cell))
         blocked[local] = False
         return blocked
 
