@@ -112,11 +112,15 @@ def relief_cells(reach: float, cell: float) -> int:
     return 0 if reach <= cell / 2 else math.ceil(reach / cell - 0.5 - 1e-12)
 
 
-def planning_blocked(occupied: np.ndarray, robot, goal, reach: float, cell: float) -> np.ndarray:
-    """The planners' documented planning grid: occupancy inflated by ρ + margin, raw within k cells of
-    the goal (Chebyshev), the robot's own cell never blocked."""
+def planning_blocked(occupied: np.ndarray, robot, goal, reach: float, cell: float, edge: float = 0.0) -> np.ndarray:
+    """The planners' documented planning grid: occupancy inflated by ρ + margin, and the cells whose centre
+    lies closer than ``edge`` (ρ) to the field's boundary (a wall in physics); raw within k cells of the goal
+    (Chebyshev), the robot's own cell never blocked."""
     occupied = np.asarray(occupied, dtype=bool)
     out = inflate_disc(occupied, reach, cell)
+    nx, ny = occupied.shape
+    x, y = (np.arange(nx)[:, None] + 0.5) * cell, (np.arange(ny)[None, :] + 0.5) * cell
+    out |= np.minimum(np.minimum(x, nx * cell - x), np.minimum(y, ny * cell - y)) < edge - 1e-9
     k = relief_cells(reach, cell)
     gi = slice(max(goal[0] - k, 0), goal[0] + k + 1)
     gj = slice(max(goal[1] - k, 0), goal[1] + k + 1)

@@ -42,10 +42,10 @@ def random_memory(rng, shape, density):
     return mem
 
 
-def planning_blocked(memory, robot, goal, reach, cell):
-    """Unknown = free; occupied inflated by ρ + margin (disc against square) except within k cells of the
-    goal; the robot's own cell never blocked."""
-    return oracle_planning_blocked(memory == OCCUPIED, robot, goal, reach, cell)
+def planning_blocked(memory, robot, goal, reach, cell, edge=0.0):
+    """Unknown = free; occupied inflated by ρ + margin (disc against square), and the cells within ``edge`` (ρ)
+    of the field's boundary, except within k cells of the goal; the robot's own cell never blocked."""
+    return oracle_planning_blocked(memory == OCCUPIED, robot, goal, reach, cell, edge)
 
 
 def test_dstar_lite_core_equals_dijkstra_under_incremental_changes_and_moves():
@@ -104,7 +104,7 @@ def test_dstar_lite_planner_distance_equals_dijkstra_on_inflated_memory(radius, 
         memory[goal] = FREE
         for _step in range(5):
             d = planner.decide(memory, robot, goal, [], 0.0)
-            blocked = planning_blocked(memory, robot, goal, radius + 0.05, cell)
+            blocked = planning_blocked(memory, robot, goal, radius + 0.05, cell, radius)
             expected = dijkstra_distance(blocked, robot, goal, cfg.neighbourhood)
             if robot == goal:
                 assert d.status == "arrived"
@@ -210,7 +210,7 @@ def test_astar_oracle_path_is_optimal_on_the_true_inflated_grid(radius, cell):
         planner = AStarOraclePlanner(cfg, true)
         memory = np.full(shape, UNKNOWN, dtype=np.uint8)  # the oracle ignores the robot's memory
         d = planner.decide(memory, robot, goal, [], 0.0)
-        blocked = planning_blocked(np.where(true, OCCUPIED, FREE), robot, goal, radius + 0.05, cell)
+        blocked = planning_blocked(np.where(true, OCCUPIED, FREE), robot, goal, radius + 0.05, cell, radius)
         expected = dijkstra_distance(blocked, robot, goal, nb)
         if robot == goal:
             assert d.status == "arrived"

@@ -101,12 +101,13 @@ def test_inflated_oracle_length_on_a_fine_grid_equals_the_independent_one(cell):
     """bench.oracle_length and the astar-oracle's grid-mode walk on 0.15 m and 0.1 m worlds, where the
     footprint (ρ + 0.05 m margin = 0.22 m) blocks cells round every box, against the independent oracle."""
     rng = np.random.default_rng(int(cell * 100))
-    reach = RobotGeometry.from_urdf().footprint_radius + 0.05
+    rho = RobotGeometry.from_urdf().footprint_radius
+    reach = rho + 0.05
     inflation_mattered = 0
     for _ in range(4):
         world, occ = fine_world(rng, cell)
         np.testing.assert_array_equal(static_occupancy(world), occ)  # the world is the grid it was built from
-        blocked = planning_blocked(occ, world.start_cell, world.goal_cell, reach, cell)
+        blocked = planning_blocked(occ, world.start_cell, world.goal_cell, reach, cell, rho)
         expected = shortest_length(blocked, world.start_cell, world.goal_cell) * cell
         raw = shortest_length(occ, world.start_cell, world.goal_cell) * cell
         if not math.isfinite(expected):
@@ -117,3 +118,19 @@ def test_inflated_oracle_length_on_a_fine_grid_equals_the_independent_one(cell):
         walk = run(world, "astar-oracle", mode="grid")
         assert walk.status == "arrived" and walk.path_length == pytest.approx(expected, abs=1e-9)
     assert inflation_mattered >= 2  # the inflation changed the optimum: the comparison bites
+
+
+@pytest.mark.parametrize("cell", [0.05, 0.1, 0.15, 0.25, 0.5])
+def test_the_planning_grid_blocks_exactly_the_cells_from_which_the_robot_reaches_the_field_edge(cell):
+    """On an empty field, the blocked cells are those whose centre lies closer than the footprint radius
+    to the field's boundary (a wall in physics), judged here from the cell centres' coordinates."""
+    from rna_bullet.grid import inflate_except_goal, inflation_cells, inflation_offsets
+
+    rho, margin, shape = 0.17, 0.1, (23, 17)
+    goal = (11, 8)
+    blocked = inflate_except_goal(np.zeros(shape, dtype=bool), inflation_offsets(rho, margin, cell), goal,
+                                  field=shape, edge=inflation_cells(rho, 0.0, cell))
+    i, j = np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing="ij")
+    x, y = (i + 0.5) * cell, (j + 0.5) * cell
+    to_edge = np.minimum.reduce([x, shape[0] * cell - x, y, shape[1] * cell - y])
+    assert np.array_equal(blocked, to_edge < rho)

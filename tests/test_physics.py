@@ -228,3 +228,18 @@ def test_the_robot_reaches_its_speed_within_the_acceleration_the_predictions_ass
         sim.robot.drive(0.5, 0.0)
         sim.step(round(1.2 * 0.5 / ACCELERATION * PHYSICS_HZ))
         assert sim.robot.velocity()[0] >= 0.95 * 0.5
+
+
+@pytest.mark.parametrize("planner", ["rna", "dstar-lite"])
+def test_a_gap_between_an_obstacle_and_the_field_edge_is_no_way_when_the_robot_would_touch_the_edge_wall(planner):
+    """The field's boundary is a wall in physics. A 0.42 m gap between a box and the field's edge leaves,
+    after the box's inflation (ρ + margin), only the two cell rows next to the edge, where a robot on a
+    cell centre (0.05 or 0.15 m from the edge) reaches into the wall (ρ = 0.17 m). Before the edge counted
+    in the planning grid, both planners drove along it and touched the wall (dynabarn_253, noisy seed 2)."""
+    from rna_bullet.episode import run
+
+    world = world_from_dict({"size": [6.0, 3.0], "cell": 0.1, "start": [0.65, 1.55], "goal": [5.35, 1.55], "start_yaw": 0.0,
+                             "box": [{"center": [3.0, 1.71], "size": [1.0, 2.58]}]})
+    res = run(world, planner=planner)
+    assert res.collisions == (), res.summary_line()
+    assert res.status == "unreachable", res.summary_line()
