@@ -193,6 +193,15 @@ def test_noisy_static_map_marks_every_visible_obstacle_cell_and_few_false_cells_
 SCAN_STEPS = 24  # 240 Hz physics / 10 Hz scans
 
 
+def _track_scan(sim, lidar, tracker, memory):
+    """One scan period: step the physics, scan, track, then map the scan without the movers' hits."""
+    sim.step(SCAN_STEPS)
+    scan = lidar.scan(sim.robot.pose(), sim.t)
+    found = tracker.update(scan, memory)
+    memory.update(scan, exclude=tracker.moving_indices)
+    return scan, found
+
+
 def _crossing_world(speed=0.5):
     # the robot at (2.25, 4.25); a mover of radius 0.3 walks up x = 5.5, 3.25 m away, from y = 1.5
     return world_from_dict({
@@ -245,10 +254,7 @@ def test_a_mover_seen_for_one_second_is_tracked_within_10pct_speed_and_10deg_hea
     checked = 0
     try:
         for _ in range(60):
-            sim.step(SCAN_STEPS)
-            scan = lidar.scan(sim.robot.pose(), sim.t)
-            found = tracker.update(scan, memory)
-            memory.update(scan, exclude=tracker.moving_indices)
+            scan, found = _track_scan(sim, lidar, tracker, memory)
             true_p, true_v = np.asarray(mover.position(sim.t)), np.asarray(mover.velocity(sim.t))
             on_mover = np.abs(np.hypot(*(scan.hit_points - true_p).T) - mover.radius) < 0.1
             if first_seen is None and on_mover.sum() >= 3:
@@ -362,10 +368,7 @@ def test_a_moving_track_is_kept_while_the_mover_passes_close_by_a_static_box_or_
     passing, merged = 0, 0
     try:
         for _ in range(100):  # 10 s: from x = 8 to 4
-            sim.step(SCAN_STEPS)
-            scan = lidar.scan(sim.robot.pose(), sim.t)
-            found = tracker.update(scan, memory)
-            memory.update(scan, exclude=tracker.moving_indices)
+            scan, found = _track_scan(sim, lidar, tracker, memory)
             true_p = np.asarray(mover.position(sim.t))
             for m in found:
                 assert math.dist(m.position, true_p) < 0.5, f"t = {sim.t:.1f}: a moving obstacle reported at {m.position}"
@@ -400,10 +403,7 @@ def _heading_after_a_corner(config: TrackerConfig) -> list[float]:
     errors = []
     try:
         while sim.t < corner_t + 0.6:
-            sim.step(SCAN_STEPS)
-            scan = lidar.scan(sim.robot.pose(), sim.t)
-            found = tracker.update(scan, memory)
-            memory.update(scan, exclude=tracker.moving_indices)
+            _, found = _track_scan(sim, lidar, tracker, memory)
             if sim.t > corner_t + 0.25 and found:
                 errors.append(_heading_error_deg(found[0].velocity, mover.velocity(sim.t)))
     finally:
@@ -579,10 +579,7 @@ def _reversal_latency(speed: float, sensor: dict, seed: int, along: bool) -> flo
     mover, reversal = world.movers[0], 4.0
     try:
         while sim.t < reversal + 3.0:
-            sim.step(SCAN_STEPS)
-            scan = lidar.scan(sim.robot.pose(), sim.t)
-            found = tracker.update(scan, memory)
-            memory.update(scan, exclude=tracker.moving_indices)
+            _, found = _track_scan(sim, lidar, tracker, memory)
             new_way = np.asarray(mover.velocity(sim.t))
             if sim.t > reversal + 1e-6 and any(np.dot(f.velocity, new_way) >= 0.5 * speed**2 for f in found):
                 return sim.t - reversal
@@ -633,10 +630,7 @@ def test_a_mover_emerging_half_hidden_behind_another_mover_is_tracked():
         cut = tracked = 0
         try:
             while sim.t < 12.0:
-                sim.step(SCAN_STEPS)
-                scan = lidar.scan(sim.robot.pose(), sim.t)
-                found = tracker.update(scan, memory)
-                memory.update(scan, exclude=tracker.moving_indices)
+                scan, found = _track_scan(sim, lidar, tracker, memory)
                 ph, pf = np.asarray(hidden.position(sim.t)), np.asarray(front.position(sim.t))
                 is_cut = False
                 for c in cluster_scan(scan, tracker.config.cluster_gap):

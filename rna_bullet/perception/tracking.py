@@ -466,6 +466,8 @@ def _turn_split(ts: np.ndarray, xy: np.ndarray, floor: float) -> int | None:
 
     n = len(ts)
     one = sse(0, n)
+    if one < n * floor**2:  # no split can gain more than one line leaves (a straight run, a static object)
+        return None
     k = min(range(3, n - 2), key=lambda k: sse(0, k) + sse(k, n))
     two = sse(0, k) + sse(k, n)
     gain = one - two  # 2n coordinates; one line has 4 parameters, two lines 8
