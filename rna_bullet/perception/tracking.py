@@ -18,7 +18,11 @@ moving and turning:
   (flat faces, box corners) is not a candidate, so the sliding centroid of a
   partly seen wall never enters a track;
 * the map: a cluster whose points mostly fall on cells that have been
-  occupied for ``established_scans`` hit-scans in a row is static structure;
+  occupied for ``established_scans`` hit-scans in a row is static structure,
+  except on cells seen free before they became occupied: something moved in,
+  and a slow mover covers a coarse cell for seconds, so those count only
+  after ``moved_in_seconds`` occupied (a mover at 0.16 m/s on 0.5 m cells
+  was taken for structure and tracked only 0.5 m away);
 * range: a cluster reaching the edge of the sensor's range is cut by it and
   its fitted centre slides as the robot approaches; it is not a candidate;
 * occlusion: likewise a cluster that static structure (long-established
@@ -47,7 +51,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..types import OCCUPIED, MovingObstacle
+from ..types import FREE, OCCUPIED, MovingObstacle
 
 
 @dataclass(frozen=True)
@@ -70,6 +74,7 @@ class TrackerConfig:
     moving_coast: float = 1.5  # ... a moving one, still reported (extrapolated): a mover lost in a merge is still there
     established_scans: int = 15  # hit-scans of an occupied cell that make it long-standing static
     established_fraction: float = 0.5
+    moved_in_seconds: float = 8.0  # ... of a cell seen free before it became occupied (about (0.5 m + 2·0.3 m) / 0.15 m/s)
     range_margin: float = 0.3  # metres: clusters reaching this close to the max range are not fitted
     still_motion: float = 0.05  # metres the cut of an occluded cluster may move along it over ``window`` (a steady view)
     # following a moving track through merges (its hits joined to other objects' in one rejected cluster)
@@ -214,6 +219,7 @@ class Tracker:
         self._origins: list[tuple[float, float, float]] = []  # (t, x, y) of the sensor over the last window
         #: ray indices of this scan's hits on moving tracks (for MemoryGrid.update(exclude=...)).
         self.moving_indices = np.zeros(0, dtype=np.int64)
+        self._free_at: np.ndarray | None = None  # per cell of the memory map: when it was last seen free
 
     # ------------------------------------------------------------------ per cluster
 
@@ -233,7 +239,7 @@ class Tracker:
         mean = pts.mean(axis=0)
         if 2.0 * np.max(np.hypot(*(pts - mean).T)) > cfg.max_extent:
             return None
-        if memory is not None and self._established(pts, memory).mean() >= cfg.established_fraction:
+        if memory is not None and self._established(pts, memory, moved_in=scan.t).mean() >= cfg.established_fraction:
             return None
         centre, r, rms = fit_circle(pts)
         origin = np.asarray(scan.origin, dtype=float)
@@ -243,9 +249,11 @@ class Tracker:
             return None  # a concave arc: the inside of a corner, not a cylinder
         return centre, r
 
-    def _established(self, pts: np.ndarray, memory, near: int = 0) -> np.ndarray:
+    def _established(self, pts: np.ndarray, memory, near: int = 0, moved_in: float | None = None) -> np.ndarray:
         """Per point: does it lie on a long-established static cell of the memory map (occupied for
-        ``established_scans`` hit-scans in a row)? All True without a map: then nothing is known to move."""
+        ``established_scans`` hit-scans in a row)? With ``moved_in`` (the time now), a cell seen free before
+        it became occupied must also have been occupied for ``moved_in_seconds``. All True without a map:
+        then nothing is known to move."""
         if memory is None:
             return np.ones(len(pts), dtype=bool)
         cells = memory.grid.cells_of(pts)
@@ -254,7 +262,10 @@ class Tracker:
         for di in range(-near, near + 1):
             for dj in range(-near, near + 1):
                 i, j = np.clip(cells[:, 0] + di, 0, nx - 1), np.clip(cells[:, 1] + dj, 0, ny - 1)
-                est |= (memory.state[i, j] == OCCUPIED) & (memory.hit_scans[i, j] >= self.config.established_scans)
+                ok = (memory.state[i, j] == OCCUPIED) & (memory.hit_scans[i, j] >= self.config.established_scans)
+                if moved_in is not None and self._free_at is not None:
+                    ok &= self._free_at[i, j] <= moved_in - self.config.moved_in_seconds
+                est |= ok
         return est
 
     def _steady_view(self, scan, cut: list[tuple[int, int]], memory) -> bool:
@@ -332,6 +343,10 @@ class Tracker:
         self._origins.append((t, float(scan.origin[0]), float(scan.origin[1])))
         while self._origins[0][0] < t - cfg.window - 1e-9:
             self._origins.pop(0)
+        if memory is not None:
+            if self._free_at is None or self._free_at.shape != memory.state.shape:
+                self._free_at = np.full(memory.state.shape, -np.inf)
+            self._free_at[memory.state == FREE] = t
         cands, rejected = [], []
         for ray_idx in cluster_scan(scan, cfg.cluster_gap):
             c = self._candidate(scan, ray_idx, memory)
@@ -339,7 +354,7 @@ class Tracker:
                 cands.append((ray_idx, c[0], c[1]))
             elif len(ray_idx) >= cfg.min_points:
                 rejected.append(ray_idx)
-        live = [tr for tr in self.tracks if t - tr.t[-1] <= (cfg.moving_coast if tr.moving else cfg.max_coast)]
+        live = [tr for tr in self.tracks if t - tr.t[-1] <= (cfg.moving_coast if tr.moving else cfg.max_coast) + 1e-9]
         # gated nearest neighbour, best pairs first
         pairs = []
         for a, tr in enumerate(live):
@@ -357,12 +372,13 @@ class Tracker:
             used_t.add(a)
             used_c.add(b)
             matched.append((live[a], b))
-        # moving tracks without a candidate: follow them into the clusters rejected as static
+        # tracks without a candidate (moving ones, or ones with a motion to predict): follow them into the
+        # clusters rejected as static
         followed: list[tuple[Track, np.ndarray, np.ndarray]] = []
         if rejected:
             free = np.concatenate(rejected)
             for a, tr in enumerate(live):
-                if a in used_t or not tr.moving or free.size < cfg.min_points:
+                if a in used_t or not (tr.moving or len(tr.t) >= 2) or free.size < cfg.min_points:
                     continue
                 f = self._follow(scan, tr, t, free)
                 if f is not None:
