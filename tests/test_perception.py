@@ -644,3 +644,84 @@ def test_a_mover_emerging_half_hidden_behind_another_mover_is_tracked():
             sim.close()
         assert cut >= 20, cut  # the far mover really was cut by the near one for seconds
         assert tracked >= 0.6 * cut, f"sigma {sensor['range_sigma']}: tracked in {tracked} of {cut} scans with its arc cut"
+
+
+def _confirmation_after_merge(sensor: dict) -> tuple[list[float | None], int]:
+    """Two movers pass side by side (centres 0.75 m apart across the robot's line of sight, so their hits
+    form one cluster too wide and too flat for a mover) from 0.4 s after they come into view for about
+    0.6 s. Per mover: seconds from coming into view until it is reported moving (None: never); and the
+    scans the ground truth shows them merged in one cluster."""
+    v, gap, meet = 0.3, 0.75, 0.8
+    world = world_from_dict({"size": [12.0, 9.0], "start": [2.25, 4.25], "goal": [11.25, 4.25], "start_yaw": 0.0, "mover": [
+        {"radius": 0.3, "path": [[4.5, 4.25 - gap / 2], [11.5, 4.25 - gap / 2]], "speed": v},
+        {"radius": 0.3, "path": [[4.5 + 2 * v * meet, 4.25 + gap / 2], [3.5, 4.25 + gap / 2]], "speed": v}]})
+    sim, lidar, memory = _make(world, sensor)
+    tracker = Tracker(TrackerConfig.for_noise(sensor["range_sigma"]))
+    reach = lidar.config.max_range - tracker.config.range_margin
+    in_view, confirmed, merged = [None, None], [None, None], 0
+    try:
+        while sim.t < 4.0:
+            scan, found = _track_scan(sim, lidar, tracker, memory)
+            on = []
+            for k, mover in enumerate(world.movers):
+                true_p = np.asarray(mover.position(sim.t))
+                on.append(scan.hit & (np.abs(np.hypot(*(scan.points - true_p).T) - mover.radius) < 0.1))
+                if in_view[k] is None and on[k].sum() >= 4 and scan.ranges[on[k]].max() < reach:
+                    in_view[k] = sim.t
+                if in_view[k] is not None and confirmed[k] is None and any(math.dist(m.position, true_p) < 0.3 for m in found):
+                    confirmed[k] = sim.t - in_view[k]
+            merged += any(on[0][c].sum() >= 3 and on[1][c].sum() >= 3 for c in cluster_scan(scan, tracker.config.cluster_gap))
+    finally:
+        sim.close()
+    return confirmed, merged
+
+
+@pytest.mark.parametrize("sensor", SENSORS)
+def test_movers_merged_into_one_cluster_just_after_coming_into_view_are_still_confirmed_within_1s(sensor):
+    """dynabarn_227, movers_12: a mover merged with another one before its track was confirmed; the young
+    track, followed only once moving, died in the merge, and a new one needed 0.7 s more after it (1.7-1.8 s
+    in all). Young tracks with a motion to predict are followed through the merge now."""
+    confirmed, merged = _confirmation_after_merge(sensor)
+    assert merged >= 4, f"the movers were merged on {merged} scans only: the scene tests nothing"
+    for k, after in enumerate(confirmed):
+        assert after is not None and after <= 1.0 + 1e-9, f"mover {k} confirmed {after} s after coming into view"
+
+
+def _tracked_after_a_lost_track(sensor: dict, path, lost: float = 4.5, until: float = 12.0) -> tuple[int, int]:
+    """A slow small mover (radius 0.2, 0.16 m/s, back and forth on ``path``) near a standing robot on 0.5 m
+    cells. For the first ``lost`` seconds its track is lost (the scans are mapped, nothing is tracked: its
+    hits go into the map as a static obstacle's would); then tracking runs. Returns (scans on which it is
+    reported within 0.3 m, scans judged) from 3 s after tracking starts: the cells it stood on at the first
+    scan were never seen free, so it is taken for structure until it has moved off them (2.2-2.6 s)."""
+    world = world_from_dict({"size": [8.0, 8.0], "cell": 0.5, "start": [2.25, 4.25], "goal": [7.25, 4.25], "start_yaw": 0.0,
+                             "mover": [{"radius": 0.2, "path": path, "speed": 0.16, "mode": "pingpong"}]})
+    mover = world.movers[0]
+    sim, lidar, memory = _make(world, sensor)
+    tracker = Tracker(TrackerConfig.for_noise(sensor["range_sigma"]))
+    judged = reported = 0
+    try:
+        while sim.t < until:
+            if sim.t < lost:
+                sim.step(SCAN_STEPS)
+                memory.update(lidar.scan(sim.robot.pose(), sim.t))
+                continue
+            _, found = _track_scan(sim, lidar, tracker, memory)
+            if sim.t > lost + 3.0:
+                judged += 1
+                reported += any(math.dist(m.position, mover.position(sim.t)) < 0.3 for m in found)
+    finally:
+        sim.close()
+    return reported, judged
+
+
+@pytest.mark.parametrize("sensor", SENSORS)
+@pytest.mark.parametrize("path", [[[3.45, 3.0], [3.45, 5.5]], [[3.2, 4.25], [5.5, 4.25]]], ids=["across", "along"])
+def test_a_slow_small_mover_mapped_while_its_track_was_lost_is_tracked_again(sensor, path):
+    """movers_40: a mover of radius 0.2 at 0.16 m/s covers a 0.5 m cell for seconds. While its track was
+    lost its hits were mapped, its cells reached the 15 hit-scans that make a cell established static
+    structure, and from then on it was taken for structure and tracked only 0.5 m away. A cell seen free
+    before it became occupied counts as established only after moved_in_seconds: the mover must be
+    reported on 90% of the scans from 3 s after tracking starts."""
+    reported, judged = _tracked_after_a_lost_track(sensor, path)
+    assert reported >= 0.9 * judged, f"reported on {reported} of {judged} scans"
+

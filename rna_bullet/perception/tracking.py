@@ -355,23 +355,9 @@ class Tracker:
             elif len(ray_idx) >= cfg.min_points:
                 rejected.append(ray_idx)
         live = [tr for tr in self.tracks if t - tr.t[-1] <= (cfg.moving_coast if tr.moving else cfg.max_coast) + 1e-9]
-        # gated nearest neighbour, best pairs first
-        pairs = []
-        for a, tr in enumerate(live):
-            pred = tr.predict(t)
-            for b, (_, centre, _) in enumerate(cands):
-                d = float(np.hypot(*(centre - pred)))
-                if d <= cfg.gate:
-                    pairs.append((d, a, b))
-        pairs.sort()
-        used_t, used_c = set(), set()
-        matched: list[tuple[Track, int]] = []
-        for _, a, b in pairs:
-            if a in used_t or b in used_c:
-                continue
-            used_t.add(a)
-            used_c.add(b)
-            matched.append((live[a], b))
+        used_t: set[int] = set()
+        used_c: set[int] = set()
+        matched = self._associate(live, cands, t, used_t, used_c)
         # tracks without a candidate (moving ones, or ones with a motion to predict): follow them into the
         # clusters rejected as static
         followed: list[tuple[Track, np.ndarray, np.ndarray]] = []
@@ -383,7 +369,25 @@ class Tracker:
                 f = self._follow(scan, tr, t, free)
                 if f is not None:
                     followed.append((tr, f[0], f[1]))
+                    used_t.add(a)
                     free = free[~np.isin(free, f[1])]
+        if followed:
+            # Explaining away: what a followed track leaves of a rejected cluster may be another mover (one
+            # emerging beside a mover, merged with it into one cluster too wide for either).
+            claimed = np.concatenate([f[2] for f in followed])
+            first = len(cands)
+            for ray_idx in rejected:
+                rest = ~np.isin(ray_idx, claimed)
+                if rest.all() or np.count_nonzero(rest) < cfg.min_points:
+                    continue
+                cuts = np.flatnonzero(np.diff(rest.view(np.int8))) + 1  # the runs of rays in the sweep's order
+                for piece, kept in zip(np.split(ray_idx, cuts), np.split(rest, cuts)):
+                    if kept[0] and len(piece) >= cfg.min_points:
+                        c = self._candidate(scan, piece, memory)
+                        if c is not None:
+                            cands.append((piece, c[0], c[1]))
+            if len(cands) > first:
+                matched += self._associate(live, cands, t, used_t, used_c, first)
         for b in range(len(cands)):
             if b not in used_c:
                 tr = Track(id=self._next_id)
@@ -409,6 +413,29 @@ class Tracker:
                 out.append(MovingObstacle(position=(float(p[0]), float(p[1])), velocity=tr.velocity, radius=tr.radius, t=t))
         self.moving_indices = np.concatenate(moving_idx) if moving_idx else np.zeros(0, dtype=np.int64)
         return out
+
+    def _associate(self, live: list[Track], cands: list, t: float, used_t: set[int], used_c: set[int],
+                   first: int = 0) -> list[tuple[Track, int]]:
+        """Gated nearest neighbour, best pairs first, between the tracks not in ``used_t`` and the candidates
+        from ``first`` on not in ``used_c`` (both updated): the (track, candidate index) pairs."""
+        pairs = []
+        for a, tr in enumerate(live):
+            if a in used_t:
+                continue
+            pred = tr.predict(t)
+            for b in range(first, len(cands)):
+                d = float(np.hypot(*(cands[b][1] - pred)))
+                if d <= self.config.gate and b not in used_c:
+                    pairs.append((d, a, b))
+        pairs.sort()
+        matched = []
+        for _, a, b in pairs:
+            if a in used_t or b in used_c:
+                continue
+            used_t.add(a)
+            used_c.add(b)
+            matched.append((live[a], b))
+        return matched
 
     def _add(self, tr: Track, t: float, centre: np.ndarray, ray_idx: np.ndarray, origin) -> None:
         """One more time-stamped centre (fitted with the track's radius; and this scan's rays) for the track; refit its motion."""
