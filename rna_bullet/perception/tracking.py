@@ -41,6 +41,12 @@ moving and turning:
   jitter of a static object's fitted centre is not motion;
 * a static cylinder's fitted centre does not move, so its speed stays ≈ 0.
 
+Movers among movers: a track with a motion to predict (moving, or seen twice)
+that no candidate continues is followed into the clusters rejected as static
+(:meth:`Tracker._follow`: two movers side by side make one cluster too wide for
+either), and what the followed tracks leave of such a cluster is cut into runs
+that are candidates again (explaining away: a mover emerging beside another).
+
 numpy only; never reads body ids, poses of obstacles or the world file.
 """
 
