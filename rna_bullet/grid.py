@@ -308,10 +308,14 @@ def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayC
     ends = np.asarray(ends, dtype=float).reshape(-1, 2)
     n = len(ends)
     d = grid.cell
-    eu = np.divide(ends.T, d, out=np.empty((2, n)))  # in cells: the x row, the y row (contiguous)
-    ou = np.asarray(origin, dtype=float).reshape(-1, 2).T / d  # (2, 1), or (2, n) for one origin per ray
-    c0 = np.floor(ou).astype(np.int64)
-    c1 = np.floor(eu).astype(np.int64)
+    origin = np.asarray(origin, dtype=float).reshape(-1, 2)
+    # in cells: the ends, then the origin(s), as rows x and y (contiguous); their cells the same way
+    u = np.empty((2, n + len(origin)))
+    np.divide(ends.T, d, out=u[:, :n])
+    np.divide(origin.T, d, out=u[:, n:])
+    eu, ou = u[:, :n], u[:, n:]
+    c = np.floor(u).astype(np.int64)
+    c1, c0 = c[:, :n], c[:, n:]
     diff = c1 - c0
     step = np.sign(diff)  # the direction the index moves in, per axis
     cnt = np.abs(diff).ravel()  # boundary crossings: per ray its x crossings, then per ray its y crossings
@@ -341,19 +345,18 @@ def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayC
     if in_box:  # one flat index (i − i0)·w + (j − j0): an x step moves it by ±w, a y step by ±1
         if n == 0:
             return BoxCells(flat=np.zeros(0, dtype=np.int64), end=np.zeros(0, dtype=np.int64), origin=(0, 0), shape=(0, 0))
-        # (floor is monotone: the box's bounds are the floors of the bounds in cells)
-        lo = [math.floor(min(a, b)) for a, b in zip(eu.min(axis=1).tolist(), ou.min(axis=1).tolist())]
-        hi = [math.floor(max(a, b)) for a, b in zip(eu.max(axis=1).tolist(), ou.max(axis=1).tolist())]
-        h, w = hi[0] - lo[0] + 1, hi[1] - lo[1] + 1
-        offset = lo[0] * w + lo[1]
-        start_cell = c0[0] * w + c0[1] - offset  # flat, per origin
-        end = c1[0] * w + c1[1] - offset
+        (i0, j0), (i1, j1) = c.min(axis=1).tolist(), c.max(axis=1).tolist()  # the box of the ends' and origins' cells
+        h, w = i1 - i0 + 1, j1 - j0 + 1
+        flat_c = c[0] * w
+        flat_c += c[1] - (i0 * w + j0)
+        end, start_cell = flat_c[:n], flat_c[n:]  # flat, per end and per origin
+        step[0] *= w
         steps = np.empty(m + n, dtype=np.int64)
-        steps[:m] = (step * np.array([[w], [1]])).ravel().repeat(cnt)
+        steps[:m] = step.ravel().repeat(cnt)
         steps[m] = start_cell[0]
         np.subtract(start_cell if len(start_cell) == 1 else start_cell[1:], end[:-1], out=steps[m + 1 :])
         flat = steps[order].cumsum()
-        return BoxCells(flat=flat, end=end, origin=(lo[0], lo[1]), shape=(h, w))
+        return BoxCells(flat=flat, end=end, origin=(i0, j0), shape=(h, w))
     srep = step.ravel().repeat(cnt)
     jump = np.empty((2, n), dtype=np.int64)
     if n:

@@ -105,9 +105,8 @@ class MemoryGrid:
         self._scratch = np.zeros(grid.shape[0] * grid.shape[1], dtype=bool)
         self._ring: np.ndarray | None = None  # (2, 2, n): each ray's neighbours, per side
         self._ring_closed = True
-        # the evidence step (float32) per cell code 2·(rays hitting it, at most 2) + passed, the state per occupied flag
-        self._steps = np.array([0.0, -self.l_miss, self.l_hit_single, 0.0, self.l_hit], dtype=np.float32)
-        self._states = np.array([FREE, OCCUPIED], dtype=np.uint8)
+        # the evidence step (float32) per cell code 2·(rays hitting it, at most 2) + passed (see update)
+        self._steps = np.array([0.0, -self.l_miss, self.l_hit_single, self.l_hit_single, self.l_hit, self.l_hit], dtype=np.float32)
 
     @classmethod
     def for_noise(cls, grid: GridSpec, range_sigma: float, **kwargs) -> MemoryGrid:
@@ -144,7 +143,7 @@ class MemoryGrid:
         ranges = np.asarray(scan.ranges, dtype=float)
         valid = np.isfinite(ranges)
         hit = np.asarray(scan.hit, dtype=bool)
-        all_valid = bool(valid.all())
+        all_valid = np.count_nonzero(valid) == len(valid)
         if not all_valid:
             if not valid.any():
                 self.scans += 1
@@ -174,8 +173,7 @@ class MemoryGrid:
         # end cells of hit rays (an excluded hit cell is neither passed nor marked)
         size = cells.shape[0] * cells.shape[1]
         at_end = cells.end
-        hit_at = at_end[hit]
-        ends_hit = np.bincount(hit_at, minlength=size)
+        ends_hit = np.bincount(at_end[hit], minlength=size)
         passed = np.bincount(cells.flat, minlength=size) > ends_hit  # passed through by some ray
         hits = ends_hit if mark is hit else np.bincount(at_end[mark], minlength=size)
         # the part of the box inside the grid (a ray ending outside the grid marks no cell)
@@ -186,24 +184,26 @@ class MemoryGrid:
             self.scans += 1
             return
         inner = (slice(i0 - bi, i0 - bi + h), slice(j0 - bj, j0 - bj + w))
-        hits = hits.reshape(cells.shape)[inner]
-        is_hit = hits > 0
-        passed = passed.reshape(cells.shape)[inner] & ~is_hit  # hits win within a scan
-        touched = is_hit | passed
+        # per cell a code 2·(rays hitting it, at most 2) + passed: 0 untouched, 1 only passed (hits win
+        # within a scan, so 3 and 5 read as 2 and 4), 2 hit by one ray, 4 by more
+        code = np.minimum(hits.reshape(cells.shape)[inner], 2)
+        code *= 2
+        code += passed.reshape(cells.shape)[inner]
+        touched, is_hit = code > 0, code > 1
 
         box = (slice(i0, i0 + h), slice(j0, j0 + w))
         ev = self.evidence[box]
         # per cell: + l_hit when hit (l_hit_single by one ray only), − l_miss when only passed, 0 when untouched
         # (x + 0.0 is x; in float32, as in-place updates); the clamp leaves an untouched cell as it is
-        e = ev + self._steps[np.minimum(hits, 2) * 2 + passed.view(np.uint8)]
+        e = ev + self._steps.take(code)
         np.maximum(e, self.l_min, out=e)
         np.minimum(e, self.l_max, out=e)
         ev[...] = e
         occ = e >= self.occ_threshold
-        np.copyto(self.state[box], self._states[occ.view(np.uint8)], where=touched)
+        np.copyto(self.state[box], occ.view(np.uint8) + FREE, where=touched)  # FREE + 1 is OCCUPIED
         hs = self.hit_scans[box]
-        np.add(hs, is_hit & (hs < 65535), out=hs)  # one more scan with a hit (saturating) ...
-        hs[touched & ~occ] = 0  # ... and none while observed free
+        np.add(hs, is_hit, out=hs, where=hs < 65535)  # one more scan with a hit (saturating) ...
+        np.copyto(hs, 0, where=touched > occ)  # ... and none while observed free
         if self.hold > 0:
             self._update_planning_state(box, touched, occ, float(getattr(scan, "t", 0.0)))
         self.scans += 1
