@@ -143,9 +143,10 @@ class MemoryGrid:
         ranges = np.asarray(scan.ranges, dtype=float)
         valid = np.isfinite(ranges)
         hit = np.asarray(scan.hit, dtype=bool)
-        all_valid = np.count_nonzero(valid) == len(valid)
+        n_valid = np.count_nonzero(valid)
+        all_valid = n_valid == len(valid)
         if not all_valid:
-            if not valid.any():
+            if n_valid == 0:
                 self.scans += 1
                 return
             hit = hit & valid
@@ -295,8 +296,8 @@ class MemoryGrid:
         rows = hit.nonzero()[0]
         k = len(rows)
         ends = points.copy()
-        z = points.view(np.complex128).ravel()[rows]
-        towards = dirs.view(np.complex128).ravel()[rows]  # each hit ray's direction
+        z = points.view(np.complex128).ravel().take(rows)
+        towards = dirs.view(np.complex128).ravel().take(rows)  # each hit ray's direction
         moved = self.hit_nudge * towards  # along the ray, unless a normal is found below
         if k >= 3:
             pad = min(64, (k - 1) // 2)  # a closed sweep's windows wrap (at most 2·pad + 1 distinct hits)
@@ -304,7 +305,7 @@ class MemoryGrid:
             # column 0: the padded sweep zp, column 1: zp²; their prefix sums below (one cumulative sum for both)
             sweep = np.empty((size, 2), dtype=np.complex128)
             zp = sweep[:, 0]
-            zp[:pad], zp[pad : pad + k], zp[pad + k :] = z[k - pad :], z, z[:pad]
+            np.concatenate((z[k - pad :], z, z[:pad]), out=zp)
             np.multiply(zp, zp, out=sweep[:, 1])
             step = abs(zp[1:] - zp[:-1])
             gap = step > self.normal_radius
@@ -322,19 +323,19 @@ class MemoryGrid:
             s1, s2 = (sums.take(hi, axis=0) - sums.take(lo, axis=0)).T  # (take: far cheaper than fancy indexing here)
             cnt = hi - lo
             spread2 = s2 - s1 * s1 / cnt  # Σ(z − z̄)²
-            have = (abs(spread2) > cnt * self.hit_nudge**2).nonzero()[0]
-            root = np.sqrt(spread2[have])  # along the surface
-            normal = 1j * root / abs(root)
-            away = (normal * towards[have].conjugate()).real
-            moved[have] = np.copysign(self.hit_nudge, away) * normal
-            end = ((gap[pad - 1 : pad + k - 1] | gap[pad : pad + k]) & (cnt >= 2)).nonzero()[0]  # a gap before or after
-            if len(end):
-                inward = s1[end] / cnt[end] - z[end]
+            have = abs(spread2) > cnt * self.hit_nudge**2
+            # a hit at an end of its stretch (a gap before or after it) moves inward too, toward its window's centroid
+            end = (gap[pad - 1 : pad + k - 1] | gap[pad : pad + k]) & (cnt >= 2)
+            with np.errstate(invalid="ignore", divide="ignore"):  # (0/0 where not taken: a hit alone in its window)
+                root = np.sqrt(spread2)  # along the surface
+                normal = 1j * root / abs(root)
+                inward = s1 / cnt - z
                 length = abs(inward)
-                if not length.all():
-                    keep = length > 0
-                    end, inward, length = end[keep], inward[keep], length[keep]
-                moved[end] += self.surface_nudge * inward / length
+                along = self.surface_nudge * inward / length
+            away = (normal * towards.conjugate()).real
+            np.copyto(moved, np.copysign(self.hit_nudge, away) * normal, where=have)
+            end &= length > 0
+            np.add(moved, along, out=moved, where=end)
         ends.view(np.complex128).ravel()[rows] = z + moved
         return ends
 
