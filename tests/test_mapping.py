@@ -64,6 +64,36 @@ def test_traversal_of_axis_parallel_rays_and_rays_leaving_the_grid():
     assert by_ray[4] == [(2, 2), (1, 2), (1, 1), (0, 1), (0, 0)]
 
 
+@pytest.mark.parametrize("per_ray_origins", [False, True])
+def test_box_walk_is_the_ordered_walk_in_one_box_with_nothing_left_out(per_ray_origins):
+    """traverse_rays(in_box=True), which the map update reads, gives the cells of the ordered walk, ray by ray in
+    visiting order (also off the grid, where the ordered walk drops them), on random segments, segments through
+    exact cell corners (x steps first), axis-parallel ones and zero-length ones; its box is the least one holding them."""
+    rng = np.random.default_rng(7)
+    grid = GridSpec(cell=0.5, shape=(12, 9))
+    big = GridSpec(cell=0.5, shape=(200, 200))  # the same cells, shifted so that none falls off: the ordered reference
+    shift = np.array([50, 50])
+    n = 240
+    origin = rng.uniform([-1.0, -1.0], [7.0, 5.5], size=(n, 2)) if per_ray_origins else np.array([2.25, 1.75])
+    ends = rng.uniform([-3.0, -3.0], [9.0, 7.5], size=(n, 2))
+    o = np.broadcast_to(origin, (n, 2))
+    ends[:40] = o[:40] + rng.integers(-6, 7, size=(40, 1)) * 0.5  # diagonals: through exact corners from corners or centres
+    ends[40:60, 1] = o[40:60, 1]  # along x
+    ends[60:80, 0] = o[60:80, 0]  # along y
+    ends[80:85] = o[80:85]  # no length
+    ends[85:90] = np.floor(ends[85:90] / 0.5) * 0.5  # ending on a corner
+    walk = traverse_rays(grid, origin, ends, in_box=True)
+    ref = traverse_rays(big, origin + shift * 0.5, ends + shift * 0.5)
+    ri, rj = ref.i - shift[0], ref.j - shift[1]
+    h, w = walk.shape
+    assert (walk.origin[0], walk.origin[1]) == (int(ri.min()), int(rj.min()))
+    assert (h, w) == (int(ri.max()) - walk.origin[0] + 1, int(rj.max()) - walk.origin[1] + 1)
+    want = (ri - walk.origin[0]) * w + (rj - walk.origin[1])
+    assert walk.flat.tolist() == want.tolist()  # ray by ray, in visiting order
+    assert walk.end.tolist() == want[ref.last].tolist()
+    assert ref.last.sum() == n
+
+
 def _scan(origin, angles, ranges, hit):
     angles, ranges = np.asarray(angles, float), np.asarray(ranges, float)
     pts = np.asarray(origin) + ranges[:, None] * np.column_stack([np.cos(angles), np.sin(angles)])
