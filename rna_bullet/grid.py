@@ -327,9 +327,10 @@ def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayC
     # a ray-axis): t = (lead + p − start)·slope, with slope = 1/|end − origin| in cells (the time from one
     # boundary to the next) and lead the distance in cells from the origin to the first boundary ahead:
     # 1 − f stepping up, f stepping down (f = origin − c0, its place in its cell), i.e. ½ + step·(½ − f).
-    # The sort key adds the ray's offset, 4r + 1 (x) or 4r + 1 + 1e-9 (y: at a corner, x first), so a key
-    # is one row's first + slope·p: two repeats. (Rounding moves a crossing by about p·1e-16 cells along
-    # its ray; only ray-axes with crossings use slope, and a zero span's slope is merely huge.)
+    # The sort key adds the ray's offset 4r + 1, so a key is one row's first + slope·p: two repeats. At a
+    # corner an x and a y key are equal: the stable sort keeps the x crossing (laid out first) first.
+    # (Rounding moves a crossing by about p·1e-16 cells along its ray; only ray-axes with crossings use
+    # slope, and a zero span's slope is merely huge.)
     slope = 1.0 / np.maximum(np.abs(eu - ou), 1e-300)
     lead = step * (0.5 - (ou - c0))
     lead += 0.5 - start.reshape(2, n)
@@ -355,7 +356,7 @@ def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayC
         steps[:m] = step.ravel().repeat(cnt)
         steps[m] = start_cell[0]
         np.subtract(start_cell if len(start_cell) == 1 else start_cell[1:], end[:-1], out=steps[m + 1 :])
-        flat = steps[order].cumsum()
+        flat = steps.take(order).cumsum()
         return BoxCells(flat=flat, end=end, origin=(i0, j0), shape=(h, w))
     srep = step.ravel().repeat(cnt)
     jump = np.empty((2, n), dtype=np.int64)
