@@ -319,7 +319,7 @@ def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayC
     diff = c1 - c0
     step = np.sign(diff)  # the direction the index moves in, per axis
     cnt = np.abs(diff).ravel()  # boundary crossings: per ray its x crossings, then per ray its y crossings
-    start = cnt.cumsum()
+    start = np.add.accumulate(cnt)
     m = int(start[-1]) if n else 0
     nx_ = int(start[n - 1]) if n else 0  # the x crossings come first
     start -= cnt
@@ -356,7 +356,7 @@ def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayC
         steps[:m] = step.ravel().repeat(cnt)
         steps[m] = start_cell[0]
         np.subtract(start_cell if len(start_cell) == 1 else start_cell[1:], end[:-1], out=steps[m + 1 :])
-        flat = steps.take(order).cumsum()
+        flat = np.add.accumulate(steps.take(order))
         return BoxCells(flat=flat, end=end, origin=(i0, j0), shape=(h, w))
     srep = step.ravel().repeat(cnt)
     jump = np.empty((2, n), dtype=np.int64)

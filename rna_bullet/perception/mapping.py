@@ -87,6 +87,7 @@ class MemoryGrid:
         self.neighbour_gap = float(neighbour_gap)
         self.normal_radius = float(normal_radius)
         self.normal_arc = float(normal_arc)
+        self._arc_window = np.array([[-self.normal_arc], [self.normal_arc]])  # a window's reach before and after a hit
         self.surface_normals = bool(surface_normals)
         self.evidence = np.zeros(grid.shape, dtype=np.float32)
         #: uint8 (nx, ny): UNKNOWN / FREE / OCCUPIED, what the planner reads.
@@ -314,14 +315,17 @@ class MemoryGrid:
                 step[[pad - 1, pad + k - 1]] = 1e6
                 gap[[pad - 1, pad + k - 1]] = False
             arc = np.zeros(size)
-            step.cumsum(out=arc[1:])
-            mid = arc[pad : pad + k]
-            lo = arc.searchsorted(mid - self.normal_arc, "left")
-            hi = arc.searchsorted(mid + self.normal_arc, "right")
+            np.add.accumulate(step, out=arc[1:])
+            # each window [lo, hi): the first hit at most normal_arc before, the first one more than normal_arc
+            # after (the first at or after the next float up); one search for both
+            bounds = arc[pad : pad + k] + self._arc_window
+            np.nextafter(bounds[1], np.inf, out=bounds[1])
+            lo_hi = arc.searchsorted(bounds)
             sums = np.zeros((size + 1, 2), dtype=np.complex128)
-            sweep.cumsum(axis=0, out=sums[1:])
-            s1, s2 = (sums.take(hi, axis=0) - sums.take(lo, axis=0)).T  # (take: far cheaper than fancy indexing here)
-            cnt = hi - lo
+            np.add.accumulate(sweep, axis=0, out=sums[1:])
+            at = sums.take(lo_hi, axis=0)  # (take: far cheaper than fancy indexing here)
+            s1, s2 = (at[1] - at[0]).T
+            cnt = lo_hi[1] - lo_hi[0]
             spread2 = s2 - s1 * s1 / cnt  # Σ(z − z̄)²
             have = abs(spread2) > cnt * self.hit_nudge**2
             # a hit at an end of its stretch (a gap before or after it) moves inward too, toward its window's centroid
