@@ -87,6 +87,7 @@ class MemoryGrid:
         self.neighbour_gap = float(neighbour_gap)
         self.normal_radius = float(normal_radius)
         self.normal_arc = float(normal_arc)
+        self._arc_window = np.array([[-self.normal_arc], [self.normal_arc]])  # a window's reach before and after a hit
         self.surface_normals = bool(surface_normals)
         self.evidence = np.zeros(grid.shape, dtype=np.float32)
         #: uint8 (nx, ny): UNKNOWN / FREE / OCCUPIED, what the planner reads.
@@ -105,9 +106,8 @@ class MemoryGrid:
         self._scratch = np.zeros(grid.shape[0] * grid.shape[1], dtype=bool)
         self._ring: np.ndarray | None = None  # (2, 2, n): each ray's neighbours, per side
         self._ring_closed = True
-        # the evidence step (float32) per cell code 2·(rays hitting it, at most 2) + passed, the state per occupied flag
-        self._steps = np.array([0.0, -self.l_miss, self.l_hit_single, 0.0, self.l_hit], dtype=np.float32)
-        self._states = np.array([FREE, OCCUPIED], dtype=np.uint8)
+        # the evidence step (float32) per cell code 2·(rays hitting it, at most 2) + passed (see update)
+        self._steps = np.array([0.0, -self.l_miss, self.l_hit_single, self.l_hit_single, self.l_hit, self.l_hit], dtype=np.float32)
 
     @classmethod
     def for_noise(cls, grid: GridSpec, range_sigma: float, **kwargs) -> MemoryGrid:
@@ -144,9 +144,10 @@ class MemoryGrid:
         ranges = np.asarray(scan.ranges, dtype=float)
         valid = np.isfinite(ranges)
         hit = np.asarray(scan.hit, dtype=bool)
-        all_valid = bool(valid.all())
+        n_valid = np.count_nonzero(valid)
+        all_valid = n_valid == len(valid)
         if not all_valid:
-            if not valid.any():
+            if n_valid == 0:
                 self.scans += 1
                 return
             hit = hit & valid
@@ -174,8 +175,7 @@ class MemoryGrid:
         # end cells of hit rays (an excluded hit cell is neither passed nor marked)
         size = cells.shape[0] * cells.shape[1]
         at_end = cells.end
-        hit_at = at_end[hit]
-        ends_hit = np.bincount(hit_at, minlength=size)
+        ends_hit = np.bincount(at_end[hit], minlength=size)
         passed = np.bincount(cells.flat, minlength=size) > ends_hit  # passed through by some ray
         hits = ends_hit if mark is hit else np.bincount(at_end[mark], minlength=size)
         # the part of the box inside the grid (a ray ending outside the grid marks no cell)
@@ -186,24 +186,26 @@ class MemoryGrid:
             self.scans += 1
             return
         inner = (slice(i0 - bi, i0 - bi + h), slice(j0 - bj, j0 - bj + w))
-        hits = hits.reshape(cells.shape)[inner]
-        is_hit = hits > 0
-        passed = passed.reshape(cells.shape)[inner] & ~is_hit  # hits win within a scan
-        touched = is_hit | passed
+        # per cell a code 2·(rays hitting it, at most 2) + passed: 0 untouched, 1 only passed (hits win
+        # within a scan, so 3 and 5 read as 2 and 4), 2 hit by one ray, 4 by more
+        code = np.minimum(hits.reshape(cells.shape)[inner], 2)
+        code *= 2
+        code += passed.reshape(cells.shape)[inner]
+        touched, is_hit = code > 0, code > 1
 
         box = (slice(i0, i0 + h), slice(j0, j0 + w))
         ev = self.evidence[box]
         # per cell: + l_hit when hit (l_hit_single by one ray only), − l_miss when only passed, 0 when untouched
         # (x + 0.0 is x; in float32, as in-place updates); the clamp leaves an untouched cell as it is
-        e = ev + self._steps[np.minimum(hits, 2) * 2 + passed.view(np.uint8)]
+        e = ev + self._steps.take(code)
         np.maximum(e, self.l_min, out=e)
         np.minimum(e, self.l_max, out=e)
         ev[...] = e
         occ = e >= self.occ_threshold
-        np.copyto(self.state[box], self._states[occ.view(np.uint8)], where=touched)
+        np.copyto(self.state[box], occ.view(np.uint8) + FREE, where=touched)  # FREE + 1 is OCCUPIED
         hs = self.hit_scans[box]
-        np.add(hs, is_hit & (hs < 65535), out=hs)  # one more scan with a hit (saturating) ...
-        hs[touched & ~occ] = 0  # ... and none while observed free
+        np.add(hs, is_hit, out=hs, where=hs < 65535)  # one more scan with a hit (saturating) ...
+        np.copyto(hs, 0, where=touched > occ)  # ... and none while observed free
         if self.hold > 0:
             self._update_planning_state(box, touched, occ, float(getattr(scan, "t", 0.0)))
         self.scans += 1
@@ -295,8 +297,8 @@ class MemoryGrid:
         rows = hit.nonzero()[0]
         k = len(rows)
         ends = points.copy()
-        z = points.view(np.complex128).ravel()[rows]
-        towards = dirs.view(np.complex128).ravel()[rows]  # each hit ray's direction
+        z = points.view(np.complex128).ravel().take(rows)
+        towards = dirs.view(np.complex128).ravel().take(rows)  # each hit ray's direction
         moved = self.hit_nudge * towards  # along the ray, unless a normal is found below
         if k >= 3:
             pad = min(64, (k - 1) // 2)  # a closed sweep's windows wrap (at most 2·pad + 1 distinct hits)
@@ -304,7 +306,7 @@ class MemoryGrid:
             # column 0: the padded sweep zp, column 1: zp²; their prefix sums below (one cumulative sum for both)
             sweep = np.empty((size, 2), dtype=np.complex128)
             zp = sweep[:, 0]
-            zp[:pad], zp[pad : pad + k], zp[pad + k :] = z[k - pad :], z, z[:pad]
+            np.concatenate((z[k - pad :], z, z[:pad]), out=zp)
             np.multiply(zp, zp, out=sweep[:, 1])
             step = abs(zp[1:] - zp[:-1])
             gap = step > self.normal_radius
@@ -313,28 +315,31 @@ class MemoryGrid:
                 step[[pad - 1, pad + k - 1]] = 1e6
                 gap[[pad - 1, pad + k - 1]] = False
             arc = np.zeros(size)
-            step.cumsum(out=arc[1:])
-            mid = arc[pad : pad + k]
-            lo = arc.searchsorted(mid - self.normal_arc, "left")
-            hi = arc.searchsorted(mid + self.normal_arc, "right")
+            np.add.accumulate(step, out=arc[1:])
+            # each window [lo, hi): the first hit at most normal_arc before, the first one more than normal_arc
+            # after (the first at or after the next float up); one search for both
+            bounds = arc[pad : pad + k] + self._arc_window
+            np.nextafter(bounds[1], np.inf, out=bounds[1])
+            lo_hi = arc.searchsorted(bounds)
             sums = np.zeros((size + 1, 2), dtype=np.complex128)
-            sweep.cumsum(axis=0, out=sums[1:])
-            s1, s2 = (sums.take(hi, axis=0) - sums.take(lo, axis=0)).T  # (take: far cheaper than fancy indexing here)
-            cnt = hi - lo
+            np.add.accumulate(sweep, axis=0, out=sums[1:])
+            at = sums.take(lo_hi, axis=0)  # (take: far cheaper than fancy indexing here)
+            s1, s2 = (at[1] - at[0]).T
+            cnt = lo_hi[1] - lo_hi[0]
             spread2 = s2 - s1 * s1 / cnt  # Σ(z − z̄)²
-            have = (abs(spread2) > cnt * self.hit_nudge**2).nonzero()[0]
-            root = np.sqrt(spread2[have])  # along the surface
-            normal = 1j * root / abs(root)
-            away = (normal * towards[have].conjugate()).real
-            moved[have] = np.copysign(self.hit_nudge, away) * normal
-            end = ((gap[pad - 1 : pad + k - 1] | gap[pad : pad + k]) & (cnt >= 2)).nonzero()[0]  # a gap before or after
-            if len(end):
-                inward = s1[end] / cnt[end] - z[end]
+            have = abs(spread2) > cnt * self.hit_nudge**2
+            # a hit at an end of its stretch (a gap before or after it) moves inward too, toward its window's centroid
+            end = (gap[pad - 1 : pad + k - 1] | gap[pad : pad + k]) & (cnt >= 2)
+            with np.errstate(invalid="ignore", divide="ignore"):  # (0/0 where not taken: a hit alone in its window)
+                root = np.sqrt(spread2)  # along the surface
+                normal = 1j * root / abs(root)
+                inward = s1 / cnt - z
                 length = abs(inward)
-                if not length.all():
-                    keep = length > 0
-                    end, inward, length = end[keep], inward[keep], length[keep]
-                moved[end] += self.surface_nudge * inward / length
+                along = self.surface_nudge * inward / length
+            away = (normal * towards.conjugate()).real
+            np.copyto(moved, np.copysign(self.hit_nudge, away) * normal, where=have)
+            end &= length > 0
+            np.add(moved, along, out=moved, where=end)
         ends.view(np.complex128).ravel()[rows] = z + moved
         return ends
 
