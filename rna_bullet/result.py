@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from dataclasses import asdict, dataclass, field
@@ -126,6 +127,13 @@ class RunResult:
             f"{self.predicted_collisions} predicted collisions, wall {self.wall_time:.1f} s"
             + (f" ({self.message})" if self.message and self.status != "arrived" else "")
         )
+
+
+def trajectory_id(result: RunResult) -> str:
+    """A short fingerprint (12 hex digits) of the run's trajectory: two runs have the same id when their
+    trajectories are equal sample for sample, so runs of one world with one id are copies of one run, not trials."""
+    samples = np.ascontiguousarray(result.trajectory_array(), dtype="<f8") + 0.0  # + 0.0: -0.0 as 0.0, equal values alike
+    return hashlib.sha1(samples.tobytes()).hexdigest()[:12]
 
 
 def _json_value(value):

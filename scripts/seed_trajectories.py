@@ -4,7 +4,8 @@ Reads the run results of a finished bench folder (``DIR/runs/*.json``, see
 docs/results.md) and counts, per world, how many of its seeds drove a
 trajectory of their own (two runs are the same when their trajectories are
 equal sample for sample). With a noisy sensor the seeds are different draws of
-the noise; this shows whether they were different trials.
+the noise; this shows whether they were different trials. (``rna-bullet bench``'s own summary.md counts
+the distinct runs too, per planner and category; this goes per world.)
 
     rna-bullet bench worlds/bench --planners rna --seeds 5 --noise 0.02,0.05 --out out/seeds
     .venv/bin/python scripts/seed_trajectories.py out/seeds [--shipped]
@@ -15,17 +16,11 @@ the noise; this shows whether they were different trials.
 from __future__ import annotations
 
 import argparse
-import hashlib
-import json
 from collections import defaultdict
 from pathlib import Path
 
-from rna_bullet.result import RunResult
+from rna_bullet.result import RunResult, trajectory_id
 from rna_bullet.world import load_world, shipped_worlds
-
-
-def trajectory_key(result: RunResult) -> str:
-    return hashlib.sha1(json.dumps(result.trajectory).encode()).hexdigest()
 
 
 def main(argv=None) -> int:
@@ -50,7 +45,7 @@ def main(argv=None) -> int:
         times = [r.sim_time for r in runs]
         arrived = sum(r.status == "arrived" for r in runs)
         print(f"{world:26s}{category:>18s}{len(runs):5d}{arrived:8d}{sum(len(r.collisions) for r in runs):9d}  "
-              f"{f'{sum(times) / len(times):.1f} [{min(times):.1f}-{max(times):.1f}]':28s}{len({trajectory_key(r) for r in runs}):9d}")
+              f"{f'{sum(times) / len(times):.1f} [{min(times):.1f}-{max(times):.1f}]':28s}{len({trajectory_id(r) for r in runs}):9d}")
     print()
     print("| category | worlds | seeds | arrived/runs | contacts | sim time s, mean [min–max] | worlds whose seeds all differ | distinct trajectories / runs |")
     print("|---|---:|---|---:|---:|---|---:|---:|")
@@ -58,7 +53,7 @@ def main(argv=None) -> int:
         runs = [r for w in worlds for r in w]
         times = [r.sim_time for r in runs]
         seeds = sorted({r.seed for r in runs})
-        distinct = [len({trajectory_key(r) for r in w}) for w in worlds]
+        distinct = [len({trajectory_id(r) for r in w}) for w in worlds]
         print(f"| {category} | {len(worlds)} | {seeds[0]}–{seeds[-1]} | {sum(r.status == 'arrived' for r in runs)}/{len(runs)} | "
               f"{sum(len(r.collisions) for r in runs)} | {sum(times) / len(times):.1f} [{min(times):.1f}–{max(times):.1f}] | "
               f"{sum(d == len(w) for d, w in zip(distinct, worlds))}/{len(worlds)} | {sum(distinct)}/{len(runs)} |")

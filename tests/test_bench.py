@@ -455,6 +455,11 @@ def test_physics_bench_runs_every_seed_of_a_noisy_world_once_of_an_exact_one_and
                for s in range(3)]
     opt = float(next(r["optimal_length"] for r in rows if r["world"] == "noisy"))  # the same geometry in both worlds
     assert row["length ratio"].split(" ")[0] == f"{np.mean(lengths) / opt:.3f}"
+    # distinct runs: the noisy world's different trajectories (sample for sample) and the exact world's one run, of 4
+    distinct = len({json.dumps(runs[f"noisy__rna__physics__s{s}"]["trajectory"]) for s in range(3)}) + 1
+    assert row["distinct runs"] == f"{distinct}/4"
+    ids = {(r["world"], r["seed"]): r["trajectory_id"] for r in rows}
+    assert len({ids[("noisy", str(s))] for s in range(3)}) == distinct - 1
 
 
 def test_noise_from_the_command_line_runs_as_jobs_of_their_own(tmp_path):

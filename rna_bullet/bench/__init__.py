@@ -54,6 +54,8 @@ from .report import (
     CSV_COLUMNS,
     BenchReport,
     _existing,
+    copies_note,
+    distinct_runs,
     planner_stats,
     report_line,
     result_path,
@@ -74,7 +76,8 @@ def run_bench(
     progress: bool = True,
     retry_errors: bool = False,
 ) -> BenchReport:
-    """Run the jobs whose JSON is not yet in ``out/runs`` and write results.csv, summary.md and summary.png."""
+    """Run the jobs whose JSON is not yet in ``out/runs`` and write results.csv, summary.md and summary.png;
+    with ``progress``, a line on stderr at the end when some seeded runs were copies (:func:`.report.copies_note`)."""
     out = Path(out)
     (out / "runs").mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
@@ -101,7 +104,10 @@ def run_bench(
         if own:
             executor.close()
         report.wall_time = time.monotonic() - t0
-        report.results = write_reports(jobs, worlds, out)
+        report.results, report.rows = write_reports(jobs, worlds, out)
+    note = copies_note(report.rows)  # seeds that drove one trajectory are copies of one run, not trials
+    if note and progress:
+        print(note, file=sys.stderr)
     return report
 
 
@@ -206,6 +212,6 @@ def bench_command(
 
 
 __all__ = ["CSV_COLUMNS", "MODES", "PLANNERS", "PROTOCOLS", "BenchError", "BenchReport", "DaskExecutor", "InlineExecutor", "Job", "PoolExecutor",
-           "barn_score", "bench_command", "error_result", "find_worlds", "make_jobs", "oracle_length", "parse_planners", "planner_stats",
+           "barn_score", "bench_command", "copies_note", "distinct_runs", "error_result", "find_worlds", "make_jobs", "oracle_length", "parse_planners", "planner_stats",
            "report_line", "result_path", "rows_for", "run_bench", "run_config", "run_job", "seed_matters", "seed_note", "seed_spread",
            "seed_table", "summary_markdown", "write_reports"]

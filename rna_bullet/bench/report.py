@@ -2,7 +2,8 @@
 
 Every number of a run is read from its result (docs/results.md); the length ratio is
 against the A* optimum of :func:`.jobs.oracle_length`, the score BARN's
-(:func:`.jobs.barn_score`); summary.md has a table over seeds per planner and category.
+(:func:`.jobs.barn_score`); summary.md has a table over seeds per planner and category, with how many of
+the seeded runs were distinct (:func:`distinct_runs`: same trajectory, same run).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 
 from ..io import atomic_write_text
 from ..record.summary import write_summary_png
-from ..result import STATUSES, RunResult
+from ..result import STATUSES, RunResult, trajectory_id
 from ..world import World
 from .executors import _hms
 from .jobs import Job, barn_score, oracle_length, run_config
@@ -26,7 +27,7 @@ from .jobs import Job, barn_score, oracle_length, run_config
 CSV_COLUMNS = (
     "world", "category", "planner", "seed", "mode", "range_sigma", "dropout", "status", "sim_time", "path_length", "optimal_length", "length_ratio",
     "time_ratio", "min_clearance", "planning_ms_p50", "planning_ms_p95", "predicted_collisions", "wall_time", "score", "message",
-    "barn_status", "barn_time", "barn_ot", "barn_score",
+    "trajectory_id", "barn_status", "barn_time", "barn_ot", "barn_score",
 )
 
 
@@ -41,6 +42,7 @@ class BenchReport:
     wall_time: float = 0.0
     interrupted: bool = False
     results: list[RunResult] = field(default_factory=list)
+    rows: list[dict] = field(default_factory=list)  # results.csv's rows (rows_for), unformatted
 
     @property
     def csv(self) -> Path:
@@ -110,7 +112,7 @@ def rows_for(results: Sequence[RunResult], worlds: dict[str, World], noise: tupl
             "sim_time": r.sim_time, "path_length": r.path_length, "optimal_length": opt, "length_ratio": ratio,
             "time_ratio": time_ratio, "min_clearance": None if r.status == "error" else r.min_clearance, "planning_ms_p50": r.planning_ms.get("p50", 0.0),
             "planning_ms_p95": r.planning_ms.get("p95", 0.0), "predicted_collisions": r.predicted_collisions,
-            "wall_time": r.wall_time, "score": score, "message": r.message,
+            "wall_time": r.wall_time, "score": score, "message": r.message, "trajectory_id": trajectory_id(r),
             "barn_status": None, "barn_time": None, "barn_ot": None, "barn_score": None,
         })
         if protocol == "barn":
@@ -123,8 +125,9 @@ def rows_for(results: Sequence[RunResult], worlds: dict[str, World], noise: tupl
     return rows
 
 
-def write_reports(jobs: Sequence[Job], worlds: dict[str, World], out: str | Path) -> list[RunResult]:
-    """results.csv, summary.md and summary.png from the JSON files present for these jobs (atomic writes)."""
+def write_reports(jobs: Sequence[Job], worlds: dict[str, World], out: str | Path) -> tuple[list[RunResult], list[dict]]:
+    """results.csv, summary.md and summary.png from the JSON files present for these jobs (atomic writes);
+    returns those results and their rows (:func:`rows_for`)."""
     out = Path(out)
     results = [r for job in jobs if (r := _existing(result_path(out, job))) is not None]
     protocol = jobs[0].protocol if jobs else "standard"
@@ -138,7 +141,7 @@ def write_reports(jobs: Sequence[Job], worlds: dict[str, World], out: str | Path
     planners = list(dict.fromkeys(j.planner for j in jobs))
     atomic_write_text(out / "summary.md", summary_markdown(rows, planners, expected=len(jobs), protocol=protocol))
     write_summary_png(rows, planners, out / "summary.png")
-    return results
+    return results, rows
 
 
 def planner_stats(rows: Sequence[dict], planner: str) -> dict:
@@ -290,11 +293,13 @@ def seed_table(rows: Sequence[dict], planners: Sequence[str]) -> list[str]:
         text[0] += (f"; {_count(fixed, 'world')} whose runs do not depend on the seed (noise-free sensor or grid world) "
                     "ran once, standing for every seed")
     text[0] += "."
-    cols = [m[0] for m in SEED_METRICS]
+    cols = [m[0] for m in SEED_METRICS] + ["distinct runs"]
     text += ["", "| planner | category | worlds | seeds | " + " | ".join(cols) + " |", "|---|---|---:|---:|" + "---:|" * len(cols)]
     for p in planners:
         for c in sorted({r["category"] for r in rows if r["planner"] == p}):
             mine = [r for r in rows if r["planner"] == p and r["category"] == c]
+            counts = distinct_runs(mine).values()
+            distinct, runs = sum(d for d, _ in counts), sum(n for _, n in counts)
             cells, n_seeds = [], 0
             for _, metric, digits in SEED_METRICS:
                 st = seed_spread(mine, metric)
@@ -303,8 +308,34 @@ def seed_table(rows: Sequence[dict], planners: Sequence[str]) -> list[str]:
                     continue
                 mean, lo, hi, n_seeds = st
                 cells.append(_fmt(mean, digits) + (f" [{_fmt(lo, digits)}–{_fmt(hi, digits)}]" if n_seeds > 1 else ""))
+            cells.append(f"{distinct}/{runs}")
             text.append(f"| {p} | {c} | {len({r['world'] for r in mine})} | {n_seeds} | " + " | ".join(cells) + " |")
+    text += ["", ("Distinct runs: the number of different trajectories among each world's runs (two runs are the same when "
+                  "their trajectories are equal sample for sample: results.csv's trajectory_id), summed over the category's "
+                  "worlds, over the number of runs; a world that ran once counts as one run. Runs of one world with the same "
+                  "trajectory are copies, not trials: the spread over seeds is then narrower than it looks.")]
     return text
+
+
+def distinct_runs(rows: Sequence[dict]) -> dict[tuple[str, str, str], tuple[int, int]]:
+    """Per (planner, world, mode): (distinct trajectories, runs) among its rows. A noisy sensor makes the seeds
+    different draws of the noise, not necessarily different runs (the noise changes a run only where it changes a
+    decision); a world that ran once because the seed could not matter is one run, (1, 1)."""
+    ids: dict[tuple[str, str, str], list[str]] = {}
+    for r in rows:
+        ids.setdefault((r["planner"], r["world"], r["mode"]), []).append(r["trajectory_id"])
+    return {key: (len(set(v)), len(v)) for key, v in ids.items()}
+
+
+def copies_note(rows: Sequence[dict]) -> str | None:
+    """One line for the user when some seeded runs drove the same trajectory as another seed of their world, else None."""
+    counts = distinct_runs([r for r in rows if not _seed_independent(r)]).values()
+    seeded = sum(n for _, n in counts)
+    copies = seeded - sum(d for d, _ in counts)
+    if not copies:
+        return None
+    return (f"note: {copies} of {seeded} seeded runs drove the same trajectory as another seed of their world "
+            "(copies, not trials); see summary.md 'distinct runs'")
 
 
 def report_line(report: BenchReport) -> str:
