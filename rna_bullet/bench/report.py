@@ -282,7 +282,8 @@ def seed_spread(rows: Sequence[dict], metric) -> tuple[float, float, float, int]
 
 
 def seed_table(rows: Sequence[dict], planners: Sequence[str]) -> list[str]:
-    """summary.md's table over seeds: per planner and category, each metric's mean [min–max] over the seeds."""
+    """summary.md's table over seeds: per planner and category, each metric's mean [min–max] over the seeds, and the
+    distinct runs (:func:`distinct_runs`) over the runs."""
     noisy = sorted({r["world"] for r in rows if not _seed_independent(r)})
     fixed = sorted({r["world"] for r in rows if _seed_independent(r)})
     seeds = sorted({r["seed"] for r in rows if not _seed_independent(r)})
