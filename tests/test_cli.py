@@ -264,9 +264,17 @@ def _workers(pid: int) -> list[int]:
 
 def test_sigterm_to_bench_stops_its_workers_writes_the_summary_and_exits_143(tmp_path):
     proc = _bench(tmp_path)
-    kids = _signal_when_started(proc, lambda: len(_workers(proc.pid)) == 2, signal.SIGTERM, "the workers")  # + the resource tracker
+    workers: list[int] = []
+
+    def started() -> bool:
+        workers[:] = _workers(proc.pid)
+        return len(workers) == 2
+
+    kids = _signal_when_started(proc, started, signal.SIGTERM, "the workers")  # the workers + the resource tracker
     assert proc.returncode == 143 and "terminated" in proc.stderr.read()
-    assert not any(_alive(k) for k in kids)
+    assert not any(_alive(k) for k in workers)  # joined before the bench exits
+    # multiprocessing's resource tracker ends by itself once the bench's end of its pipe is closed: a moment later
+    assert _wait_for(lambda: not any(_alive(k) for k in kids), timeout=10), [k for k in kids if _alive(k)]
     assert (tmp_path / "b" / "summary.md").exists() and temporaries(tmp_path) == []
 
 
