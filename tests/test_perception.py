@@ -18,6 +18,7 @@ from rna_bullet.perception.tracking import Tracker, TrackerConfig, cluster_scan,
 from rna_bullet.planning.base import OCCUPIED
 from rna_bullet.sim.lidar import Lidar, LidarConfig
 from rna_bullet.sim.physics import Simulation
+from rna_bullet.types import FREE
 from rna_bullet.world import SHIPPED_WORLDS, load_world, static_occupancy, world_from_dict
 
 CLEAN = {"range_sigma": 0.0, "dropout": 0.0}
@@ -725,3 +726,39 @@ def test_a_slow_small_mover_mapped_while_its_track_was_lost_is_tracked_again(sen
     reported, judged = _tracked_after_a_lost_track(sensor, path)
     assert reported >= 0.9 * judged, f"reported on {reported} of {judged} scans"
 
+
+
+def test_the_tracker_keeps_when_cells_were_seen_free_within_the_sensor_range_as_over_the_whole_grid():
+    """``Tracker._stamp_free`` stamps only the cells within the sensor's range (a pass over a 384² map per
+    scan cost 0.56 ms). Against a tracker stamping the whole grid, fed the same scans and map while the robot
+    drives through the default world (boxes, two movers) and out of range of where it started: on every scan
+    the stamps of the occupied cells under the hits (the ones the tracker reads) are the same, and so is what
+    it reports."""
+
+    class WholeGrid(Tracker):
+        def _stamp_free(self, scan, memory, t):
+            if self._free_at is None:
+                self._free_at = np.full(memory.state.shape, -np.inf)
+            self._free_at[memory.state == FREE] = t
+
+    world = load_world(SHIPPED_WORLDS / "default.toml")
+    for sensor in (CLEAN, NOISY):
+        sim, lidar, memory = _make(world, sensor)
+        ranged, whole = (cls(TrackerConfig.for_noise(sensor["range_sigma"])) for cls in (Tracker, WholeGrid))
+        read = 0
+        try:
+            for k in range(170):
+                _place_robot(sim, (1.0 + 0.11 * k, 1.0 + 0.07 * k), 0.5)
+                sim.step(SCAN_STEPS)
+                scan = lidar.scan(sim.robot.pose(), sim.t)
+                a, b = ranged.update(scan, memory), whole.update(scan, memory)
+                assert a == b and np.array_equal(ranged.moving_indices, whole.moving_indices), f"t = {sim.t:.1f}"
+                cells = memory.grid.cells_of(scan.points[scan.hit])
+                occupied = memory.state[cells[:, 0], cells[:, 1]] == OCCUPIED
+                i, j = cells[occupied].T
+                assert np.array_equal(ranged._free_at[i, j], whole._free_at[i, j]), f"t = {sim.t:.1f}"
+                read += int(np.isfinite(whole._free_at[i, j]).sum())
+                memory.update(scan, exclude=ranged.moving_indices)
+        finally:
+            sim.close()
+        assert read >= 100  # cells seen free, then occupied, were read

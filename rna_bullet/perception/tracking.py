@@ -274,6 +274,17 @@ class Tracker:
                 est |= ok
         return est
 
+    def _stamp_free(self, scan, memory, t: float) -> None:
+        """When each cell was last seen free (``_free_at``), kept over the cells within the sensor's range
+        only: the cells this scan's clusters lie on and the next map update can change are all there, so
+        the stamps read are those of the whole grid, without a pass over it per scan (a 384² map)."""
+        if self._free_at is None or self._free_at.shape != memory.state.shape:
+            self._free_at = np.full(memory.state.shape, -np.inf)
+        reach = float(scan.max_range) + memory.grid.cell
+        (i0, j0), (i1, j1) = memory.grid.cells_of(np.asarray(scan.origin, dtype=float) + np.array([[-reach], [reach]]))
+        box = (slice(i0, i1 + 1), slice(j0, j1 + 1))
+        np.copyto(self._free_at[box], t, where=memory.state[box] == FREE)
+
     def _steady_view(self, scan, cut: list[tuple[int, int]], memory) -> bool:
         """Does the cut of an occluded cluster stay put on the object? Over the whole fit window the sensor's
         motion across each cutting ray moved the cut along the object by at most ``still_motion`` (parallax:
@@ -350,9 +361,7 @@ class Tracker:
         while self._origins[0][0] < t - cfg.window - 1e-9:
             self._origins.pop(0)
         if memory is not None:
-            if self._free_at is None or self._free_at.shape != memory.state.shape:
-                self._free_at = np.full(memory.state.shape, -np.inf)
-            self._free_at[memory.state == FREE] = t
+            self._stamp_free(scan, memory, t)
         cands, rejected = [], []
         for ray_idx in cluster_scan(scan, cfg.cluster_gap):
             c = self._candidate(scan, ray_idx, memory)
