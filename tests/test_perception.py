@@ -12,7 +12,7 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from rna_bullet.grid import shifted
+from rna_bullet.grid import GridSpec, shifted
 from rna_bullet.perception.mapping import MemoryGrid
 from rna_bullet.perception.tracking import Tracker, TrackerConfig, cluster_scan, occluders
 from rna_bullet.planning.base import OCCUPIED
@@ -762,3 +762,56 @@ def test_the_tracker_keeps_when_cells_were_seen_free_within_the_sensor_range_as_
         finally:
             sim.close()
         assert read >= 100  # cells seen free, then occupied, were read
+
+
+def _circle_scan(t, origin, circles, n_rays=360, max_range=4.6):
+    """A noise-free 360° scan from ``origin`` of discs ((centre, radius) pairs), by exact ray-circle intersection."""
+    from rna_bullet.types import Scan
+
+    o = np.asarray(origin, dtype=float)
+    angles = np.arange(n_rays) * (2 * math.pi / n_rays)
+    u = np.column_stack([np.cos(angles), np.sin(angles)])
+    ranges = np.full(n_rays, max_range)
+    for c, r in circles:
+        rel = np.asarray(c, dtype=float) - o
+        b = u @ rel
+        disc = b * b - (float(rel @ rel) - r * r)
+        near = np.where(disc >= 0, b - np.sqrt(np.maximum(disc, 0.0)), np.inf)
+        ranges = np.minimum(ranges, np.where(near > 0, near, np.inf))
+    hit = ranges < max_range
+    return Scan(t=t, origin=(float(o[0]), float(o[1])), angles=angles, ranges=ranges, hit=hit, points=o + u * ranges[:, None],
+                max_range=max_range, directions=u)
+
+
+def test_a_mover_that_first_shows_merged_with_a_followed_mover_is_tracked_by_explaining_away():
+    """movers_23: a mover stepped out beside a confirmed mover, and their hits made one cluster too wide for
+    either. The followed mover's hits are taken out of it and the rest is a candidate again, so the newcomer
+    gets a track of its own. Synthetic scans and the memory map (no physics): mover A crosses the view 2 m ahead at
+    0.3 m/s alone for 2 s; then B is beside it (centres 0.7 m apart across the line of sight) with the same
+    velocity, merged into A's cluster on every scan; B must be reported within 1 s."""
+    v = np.array([0.0, 0.3])
+    origin = np.array([5.0, 5.0])
+    a0, b_offset, appear = origin + (2.0, -1.2), np.array([0.0, 0.7]), 2.0
+    tracker = Tracker(TrackerConfig())
+    memory = MemoryGrid(GridSpec(cell=0.25, shape=(40, 40)))
+    merged = reported_b = 0
+    first_b = None
+    for k in range(1, 41):
+        t = 0.1 * k
+        a = a0 + v * t
+        circles = [(a, 0.3)] + ([(a + b_offset, 0.3)] if t >= appear - 1e-9 else [])
+        scan = _circle_scan(t, origin, circles)
+        found = tracker.update(scan, memory)
+        memory.update(scan, exclude=tracker.moving_indices)
+        if t < appear - 1e-9:
+            continue
+        b = a + b_offset
+        on_a = scan.hit & (np.abs(np.hypot(*(scan.points - a).T) - 0.3) < 1e-6)
+        on_b = scan.hit & (np.abs(np.hypot(*(scan.points - b).T) - 0.3) < 1e-6)
+        merged += any(on_a[c].any() and on_b[c].any() for c in cluster_scan(scan, tracker.config.cluster_gap))
+        assert any(math.dist(m.position, a) < 0.3 for m in found), f"t = {t:.1f}: mover A is not reported"
+        if any(math.dist(m.position, b) < 0.3 for m in found):
+            reported_b += 1
+            first_b = t if first_b is None else first_b
+    assert merged >= 18, f"the two were in one cluster on {merged} scans only: the scene tests nothing"
+    assert first_b is not None and first_b - appear <= 1.0 + 1e-9, f"B first reported at {first_b}"
