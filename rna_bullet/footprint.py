@@ -39,9 +39,14 @@ _EPS = 1e-9
 
 def placed(footprint: Footprint, pose, sides: int = 32) -> np.ndarray:
     """The footprint polygon (K, 2) in world metres at ``pose`` = (x, y, yaw in radians)."""
+    return _place(footprint.polygon(sides), pose)
+
+
+def _place(polygon: np.ndarray, pose) -> np.ndarray:
+    """A base-frame polygon moved to ``pose`` (x, y, yaw in radians)."""
     x, y, yaw = pose
     c, s = math.cos(yaw), math.sin(yaw)
-    return footprint.polygon(sides) @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+    return polygon @ np.array([[c, s], [-s, c]]) + np.array([x, y])
 
 
 def boundary_distance(polygon: np.ndarray, angles: np.ndarray) -> np.ndarray:
@@ -136,10 +141,14 @@ def _steps(poses, max_turn: float):
 
 def _sweeps(grid: GridSpec, footprint: Footprint, poses, margin: float, max_turn: float):
     """(step index, window, mask, outside) of every piece's widened hull, in order along the poses."""
-    reach = float(np.hypot(*footprint.polygon().T).max())  # the farthest vertex from the base
+    polygon = footprint.polygon()  # once per sweep; each piece's end pose is the next one's start
+    reach = float(np.hypot(*polygon.T).max())  # the farthest vertex from the base
+    last_pose, last_placed = None, None
     for k, a, b in _steps(poses, max_turn):
         widen = margin + reach * (1.0 - math.cos(abs(b[2] - a[2]) / 2))
-        hull = convex_hull(np.vstack([placed(footprint, a), placed(footprint, b)]))
+        at_a = last_placed if last_pose is not None and np.array_equal(a, last_pose) else _place(polygon, a)
+        last_pose, last_placed = b, _place(polygon, b)
+        hull = convex_hull(np.vstack([at_a, last_placed]))
         win, mask, outside = polygon_cells(hull, grid, widen)
         yield k, win, mask, outside
 

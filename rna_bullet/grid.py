@@ -121,6 +121,13 @@ def inflation_cells(footprint_radius: float, safety_margin: float, cell: float) 
     return math.ceil(reach / cell - 0.5 - 1e-12)
 
 
+def field_edge(footprint_radius: float, cell: float) -> int:
+    """The outermost cells on every side that are blocked because the field's boundary is a wall: those from whose
+    centre the footprint reaches it (:func:`inflation_cells` of the footprint alone, no margin), for
+    :func:`inflate_except_goal`'s ``edge``."""
+    return inflation_cells(footprint_radius, 0.0, cell)
+
+
 def inflation_offsets(footprint_radius: float, safety_margin: float, cell: float) -> np.ndarray:
     """Offsets (di, dj) of the cells whose centre lies closer than ρ + margin to an occupied cell.
 
@@ -155,8 +162,7 @@ def inflate_except_goal(occupied: np.ndarray, offsets: np.ndarray, goal: Cell, l
     """The planning grid of every planner: :func:`inflate`, except within k cells of the goal (its relief).
 
     The field's boundary is a wall (physics has one there): with ``field`` (the field's shape) the
-    ``edge`` outermost cells on every side are blocked too, the cells whose centre a robot standing
-    on would reach the wall from (:func:`inflation_cells` of the footprint alone, no margin).
+    ``edge`` outermost cells on every side are blocked too (:func:`field_edge`).
 
     A goal may lie near a wall, so the cells within k of it keep their raw
     occupancy. Returns the field box [lo, hi) (default: all of ``occupied``);
@@ -174,10 +180,11 @@ def inflate_except_goal(occupied: np.ndarray, offsets: np.ndarray, goal: Cell, l
     ext = occupied[elo[0] - origin[0]:ehi[0] - origin[0], elo[1] - origin[1]:ehi[1] - origin[1]]
     crop = (slice(lo[0] - elo[0], hi[0] - elo[0]), slice(lo[1] - elo[1], hi[1] - elo[1]))
     out = inflate(ext, offsets)[crop]
-    if field is not None and edge > 0:
-        i = np.arange(lo[0], hi[0])[:, None]
-        j = np.arange(lo[1], hi[1])[None, :]
-        out |= (i < edge) | (i >= field[0] - edge) | (j < edge) | (j >= field[1] - edge)
+    if field is not None and edge > 0:  # the box's rows and columns among the edge cells (none inside the field)
+        out[: max(0, edge - lo[0])] = True
+        out[max(0, field[0] - edge - lo[0]) :] = True
+        out[:, : max(0, edge - lo[1])] = True
+        out[:, max(0, field[1] - edge - lo[1]) :] = True
     if k:
         raw = ext[crop]
         gi0, gi1 = max(goal[0] - k, lo[0]), min(goal[0] + k + 1, hi[0])

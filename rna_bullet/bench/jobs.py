@@ -201,7 +201,7 @@ def seed_note(worlds: dict[str, World], seeds: int, mode: str, noise: tuple[floa
 def oracle_length(world: World, robot_radius: float | None = None) -> float:
     """Shortest start→goal length in metres on the true static grid, inflated as the planners inflate it
     (A* of planning/astar.py, no corner cutting); inf when the goal cannot be reached."""
-    from ..grid import inflation_cells, inflation_offsets
+    from ..grid import field_edge, inflation_offsets
     from ..planning.astar import astar
     from ..planning.dstar_lite import FlatGrid, planning_grid
 
@@ -209,7 +209,7 @@ def oracle_length(world: World, robot_radius: float | None = None) -> float:
         robot_radius = world.robot_model.inscribed_radius
     offsets = inflation_offsets(robot_radius, world.robot.safety_margin, world.cell)
     blocked = planning_grid(static_occupancy(world), world.start_cell, world.goal_cell, offsets,
-                            inflation_cells(robot_radius, 0.0, world.cell))
+                            field_edge(robot_radius, world.cell))
     grid = FlatGrid(blocked.shape, world.robot.neighbourhood)
     grid.set_blocked(blocked)
     return astar(grid, world.start_cell, world.goal_cell).length * world.cell

@@ -9,8 +9,9 @@ Each control period the controller
 
 1. keeps a **global path**: A* (:func:`rna_bullet.planning.astar.astar`) on the
    memory grid with the free-space assumption (unknown = free), the known
-   obstacles inflated by the footprint radius + safety margin exactly as the
-   other planners inflate them (:func:`rna_bullet.planning.dstar_lite.planning_grid`).
+   obstacles inflated by the footprint radius + safety margin as the other
+   planners inflate them (:func:`rna_bullet.planning.dstar_lite.planning_grid`),
+   but without the field's edge cells they block (:func:`rna_bullet.grid.field_edge`).
    It is planned again when a cell of it is found blocked, when the robot
    strays more than a cell from it, after a map clearing, and every
    ``replan_period`` seconds (Nav2's default navigator re-plans at 1 Hz).

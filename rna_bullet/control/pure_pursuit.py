@@ -29,6 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import collision_check as cc
+
 #: Cruise speeds above this (m/s) get regulated pure pursuit by default (PurePursuitConfig.for_robot): at the
 #: disc's 0.5 m/s the fixed 0.3 m look-ahead tracks the cell path within centimetres; at 2 m/s it overshoots
 #: every bend (tests/test_pure_pursuit.py), and the robot's braking distance is no longer negligible.
@@ -276,8 +278,6 @@ def _regulated(pose, path, cfg: PurePursuitConfig, state: ControllerState, clear
     """Regulated pure pursuit: the look-ahead from the last speed, both speed constraints, the footprint checks
     on the known map (collision_check), the acceleration limits."""
     if known is not None:
-        from . import collision_check as cc
-
         clearance = cc.clearance(known, pose, cfg.slow_distance)
     v, omega, nxt, alpha = _pursue(pose, path, cfg, state, lookahead_distance(state.v, cfg), clearance)
     way = 0
@@ -295,8 +295,6 @@ def _checked(pose, v: float, omega: float, nxt: ControllerState, alpha: float, s
     braked (straight) to collision_check.CREEP or below (what it rolls on from there is within the turn check's
     margin, TURN_SLACK), the way that sweeps no known occupied cell, the shorter first (a turn under way keeps
     its way); neither: a straight move of up to 0.3 m first, at CREEP, the shortest that frees one; none: stand."""
-    from . import collision_check as cc
-
     if not nxt.turning:
         speed = cc.safe_speed(known, pose, v, omega, cfg.max_acceleration, cfg.control_period)
         if abs(v) > speed:

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..grid import Cell, inflate_except_goal, inflation_cells, inflation_offsets
+from ..grid import Cell, field_edge, inflate_except_goal, inflation_offsets
 from .base import Decision, MovingObstacle, PlannerConfig
 from .dstar_lite import DIAG_MINUS_UNIT, UNIT, FlatGrid, avoid_movers
 from .subgoal import in_vd
@@ -97,7 +97,7 @@ class AStarOraclePlanner:
     def __init__(self, config: PlannerConfig, true_static: np.ndarray):
         self.config = config
         self.offsets = inflation_offsets(config.robot_radius, config.safety_margin, config.cell)
-        self.edge = inflation_cells(config.robot_radius, 0.0, config.cell)  # the field's wall (grid.inflate_except_goal)
+        self.edge = field_edge(config.robot_radius, config.cell)
         self.true_static = np.asarray(true_static, dtype=bool).copy()
         self.grid = FlatGrid(self.true_static.shape, config.neighbourhood)
         self.blocked = np.zeros(self.true_static.shape, dtype=bool)  # set per goal by _prepare

@@ -29,7 +29,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..grid import SQRT2, Cell, GridSpec, inflate_except_goal, inflation_cells, inflation_offsets, moves
+from ..grid import SQRT2, Cell, GridSpec, field_edge, inflate_except_goal, inflation_offsets, moves
 from .base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
 from .msac import msac_in_vd
 from .prediction import avoid
@@ -359,7 +359,7 @@ class DStarLitePlanner:
     def __init__(self, config: PlannerConfig):
         self.config = config
         self.offsets = inflation_offsets(config.robot_radius, config.safety_margin, config.cell)
-        self.edge = inflation_cells(config.robot_radius, 0.0, config.cell)  # the field's wall (grid.inflate_except_goal)
+        self.edge = field_edge(config.robot_radius, config.cell)
         self.search: DStarLite | None = None
         self.expansions: list[int] = []  # per decision
 

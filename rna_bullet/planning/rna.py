@@ -26,7 +26,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..grid import Cell, GridSpec, inflate_except_goal, inflation_cells, inflation_offsets
+from ..grid import Cell, GridSpec, field_edge, inflate_except_goal, inflation_cells, inflation_offsets
 from .base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
 from .msac import MSACResult, msac_in_vd
 from .prediction import avoid
@@ -60,7 +60,7 @@ class RNAPlanner:
         self.grid = GridSpec(cell=config.cell, shape=tuple(config.shape))
         self._k = inflation_cells(config.robot_radius, config.safety_margin, config.cell)
         self._offsets = inflation_offsets(config.robot_radius, config.safety_margin, config.cell)
-        self._edge = inflation_cells(config.robot_radius, 0.0, config.cell)  # edge cells the robot would reach the field's wall from
+        self._edge = field_edge(config.robot_radius, config.cell)
         self._step_time = config.cell / config.speed
         # rna only: h and the global planning grid it is computed on
         self._h: DistanceField | None = None
