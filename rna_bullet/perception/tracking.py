@@ -88,6 +88,10 @@ class TrackerConfig:
     follow_tol: float = 0.04  # metres: radial residual of a hit on the track's circle (add ~2σ with noise)
     follow_coverage: float = 0.5  # fraction of the circle's visible bearing span its hits must cover
     turn_residual: float = 0.04  # metres: the newest centre this far off the fit means the mover turned
+    # blobs: what is left of a rejected cluster, lying where the map saw free space a moment ago
+    blob_fraction: float = 0.3  # of its hits where an earlier scan saw free space
+    free_margin: float = 0.08  # metres beyond a hit the earlier rays must have run (add ~3σ with noise)
+    blob_max_extent: float = 2.0  # metres (movers overlapping each other; a mover is at most 2·r_max wide)
 
     @classmethod
     def for_noise(cls, range_sigma: float, **kwargs) -> TrackerConfig:
@@ -95,6 +99,7 @@ class TrackerConfig:
         kwargs.setdefault("max_fit_rms", 0.06 + range_sigma)
         kwargs.setdefault("follow_tol", 0.04 + 2.0 * range_sigma)
         kwargs.setdefault("turn_residual", 0.04 + 2.0 * range_sigma)
+        kwargs.setdefault("free_margin", 0.08 + 3.0 * range_sigma)
         if range_sigma > 0:
             kwargs.setdefault("speed_threshold", 0.15)
             kwargs.setdefault("min_significance", 3.0)
@@ -226,6 +231,7 @@ class Tracker:
         #: ray indices of this scan's hits on moving tracks (for MemoryGrid.update(exclude=...)).
         self.moving_indices = np.zeros(0, dtype=np.int64)
         self._free_at: np.ndarray | None = None  # per cell of the memory map: when it was last seen free
+        self._scans: list = []  # the scans of the last window (for _in_free_space)
 
     # ------------------------------------------------------------------ per cluster
 
@@ -254,6 +260,61 @@ class Tracker:
         if np.hypot(*(centre - origin)) <= np.hypot(*(mean - origin)):
             return None  # a concave arc: the inside of a corner, not a cylinder
         return centre, r
+
+    def _blob(self, scan, ray_idx: np.ndarray, memory) -> tuple[np.ndarray, float] | None:
+        """(centre, radius) of a cluster no circle fits that stands where an earlier scan saw free space, or
+        None: something moved in that is not one cylinder, such as movers overlapping each other (scripted
+        movers pass through one another). ``blob_fraction`` of its hits must lie where the rays of the scan
+        ``window`` seconds ago passed by (:meth:`_in_free_space`), on no long-established static cell.
+
+        Its centre is the centroid of the hits pushed away from the sensor by (2/π)·R, R half the
+        cluster's extent: where a disc's centre lies behind the centroid of its visible half arc.
+        """
+        cfg = self.config
+        if len(ray_idx) < 2 * cfg.min_points:
+            return None
+        if np.max(scan.ranges[ray_idx]) > scan.max_range - cfg.range_margin or cut_by_view(scan, ray_idx):
+            return None
+        pts = scan.points[ray_idx]
+        mean = pts.mean(axis=0)
+        radius = float(np.max(np.hypot(*(pts - mean).T)))
+        if 2.0 * radius > cfg.blob_max_extent or radius < cfg.r_min:
+            return None
+        moved_in = self._in_free_space(pts, scan.t)
+        if memory is not None:
+            moved_in &= ~self._established(pts, memory)
+        if np.count_nonzero(moved_in) < cfg.min_points or moved_in.mean() < cfg.blob_fraction:
+            return None
+        sight = mean - np.asarray(scan.origin, dtype=float)
+        sight /= max(float(np.hypot(*sight)), 1e-9)
+        return mean + (2.0 / math.pi) * radius * sight, radius
+
+    def _in_free_space(self, pts: np.ndarray, t: float) -> np.ndarray:
+        """Per point: did the rays of the scan ``window`` seconds ago pass beyond it? Both rays whose bearings
+        from that scan's origin bracket the point ran on (hit nothing, or hit something farther) by more than
+        ``free_margin``: the point stands in space seen free then (a continuous static surface lies between
+        its neighbours' ranges, so it never does)."""
+        cfg = self.config
+        old = next((s for s in self._scans if s.t >= t - cfg.window - 1e-9), None)
+        out = np.zeros(len(pts), dtype=bool)
+        if old is None or old.t >= t - 0.5 * cfg.window or len(old.angles) < 2:
+            return out
+        rel = pts - np.asarray(old.origin, dtype=float)
+        dist = np.hypot(rel[:, 0], rel[:, 1])
+        n = len(old.angles)
+        step = float(old.angles[1] - old.angles[0])
+        pos = (np.arctan2(rel[:, 1], rel[:, 0]) - float(old.angles[0])) / step
+        if old.closed:
+            pos %= n
+        k0 = np.floor(pos).astype(np.int64)
+        k1 = k0 + 1
+        inside = (k0 >= 0) & (k1 < n + old.closed)
+        k0, k1 = np.clip(k0, 0, n - 1), k1 % n if old.closed else np.clip(k1, 0, n - 1)
+        with np.errstate(invalid="ignore"):  # dropped rays (NaN) tell nothing
+            reach = np.fmin(old.ranges[k0], old.ranges[k1])
+            beyond = np.minimum(old.ranges[k0], old.ranges[k1]) > dist + cfg.free_margin
+        out[:] = inside & np.isfinite(reach) & beyond & (dist < old.max_range - cfg.free_margin)
+        return out
 
     def _established(self, pts: np.ndarray, memory, near: int = 0, moved_in: float | None = None) -> np.ndarray:
         """Per point: does it lie on a long-established static cell of the memory map (occupied for
@@ -362,6 +423,9 @@ class Tracker:
             self._origins.pop(0)
         if memory is not None:
             self._stamp_free(scan, memory, t)
+        self._scans.append(scan)
+        while self._scans[0].t < t - cfg.window - 0.15:
+            self._scans.pop(0)
         cands, rejected = [], []
         for ray_idx in cluster_scan(scan, cfg.cluster_gap):
             c = self._candidate(scan, ray_idx, memory)
@@ -403,6 +467,23 @@ class Tracker:
                             cands.append((piece, c[0], c[1]))
             if len(cands) > first:
                 matched += self._associate(live, cands, t, used_t, used_c, first)
+        # Blobs: the runs of rejected clusters that no track claimed and no candidate took, where the map
+        # saw free space a moment ago (movers overlapping each other: no circle fits, too wide for one).
+        taken = [f[2] for f in followed] + [c[0] for c in cands]
+        taken_idx = np.concatenate(taken) if taken else np.zeros(0, dtype=np.int64)
+        blobs = len(cands)
+        for ray_idx in rejected:
+            rest = ~np.isin(ray_idx, taken_idx)
+            if np.count_nonzero(rest) < 2 * cfg.min_points:
+                continue
+            cuts = np.flatnonzero(np.diff(rest.view(np.int8))) + 1
+            for piece, kept in zip(np.split(ray_idx, cuts), np.split(rest, cuts)):
+                if kept[0]:
+                    b = self._blob(scan, piece, memory)
+                    if b is not None:
+                        cands.append((piece, b[0], b[1]))
+        if len(cands) > blobs:
+            matched += self._associate(live, cands, t, used_t, used_c, blobs)
         for b in range(len(cands)):
             if b not in used_c:
                 tr = Track(id=self._next_id)
@@ -411,10 +492,11 @@ class Tracker:
                 matched.append((tr, b))
         for tr, b in matched:
             ray_idx, centre, r = cands[b]
-            tr.radii.append(min(max(r, cfg.r_min), cfg.r_max))
+            blob = b >= blobs
+            tr.radii.append(min(max(r, cfg.r_min), 0.5 * cfg.blob_max_extent if blob else cfg.r_max))
             tr.radii = tr.radii[-20:]
             pts = scan.points[ray_idx]
-            self._add(tr, t, refine_centre(pts, centre, tr.radius), ray_idx, scan.origin)
+            self._add(tr, t, centre if blob else refine_centre(pts, centre, tr.radius), ray_idx, scan.origin)
         for tr, centre, ray_idx in followed:
             self._add(tr, t, centre, ray_idx, scan.origin)
         self.tracks = live
