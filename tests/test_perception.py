@@ -815,3 +815,57 @@ def test_a_mover_that_first_shows_merged_with_a_followed_mover_is_tracked_by_exp
             first_b = t if first_b is None else first_b
     assert merged >= 18, f"the two were in one cluster on {merged} scans only: the scene tests nothing"
     assert first_b is not None and first_b - appear <= 1.0 + 1e-9, f"B first reported at {first_b}"
+
+
+def _noisy(scan, rng, sigma, dropout):
+    """The scan with Gaussian range noise and dropped rays (NaN), as the lidar makes them."""
+    from rna_bullet.types import Scan
+
+    ranges = scan.ranges + np.where(scan.hit, rng.normal(0.0, sigma, len(scan.ranges)), 0.0)
+    ranges[rng.random(len(ranges)) < dropout] = np.nan
+    o = np.asarray(scan.origin)
+    return Scan(t=scan.t, origin=scan.origin, angles=scan.angles, ranges=ranges, hit=scan.hit & np.isfinite(ranges),
+                points=o + scan.directions * ranges[:, None], max_range=scan.max_range, directions=scan.directions)
+
+
+@pytest.mark.parametrize("sigma", [0.0, 0.02], ids=["clean", "noise2cm-dropout5pct"])
+@pytest.mark.parametrize("heading", ["across", "towards"])
+def test_movers_overlapping_each_other_are_reported_as_one_moving_obstacle_covering_both(sigma, heading):
+    """heldout2_movers_40, heldout2_dynabarn_259: scripted movers pass through one another, and two that overlap
+    make one cluster no circle fits; neither had a track, and the blob was mapped as static until it reached
+    the robot. Synthetic scans and the memory map: discs of radius 0.4 and 0.35 m, centres 0.3 m apart, move
+    together at 0.3 m/s across the view or towards the standing robot from 3.2 m. From 1.5 s after they come
+    into view on, one reported moving obstacle must cover what the robot sees of both: every hit on either
+    within 0.1 m of its disc, at the movers' speed within 0.1 m/s."""
+    rng = np.random.default_rng(3)
+    origin = np.array([5.0, 5.0])
+    if heading == "across":
+        a0, v = origin + (3.0, -1.2), np.array([0.0, 0.3])
+    else:
+        a0, v = origin + (3.2, 0.2), np.array([-0.3, 0.0])
+    offset = np.array([0.15, 0.26])  # B's centre from A's: 0.3 m, less than 0.4 + 0.35
+    tracker = Tracker(TrackerConfig.for_noise(sigma))
+    memory = MemoryGrid.for_noise(GridSpec(cell=0.25, shape=(40, 40)), sigma)
+    merged = covered = late = 0
+    for k in range(1, 51):  # 5 s
+        t = 0.1 * k
+        a = a0 + v * t
+        b = a + offset
+        scan = _circle_scan(t, origin, [(a, 0.4), (b, 0.35)])
+        if sigma > 0:
+            scan = _noisy(scan, rng, sigma, 0.05)
+        found = tracker.update(scan, memory)
+        memory.update(scan, exclude=tracker.moving_indices)
+        on_a = scan.hit & (np.abs(np.hypot(*(scan.points - a).T) - 0.4) < 3 * sigma + 1e-6)
+        on_b = scan.hit & (np.abs(np.hypot(*(scan.points - b).T) - 0.35) < 3 * sigma + 1e-6)
+        merged += any(on_a[c].sum() >= 3 and on_b[c].sum() >= 3 for c in cluster_scan(scan, tracker.config.cluster_gap))
+        if t < 1.5 - 1e-9:
+            continue
+        late += 1
+        seen = scan.points[on_a | on_b]
+        covered += any(
+            np.all(np.hypot(*(seen - m.position).T) <= m.radius + 0.1) and abs(math.hypot(*m.velocity) - 0.3) <= 0.1
+            for m in found
+        )
+    assert merged >= 45, f"the two were in one cluster on {merged} of 50 scans only: the scene tests nothing"
+    assert covered >= 0.9 * late, f"both movers covered by a reported obstacle on {covered} of {late} scans from 1.5 s on"

@@ -46,6 +46,8 @@ that no candidate continues is followed into the clusters rejected as static
 (:meth:`Tracker._follow`: two movers side by side make one cluster too wide for
 either), and what the followed tracks leave of such a cluster is cut into runs
 that are candidates again (explaining away: a mover emerging beside another).
+What is still left is a blob when it stands where an earlier scan saw free space
+(:meth:`Tracker._blob`: movers overlapping each other), tracked by its centroid.
 
 numpy only; never reads body ids, poses of obstacles or the world file.
 """
@@ -296,9 +298,8 @@ class Tracker:
         its neighbours' ranges, so it never does)."""
         cfg = self.config
         old = next((s for s in self._scans if s.t >= t - cfg.window - 1e-9), None)
-        out = np.zeros(len(pts), dtype=bool)
         if old is None or old.t >= t - 0.5 * cfg.window or len(old.angles) < 2:
-            return out
+            return np.zeros(len(pts), dtype=bool)
         rel = pts - np.asarray(old.origin, dtype=float)
         dist = np.hypot(rel[:, 0], rel[:, 1])
         n = len(old.angles)
@@ -310,11 +311,9 @@ class Tracker:
         k1 = k0 + 1
         inside = (k0 >= 0) & (k1 < n + old.closed)
         k0, k1 = np.clip(k0, 0, n - 1), k1 % n if old.closed else np.clip(k1, 0, n - 1)
-        with np.errstate(invalid="ignore"):  # dropped rays (NaN) tell nothing
-            reach = np.fmin(old.ranges[k0], old.ranges[k1])
+        with np.errstate(invalid="ignore"):  # a dropped ray (NaN) tells nothing: the comparison is False
             beyond = np.minimum(old.ranges[k0], old.ranges[k1]) > dist + cfg.free_margin
-        out[:] = inside & np.isfinite(reach) & beyond & (dist < old.max_range - cfg.free_margin)
-        return out
+        return inside & beyond & (dist < old.max_range - cfg.free_margin)
 
     def _established(self, pts: np.ndarray, memory, near: int = 0, moved_in: float | None = None) -> np.ndarray:
         """Per point: does it lie on a long-established static cell of the memory map (occupied for
