@@ -869,3 +869,44 @@ def test_movers_overlapping_each_other_are_reported_as_one_moving_obstacle_cover
         )
     assert merged >= 45, f"the two were in one cluster on {merged} of 50 scans only: the scene tests nothing"
     assert covered >= 0.9 * late, f"both movers covered by a reported obstacle on {covered} of {late} scans from 1.5 s on"
+
+
+def _reported_after_reversal_out_of_sight(sigma: float, seed: int, hidden: tuple[float, float] = (2.0, 3.2),
+                                         turn: float = 2.2) -> float | None:
+    """A mover crossing the view of a standing sensor 2.5 m ahead at 0.33 m/s, tracked, is out of sight over
+    ``hidden`` (every ray towards it returns nothing, as behind an occluder that is not mapped), reverses at
+    ``turn`` and comes back into view going the other way. Returns the time from its coming back to its first
+    report going the new way within 0.3 m (None: not within 2 s)."""
+    rng = np.random.default_rng(seed)
+    origin = np.array([5.0, 5.0])
+    tracker = Tracker(TrackerConfig.for_noise(sigma))
+    memory = MemoryGrid.for_noise(GridSpec(cell=0.25, shape=(40, 40)), sigma)
+    for k in range(1, round(10 * hidden[1]) + 21):
+        t = 0.1 * k
+        x = 4.0 + 0.33 * t if t <= turn else 4.0 + 0.33 * turn - 0.33 * (t - turn)
+        mover = np.array([x, 7.5])
+        scan = _circle_scan(t, origin, [(mover, 0.25)])
+        if sigma > 0:
+            scan = _noisy(scan, rng, sigma, 0.05)
+        if hidden[0] - 1e-9 <= t < hidden[1] - 1e-9:
+            scan.ranges[scan.hit] = np.nan
+            scan.points[scan.hit] = np.nan
+            scan.hit[:] = False
+        found = tracker.update(scan, memory)
+        memory.update(scan, exclude=tracker.moving_indices)
+        if t >= hidden[1] - 1e-9 and any(math.dist(m.position, mover) < 0.3 and m.velocity[0] < -0.1 for m in found):
+            return t - hidden[1]
+    return None
+
+
+@pytest.mark.parametrize("sigma", [0.0, 0.02], ids=["clean", "noise2cm-dropout5pct"])
+def test_a_mover_that_reverses_out_of_sight_is_reported_going_the_new_way_as_it_comes_back(sigma):
+    """heldout2_dynabarn_208, heldout_dynabarn_13: a mover reversed while hidden behind, or merged with, another
+    mover; its track's prediction went on the old way, out of the gate, and the mover came back as a new track,
+    which needs 0.7 s or more to be confirmed: it was in reach of the robot before that. A moving track is gated
+    on the stretch of its line it could have reached either way since it was last seen, so it keeps the mover.
+    Here out of sight for 1.2 s, reversing 0.2 s after it vanished (0.66 m from where its track predicts it when
+    it comes back): reported going the new way within 0.3 s of coming back."""
+    for seed in range(3):
+        delay = _reported_after_reversal_out_of_sight(sigma, seed)
+        assert delay is not None and delay <= 0.3 + 1e-9, f"seed {seed}: reported going the new way {delay} s after it came back"

@@ -513,15 +513,21 @@ class Tracker:
     def _associate(self, live: list[Track], cands: list, t: float, used_t: set[int], used_c: set[int],
                    first: int = 0) -> list[tuple[Track, int]]:
         """Gated nearest neighbour, best pairs first, between the tracks not in ``used_t`` and the candidates
-        from ``first`` on not in ``used_c`` (both updated): the (track, candidate index) pairs."""
+        from ``first`` on not in ``used_c`` (both updated): the (track, candidate index) pairs. A moving
+        track is gated on the stretch of its line it could have reached either way since it was last seen
+        (one scan later that is its predicted point, ± a few centimetres): a mover that reversed, or
+        stopped, while hidden or merged keeps its track, and with it its standing as a mover."""
         pairs = []
         for a, tr in enumerate(live):
             if a in used_t:
                 continue
-            pred = tr.predict(t)
+            ahead, back = tr.predict(t), tr.predict(2.0 * tr.t[-1] - t) if tr.moving else None
             for b in range(first, len(cands)):
-                d = float(np.hypot(*(cands[b][1] - pred)))
-                if d <= self.config.gate and b not in used_c:
+                if b in used_c:
+                    continue
+                c = cands[b][1]
+                d = float(np.hypot(*(c - ahead))) if back is None else _to_segment(c, back, ahead)
+                if d <= self.config.gate:
                     pairs.append((d, a, b))
         pairs.sort()
         matched = []
@@ -613,6 +619,14 @@ def _turn_split(ts: np.ndarray, xy: np.ndarray, floor: float) -> int | None:
     if gain < n * floor**2 or gain / 4.0 <= TURN_F * two / (2 * n - 8):
         return None
     return k
+
+
+def _to_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """Distance from the point p to the segment a-b."""
+    ab = b - a
+    den = float(ab @ ab)
+    s = 0.0 if den == 0.0 else min(max(float((p - a) @ ab) / den, 0.0), 1.0)
+    return float(np.hypot(*(p - (a + s * ab))))
 
 
 def _constant_velocity_fit(ts: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
