@@ -250,15 +250,17 @@ class RayCells:
 
 
 _RAMP = np.arange(0)
+_FLOAT_RAMP = np.arange(0.0)
 _KEY_BASES: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
 
-def _ramp(n: int) -> np.ndarray:
-    """``np.arange(n)``, as a view of one cached array."""
-    global _RAMP
+def _ramp(n: int, dtype=np.int64) -> np.ndarray:
+    """``np.arange(n, dtype=dtype)`` (int64 or float64), as a view of one cached array."""
+    global _RAMP, _FLOAT_RAMP
     if len(_RAMP) < n:
         _RAMP = np.arange(max(n, 2 * len(_RAMP)))
-    return _RAMP[:n]
+        _FLOAT_RAMP = _RAMP.astype(float)  # (the crossing keys' factor: no int → float cast per scan)
+    return (_RAMP if dtype is np.int64 else _FLOAT_RAMP)[:n]
 
 
 def _key_bases(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -338,16 +340,21 @@ def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayC
     # corner an x and a y key are equal: the stable sort keeps the x crossing (laid out first) first.
     # (Rounding moves a crossing by about p·1e-16 cells along its ray; only ray-axes with crossings use
     # slope, and a zero span's slope is merely huge.)
-    slope = 1.0 / np.maximum(np.abs(eu - ou), 1e-300)
+    slope = eu - ou
+    np.abs(slope, out=slope)
+    np.maximum(slope, 1e-300, out=slope)
+    np.divide(1.0, slope, out=slope)
     lead = step * (0.5 - (ou - c0))
     lead += 0.5 - start.reshape(2, n)
     base, crossing_base = _key_bases(n)
     first = crossing_base.reshape(2, n) + slope * lead
     keys = np.empty(m + n)
-    np.multiply(slope.ravel().repeat(cnt), _ramp(m), out=keys[:m])
+    np.multiply(slope.ravel().repeat(cnt), _ramp(m, float), out=keys[:m])
     keys[:m] += first.ravel().repeat(cnt)
     keys[m:] = base
-    order = keys.argsort(kind="stable")  # per ray: its origin, then its crossings
+    # per ray: its origin, then its crossings. The keys are positive, so their IEEE bit patterns as int64 sort
+    # them the same way (ties too, kept in place by the stable sort), and comparing integers is cheaper.
+    order = keys.view(np.int64).argsort(kind="stable")
     # Each ray's first element is its origin's cell; its step is a jump from the previous ray's
     # last cell (c1 of the previous ray), so one cumulative sum yields absolute indices.
     if in_box:  # one flat index (i − i0)·w + (j − j0): an x step moves it by ±w, a y step by ±1

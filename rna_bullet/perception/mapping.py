@@ -167,9 +167,9 @@ class MemoryGrid:
             np.cos(angles, out=dirs[:, 0])
             np.sin(angles, out=dirs[:, 1])
         points = np.ascontiguousarray(scan.points, dtype=float)  # origin + range·direction: where each ray ends
-        ends = self._ends(points, hit, ranges, np.ascontiguousarray(dirs), getattr(scan, "closed", True))
         if not all_valid:  # a dropped ray ends where it starts: it passes through no cell and hits none
-            ends.view(np.complex128).ravel()[~valid] = complex(origin[0], origin[1])
+            points = np.where(valid[:, None], points, origin)
+        ends = self._ends(points, hit, ranges, np.ascontiguousarray(dirs), getattr(scan, "closed", True))
         cells = traverse_rays(self.grid, origin, ends, in_box=True)
         # the cells as flat indices into the bounding box of the scan's cells; the hit cells: the
         # end cells of hit rays (an excluded hit cell is neither passed nor marked)
@@ -194,17 +194,19 @@ class MemoryGrid:
         touched, is_hit = code > 0, code > 1
 
         box = (slice(i0, i0 + h), slice(j0, j0 + w))
-        ev = self.evidence[box]
+        e = self.evidence[box]
         # per cell: + l_hit when hit (l_hit_single by one ray only), − l_miss when only passed, 0 when untouched
-        # (x + 0.0 is x; in float32, as in-place updates); the clamp leaves an untouched cell as it is
-        e = ev + self._steps.take(code)
+        # (x + 0.0 is x; in float32, in place); the clamp leaves an untouched cell as it is
+        np.add(e, self._steps.take(code), out=e)
         np.maximum(e, self.l_min, out=e)
         np.minimum(e, self.l_max, out=e)
-        ev[...] = e
         occ = e >= self.occ_threshold
         np.copyto(self.state[box], occ.view(np.uint8) + FREE, where=touched)  # FREE + 1 is OCCUPIED
         hs = self.hit_scans[box]
-        np.add(hs, is_hit, out=hs, where=hs < 65535)  # one more scan with a hit (saturating) ...
+        if self.scans < 65535:  # one more scan with a hit (a count is at most the scans so far: none saturates yet) ...
+            hs += is_hit
+        else:  # (saturating)
+            np.add(hs, is_hit, out=hs, where=hs < 65535)
         np.copyto(hs, 0, where=touched > occ)  # ... and none while observed free
         if self.hold > 0:
             self._update_planning_state(box, touched, occ, float(getattr(scan, "t", 0.0)))
@@ -330,15 +332,17 @@ class MemoryGrid:
             have = abs(spread2) > cnt * self.hit_nudge**2
             # a hit at an end of its stretch (a gap before or after it) moves inward too, toward its window's centroid
             end = (gap[pad - 1 : pad + k - 1] | gap[pad : pad + k]) & (cnt >= 2)
-            with np.errstate(invalid="ignore", divide="ignore"):  # (0/0 where not taken: a hit alone in its window)
-                root = np.sqrt(spread2)  # along the surface
-                normal = 1j * root / abs(root)
-                inward = s1 / cnt - z
-                length = abs(inward)
-                along = self.surface_nudge * inward / length
+            # (the divisions only where they are taken: a hit alone in its window has no direction, 0/0)
+            root = np.sqrt(spread2)  # along the surface
+            normal = 1j * root
+            np.divide(normal, abs(root), out=normal, where=have)
+            along = s1 / cnt - z  # inward
+            length = abs(along)
+            end &= length > 0
+            along *= self.surface_nudge
+            np.divide(along, length, out=along, where=end)
             away = (normal * towards.conjugate()).real
             np.copyto(moved, np.copysign(self.hit_nudge, away) * normal, where=have)
-            end &= length > 0
             np.add(moved, along, out=moved, where=end)
         ends.view(np.complex128).ravel()[rows] = z + moved
         return ends
