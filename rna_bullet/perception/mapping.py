@@ -107,6 +107,7 @@ class MemoryGrid:
         self._ring: np.ndarray | None = None  # (2, 2, n): each ray's neighbours, per side
         self._ring_closed = True
         # the evidence step (float32) per cell code 2·(rays hitting it, at most 2) + passed (see update)
+        self._twice_hits = np.array([0, 2, 4])
         self._steps = np.array([0.0, -self.l_miss, self.l_hit_single, self.l_hit_single, self.l_hit, self.l_hit], dtype=np.float32)
 
     @classmethod
@@ -159,7 +160,7 @@ class MemoryGrid:
             elif ex.size:
                 mark = hit.copy()
                 mark[ex.astype(np.int64)] = False
-        origin = np.asarray(scan.origin, dtype=float)
+        origin = scan.origin
         dirs = getattr(scan, "directions", None)
         if dirs is None:
             angles = np.asarray(scan.angles, dtype=float)
@@ -168,14 +169,15 @@ class MemoryGrid:
             np.sin(angles, out=dirs[:, 1])
         points = np.ascontiguousarray(scan.points, dtype=float)  # origin + range·direction: where each ray ends
         if not all_valid:  # a dropped ray ends where it starts: it passes through no cell and hits none
-            points = np.where(valid[:, None], points, origin)
-        ends = self._ends(points, hit, ranges, np.ascontiguousarray(dirs), getattr(scan, "closed", True))
+            points = np.where(valid[:, None], points, origin)  # (a new array: the ends may be written into it)
+        rows = hit.nonzero()[0]  # the hit rays
+        ends = self._ends(points, hit, ranges, np.ascontiguousarray(dirs), getattr(scan, "closed", True), rows, not all_valid)
         cells = traverse_rays(self.grid, origin, ends, in_box=True)
         # the cells as flat indices into the bounding box of the scan's cells; the hit cells: the
         # end cells of hit rays (an excluded hit cell is neither passed nor marked)
         size = cells.shape[0] * cells.shape[1]
         at_end = cells.end
-        ends_hit = np.bincount(at_end[hit], minlength=size)
+        ends_hit = np.bincount(at_end.take(rows), minlength=size)
         passed = np.bincount(cells.flat, minlength=size) > ends_hit  # passed through by some ray
         hits = ends_hit if mark is hit else np.bincount(at_end[mark], minlength=size)
         # the part of the box inside the grid (a ray ending outside the grid marks no cell)
@@ -188,8 +190,7 @@ class MemoryGrid:
         inner = (slice(i0 - bi, i0 - bi + h), slice(j0 - bj, j0 - bj + w))
         # per cell a code 2·(rays hitting it, at most 2) + passed: 0 untouched, 1 only passed (hits win
         # within a scan, so 3 and 5 read as 2 and 4), 2 hit by one ray, 4 by more
-        code = np.minimum(hits.reshape(cells.shape)[inner], 2)
-        code *= 2
+        code = self._twice_hits.take(hits.reshape(cells.shape)[inner], mode="clip")  # 2·min(hits, 2)
         code += passed.reshape(cells.shape)[inner]
         touched, is_hit = code > 0, code > 1
 
@@ -201,7 +202,7 @@ class MemoryGrid:
         np.maximum(e, self.l_min, out=e)
         np.minimum(e, self.l_max, out=e)
         occ = e >= self.occ_threshold
-        np.copyto(self.state[box], occ.view(np.uint8) + FREE, where=touched)  # FREE + 1 is OCCUPIED
+        np.add(occ.view(np.uint8), FREE, out=self.state[box], where=touched)  # FREE + 1 is OCCUPIED
         hs = self.hit_scans[box]
         if self.scans < 65535:  # one more scan with a hit (a count is at most the scans so far: none saturates yet) ...
             hs += is_hit
@@ -248,7 +249,8 @@ class MemoryGrid:
             if len(held):
                 self._free_holds(held)
 
-    def _ends(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray, closed: bool = True) -> np.ndarray:
+    def _ends(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray, closed: bool = True,
+              rows: np.ndarray | None = None, own: bool = False) -> np.ndarray:
         """Where each ray ends for the traversal: its point, a hit point moved just inside the obstacle it hit.
 
         Without ``surface_normals`` (exact hits) a hit moves ``hit_nudge``
@@ -257,17 +259,20 @@ class MemoryGrid:
         ``surface_nudge`` toward the close neighbour: a ray that touches a
         convex corner marks the obstacle's cell, not the free cell beyond.
         With ``surface_normals`` (noisy hits) see :meth:`_surface_ends`. ``closed``: the rays sweep
-        the full circle (else the first and the last ray have a neighbour on one side only).
+        the full circle (else the first and the last ray have a neighbour on one side only). ``rows``: the
+        hit rays' indices (``hit.nonzero()[0]``, when the caller has them); ``own``: the ends may be written
+        into ``points``.
         """
         if self.surface_normals and len(points) >= 5:
-            return self._surface_ends(points, hit, dirs, closed)
+            return self._surface_ends(points, hit, dirs, closed, rows, own)
         out = self.hit_nudge * dirs
         if len(points) >= 5:
             pts = np.where(hit[:, None], points, np.nan)
             out = self._silhouettes(out, hit, ranges, pts, self.neighbour_gap * self.neighbour_gap, closed)
         return points + np.where(hit[:, None], out, 0.0)  # only hit points move (x + 0.0 is x)
 
-    def _surface_ends(self, points: np.ndarray, hit: np.ndarray, dirs: np.ndarray, closed: bool = True) -> np.ndarray:
+    def _surface_ends(self, points: np.ndarray, hit: np.ndarray, dirs: np.ndarray, closed: bool = True,
+                      rows: np.ndarray | None = None, own: bool = False) -> np.ndarray:
         """Noisy hits move ``hit_nudge`` along their surface's normal, away from the sensor, and the hits
         at either end of a stretch of surface also ``surface_nudge`` along it, inward.
 
@@ -296,9 +301,10 @@ class MemoryGrid:
         arrays), in a fixed number of numpy calls: the update's cost is mostly
         their count, not their length.
         """
-        rows = hit.nonzero()[0]
+        if rows is None:
+            rows = hit.nonzero()[0]
         k = len(rows)
-        ends = points.copy()
+        ends = points if own else points.copy()
         z = points.view(np.complex128).ravel().take(rows)
         towards = dirs.view(np.complex128).ravel().take(rows)  # each hit ray's direction
         moved = self.hit_nudge * towards  # along the ray, unless a normal is found below
