@@ -324,16 +324,13 @@ class MemoryGrid:
                 gap[[pad - 1, pad + k - 1]] = False
             arc = np.zeros(size)
             np.add.accumulate(step, out=arc[1:])
-            # each window [lo, hi): the first hit at most normal_arc before, the first one more than normal_arc
-            # after (the first at or after the next float up); one search for both
+            # each window [lo, hi): the first hit at most normal_arc before, the first one more than normal_arc after
             bounds = arc[pad : pad + k] + self._arc_window
-            np.nextafter(bounds[1], np.inf, out=bounds[1])
-            lo_hi = arc.searchsorted(bounds)
+            lo, hi = arc.searchsorted(bounds[0]), arc.searchsorted(bounds[1], side="right")
             sums = np.zeros((size + 1, 2), dtype=np.complex128)
             np.add.accumulate(sweep, axis=0, out=sums[1:])
-            at = sums.take(lo_hi, axis=0)  # (take: far cheaper than fancy indexing here)
-            s1, s2 = (at[1] - at[0]).T
-            cnt = lo_hi[1] - lo_hi[0]
+            s1, s2 = (sums.take(hi, axis=0) - sums.take(lo, axis=0)).T  # (take: far cheaper than fancy indexing here)
+            cnt = hi - lo
             spread2 = s2 - s1 * s1 / cnt  # Σ(z − z̄)²
             have = abs(spread2) > cnt * self.hit_nudge**2
             # a hit at an end of its stretch (a gap before or after it) moves inward too, toward its window's centroid
