@@ -169,7 +169,8 @@ class MemoryGrid:
             np.sin(angles, out=dirs[:, 1])
         points = np.ascontiguousarray(scan.points, dtype=float)  # origin + range·direction: where each ray ends
         if not all_valid:  # a dropped ray ends where it starts: it passes through no cell and hits none
-            points = np.where(valid[:, None], points, origin)  # (a new array: the ends may be written into it)
+            points = points.copy()  # (a new array: the ends may be written into it)
+            np.copyto(points.view(np.complex128).ravel(), complex(origin[0], origin[1]), where=~valid)
         rows = hit.nonzero()[0]  # the hit rays
         ends = self._ends(points, hit, ranges, np.ascontiguousarray(dirs), getattr(scan, "closed", True), rows, not all_valid)
         cells = traverse_rays(self.grid, origin, ends, in_box=True)
