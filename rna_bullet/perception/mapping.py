@@ -203,7 +203,7 @@ class MemoryGrid:
         np.maximum(e, self.l_min, out=e)
         np.minimum(e, self.l_max, out=e)
         occ = e >= self.occ_threshold
-        np.add(occ.view(np.uint8), FREE, out=self.state[box], where=touched)  # FREE + 1 is OCCUPIED
+        np.copyto(self.state[box], occ.view(np.uint8) + FREE, where=touched)  # FREE + 1 is OCCUPIED
         hs = self.hit_scans[box]
         if self.scans < 65535:  # one more scan with a hit (a count is at most the scans so far: none saturates yet) ...
             hs += is_hit
@@ -347,7 +347,7 @@ class MemoryGrid:
             np.divide(along, length, out=along, where=end)
             away = (normal * towards.conjugate()).real
             np.copyto(moved, np.copysign(self.hit_nudge, away) * normal, where=have)
-            np.add(moved, along, out=moved, where=end)
+            np.copyto(moved, moved + along, where=end)  # (a masked copy is cheaper than a masked add)
         ends.view(np.complex128).ravel()[rows] = z + moved
         return ends
 
