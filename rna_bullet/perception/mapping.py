@@ -87,7 +87,6 @@ class MemoryGrid:
         self.neighbour_gap = float(neighbour_gap)
         self.normal_radius = float(normal_radius)
         self.normal_arc = float(normal_arc)
-        self._arc_window = np.array([[-self.normal_arc], [self.normal_arc]])  # a window's reach before and after a hit
         self.surface_normals = bool(surface_normals)
         self.evidence = np.zeros(grid.shape, dtype=np.float32)
         #: uint8 (nx, ny): UNKNOWN / FREE / OCCUPIED, what the planner reads.
@@ -326,8 +325,8 @@ class MemoryGrid:
             arc = np.zeros(size)
             np.add.accumulate(step, out=arc[1:])
             # each window [lo, hi): the first hit at most normal_arc before, the first one more than normal_arc after
-            bounds = arc[pad : pad + k] + self._arc_window
-            lo, hi = arc.searchsorted(bounds[0]), arc.searchsorted(bounds[1], side="right")
+            at = arc[pad : pad + k]
+            lo, hi = arc.searchsorted(at - self.normal_arc), arc.searchsorted(at + self.normal_arc, side="right")
             sums = np.zeros((size + 1, 2), dtype=np.complex128)
             np.add.accumulate(sweep, axis=0, out=sums[1:])
             s1, s2 = (sums.take(hi, axis=0) - sums.take(lo, axis=0)).T  # (take: far cheaper than fancy indexing here)
