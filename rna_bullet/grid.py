@@ -254,13 +254,13 @@ _FLOAT_RAMP = np.arange(0.0)
 _KEY_BASES: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
 
-def _ramp(n: int, dtype=np.int64) -> np.ndarray:
-    """``np.arange(n, dtype=dtype)`` (int64 or float64), as a view of one cached array."""
+def _ramp(n: int, floating: bool = False) -> np.ndarray:
+    """``np.arange(n)`` (as float64 when ``floating``), as a view of one cached array."""
     global _RAMP, _FLOAT_RAMP
     if len(_RAMP) < n:
         _RAMP = np.arange(max(n, 2 * len(_RAMP)))
         _FLOAT_RAMP = _RAMP.astype(float)  # (the crossing keys' factor: no int → float cast per scan)
-    return (_RAMP if dtype is np.int64 else _FLOAT_RAMP)[:n]
+    return (_FLOAT_RAMP if floating else _RAMP)[:n]
 
 
 def _key_bases(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -349,7 +349,7 @@ def traverse_rays(grid: GridSpec, origin, ends, *, in_box: bool = False) -> RayC
     base, crossing_base = _key_bases(n)
     first = crossing_base.reshape(2, n) + slope * lead
     keys = np.empty(m + n)
-    np.multiply(slope.ravel().repeat(cnt), _ramp(m, float), out=keys[:m])
+    np.multiply(slope.ravel().repeat(cnt), _ramp(m, floating=True), out=keys[:m])
     keys[:m] += first.ravel().repeat(cnt)
     keys[m:] = base
     # per ray: its origin, then its crossings. The keys are positive, so their IEEE bit patterns as int64 sort
