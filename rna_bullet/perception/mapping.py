@@ -87,7 +87,6 @@ class MemoryGrid:
         self.neighbour_gap = float(neighbour_gap)
         self.normal_radius = float(normal_radius)
         self.normal_arc = float(normal_arc)
-        self._arc_window = np.array([[-self.normal_arc], [self.normal_arc]])  # a window's reach before and after a hit
         self.surface_normals = bool(surface_normals)
         self.evidence = np.zeros(grid.shape, dtype=np.float32)
         #: uint8 (nx, ny): UNKNOWN / FREE / OCCUPIED, what the planner reads.
@@ -107,6 +106,7 @@ class MemoryGrid:
         self._ring: np.ndarray | None = None  # (2, 2, n): each ray's neighbours, per side
         self._ring_closed = True
         # the evidence step (float32) per cell code 2·(rays hitting it, at most 2) + passed (see update)
+        self._twice_hits = np.array([0, 2, 4])
         self._steps = np.array([0.0, -self.l_miss, self.l_hit_single, self.l_hit_single, self.l_hit, self.l_hit], dtype=np.float32)
 
     @classmethod
@@ -159,7 +159,7 @@ class MemoryGrid:
             elif ex.size:
                 mark = hit.copy()
                 mark[ex.astype(np.int64)] = False
-        origin = np.asarray(scan.origin, dtype=float)
+        origin = scan.origin
         dirs = getattr(scan, "directions", None)
         if dirs is None:
             angles = np.asarray(scan.angles, dtype=float)
@@ -167,15 +167,17 @@ class MemoryGrid:
             np.cos(angles, out=dirs[:, 0])
             np.sin(angles, out=dirs[:, 1])
         points = np.ascontiguousarray(scan.points, dtype=float)  # origin + range·direction: where each ray ends
-        ends = self._ends(points, hit, ranges, np.ascontiguousarray(dirs), getattr(scan, "closed", True))
         if not all_valid:  # a dropped ray ends where it starts: it passes through no cell and hits none
-            ends.view(np.complex128).ravel()[~valid] = complex(origin[0], origin[1])
+            points = points.copy()  # (a new array: the ends may be written into it)
+            np.copyto(points.view(np.complex128).ravel(), complex(origin[0], origin[1]), where=~valid)
+        rows = hit.nonzero()[0]  # the hit rays
+        ends = self._ends(points, hit, ranges, np.ascontiguousarray(dirs), getattr(scan, "closed", True), rows, not all_valid)
         cells = traverse_rays(self.grid, origin, ends, in_box=True)
         # the cells as flat indices into the bounding box of the scan's cells; the hit cells: the
         # end cells of hit rays (an excluded hit cell is neither passed nor marked)
         size = cells.shape[0] * cells.shape[1]
         at_end = cells.end
-        ends_hit = np.bincount(at_end[hit], minlength=size)
+        ends_hit = np.bincount(at_end.take(rows), minlength=size)
         passed = np.bincount(cells.flat, minlength=size) > ends_hit  # passed through by some ray
         hits = ends_hit if mark is hit else np.bincount(at_end[mark], minlength=size)
         # the part of the box inside the grid (a ray ending outside the grid marks no cell)
@@ -188,23 +190,24 @@ class MemoryGrid:
         inner = (slice(i0 - bi, i0 - bi + h), slice(j0 - bj, j0 - bj + w))
         # per cell a code 2·(rays hitting it, at most 2) + passed: 0 untouched, 1 only passed (hits win
         # within a scan, so 3 and 5 read as 2 and 4), 2 hit by one ray, 4 by more
-        code = np.minimum(hits.reshape(cells.shape)[inner], 2)
-        code *= 2
+        code = self._twice_hits.take(hits.reshape(cells.shape)[inner], mode="clip")  # 2·min(hits, 2)
         code += passed.reshape(cells.shape)[inner]
         touched, is_hit = code > 0, code > 1
 
         box = (slice(i0, i0 + h), slice(j0, j0 + w))
-        ev = self.evidence[box]
+        e = self.evidence[box]
         # per cell: + l_hit when hit (l_hit_single by one ray only), − l_miss when only passed, 0 when untouched
-        # (x + 0.0 is x; in float32, as in-place updates); the clamp leaves an untouched cell as it is
-        e = ev + self._steps.take(code)
+        # (x + 0.0 is x; in float32, in place); the clamp leaves an untouched cell as it is
+        np.add(e, self._steps.take(code), out=e)
         np.maximum(e, self.l_min, out=e)
         np.minimum(e, self.l_max, out=e)
-        ev[...] = e
         occ = e >= self.occ_threshold
         np.copyto(self.state[box], occ.view(np.uint8) + FREE, where=touched)  # FREE + 1 is OCCUPIED
         hs = self.hit_scans[box]
-        np.add(hs, is_hit, out=hs, where=hs < 65535)  # one more scan with a hit (saturating) ...
+        if self.scans < 65535:  # one more scan with a hit (a count is at most the scans so far: none saturates yet) ...
+            hs += is_hit
+        else:  # (saturating)
+            np.add(hs, is_hit, out=hs, where=hs < 65535)
         np.copyto(hs, 0, where=touched > occ)  # ... and none while observed free
         if self.hold > 0:
             self._update_planning_state(box, touched, occ, float(getattr(scan, "t", 0.0)))
@@ -246,7 +249,8 @@ class MemoryGrid:
             if len(held):
                 self._free_holds(held)
 
-    def _ends(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray, closed: bool = True) -> np.ndarray:
+    def _ends(self, points: np.ndarray, hit: np.ndarray, ranges: np.ndarray, dirs: np.ndarray, closed: bool = True,
+              rows: np.ndarray | None = None, own: bool = False) -> np.ndarray:
         """Where each ray ends for the traversal: its point, a hit point moved just inside the obstacle it hit.
 
         Without ``surface_normals`` (exact hits) a hit moves ``hit_nudge``
@@ -255,17 +259,20 @@ class MemoryGrid:
         ``surface_nudge`` toward the close neighbour: a ray that touches a
         convex corner marks the obstacle's cell, not the free cell beyond.
         With ``surface_normals`` (noisy hits) see :meth:`_surface_ends`. ``closed``: the rays sweep
-        the full circle (else the first and the last ray have a neighbour on one side only).
+        the full circle (else the first and the last ray have a neighbour on one side only). ``rows``: the
+        hit rays' indices (``hit.nonzero()[0]``, when the caller has them); ``own``: the ends may be written
+        into ``points``.
         """
         if self.surface_normals and len(points) >= 5:
-            return self._surface_ends(points, hit, dirs, closed)
+            return self._surface_ends(points, hit, dirs, closed, rows, own)
         out = self.hit_nudge * dirs
         if len(points) >= 5:
             pts = np.where(hit[:, None], points, np.nan)
             out = self._silhouettes(out, hit, ranges, pts, self.neighbour_gap * self.neighbour_gap, closed)
         return points + np.where(hit[:, None], out, 0.0)  # only hit points move (x + 0.0 is x)
 
-    def _surface_ends(self, points: np.ndarray, hit: np.ndarray, dirs: np.ndarray, closed: bool = True) -> np.ndarray:
+    def _surface_ends(self, points: np.ndarray, hit: np.ndarray, dirs: np.ndarray, closed: bool = True,
+                      rows: np.ndarray | None = None, own: bool = False) -> np.ndarray:
         """Noisy hits move ``hit_nudge`` along their surface's normal, away from the sensor, and the hits
         at either end of a stretch of surface also ``surface_nudge`` along it, inward.
 
@@ -294,9 +301,10 @@ class MemoryGrid:
         arrays), in a fixed number of numpy calls: the update's cost is mostly
         their count, not their length.
         """
-        rows = hit.nonzero()[0]
+        if rows is None:
+            rows = hit.nonzero()[0]
         k = len(rows)
-        ends = points.copy()
+        ends = points if own else points.copy()
         z = points.view(np.complex128).ravel().take(rows)
         towards = dirs.view(np.complex128).ravel().take(rows)  # each hit ray's direction
         moved = self.hit_nudge * towards  # along the ray, unless a normal is found below
@@ -316,30 +324,29 @@ class MemoryGrid:
                 gap[[pad - 1, pad + k - 1]] = False
             arc = np.zeros(size)
             np.add.accumulate(step, out=arc[1:])
-            # each window [lo, hi): the first hit at most normal_arc before, the first one more than normal_arc
-            # after (the first at or after the next float up); one search for both
-            bounds = arc[pad : pad + k] + self._arc_window
-            np.nextafter(bounds[1], np.inf, out=bounds[1])
-            lo_hi = arc.searchsorted(bounds)
+            # each window [lo, hi): the first hit at most normal_arc before, the first one more than normal_arc after
+            at = arc[pad : pad + k]
+            lo, hi = arc.searchsorted(at - self.normal_arc), arc.searchsorted(at + self.normal_arc, side="right")
             sums = np.zeros((size + 1, 2), dtype=np.complex128)
             np.add.accumulate(sweep, axis=0, out=sums[1:])
-            at = sums.take(lo_hi, axis=0)  # (take: far cheaper than fancy indexing here)
-            s1, s2 = (at[1] - at[0]).T
-            cnt = lo_hi[1] - lo_hi[0]
+            s1, s2 = (sums.take(hi, axis=0) - sums.take(lo, axis=0)).T  # (take: far cheaper than fancy indexing here)
+            cnt = hi - lo
             spread2 = s2 - s1 * s1 / cnt  # Σ(z − z̄)²
             have = abs(spread2) > cnt * self.hit_nudge**2
             # a hit at an end of its stretch (a gap before or after it) moves inward too, toward its window's centroid
             end = (gap[pad - 1 : pad + k - 1] | gap[pad : pad + k]) & (cnt >= 2)
-            with np.errstate(invalid="ignore", divide="ignore"):  # (0/0 where not taken: a hit alone in its window)
-                root = np.sqrt(spread2)  # along the surface
-                normal = 1j * root / abs(root)
-                inward = s1 / cnt - z
-                length = abs(inward)
-                along = self.surface_nudge * inward / length
+            # (the divisions only where they are taken: a hit alone in its window has no direction, 0/0)
+            root = np.sqrt(spread2)  # along the surface
+            normal = 1j * root
+            np.divide(normal, abs(root), out=normal, where=have)
+            along = s1 / cnt - z  # inward
+            length = abs(along)
+            end &= length > 0
+            along *= self.surface_nudge
+            np.divide(along, length, out=along, where=end)
             away = (normal * towards.conjugate()).real
             np.copyto(moved, np.copysign(self.hit_nudge, away) * normal, where=have)
-            end &= length > 0
-            np.add(moved, along, out=moved, where=end)
+            np.copyto(moved, moved + along, where=end)  # (a masked copy is cheaper than a masked add)
         ends.view(np.complex128).ravel()[rows] = z + moved
         return ends
 
