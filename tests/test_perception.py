@@ -910,3 +910,43 @@ def test_a_mover_that_reverses_out_of_sight_is_reported_going_the_new_way_as_it_
     for seed in range(3):
         delay = _reported_after_reversal_out_of_sight(sigma, seed)
         assert delay is not None and delay <= 0.3 + 1e-9, f"seed {seed}: reported going the new way {delay} s after it came back"
+
+
+def _tracked_through_an_overlap(sigma: float, seed: int) -> tuple[int, int]:
+    """Mover A (radius 0.3 m) crosses the view of a standing sensor 2.2 m ahead at 0.3 m/s, tracked alone for
+    2 s; then mover B (0.35 m), standing, is there beside it across the line of sight, overlapping it (scripted
+    movers pass through one another): one cluster no circle fits, in space seen free, a blob. Returns (scans
+    over the next second, of those the scans on which a reported mover lay within 0.3 m of A's centre with A's
+    velocity within 0.15 m/s)."""
+    rng = np.random.default_rng(seed)
+    origin = np.array([5.0, 5.0])
+    tracker = Tracker(TrackerConfig.for_noise(sigma))
+    memory = MemoryGrid.for_noise(GridSpec(cell=0.25, shape=(40, 40)), sigma)
+    va = np.array([0.0, 0.3])
+    b = np.array([7.2, 4.82])  # 0.42 m beside where A is at 2 s, across the line of sight
+    scans = kept = 0
+    for k in range(1, 31):
+        t = 0.1 * k
+        a = np.array([7.2, 3.8]) + va * t
+        scan = _circle_scan(t, origin, [(a, 0.3)] + ([(b, 0.35)] if t >= 2.0 - 1e-9 else []))
+        if sigma > 0:
+            scan = _noisy(scan, rng, sigma, 0.05)
+        found = tracker.update(scan, memory)
+        memory.update(scan, exclude=tracker.moving_indices)
+        if t >= 2.0 - 1e-9:
+            scans += 1
+            kept += any(math.dist(m.position, a) < 0.3 and math.dist(m.velocity, va) < 0.15 for m in found)
+    return scans, kept
+
+
+@pytest.mark.parametrize("sigma", [0.0, 0.02], ids=["clean", "noise2cm-dropout5pct"])
+def test_a_moving_track_keeps_its_own_motion_when_its_mover_is_merged_into_a_blob(sigma):
+    """movers_18 (dstar-lite), heldout2_dynabarn_259: two movers overlapping make a blob, and the blob's
+    centroid was taken to continue the moving track of one of them: the track took the blob's motion for the
+    mover's, lost its standing as a mover, and the mover was reported again only 0.3 s before it hit the
+    robot. A moving track is not continued by a blob: unseen, it is extrapolated with its own motion. The
+    merged mover must be reported with its own velocity on 80% of the scans of the next second (before: on 1-4
+    of 11 with σ 2 cm)."""
+    for seed in range(3):
+        scans, kept = _tracked_through_an_overlap(sigma, seed)
+        assert kept >= 0.8 * scans, f"seed {seed}: the merged mover was reported with its own motion on {kept} of {scans} scans"

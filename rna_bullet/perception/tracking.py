@@ -117,6 +117,7 @@ class Track:
     #: per centre in ``xy``: the unit line of sight to it and the radius it was fitted with (see _fit)
     sight: list[tuple[float, float, float]] = field(default_factory=list)
     moving: bool = False
+    blob: bool = False  # its centres are (also) blobs' centroids (Tracker._blob)
     above: int = 0
     below: int = 0
     velocity: tuple[float, float] = (0.0, 0.0)
@@ -482,10 +483,17 @@ class Tracker:
                     if b is not None:
                         cands.append((piece, b[0], b[1]))
         if len(cands) > blobs:
-            matched += self._associate(live, cands, t, used_t, used_c, blobs)
+            # A moving track of one mover is not continued by a blob's centroid: it would take the blob's
+            # motion (two movers crossing: their mean, near none) for the mover's, and lose its standing as a
+            # mover; unseen, it is extrapolated (moving_coast) and the blob gets a track of its own.
+            circles = {a for a, tr in enumerate(live) if tr.moving and not tr.blob}
+            pairs = self._associate(live, cands, t, used_t | circles, used_c, blobs)
+            for tr, _ in pairs:
+                tr.blob = True
+            matched += pairs
         for b in range(len(cands)):
             if b not in used_c:
-                tr = Track(id=self._next_id)
+                tr = Track(id=self._next_id, blob=b >= blobs)
                 self._next_id += 1
                 live.append(tr)
                 matched.append((tr, b))
