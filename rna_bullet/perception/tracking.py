@@ -276,12 +276,12 @@ class Tracker:
         cfg = self.config
         if len(ray_idx) < 2 * cfg.min_points:
             return None
-        if np.max(scan.ranges[ray_idx]) > scan.max_range - cfg.range_margin or cut_by_view(scan, ray_idx):
-            return None
         pts = scan.points[ray_idx]
         mean = pts.mean(axis=0)
         radius = float(np.max(np.hypot(*(pts - mean).T)))
         if 2.0 * radius > cfg.blob_max_extent or radius < cfg.r_min:
+            return None  # (first: it turns the walls away)
+        if np.max(scan.ranges[ray_idx]) > scan.max_range - cfg.range_margin or cut_by_view(scan, ray_idx):
             return None
         moved_in = self._in_free_space(pts, scan.t)
         if memory is not None:
@@ -469,19 +469,25 @@ class Tracker:
                 matched += self._associate(live, cands, t, used_t, used_c, first)
         # Blobs: the runs of rejected clusters that no track claimed and no candidate took, where the map
         # saw free space a moment ago (movers overlapping each other: no circle fits, too wide for one).
-        taken = [f[2] for f in followed] + [c[0] for c in cands]
-        taken_idx = np.concatenate(taken) if taken else np.zeros(0, dtype=np.int64)
+        taken = np.zeros(len(scan.ranges), dtype=bool)  # per ray: claimed by a followed track or a candidate
+        for idx in [f[2] for f in followed] + [c[0] for c in cands]:
+            taken[idx] = True
         blobs = len(cands)
         for ray_idx in rejected:
-            rest = ~np.isin(ray_idx, taken_idx)
-            if np.count_nonzero(rest) < 2 * cfg.min_points:
+            if len(ray_idx) < 2 * cfg.min_points:
                 continue
-            cuts = np.flatnonzero(np.diff(rest.view(np.int8))) + 1
-            for piece, kept in zip(np.split(ray_idx, cuts), np.split(rest, cuts)):
-                if kept[0]:
-                    b = self._blob(scan, piece, memory)
-                    if b is not None:
-                        cands.append((piece, b[0], b[1]))
+            rest = ~taken[ray_idx]
+            if rest.all():  # most rejected clusters (walls, boxes): one run, nothing claimed
+                pieces = [ray_idx]
+            elif np.count_nonzero(rest) < 2 * cfg.min_points:
+                continue
+            else:
+                cuts = np.flatnonzero(np.diff(rest.view(np.int8))) + 1
+                pieces = [piece for piece, kept in zip(np.split(ray_idx, cuts), np.split(rest, cuts)) if kept[0]]
+            for piece in pieces:
+                b = self._blob(scan, piece, memory)
+                if b is not None:
+                    cands.append((piece, b[0], b[1]))
         if len(cands) > blobs:
             # A moving track of one mover is not continued by a blob's centroid: it would take the blob's
             # motion (two movers crossing: their mean, near none) for the mover's, and lose its standing as a
