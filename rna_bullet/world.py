@@ -985,14 +985,14 @@ def mover_obstacle_crossings(world: World) -> list[tuple[int, int, list[str]]]:
             la = np.stack([cos * (a[0] - b_c[:, 0]) + sin * (a[1] - b_c[:, 1]), -sin * (a[0] - b_c[:, 0]) + cos * (a[1] - b_c[:, 1])], 1)
             lb = np.stack([cos * (b[0] - b_c[:, 0]) + sin * (b[1] - b_c[:, 1]), -sin * (b[0] - b_c[:, 0]) + cos * (b[1] - b_c[:, 1])], 1)
             d_box = _segment_rectangle_distance(la, lb, b_h)
-            d_cyl = _point_segment_distance(c_c, a, b) - c_r
+            d_cyl = point_segment_distance(c_c, a, b) - c_r
             hit = np.flatnonzero(np.concatenate([d_box, d_cyl]) < mover.radius - 1e-9)
             if len(hit):
                 found.append((m, k, [names[q] for q in hit]))
     return found
 
 
-def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distances from points p (N, 2) to the segment a-b (each of a, b: (2,) or (N, 2))."""
     ab = b - a
     den = np.sum(ab * ab, axis=-1)
@@ -1022,7 +1022,7 @@ def _segment_rectangle_distance(a: np.ndarray, b: np.ndarray, h: np.ndarray) -> 
     best = np.minimum(to_rect(a), to_rect(b))
     for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
         corner = h * np.array([sx, sy], dtype=float)
-        best = np.minimum(best, _point_segment_distance(corner, a, b))
+        best = np.minimum(best, point_segment_distance(corner, a, b))
     return np.where(meets, 0.0, best)
 
 

@@ -49,7 +49,7 @@ that are candidates again (explaining away: a mover emerging beside another).
 What is still left is a blob when it stands where an earlier scan saw free space
 (:meth:`Tracker._blob`: movers overlapping each other), tracked by its centroid.
 
-numpy only; never reads body ids, poses of obstacles or the world file.
+numpy only (and the world module's point-segment distance); never reads body ids, poses of obstacles or the world file.
 """
 
 from __future__ import annotations
@@ -60,6 +60,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..types import FREE, OCCUPIED, MovingObstacle
+from ..world import point_segment_distance
 
 
 @dataclass(frozen=True)
@@ -244,10 +245,8 @@ class Tracker:
         pts = scan.points[ray_idx]
         if len(pts) < cfg.min_points:
             return None
-        if np.max(scan.ranges[ray_idx]) > scan.max_range - cfg.range_margin:
-            return None  # cut by the sensor's range: the visible arc, hence the fitted centre, slides
-        if cut_by_view(scan, ray_idx):
-            return None  # cut by the field of view: the cut turns with the robot
+        if self._cut_by_sensor(scan, ray_idx):
+            return None
         cut = [(end, k) for end, k in occluders(scan, ray_idx) if self._established(scan.points[[k]], memory, near=1).all()]
         if cut and not self._steady_view(scan, cut, memory):
             return None  # cut by static structure: the same, as the object emerges or the robot moves
@@ -263,6 +262,12 @@ class Tracker:
         if np.hypot(*(centre - origin)) <= np.hypot(*(mean - origin)):
             return None  # a concave arc: the inside of a corner, not a cylinder
         return centre, r
+
+    def _cut_by_sensor(self, scan, ray_idx: np.ndarray) -> bool:
+        """Is the cluster cut off by the sensor itself: by its range (within ``range_margin`` of it) or by
+        the edge of its field of view? Its visible arc, hence a fitted centre, then slides as the robot
+        moves or turns."""
+        return bool(np.max(scan.ranges[ray_idx]) > scan.max_range - self.config.range_margin) or cut_by_view(scan, ray_idx)
 
     def _blob(self, scan, ray_idx: np.ndarray, memory) -> tuple[np.ndarray, float] | None:
         """(centre, radius) of a cluster no circle fits that stands where an earlier scan saw free space, or
@@ -281,7 +286,7 @@ class Tracker:
         radius = float(np.max(np.hypot(*(pts - mean).T)))
         if 2.0 * radius > cfg.blob_max_extent or radius < cfg.r_min:
             return None  # (first: it turns the walls away)
-        if np.max(scan.ranges[ray_idx]) > scan.max_range - cfg.range_margin or cut_by_view(scan, ray_idx):
+        if self._cut_by_sensor(scan, ray_idx):
             return None
         moved_in = self._in_free_space(pts, scan.t)
         if memory is not None:
@@ -453,15 +458,14 @@ class Tracker:
         if followed:
             # Explaining away: what a followed track leaves of a rejected cluster may be another mover (one
             # emerging beside a mover, merged with it into one cluster too wide for either).
-            claimed = np.concatenate([f[2] for f in followed])
+            claimed = _claimed(scan, [f[2] for f in followed])
             first = len(cands)
             for ray_idx in rejected:
-                rest = ~np.isin(ray_idx, claimed)
+                rest = ~claimed[ray_idx]
                 if rest.all() or np.count_nonzero(rest) < cfg.min_points:
                     continue
-                cuts = np.flatnonzero(np.diff(rest.view(np.int8))) + 1  # the runs of rays in the sweep's order
-                for piece, kept in zip(np.split(ray_idx, cuts), np.split(rest, cuts)):
-                    if kept[0] and len(piece) >= cfg.min_points:
+                for piece in _runs(ray_idx, rest):
+                    if len(piece) >= cfg.min_points:
                         c = self._candidate(scan, piece, memory)
                         if c is not None:
                             cands.append((piece, c[0], c[1]))
@@ -469,22 +473,15 @@ class Tracker:
                 matched += self._associate(live, cands, t, used_t, used_c, first)
         # Blobs: the runs of rejected clusters that no track claimed and no candidate took, where the map
         # saw free space a moment ago (movers overlapping each other: no circle fits, too wide for one).
-        taken = np.zeros(len(scan.ranges), dtype=bool)  # per ray: claimed by a followed track or a candidate
-        for idx in [f[2] for f in followed] + [c[0] for c in cands]:
-            taken[idx] = True
+        taken = _claimed(scan, [f[2] for f in followed] + [c[0] for c in cands])
         blobs = len(cands)
         for ray_idx in rejected:
             if len(ray_idx) < 2 * cfg.min_points:
                 continue
             rest = ~taken[ray_idx]
-            if rest.all():  # most rejected clusters (walls, boxes): one run, nothing claimed
-                pieces = [ray_idx]
-            elif np.count_nonzero(rest) < 2 * cfg.min_points:
+            if np.count_nonzero(rest) < 2 * cfg.min_points:
                 continue
-            else:
-                cuts = np.flatnonzero(np.diff(rest.view(np.int8))) + 1
-                pieces = [piece for piece, kept in zip(np.split(ray_idx, cuts), np.split(rest, cuts)) if kept[0]]
-            for piece in pieces:
+            for piece in _runs(ray_idx, rest):
                 b = self._blob(scan, piece, memory)
                 if b is not None:
                     cands.append((piece, b[0], b[1]))
@@ -531,17 +528,21 @@ class Tracker:
         track is gated on the stretch of its line it could have reached either way since it was last seen
         (one scan later that is its predicted point, ± a few centimetres): a mover that reversed, or
         stopped, while hidden or merged keeps its track, and with it its standing as a mover."""
+        if len(cands) <= first:
+            return []
+        centres = np.array([c[1] for c in cands[first:]])
         pairs = []
         for a, tr in enumerate(live):
             if a in used_t:
                 continue
-            ahead, back = tr.predict(t), tr.predict(2.0 * tr.t[-1] - t) if tr.moving else None
+            ahead = tr.predict(t)
+            if tr.moving:
+                dist = point_segment_distance(centres, tr.predict(2.0 * tr.t[-1] - t), ahead)
+            else:
+                dist = np.hypot(*(centres - ahead).T)
             for b in range(first, len(cands)):
-                if b in used_c:
-                    continue
-                c = cands[b][1]
-                d = float(np.hypot(*(c - ahead))) if back is None else _to_segment(c, back, ahead)
-                if d <= self.config.gate:
+                d = float(dist[b - first])
+                if d <= self.config.gate and b not in used_c:
                     pairs.append((d, a, b))
         pairs.sort()
         matched = []
@@ -635,12 +636,20 @@ def _turn_split(ts: np.ndarray, xy: np.ndarray, floor: float) -> int | None:
     return k
 
 
-def _to_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    """Distance from the point p to the segment a-b."""
-    ab = b - a
-    den = float(ab @ ab)
-    s = 0.0 if den == 0.0 else min(max(float((p - a) @ ab) / den, 0.0), 1.0)
-    return float(np.hypot(*(p - (a + s * ab))))
+def _claimed(scan, indices: list[np.ndarray]) -> np.ndarray:
+    """Per ray of the scan: is it among ``indices`` (the rays followed tracks or candidates took)?"""
+    mask = np.zeros(len(scan.ranges), dtype=bool)
+    for idx in indices:
+        mask[idx] = True
+    return mask
+
+
+def _runs(ray_idx: np.ndarray, keep: np.ndarray) -> list[np.ndarray]:
+    """The runs of consecutive rays of a cluster (in the sweep's order) where ``keep`` holds."""
+    if keep.all():
+        return [ray_idx]
+    cuts = np.flatnonzero(np.diff(keep.view(np.int8))) + 1
+    return [piece for piece, kept in zip(np.split(ray_idx, cuts), np.split(keep, cuts)) if kept[0]]
 
 
 def _constant_velocity_fit(ts: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
