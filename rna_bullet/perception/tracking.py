@@ -77,6 +77,9 @@ class TrackerConfig:
     speed_threshold: float = 0.12  # m/s
     max_fit_rms: float = 0.06  # metres: residual of the constant-velocity fit
     confirm: int = 3  # consecutive scans above the threshold to declare a track moving
+    # ... sooner for a track whose hits stand where an earlier scan saw free space (something moved in):
+    early_obs: int = 4  # centres, from the first scan on, before its speed is trusted
+    early_confirm: int = 2  # consecutive scans above the threshold
     min_significance: float = 0.0  # speed / its standard error needed as well (0: not asked; for_noise sets 3)
     gate: float = 0.6  # metres between a track's predicted centre and a cluster's
     max_coast: float = 0.6  # seconds a track survives unseen
@@ -119,6 +122,7 @@ class Track:
     sight: list[tuple[float, float, float]] = field(default_factory=list)
     moving: bool = False
     blob: bool = False  # its centres are (also) blobs' centroids (Tracker._blob)
+    moved_in: bool = False  # while young, its hits stood where an earlier scan saw free space (Tracker._add)
     above: int = 0
     below: int = 0
     velocity: tuple[float, float] = (0.0, 0.0)
@@ -506,9 +510,9 @@ class Tracker:
             tr.radii.append(min(max(r, cfg.r_min), 0.5 * cfg.blob_max_extent if blob else cfg.r_max))
             tr.radii = tr.radii[-20:]
             pts = scan.points[ray_idx]
-            self._add(tr, t, centre if blob else refine_centre(pts, centre, tr.radius), ray_idx, scan.origin)
+            self._add(tr, t, centre if blob else refine_centre(pts, centre, tr.radius), ray_idx, scan, memory)
         for tr, centre, ray_idx in followed:
-            self._add(tr, t, centre, ray_idx, scan.origin)
+            self._add(tr, t, centre, ray_idx, scan, memory)
         self.tracks = live
         out, moving_idx = [], []
         for tr in live:
@@ -554,18 +558,31 @@ class Tracker:
             matched.append((live[a], b))
         return matched
 
-    def _add(self, tr: Track, t: float, centre: np.ndarray, ray_idx: np.ndarray, origin) -> None:
-        """One more time-stamped centre (fitted with the track's radius; and this scan's rays) for the track; refit its motion."""
+    def _add(self, tr: Track, t: float, centre: np.ndarray, ray_idx: np.ndarray, scan, memory=None) -> None:
+        """One more time-stamped centre (fitted with the track's radius; and this scan's rays) for the track; refit its motion.
+
+        While the track is young (not moving, fewer centres than it takes to confirm it), its hits are
+        also tested against the scan a window earlier: when ``blob_fraction`` of them stand where that
+        scan's rays ran on beyond them, on no long-established static cell, something moved in there (a
+        static surface never stands in space seen free), and the track may be confirmed sooner (_fit)."""
+        cfg = self.config
         tr.t.append(t)
         tr.xy.append((float(centre[0]), float(centre[1])))
+        origin = scan.origin
         dx, dy = float(centre[0]) - float(origin[0]), float(centre[1]) - float(origin[1])
         d = math.hypot(dx, dy) or 1.0
         tr.sight.append((dx / d, dy / d, tr.radius))
-        while tr.t[0] < t - self.config.window - 1e-9:
+        while tr.t[0] < t - cfg.window - 1e-9:
             tr.t.pop(0)
             tr.xy.pop(0)
             tr.sight.pop(0)
         tr.indices = ray_idx
+        if not (tr.moving or tr.moved_in or tr.blob) and len(tr.t) < cfg.min_obs + cfg.confirm:
+            pts = scan.points[ray_idx]
+            moved_in = self._in_free_space(pts, t)
+            if memory is not None and moved_in.any():
+                moved_in &= ~self._established(pts, memory)
+            tr.moved_in = np.count_nonzero(moved_in) >= cfg.min_points and moved_in.mean() >= cfg.blob_fraction
         self._fit(tr)
 
     def _fit(self, tr: Track) -> None:
@@ -592,7 +609,11 @@ class Tracker:
         tr.position = (float(pos[0]), float(pos[1]))
         tr.velocity = (float(v[0]), float(v[1]))
         speed = float(np.hypot(*v))
-        trusted = len(ts) >= cfg.min_obs and ts[-1] - ts[0] >= cfg.min_span - 1e-9 and tr.fit_rms <= cfg.max_fit_rms
+        # enough centres to judge the speed: min_obs over min_span, or early_obs for a young track with hits
+        # where something moved in (it is not static: only its speed is in question)
+        enough = len(ts) >= cfg.min_obs and ts[-1] - ts[0] >= cfg.min_span - 1e-9
+        early = not enough and tr.moved_in and not tr.moving and len(ts) >= cfg.early_obs
+        trusted = (enough or early) and tr.fit_rms <= cfg.max_fit_rms
         if trusted and cfg.min_significance > 0:
             # the slope's standard error from the residuals (2-D RMS, n − 2 degrees of freedom)
             dt = used - used.mean()
@@ -603,8 +624,11 @@ class Tracker:
             tr.below = 0
         else:
             tr.above = 0
-            tr.below += 1 if (not trusted or speed < 0.5 * cfg.speed_threshold) else 0
-        if tr.above >= cfg.confirm:
+            # too few centres say nothing against motion (a moving track seen again after coasting has
+            # lost the older ones from its window): only a judged fit counts down
+            if enough:
+                tr.below += 1 if (not trusted or speed < 0.5 * cfg.speed_threshold) else 0
+        if tr.above >= (cfg.early_confirm if early else cfg.confirm):
             tr.moving = True
         elif tr.moving and tr.below >= cfg.confirm:
             tr.moving = False
