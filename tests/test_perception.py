@@ -871,17 +871,16 @@ def test_movers_overlapping_each_other_are_reported_as_one_moving_obstacle_cover
     assert covered >= 0.9 * late, f"both movers covered by a reported obstacle on {covered} of {late} scans from 1.5 s on"
 
 
-def _reported_after_reversal_out_of_sight(sigma: float, seed: int, hidden: tuple[float, float] = (2.0, 3.2),
-                                         turn: float = 2.2) -> float | None:
+def _crossing_out_of_sight(sigma: float, seed: int, hidden: tuple[float, float], turn: float = math.inf, until: float = 2.0):
     """A mover crossing the view of a standing sensor 2.5 m ahead at 0.33 m/s, tracked, is out of sight over
     ``hidden`` (every ray towards it returns nothing, as behind an occluder that is not mapped), reverses at
-    ``turn`` and comes back into view going the other way. Returns the time from its coming back to its first
-    report going the new way within 0.3 m (None: not within 2 s)."""
+    ``turn`` and is in view again for ``until`` seconds. Yields, per scan from its coming back on, (time since
+    it came back, its true centre, its true x velocity, the tracker's moving obstacles)."""
     rng = np.random.default_rng(seed)
     origin = np.array([5.0, 5.0])
     tracker = Tracker(TrackerConfig.for_noise(sigma))
     memory = MemoryGrid.for_noise(GridSpec(cell=0.25, shape=(40, 40)), sigma)
-    for k in range(1, round(10 * hidden[1]) + 21):
+    for k in range(1, round(10 * (hidden[1] + until)) + 1):
         t = 0.1 * k
         x = 4.0 + 0.33 * t if t <= turn else 4.0 + 0.33 * turn - 0.33 * (t - turn)
         mover = np.array([x, 7.5])
@@ -894,8 +893,17 @@ def _reported_after_reversal_out_of_sight(sigma: float, seed: int, hidden: tuple
             scan.hit[:] = False
         found = tracker.update(scan, memory)
         memory.update(scan, exclude=tracker.moving_indices)
-        if t >= hidden[1] - 1e-9 and any(math.dist(m.position, mover) < 0.3 and m.velocity[0] < -0.1 for m in found):
-            return t - hidden[1]
+        if t >= hidden[1] - 1e-9:
+            yield t - hidden[1], mover, (0.33 if t <= turn else -0.33), found
+
+
+def _reported_after_reversal_out_of_sight(sigma: float, seed: int, hidden: tuple[float, float] = (2.0, 3.2),
+                                         turn: float = 2.2) -> float | None:
+    """The time from the mover's coming back (see _crossing_out_of_sight) to its first report going the new
+    way within 0.3 m (None: not within 2 s)."""
+    for since, mover, _, found in _crossing_out_of_sight(sigma, seed, hidden, turn):
+        if any(math.dist(m.position, mover) < 0.3 and m.velocity[0] < -0.1 for m in found):
+            return since
     return None
 
 
@@ -910,6 +918,64 @@ def test_a_mover_that_reverses_out_of_sight_is_reported_going_the_new_way_as_it_
     for seed in range(3):
         delay = _reported_after_reversal_out_of_sight(sigma, seed)
         assert delay is not None and delay <= 0.3 + 1e-9, f"seed {seed}: reported going the new way {delay} s after it came back"
+
+
+@pytest.mark.parametrize("sigma", [0.0, 0.02], ids=["clean", "noise2cm-dropout5pct"])
+def test_a_moving_track_seen_again_after_coasting_is_reported_moving_on_every_scan(sigma):
+    """heldout2_movers_20: a confirmed mover, merged into other movers' hits for 0.7 s, was seen again with
+    only a few centres left in its track's window, and too few centres were taken as a reason to stop
+    calling it moving: it went unreported for half a second. Here a mover crossing the view is out of sight
+    for 0.8 s (its track coasts, reported where it should be) and then in view again: it must be reported
+    within 0.3 m of its centre, going its way, on every scan of the 1.5 s after it comes back."""
+    for seed in range(3):
+        missed = [round(since, 1) for since, mover, vx, found in _crossing_out_of_sight(sigma, seed, (2.0, 2.8), until=1.5)
+                  if not any(math.dist(m.position, mover) < 0.3 and m.velocity[0] * vx > 0 for m in found)]
+        assert not missed, f"seed {seed}: not reported on the scans {missed} s after it came back"
+
+
+def _straight_at_the_sensor_latency(sigma: float, seed: int, speed: float, angle: float) -> tuple[float, float | None]:
+    """A mover (radius 0.3 m) drives at ``speed`` straight toward a standing sensor from 6 m away, beyond its
+    4.6 m range, on a bearing ``angle``. Returns (when it came into view: 4 rays or more on it, all within the
+    range the tracker fits; when it was first reported within 0.3 m of its centre and 0.15 m/s of its
+    velocity, None if not before it is 1.2 m away)."""
+    rng = np.random.default_rng(seed)
+    origin = np.array([8.0, 8.0])
+    tracker = Tracker(TrackerConfig.for_noise(sigma))
+    memory = MemoryGrid.for_noise(GridSpec(cell=0.25, shape=(64, 64)), sigma)
+    u = np.array([math.cos(angle), math.sin(angle)])
+    v = -speed * u
+    reach = 4.6 - tracker.config.range_margin
+    in_view = None
+    for k in range(1, 200):
+        t = 0.1 * k
+        mover = origin + 6.0 * u + v * t
+        if math.dist(mover, origin) < 1.2:
+            break
+        scan = _circle_scan(t, origin, [(mover, 0.3)])
+        if sigma > 0:
+            scan = _noisy(scan, rng, sigma, 0.05)
+        found = tracker.update(scan, memory)
+        memory.update(scan, exclude=tracker.moving_indices)
+        on = scan.hit & (np.abs(np.hypot(*(scan.points - mover).T) - 0.3) < 0.1)
+        if in_view is None and on.sum() >= 4 and scan.ranges[on].max() < reach:
+            in_view = t
+        if in_view is not None and any(math.dist(m.position, mover) < 0.3 and math.dist(m.velocity, v) < 0.15 for m in found):
+            return in_view, t
+    return in_view, None
+
+
+@pytest.mark.parametrize("sigma", [0.0, 0.02], ids=["clean", "noise2cm-dropout5pct"])
+@pytest.mark.parametrize("speed", [0.2, 0.4])
+def test_a_mover_driving_at_a_standing_sensor_is_reported_within_half_a_second_of_coming_into_view(sigma, speed):
+    """heldout2_movers_20: a mover that came out from behind another one was reported 0.7 s after it showed
+    alone, 0.1 s before it hit the robot. Its hits stood where the scan a second before had seen free space:
+    something moved in there, which no static object does, so only its speed was in question, and four
+    centres tell it. Reported within 0.5 s of coming into view (0.7 s at least before), three seeds, three
+    bearings (a noise-free sensor too)."""
+    for seed, angle in enumerate((0.3, 2.0, 4.0)):
+        in_view, reported = _straight_at_the_sensor_latency(sigma, seed, speed, angle)
+        assert in_view is not None, "the mover never came into view: the scene tests nothing"
+        assert reported is not None and reported - in_view <= 0.5 + 1e-9, f"seed {seed}: reported {reported} s, in view {in_view} s"
 
 
 def _tracked_through_an_overlap(sigma: float, seed: int) -> tuple[int, int]:

@@ -79,7 +79,7 @@ class TrackerConfig:
     confirm: int = 3  # consecutive scans above the threshold to declare a track moving
     # ... sooner for a track whose hits stand where an earlier scan saw free space (something moved in):
     early_obs: int = 4  # centres, from the first scan on, before its speed is trusted
-    early_confirm: int = 2  # consecutive scans above the threshold
+    early_confirm: int = 1  # consecutive scans above the threshold (nothing static to rule out)
     min_significance: float = 0.0  # speed / its standard error needed as well (0: not asked; for_noise sets 3)
     gate: float = 0.6  # metres between a track's predicted centre and a cluster's
     max_coast: float = 0.6  # seconds a track survives unseen
@@ -628,7 +628,7 @@ class Tracker:
             # lost the older ones from its window): only a judged fit counts down
             if enough:
                 tr.below += 1 if (not trusted or speed < 0.5 * cfg.speed_threshold) else 0
-        if tr.above >= (cfg.early_confirm if early else cfg.confirm):
+        if tr.above >= (cfg.early_confirm if tr.moved_in else cfg.confirm):
             tr.moving = True
         elif tr.moving and tr.below >= cfg.confirm:
             tr.moving = False
