@@ -123,6 +123,7 @@ class Track:
     moving: bool = False
     blob: bool = False  # its centres are (also) blobs' centroids (Tracker._blob)
     moved_in: bool = False  # while young, its hits stood where an earlier scan saw free space (Tracker._add)
+    hidden: list[bool] = field(default_factory=list)  # per centre in ``xy``: its cluster was cut off by something nearer
     above: int = 0
     below: int = 0
     velocity: tuple[float, float] = (0.0, 0.0)
@@ -243,15 +244,17 @@ class Tracker:
 
     # ------------------------------------------------------------------ per cluster
 
-    def _candidate(self, scan, ray_idx: np.ndarray, memory) -> tuple[np.ndarray, float] | None:
-        """(centre, radius) of a cluster that may be a mover, or None for static structure."""
+    def _candidate(self, scan, ray_idx: np.ndarray, memory) -> tuple[np.ndarray, float, bool] | None:
+        """(centre, radius, hidden) of a cluster that may be a mover, or None for static structure. ``hidden``:
+        something nearer that is not long-established structure (a mover in front) cuts it off at an end."""
         cfg = self.config
         pts = scan.points[ray_idx]
         if len(pts) < cfg.min_points:
             return None
         if self._cut_by_sensor(scan, ray_idx):
             return None
-        cut = [(end, k) for end, k in occluders(scan, ray_idx) if self._established(scan.points[[k]], memory, near=1).all()]
+        cutting = occluders(scan, ray_idx)
+        cut = [(end, k) for end, k in cutting if self._established(scan.points[[k]], memory, near=1).all()]
         if cut and not self._steady_view(scan, cut, memory):
             return None  # cut by static structure: the same, as the object emerges or the robot moves
         mean = pts.mean(axis=0)
@@ -265,7 +268,7 @@ class Tracker:
             return None
         if np.hypot(*(centre - origin)) <= np.hypot(*(mean - origin)):
             return None  # a concave arc: the inside of a corner, not a cylinder
-        return centre, r
+        return centre, r, len(cutting) > len(cut)
 
     def _cut_by_sensor(self, scan, ray_idx: np.ndarray) -> bool:
         """Is the cluster cut off by the sensor itself: by its range (within ``range_margin`` of it) or by
@@ -439,7 +442,7 @@ class Tracker:
         for ray_idx in cluster_scan(scan, cfg.cluster_gap):
             c = self._candidate(scan, ray_idx, memory)
             if c is not None:
-                cands.append((ray_idx, c[0], c[1]))
+                cands.append((ray_idx, c[0], c[1], c[2]))
             elif len(ray_idx) >= cfg.min_points:
                 rejected.append(ray_idx)
         live = [tr for tr in self.tracks if t - tr.t[-1] <= (cfg.moving_coast if tr.moving else cfg.max_coast) + 1e-9]
@@ -472,7 +475,7 @@ class Tracker:
                     if len(piece) >= cfg.min_points:
                         c = self._candidate(scan, piece, memory)
                         if c is not None:
-                            cands.append((piece, c[0], c[1]))
+                            cands.append((piece, c[0], c[1], c[2]))
             if len(cands) > first:
                 matched += self._associate(live, cands, t, used_t, used_c, first)
         # Blobs: the runs of rejected clusters that no track claimed and no candidate took, where the map
@@ -488,7 +491,7 @@ class Tracker:
             for piece in _runs(ray_idx, rest):
                 b = self._blob(scan, piece, memory)
                 if b is not None:
-                    cands.append((piece, b[0], b[1]))
+                    cands.append((piece, b[0], b[1], False))
         if len(cands) > blobs:
             # A moving track of one mover is not continued by a blob's centroid: it would take the blob's
             # motion (two movers crossing: their mean, near none) for the mover's, and lose its standing as a
@@ -505,12 +508,12 @@ class Tracker:
                 live.append(tr)
                 matched.append((tr, b))
         for tr, b in matched:
-            ray_idx, centre, r = cands[b]
+            ray_idx, centre, r, hidden = cands[b]
             blob = b >= blobs
             tr.radii.append(min(max(r, cfg.r_min), 0.5 * cfg.blob_max_extent if blob else cfg.r_max))
             tr.radii = tr.radii[-20:]
             pts = scan.points[ray_idx]
-            self._add(tr, t, centre if blob else refine_centre(pts, centre, tr.radius), ray_idx, scan, memory)
+            self._add(tr, t, centre if blob else refine_centre(pts, centre, tr.radius), ray_idx, scan, memory, hidden)
         for tr, centre, ray_idx in followed:
             self._add(tr, t, centre, ray_idx, scan, memory)
         self.tracks = live
@@ -558,7 +561,7 @@ class Tracker:
             matched.append((live[a], b))
         return matched
 
-    def _add(self, tr: Track, t: float, centre: np.ndarray, ray_idx: np.ndarray, scan, memory=None) -> None:
+    def _add(self, tr: Track, t: float, centre: np.ndarray, ray_idx: np.ndarray, scan, memory=None, hidden: bool = False) -> None:
         """One more time-stamped centre (fitted with the track's radius; and this scan's rays) for the track; refit its motion.
 
         While the track is young (not moving, fewer centres than it takes to confirm it), its hits are
@@ -572,10 +575,12 @@ class Tracker:
         dx, dy = float(centre[0]) - float(origin[0]), float(centre[1]) - float(origin[1])
         d = math.hypot(dx, dy) or 1.0
         tr.sight.append((dx / d, dy / d, tr.radius))
+        tr.hidden.append(hidden)
         while tr.t[0] < t - cfg.window - 1e-9:
             tr.t.pop(0)
             tr.xy.pop(0)
             tr.sight.pop(0)
+            tr.hidden.pop(0)
         tr.indices = ray_idx
         if not (tr.moving or tr.moved_in or tr.blob) and len(tr.t) < cfg.min_obs + cfg.confirm:
             pts = scan.points[ray_idx]
@@ -594,6 +599,12 @@ class Tracker:
         ts = np.asarray(tr.t)
         sight = np.asarray(tr.sight)
         xy = np.asarray(tr.xy) + (tr.radius - sight[:, 2:3]) * sight[:, :2]
+        if len(ts) < 3 and tr.moving:
+            # seen again after coasting, with one or two centres left in the window: they fix where it is,
+            # not how it moves (two centres 0.1 s apart give its speed ± 0.3 m/s with 2 cm of noise); it keeps
+            # its motion until the window holds three
+            tr.position, tr.fit_rms = (float(xy[-1, 0]), float(xy[-1, 1])), math.inf
+            return
         if len(ts) < 2:
             tr.position, tr.velocity, tr.fit_rms = (float(xy[-1, 0]), float(xy[-1, 1])), (0.0, 0.0), math.inf
             return
@@ -612,6 +623,11 @@ class Tracker:
         # enough centres to judge the speed: min_obs over min_span, or early_obs for a young track with hits
         # where something moved in (it is not static: only its speed is in question)
         enough = len(ts) >= cfg.min_obs and ts[-1] - ts[0] >= cfg.min_span - 1e-9
+        if enough and not (tr.moving or tr.moved_in) and len(ts) - sum(tr.hidden) < cfg.min_obs:
+            # seen mostly cut off by something nearer that is not structure (a mover passing in front): the
+            # visible part, hence the fitted centre, slides with the cut (a box face behind a mover), and a
+            # new track is not confirmed from such views; one whose hits moved in is (a mover behind a mover)
+            enough = False
         early = not enough and tr.moved_in and not tr.moving and len(ts) >= cfg.early_obs
         trusted = (enough or early) and tr.fit_rms <= cfg.max_fit_rms
         if trusted and cfg.min_significance > 0:
