@@ -764,8 +764,9 @@ def test_the_tracker_keeps_when_cells_were_seen_free_within_the_sensor_range_as_
         assert read >= 100  # cells seen free, then occupied, were read
 
 
-def _circle_scan(t, origin, circles, n_rays=360, max_range=4.6):
-    """A noise-free 360° scan from ``origin`` of discs ((centre, radius) pairs), by exact ray-circle intersection."""
+def _circle_scan(t, origin, circles, n_rays=360, max_range=4.6, segments=()):
+    """A noise-free 360° scan from ``origin`` of discs ((centre, radius) pairs) and wall segments ((a, b) pairs),
+    by exact ray-circle and ray-segment intersection."""
     from rna_bullet.types import Scan
 
     o = np.asarray(origin, dtype=float)
@@ -778,6 +779,14 @@ def _circle_scan(t, origin, circles, n_rays=360, max_range=4.6):
         disc = b * b - (float(rel @ rel) - r * r)
         near = np.where(disc >= 0, b - np.sqrt(np.maximum(disc, 0.0)), np.inf)
         ranges = np.minimum(ranges, np.where(near > 0, near, np.inf))
+    for a, b in segments:
+        a, e = np.asarray(a, dtype=float), np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
+        w = a - o
+        den = u[:, 0] * e[1] - u[:, 1] * e[0]
+        safe = np.where(np.abs(den) > 1e-12, den, np.nan)
+        along, on = (w[0] * e[1] - w[1] * e[0]) / safe, (w[0] * u[:, 1] - w[1] * u[:, 0]) / safe
+        with np.errstate(invalid="ignore"):
+            ranges = np.minimum(ranges, np.where((along > 0) & (on >= 0) & (on <= 1), along, np.inf))
     hit = ranges < max_range
     return Scan(t=t, origin=(float(o[0]), float(o[1])), angles=angles, ranges=ranges, hit=hit, points=o + u * ranges[:, None],
                 max_range=max_range, directions=u)
@@ -976,6 +985,36 @@ def test_a_mover_driving_at_a_standing_sensor_is_reported_within_half_a_second_o
         in_view, reported = _straight_at_the_sensor_latency(sigma, seed, speed, angle)
         assert in_view is not None, "the mover never came into view: the scene tests nothing"
         assert reported is not None and reported - in_view <= 0.5 + 1e-9, f"seed {seed}: reported {reported} s, in view {in_view} s"
+
+
+def _box_face_behind_a_passing_mover(seed: int) -> int:
+    """A standing sensor sees, for the first time, the corner and part of the near face of a 1 m box 3.4 m away,
+    while a mover (radius 0.25 m) passes in front of the face at 0.3 m/s and cuts it off at one end
+    (dynamic_dense s1 in scripts/false_motion.py). σ 2 cm, 5% dropout, 6 s. Returns the scans on which a
+    moving obstacle was reported farther than 0.8 m from the mover (the box: all false)."""
+    rng = np.random.default_rng(seed)
+    tracker = Tracker(TrackerConfig.for_noise(0.02))
+    memory = MemoryGrid.for_noise(GridSpec(cell=0.5, shape=(32, 26)), 0.02)
+    (x0, y0), (x1, y1) = (6.0, 6.0), (7.0, 7.0)
+    box = [((x0, y0), (x1, y0)), ((x1, y0), (x1, y1)), ((x1, y1), (x0, y1)), ((x0, y1), (x0, y0))]
+    false = 0
+    for k in range(1, 61):
+        t = 0.1 * k
+        mover = np.array([8.0, 5.6 + 0.3 * t])
+        scan = _noisy(_circle_scan(t, (10.2, 7.3), [(mover, 0.25)], segments=box), rng, 0.02, 0.05)
+        found = tracker.update(scan, memory)
+        memory.update(scan, exclude=tracker.moving_indices)
+        false += any(math.dist(m.position, mover) > 0.8 for m in found)
+    return false
+
+
+def test_a_box_face_cut_off_by_a_mover_passing_in_front_is_not_reported_moving():
+    """The visible part of a static face that a mover in front cuts off slides with the mover, and so does the
+    centre of a circle fitted to it (a corner and a piece of face fit one within the noise): a new track is not
+    confirmed from views cut off by something nearer that is not structure, unless its hits moved in. 30 noise
+    seeds, none with a false report (before: 5 of 30, on 16-32 scans each)."""
+    false = {seed: n for seed in range(30) if (n := _box_face_behind_a_passing_mover(seed))}
+    assert not false, f"the box reported moving (seed: scans): {false}"
 
 
 def _tracked_through_an_overlap(sigma: float, seed: int) -> tuple[int, int]:
