@@ -569,6 +569,7 @@ class Tracker:
         scan's rays ran on beyond them, on no long-established static cell, something moved in there (a
         static surface never stands in space seen free), and the track may be confirmed sooner (_fit)."""
         cfg = self.config
+        expected = tr.predict(t) if tr.t else None  # where its motion said it would be
         tr.t.append(t)
         tr.xy.append((float(centre[0]), float(centre[1])))
         origin = scan.origin
@@ -588,9 +589,9 @@ class Tracker:
             if memory is not None and moved_in.any():
                 moved_in &= ~self._established(pts, memory)
             tr.moved_in = np.count_nonzero(moved_in) >= cfg.min_points and moved_in.mean() >= cfg.blob_fraction
-        self._fit(tr)
+        self._fit(tr, expected)
 
-    def _fit(self, tr: Track) -> None:
+    def _fit(self, tr: Track, expected: np.ndarray | None = None) -> None:
         """The track's motion from its centres, each moved along its line of sight to the track's current
         radius: the far side of a circle is not seen, so a centre lies (seen surface + radius) away, and a
         radius estimate that settles over the first scans would otherwise look like motion toward or away
@@ -599,10 +600,12 @@ class Tracker:
         ts = np.asarray(tr.t)
         sight = np.asarray(tr.sight)
         xy = np.asarray(tr.xy) + (tr.radius - sight[:, 2:3]) * sight[:, :2]
-        if len(ts) < 3 and tr.moving:
-            # seen again after coasting, with one or two centres left in the window: they fix where it is,
-            # not how it moves (two centres 0.1 s apart give its speed ± 0.3 m/s with 2 cm of noise); it keeps
-            # its motion until the window holds three
+        if len(ts) < 3 and tr.moving and any(tr.velocity) and expected is not None and math.dist(xy[-1], expected) <= cfg.follow_gate:
+            # seen again after coasting, with one or two centres left in the window, where its motion said it
+            # would be: they fix where it is, not how it moves (two centres 0.1 s apart give its speed ± 0.3 m/s
+            # with 2 cm of noise); it keeps its motion until the window holds three. Seen elsewhere (it turned
+            # out of sight), its old motion is wrong, and the centres say what they can (one: none; the
+            # motion is then not kept on the next).
             tr.position, tr.fit_rms = (float(xy[-1, 0]), float(xy[-1, 1])), math.inf
             return
         if len(ts) < 2:
