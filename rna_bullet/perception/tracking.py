@@ -8,7 +8,11 @@ radius, then refined with the track's radius); centres are associated with
 tracks by gated nearest neighbour on the predicted positions; a track's
 velocity is the least-squares slope of its time-stamped centres over the last
 ``window`` seconds. A track is moving once its speed exceeds
-``speed_threshold`` with a good linear fit for ``confirm`` consecutive scans.
+``speed_threshold`` with a good linear fit for ``confirm`` consecutive scans;
+a young track whose hits stand where an earlier scan saw free space (something
+moved in, which nothing static does) once it does on its ``early_obs``-th
+centre. A new track is not confirmed from views that something nearer, not
+static structure, cut off (a box face behind a passing mover slides with it).
 
 What keeps static structure from being reported as moving, with the robot
 moving and turning:
