@@ -127,7 +127,7 @@ class Track:
     moving: bool = False
     blob: bool = False  # its centres are (also) blobs' centroids (Tracker._blob)
     moved_in: bool = False  # while young, its hits stood where an earlier scan saw free space (Tracker._add)
-    hidden: list[bool] = field(default_factory=list)  # per centre in ``xy``: its cluster was cut off by something nearer
+    cut_off: list[bool] = field(default_factory=list)  # per centre in ``xy``: its cluster was cut off by a mover in front
     above: int = 0
     below: int = 0
     velocity: tuple[float, float] = (0.0, 0.0)
@@ -249,7 +249,7 @@ class Tracker:
     # ------------------------------------------------------------------ per cluster
 
     def _candidate(self, scan, ray_idx: np.ndarray, memory) -> tuple[np.ndarray, float, bool] | None:
-        """(centre, radius, hidden) of a cluster that may be a mover, or None for static structure. ``hidden``:
+        """(centre, radius, cut_off) of a cluster that may be a mover, or None for static structure. ``cut_off``:
         something nearer that is not long-established structure (a mover in front) cuts it off at an end."""
         cfg = self.config
         pts = scan.points[ray_idx]
@@ -284,7 +284,7 @@ class Tracker:
         """(centre, radius) of a cluster no circle fits that stands where an earlier scan saw free space, or
         None: something moved in that is not one cylinder, such as movers overlapping each other (scripted
         movers pass through one another). ``blob_fraction`` of its hits must lie where the rays of the scan
-        ``window`` seconds ago passed by (:meth:`_in_free_space`), on no long-established static cell.
+        ``window`` seconds ago passed by, on no long-established static cell (:meth:`_moved_in`).
 
         Its centre is the centroid of the hits pushed away from the sensor by (2/π)·R, R half the
         cluster's extent: where a disc's centre lies behind the centroid of its visible half arc.
@@ -299,14 +299,21 @@ class Tracker:
             return None  # (first: it turns the walls away)
         if self._cut_by_sensor(scan, ray_idx):
             return None
-        moved_in = self._in_free_space(pts, scan.t)
-        if memory is not None:
-            moved_in &= ~self._established(pts, memory)
-        if np.count_nonzero(moved_in) < cfg.min_points or moved_in.mean() < cfg.blob_fraction:
+        if not self._moved_in(pts, scan.t, memory):
             return None
         sight = mean - np.asarray(scan.origin, dtype=float)
         sight /= max(float(np.hypot(*sight)), 1e-9)
         return mean + (2.0 / math.pi) * radius * sight, radius
+
+    def _moved_in(self, pts: np.ndarray, t: float, memory) -> bool:
+        """Did something move in where these hits stand? ``blob_fraction`` of them (and ``min_points`` at
+        least) lie where the scan a window earlier saw free space (:meth:`_in_free_space`), on no
+        long-established static cell."""
+        cfg = self.config
+        moved_in = self._in_free_space(pts, t)
+        if memory is not None and moved_in.any():
+            moved_in &= ~self._established(pts, memory)
+        return bool(np.count_nonzero(moved_in) >= cfg.min_points and moved_in.mean() >= cfg.blob_fraction)
 
     def _in_free_space(self, pts: np.ndarray, t: float) -> np.ndarray:
         """Per point: did the rays of the scan ``window`` seconds ago pass beyond it? Both rays whose bearings
@@ -512,12 +519,12 @@ class Tracker:
                 live.append(tr)
                 matched.append((tr, b))
         for tr, b in matched:
-            ray_idx, centre, r, hidden = cands[b]
+            ray_idx, centre, r, cut_off = cands[b]
             blob = b >= blobs
             tr.radii.append(min(max(r, cfg.r_min), 0.5 * cfg.blob_max_extent if blob else cfg.r_max))
             tr.radii = tr.radii[-20:]
             pts = scan.points[ray_idx]
-            self._add(tr, t, centre if blob else refine_centre(pts, centre, tr.radius), ray_idx, scan, memory, hidden)
+            self._add(tr, t, centre if blob else refine_centre(pts, centre, tr.radius), ray_idx, scan, memory, cut_off)
         for tr, centre, ray_idx in followed:
             self._add(tr, t, centre, ray_idx, scan, memory)
         self.tracks = live
@@ -565,7 +572,7 @@ class Tracker:
             matched.append((live[a], b))
         return matched
 
-    def _add(self, tr: Track, t: float, centre: np.ndarray, ray_idx: np.ndarray, scan, memory=None, hidden: bool = False) -> None:
+    def _add(self, tr: Track, t: float, centre: np.ndarray, ray_idx: np.ndarray, scan, memory=None, cut_off: bool = False) -> None:
         """One more time-stamped centre (fitted with the track's radius; and this scan's rays) for the track; refit its motion.
 
         While the track is young (not moving, fewer centres than it takes to confirm it), its hits are
@@ -580,19 +587,15 @@ class Tracker:
         dx, dy = float(centre[0]) - float(origin[0]), float(centre[1]) - float(origin[1])
         d = math.hypot(dx, dy) or 1.0
         tr.sight.append((dx / d, dy / d, tr.radius))
-        tr.hidden.append(hidden)
+        tr.cut_off.append(cut_off)
         while tr.t[0] < t - cfg.window - 1e-9:
             tr.t.pop(0)
             tr.xy.pop(0)
             tr.sight.pop(0)
-            tr.hidden.pop(0)
+            tr.cut_off.pop(0)
         tr.indices = ray_idx
         if not (tr.moving or tr.moved_in or tr.blob) and len(tr.t) < cfg.min_obs + cfg.confirm:
-            pts = scan.points[ray_idx]
-            moved_in = self._in_free_space(pts, t)
-            if memory is not None and moved_in.any():
-                moved_in &= ~self._established(pts, memory)
-            tr.moved_in = np.count_nonzero(moved_in) >= cfg.min_points and moved_in.mean() >= cfg.blob_fraction
+            tr.moved_in = self._moved_in(scan.points[ray_idx], t, memory)
         self._fit(tr, expected)
 
     def _fit(self, tr: Track, expected: np.ndarray | None = None) -> None:
@@ -630,7 +633,7 @@ class Tracker:
         # enough centres to judge the speed: min_obs over min_span, or early_obs for a young track with hits
         # where something moved in (it is not static: only its speed is in question)
         enough = len(ts) >= cfg.min_obs and ts[-1] - ts[0] >= cfg.min_span - 1e-9
-        if enough and not (tr.moving or tr.moved_in) and len(ts) - sum(tr.hidden) < cfg.min_obs:
+        if enough and not (tr.moving or tr.moved_in) and len(ts) - sum(tr.cut_off) < cfg.min_obs:
             # seen mostly cut off by something nearer that is not structure (a mover passing in front): the
             # visible part, hence the fitted centre, slides with the cut (a box face behind a mover), and a
             # new track is not confirmed from such views; one whose hits moved in is (a mover behind a mover)
