@@ -119,13 +119,15 @@ class RunConfig:
 class Route:
     """Drive along these points (metres; pure pursuit in physics, cell by cell in the grid world).
 
-    ``target`` is the next cell the planner chose; None means hold at ``points[-1]``.
+    ``target`` is the next cell the planner chose; None means hold at ``points[-1]``, turned to drive off
+    along ``face`` (radians) when that is given: a timed plan's wait, so that it leaves on time.
     """
 
     points: np.ndarray
     cells: frozenset[Cell]
     target: Cell | None
     known: Any = None  # the robot's map for the controller's footprint checks (control.collision_check.KnownMap)
+    face: float | None = None
 
 
 @dataclass(frozen=True)
@@ -324,6 +326,7 @@ class Episode:
         self.route: np.ndarray | None = None  # the polyline handed to the backend, metres
         self.route_cells: frozenset[Cell] = frozenset()
         self.target: Cell | None = None
+        self.face: float | None = None  # a hold's heading to turn to (a timed plan's wait)
         self.unreachable_since: float | None = None
         self._last_command = None  # a controller's latest command (drives=True)
         self.decisions = self.predicted = 0
@@ -429,7 +432,8 @@ class Episode:
                 outcome = self._decide(pose)
                 if outcome is not None:
                     return outcome
-            command = Route(self.route, self.route_cells, self.target, KnownMap(self.planning_map, self.grid, self.geometry.outline))
+            command = Route(self.route, self.route_cells, self.target, KnownMap(self.planning_map, self.grid, self.geometry.outline),
+                            face=self.face if self.target is None else None)
         b.apply(command)
         verdict = b.advance(self.limit)
         if verdict is not None:
@@ -508,13 +512,14 @@ class Episode:
                 return "unreachable", "the planner proved the goal enclosed in the known map", ()
             return None
         self.unreachable_since = None
-        if decision.status == "move" and decision.next_cell is not None and decision.evaded:
-            # An escape from a mover: straight from where the robot stands, as it was predicted.
+        if decision.status == "move" and decision.next_cell is not None and (decision.evaded or decision.timed):
+            # An escape from a mover, or a timed plan's drive: from where the robot stands, as it was predicted.
             here = np.asarray(pose[:2], dtype=float)
+            ahead = [decision.next_cell] if decision.evaded else list(decision.path[1:])
             end = np.asarray(self.grid.center(decision.next_cell), dtype=float)
-            self.route = np.vstack([here, end])
+            self.route = np.vstack([here, self.grid.centers(np.asarray(ahead))])
             steps = np.linspace(0.0, 1.0, 9)[:, None]
-            self.route_cells = frozenset({cell, *(self.grid.cell_of(q) for q in here + (end - here) * steps)})
+            self.route_cells = frozenset({cell, *ahead, *(self.grid.cell_of(q) for q in here + (end - here) * steps)})
             self.target = tuple(decision.next_cell)
         elif decision.status == "move" and decision.next_cell is not None:
             cells = list(decision.path[1:]) if len(decision.path) > 1 else [decision.next_cell]
@@ -528,7 +533,11 @@ class Episode:
                 self.route = np.vstack([here[None, :], self.route])  # reach this cell's centre first
             self.route_cells = frozenset({cell, *cells})
             self.target = tuple(decision.next_cell)
-        elif decision.status == "wait" and (decision.predicted_collisions or decision.evaded):
+        elif decision.status == "wait" and decision.timed and len(decision.path) > 1:
+            # a timed plan's wait: where it stands, turned to drive off toward its next cell when the wait is over
+            ahead = self.grid.center(decision.path[1])
+            self._hold(cell, pose, face=math.atan2(ahead[1] - pose[1], ahead[0] - pose[0]))
+        elif decision.status == "wait" and (decision.predicted_collisions or decision.evaded or decision.timed):
             self._hold(cell, pose)  # waiting for a mover: where it stands, as the prediction judged it
         else:  # "wait" (or "arrived" by cell while the base is not yet within δ/2): hold at the cell's centre
             self._hold(cell)
@@ -563,11 +572,12 @@ class Episode:
             return ("unreachable", "the planner proved the goal enclosed in the known map", ()), None
         return None, Velocity(cmd.v, cmd.omega)
 
-    def _hold(self, cell: Cell, pose=None) -> None:
-        """Stand still at the cell's centre, or where the robot is when ``pose`` is given."""
+    def _hold(self, cell: Cell, pose=None, face: float | None = None) -> None:
+        """Stand still at the cell's centre, or where the robot is when ``pose`` is given (turned to ``face``)."""
         self.route = np.asarray([self.grid.center(cell) if pose is None else pose[:2]], dtype=float)
         self.route_cells = frozenset({cell})
         self.target = None
+        self.face = face
 
     # ------------------------------------------------------------------ the end
 

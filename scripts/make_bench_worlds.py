@@ -41,6 +41,8 @@ import make_worlds as mw  # the shipped worlds' generators
 from rna_bullet.world import (
     SHIPPED_WORLDS,
     Mover,
+    RobotConfig,
+    SensorConfig,
     StaticGeometry,
     World,
     box_cell_overlap,
@@ -520,6 +522,100 @@ def dynamic_suite(barn_grids: Path | None = BARN_GRIDS) -> list[World]:
             desc = f"{w.description}; {len(w.movers)} movers on free lanes (seed {9500 + k})"
             worlds.append(named(w, f"dynabarn_{grid.stem.split('_')[1]}", "dynabarn", desc, ("dynamic",)))
     return worlds
+
+
+# --------------------------------------------------------------------------- the crossing suite
+
+#: CrowdNav's crossing scenarios (Chen et al., "Crowd-Robot Interaction", ICRA 2019; crowd_sim.py): humans
+#: start on a circle of radius 4 m and walk to the opposite point (each coordinate perturbed by up to
+#: ±v_pref/2), or start anywhere in one half of a 10 m square and walk to anywhere in the other; the
+#: robot crosses from (0, -4) to (0, 4). Here the humans are scripted movers walking there and back.
+CROSSING_SUBDIR = "crossing"
+CIRCLE_RADIUS = 4.0
+SQUARE_WIDTH = 10.0
+DISCOMFORT = 0.2  # CrowdNav's discomfort distance: starts and goals keep it from every other agent's
+CROSSING_ROBOT_SPEED = 1.0  # m/s, CrowdNav's v_pref
+CROSSING_SPEED_RATIOS = (0.5, 1.5)  # a mover's speed, in the robot's
+CROSSING_RADII = (0.2, 0.4)
+CROSSING_MOVERS = (3, 8)
+#: metres from a mover's disc, anywhere on its lane, to the robot's at its start and at its goal: the
+#: robot is not run over before its first scan, and it can stop at the goal.
+LANE_GAP = 0.3
+#: metres: a mover crosses the scene (a square crossing's two points may lie close together; a mover pacing a
+#: short lane at 1.5 m/s would turn every second, and no constant-velocity prediction holds for one)
+MIN_LANE = 4.0
+CROSSING_TIME_LIMIT = 25.0  # CrowdNav's time_limit
+CROSSING_SIGMA = 0.01  # 1 cm range noise
+CROSSING_VISUAL_RANGE = 8  # cells of 0.5 m: the lidar reaches 6 m, 1.5 m beyond the far humans' turning points
+N_CROSSING = 500
+CROSSING_SEED = 26000
+CROSSING_CENTRE = (7.25, 7.25)  # a cell centre; the field is 14.5 m square, open (no walls)
+
+
+def _segment_gap(p, a, b) -> float:
+    """Distance from point p to segment a-b."""
+    p, a, b = (np.asarray(q, dtype=float) for q in (p, a, b))
+    d = b - a
+    u = 0.0 if not d.any() else float(np.clip(np.dot(p - a, d) / np.dot(d, d), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + u * d)))
+
+
+def crossing_world(k: int, seed: int, robot_radius: float) -> World:
+    """Crossing world k: a circle crossing (k even) or a square crossing (k odd) with 3-8 movers (seeded)."""
+    rng = np.random.default_rng(seed)
+    kind = "circle" if k % 2 == 0 else "square"
+    cx, cy = CROSSING_CENTRE
+    start, goal = (cx, cy - CIRCLE_RADIUS), (cx, cy + CIRCLE_RADIUS)
+    n = int(rng.integers(CROSSING_MOVERS[0], CROSSING_MOVERS[1] + 1))
+    agents = [(start, goal, robot_radius)]  # (start, goal, radius) of every agent placed
+    movers: list[Mover] = []
+    for i in range(n):
+        radius = round(float(rng.uniform(*CROSSING_RADII)), 2)
+        speed = round(float(rng.uniform(*CROSSING_SPEED_RATIOS)) * CROSSING_ROBOT_SPEED, 2)
+        for _attempt in range(2000):
+            if kind == "circle":
+                a = rng.uniform(0.0, 2.0 * np.pi)
+                p = np.array([CIRCLE_RADIUS * np.cos(a) + (rng.random() - 0.5) * speed,
+                              CIRCLE_RADIUS * np.sin(a) + (rng.random() - 0.5) * speed])
+                q = -p
+            else:
+                sign = -1.0 if rng.random() > 0.5 else 1.0
+                p = np.array([rng.random() * SQUARE_WIDTH * 0.5 * sign, (rng.random() - 0.5) * SQUARE_WIDTH])
+                q = np.array([rng.random() * SQUARE_WIDTH * 0.5 * -sign, (rng.random() - 0.5) * SQUARE_WIDTH])
+            p, q = (tuple(round(float(v) + c, 2) for v, c in zip(pt, CROSSING_CENTRE)) for pt in (p, q))
+            if math.dist(p, q) < MIN_LANE:
+                continue
+            apart = all(math.dist(e, f) >= radius + r + DISCOMFORT for s, g, r in agents for e in (p, q) for f in (s, g))
+            lane = min(_segment_gap(e, p, q) for e in (start, goal)) - radius - robot_radius
+            if apart and lane >= LANE_GAP:
+                break
+        else:
+            raise RuntimeError(f"crossing world {k}: no room for mover {i} (seed {seed})")
+        agents.append((p, q, radius))
+        movers.append(Mover(radius=radius, path=(p, q), speed=speed, mode="pingpong"))
+    what = "circle crossing (CrowdNav: start on a 4 m circle, goal opposite)" if kind == "circle" else \
+        "square crossing (CrowdNav: start in one half of a 10 m square, goal in the other)"
+    return World(
+        name=f"crossing_{kind}_{k:03d}",
+        description=f"A {what}: {n} scripted movers there and back at 0.5-1.5x the robot's 1 m/s (seed {seed}).",
+        tags=("crossing", "dynamic"),
+        size=(2 * cx, 2 * cy),
+        start=start,
+        goal=goal,
+        walls=False,
+        time_limit=CROSSING_TIME_LIMIT,
+        robot=RobotConfig(speed=CROSSING_ROBOT_SPEED, visual_range=CROSSING_VISUAL_RANGE),
+        sensor=SensorConfig(range_sigma=CROSSING_SIGMA),
+        movers=tuple(movers),
+    )
+
+
+def crossing_suite(count: int = N_CROSSING, seed: int = CROSSING_SEED) -> list[World]:
+    """The crossing suite: ``count`` worlds, circle and square crossings in turn, world k from seed + k."""
+    from rna_bullet.robot_model import load_model
+
+    radius = load_model("disc").footprint_radius
+    return [crossing_world(k, seed + k, radius) for k in range(count)]
 
 
 def write_suite(worlds: list[World], out_dir: Path, keep=lambda name: False) -> int:

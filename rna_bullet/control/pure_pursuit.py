@@ -35,6 +35,9 @@ from . import collision_check as cc
 #: disc's 0.5 m/s the fixed 0.3 m look-ahead tracks the cell path within centimetres; at 2 m/s it overshoots
 #: every bend (tests/test_pure_pursuit.py), and the robot's braking distance is no longer negligible.
 REGULATE_ABOVE = 1.0
+#: m/s: the plain controller's turn law (max_yaw_rate, turn_gain) is the disc's at this cruise speed; a faster
+#: plain robot turns as much faster (for_robot), so a mover as fast as the robot is not met while it turns.
+TURN_SCALE_FROM = 0.5
 
 
 @dataclass(frozen=True)
@@ -71,7 +74,9 @@ class PurePursuitConfig:
 
         ``regulate`` None: regulated above REGULATE_ABOVE m/s (a fast robot) or for a footprint that is not a disc
         (its footprint checks, collision_check.py), plain for a disc up to that speed. Plain: the
-        fixed-look-ahead controller, its yaw rate (2 rad/s) capped by the model's. Regulated: the yaw rate
+        fixed-look-ahead controller; above the 0.5 m/s its turn law was made for (2 rad/s, gain 4/s) it turns
+        as much faster as it drives (TURN_SCALE_FROM: the same turn per metre it could drive), its yaw rate
+        capped by the model's. Regulated: the yaw rate
         that turns the robot on the spot with its wheels at the cruise speed, 2·speed / track, the model's
         acceleration limits, and the proximity constraint's distance from the footprint.
         """
@@ -81,7 +86,9 @@ class PurePursuitConfig:
             regulate = speed > REGULATE_ABOVE or model.outline.kind != "disc"
         base = cls()
         if not regulate:
-            fields = {"speed": speed, "max_yaw_rate": min(base.max_yaw_rate, model.max_yaw_rate)}
+            scale = max(1.0, speed / TURN_SCALE_FROM)
+            fields = {"speed": speed, "max_yaw_rate": min(scale * base.max_yaw_rate, model.max_yaw_rate),
+                      "turn_gain": scale * base.turn_gain}
         else:
             fields = {"speed": speed, "regulate": True, "max_yaw_rate": min(2.0 * speed / model.track_width, model.max_yaw_rate),
                       "max_acceleration": model.max_acceleration, "max_yaw_acceleration": model.max_yaw_acceleration,
@@ -271,6 +278,17 @@ def pure_pursuit(pose, path: np.ndarray, cfg: PurePursuitConfig, state: Controll
     if cfg.regulate:
         return _regulated(pose, path, cfg, state, clearance, known)
     return _pursue(pose, path, cfg, state, cfg.lookahead)[:3]
+
+
+def face(pose, heading: float, cfg: PurePursuitConfig, state: ControllerState = ControllerState()
+         ) -> tuple[float, ControllerState]:
+    """(ω, state) that turn the robot on the spot to drive off along ``heading`` (radians): forwards, or backwards
+    when that turns less by the reverse hysteresis, by the turn law (gain, rate limit, done angle)."""
+    target = (pose[0] + math.cos(heading), pose[1] + math.sin(heading))
+    alpha, reverse = heading_error(pose, target, cfg, state.reverse)
+    if abs(alpha) < cfg.turn_done_angle:
+        return 0.0, ControllerState(False, reverse, 0.0, 0.0)
+    return float(np.clip(cfg.turn_gain * alpha, -cfg.max_yaw_rate, cfg.max_yaw_rate)), ControllerState(True, reverse, 0.0, 0.0)
 
 
 def _regulated(pose, path, cfg: PurePursuitConfig, state: ControllerState, clearance: float, known

@@ -25,6 +25,7 @@ import numpy as np
 
 from ..grid import Cell, field_edge, inflate_except_goal, inflation_offsets
 from .base import Decision, MovingObstacle, PlannerConfig
+from .avoidance import Commitment
 from .dstar_lite import DIAG_MINUS_UNIT, UNIT, FlatGrid, avoid_movers
 from .subgoal import in_vd
 
@@ -105,6 +106,7 @@ class AStarOraclePlanner:
         self._goal: Cell | None = None
         self.searches = 0  # how many times A* ran
         self.expansions: list[int] = []  # per decision (0 when the cached path was used)
+        self.commitment = Commitment()  # the timed plan it follows among movers (planning/avoidance.py)
 
     def _prepare(self, robot_cell: Cell, goal_cell: Cell) -> None:
         """The planning grid for this goal and robot cell (the same dilation and reliefs as D* Lite)."""
@@ -149,4 +151,4 @@ class AStarOraclePlanner:
                 break
         blocked = self.blocked.copy()
         blocked[robot_cell] = False
-        return avoid_movers(self.config, blocked, tuple(local), movers, t, heading, position)
+        return avoid_movers(self.config, blocked, tuple(local), movers, t, heading, position, self.commitment, goal_cell)

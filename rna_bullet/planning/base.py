@@ -112,6 +112,7 @@ class Decision:
     predicted_collisions: tuple[PredictedCollision, ...] = ()
     replans: int = 0  # how many times MSAC planned again after a prediction
     evaded: bool = False  # True when no safe path remained and the robot stepped aside
+    timed: bool = False  # a step of a timed plan among movers (planning/safe_interval.py): driven from where it stands
 
 
 class Planner(Protocol):

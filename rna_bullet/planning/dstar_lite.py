@@ -32,7 +32,7 @@ import numpy as np
 from ..grid import SQRT2, Cell, GridSpec, field_edge, inflate_except_goal, inflation_offsets, moves
 from .base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
 from .msac import msac_in_vd
-from .prediction import avoid
+from .avoidance import Commitment, avoid
 from .subgoal import in_vd, vd_mask, window
 
 INF = math.inf
@@ -362,6 +362,7 @@ class DStarLitePlanner:
         self.edge = field_edge(config.robot_radius, config.cell)
         self.search: DStarLite | None = None
         self.expansions: list[int] = []  # per decision
+        self.commitment = Commitment()  # the timed plan it follows among movers (planning/avoidance.py)
 
     def _static_plan(self, memory: np.ndarray, robot_cell: Cell, goal_cell: Cell) -> tuple[float, np.ndarray]:
         blocked = planning_grid(memory == OCCUPIED, robot_cell, goal_cell, self.offsets, self.edge)
@@ -392,7 +393,7 @@ class DStarLitePlanner:
             return Decision(status="unreachable", next_cell=None, path=(robot_cell,), subgoal=goal_cell)
         cfg = self.config
         path = self.search.path(robot_cell, keep=lambda c: in_vd(c, robot_cell, cfg.visual_range, cfg.vd_shape))
-        return avoid_movers(cfg, blocked, tuple(path), movers, t, heading, position)
+        return avoid_movers(cfg, blocked, tuple(path), movers, t, heading, position, self.commitment, goal_cell)
 
 
 def avoid_movers(
@@ -403,6 +404,8 @@ def avoid_movers(
     t: float,
     heading: float | None = None,
     position: tuple[float, float] | None = None,
+    commitment: Commitment | None = None,
+    goal: Cell | None = None,
 ) -> Decision:
     """The baselines' mover handling: :func:`~rna_bullet.planning.prediction.avoid` on a local static path.
 
@@ -421,4 +424,5 @@ def avoid_movers(
         return msac_in_vd(b, lo, vd, robot, target, c.neighbourhood).path
 
     grid = GridSpec(cell=c.cell, shape=tuple(blocked.shape))
-    return avoid(c, grid, static, lo, robot, path, movers, t, replan, heading, position).decision(target)
+    return avoid(c, grid, static, lo, robot, path, movers, t, replan, heading, position, vd=vd, goal=goal,
+                 commitment=commitment).decision(target)

@@ -42,19 +42,72 @@ from .base import Decision, MovingObstacle, PlannerConfig, PredictedCollision
 WAIT_HORIZON = 3.0
 ESCAPE_HORIZON = 4.0
 ESCAPE_REACH = (0.5, 1.0)
-#: Seconds by which the robot may run off its V_R schedule (turning in place, accelerating, re-planning);
-#: a mover covers speed × this much more, so its collision distance grows by that.
+#: Seconds by which the robot may run off its V_R schedule (turning in place, accelerating, re-planning): the
+#: robot is taken to meet each mover anywhere in a window of ± this much time about the schedule, so a mover's
+#: predicted disc is swept this far forwards and backwards along its velocity (a capsule, not a bigger disc).
 TIMING_SLACK = 0.5
-#: ... and the slack grows by this fraction of the time ahead: the further ahead, the less sure the schedule
-#: (the robot's, which re-plans, and the tracked mover's, whose velocity is an estimate).
+#: ... and the window grows by this fraction of the time ahead: the further ahead, the less sure the schedule
+#: (the robot's, which re-plans, and the tracked mover's speed, which is an estimate).
 TIMING_DRIFT = 0.1
+#: A tracked velocity's direction is an estimate too: the mover's disc grows by this share of the way it
+#: covers in the time ahead, across its motion as along it.
+HEADING_DRIFT = 0.05
+
+
+def clearance(mover: MovingObstacle, robot_radius: float, safety_margin: float, ahead: float | np.ndarray = 0.0):
+    """Centre distance below which the robot and a mover's swept disc are predicted to collide (3.2): the sum
+    of their radii, the safety margin, and HEADING_DRIFT of the way the mover covers in ``ahead`` seconds."""
+    return robot_radius + mover.radius + safety_margin + math.hypot(*mover.velocity) * HEADING_DRIFT * ahead
+
+
+def timing_window(ahead: float | np.ndarray) -> float | np.ndarray:
+    """Half the window of times (seconds) about the schedule at which the robot may meet a mover ``ahead``
+    seconds from now: TIMING_SLACK plus TIMING_DRIFT of the time ahead, but never more than the time ahead
+    (now the robot is where it stands: it cannot be off its schedule by more than the time that passed)."""
+    return np.minimum(TIMING_SLACK + TIMING_DRIFT * ahead, np.maximum(ahead, 0.0))
 
 
 def collision_distance(mover: MovingObstacle, robot_radius: float, safety_margin: float, ahead: float | np.ndarray = 0.0):
-    """Centre distance below which the robot and a mover are predicted to collide (3.2): the sum of
-    their radii, the safety margin, and the way the mover covers in the robot's timing slack
-    (TIMING_SLACK plus TIMING_DRIFT of the ``ahead`` seconds from now)."""
-    return robot_radius + mover.radius + safety_margin + math.hypot(*mover.velocity) * (TIMING_SLACK + TIMING_DRIFT * ahead)
+    """The reach of a mover's predicted collision: the centre distance that holds its whole swept disc (its
+    :func:`clearance` plus the way it covers in the :func:`timing_window`), for the temporary obstacles."""
+    speed = math.hypot(*mover.velocity)
+    return clearance(mover, robot_radius, safety_margin, ahead) + speed * timing_window(ahead)
+
+
+def window_approach(a: np.ndarray, b: np.ndarray, ta: np.ndarray, tb: np.ndarray, p0: np.ndarray, v: np.ndarray,
+                    tm: np.ndarray, slack: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The least distance between the robot on a segment (a at ta → b at tb, at constant velocity) and a mover
+    (p0 at tm, velocity v) met at any time within ± ``slack`` of the robot's own; and the robot's time then.
+
+    With τ in [0, T] along the segment and u in [−slack, slack] the offset of the mover's time, their
+    difference is d0 + W·τ − v·u (d0 at τ = u = 0, W the relative velocity): a parallelogram in the
+    plane, its least norm 0 when it holds the origin, else on one of its four edges. Broadcasts over
+    leading axes (points and velocities in the last axis)."""
+    T = np.maximum(tb - ta, 0.0)
+    dur = np.maximum(T, 1e-12)[..., None]
+    w = (b - a) / dur
+    d0 = a - (p0 + v * (ta - tm)[..., None])
+    W = w - v
+    U = -v
+    s = np.asarray(slack, dtype=float)[..., None]
+    WT = W * T[..., None]
+    Us = U * s
+    starts = np.stack(np.broadcast_arrays(d0 - Us, d0 + Us, d0 - Us, d0 + WT - Us), axis=0)
+    spans = np.stack(np.broadcast_arrays(WT, WT, 2 * Us, 2 * Us), axis=0)
+    ss = np.einsum("...i,...i->...", spans, spans)
+    lam = np.where(ss > 1e-24, np.clip(-np.einsum("...i,...i->...", starts, spans) / np.maximum(ss, 1e-24), 0.0, 1.0), 0.0)
+    dist = np.linalg.norm(starts + spans * lam[..., None], axis=-1)  # (4, ...)
+    edge = np.argmin(dist, axis=0)
+    best = np.take_along_axis(dist, edge[None], axis=0)[0]
+    tau = np.choose(edge, [lam[0] * T, lam[1] * T, np.zeros_like(T) + 0 * lam[2], T + 0 * lam[3]])
+    det = W[..., 0] * U[..., 1] - U[..., 0] * W[..., 1]
+    safe_det = np.where(np.abs(det) > 1e-12, det, 1.0)
+    tau_in = (-d0[..., 0] * U[..., 1] + U[..., 0] * d0[..., 1]) / safe_det
+    u_in = (-W[..., 0] * d0[..., 1] + d0[..., 0] * W[..., 1]) / safe_det
+    inside = (np.abs(det) > 1e-12) & (tau_in >= 0) & (tau_in <= T) & (np.abs(u_in) <= s[..., 0])
+    best = np.where(inside, 0.0, best)
+    tau = np.where(inside, tau_in, tau)
+    return best, ta + tau
 
 
 @dataclass(frozen=True)
@@ -67,11 +120,15 @@ class Motion:
 
 
 def motion_along(points: np.ndarray, t0: float, grid: GridSpec, config: PlannerConfig, heading: float | None,
-                 delay: float = 0.0) -> Motion:
+                 delay: float = 0.0, not_before: Sequence[float] | None = None, until: float | None = None) -> Motion:
     """How the robot really drives a polyline from where it stands (points[0]): ``delay`` seconds
     standing, a turn from its driving ``heading`` toward the first leg and at every bend (the
     turn model of ``config``), the lag of accelerating from standstill after each, and V_R on
-    the legs (3.2 [beyond]: the paper's robot moves one cell per step at V_R)."""
+    the legs (3.2 [beyond]: the paper's robot moves one cell per step at V_R).
+
+    A timed plan (:mod:`.safe_interval`) adds ``not_before``: per point, the earliest time the robot
+    drives off from it at V_R (it stands there until then, and starts from rest), and ``until``: it
+    stands at the last point until then."""
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     lag = config.speed / (2.0 * config.acceleration) if math.isfinite(config.acceleration) else 0.0
     out, times = [pts[0]], [t0]
@@ -81,7 +138,7 @@ def motion_along(points: np.ndarray, t0: float, grid: GridSpec, config: PlannerC
         times.append(t)
     still = True  # standing: the next leg starts from rest
     drive = heading
-    for a, b in itertools.pairwise(pts):
+    for k, (a, b) in enumerate(itertools.pairwise(pts)):
         leg = float(np.hypot(*(b - a)))
         if leg < 1e-9:
             continue
@@ -90,6 +147,8 @@ def motion_along(points: np.ndarray, t0: float, grid: GridSpec, config: PlannerC
         if stand > 0:
             still = True
         stand += lag if still else 0.0
+        if not_before is not None and k < len(not_before) and not_before[k] > t + stand:
+            stand = not_before[k] - t  # it waits, then starts from rest (the lag is in the wait)
         if stand > 0:
             t += stand
             out.append(a)
@@ -99,6 +158,9 @@ def motion_along(points: np.ndarray, t0: float, grid: GridSpec, config: PlannerC
         times.append(t)
         drive = direction  # the driving heading is the direction of travel, forwards or backwards
         still = False
+    if until is not None and until > t:
+        out.append(pts[-1])
+        times.append(until)
     pts_out = np.asarray(out)
     return Motion(tuple(grid.cell_of(q) for q in pts_out), pts_out, np.asarray(times))
 
@@ -112,26 +174,61 @@ def path_motion(path: Sequence[Cell], t0: float, grid: GridSpec, speed: float, d
 
 def closest_approach(a: np.ndarray, b: np.ndarray, ta: np.ndarray, tb: np.ndarray,
                      mover: MovingObstacle) -> tuple[np.ndarray, np.ndarray]:
-    """Per segment (a → b over [ta, tb]): the least robot–mover centre distance and its time."""
+    """Per segment (a → b over [ta, tb]): the least robot–mover centre distance and its time (no timing window)."""
     p0 = np.asarray(mover.position, dtype=float)
     v = np.asarray(mover.velocity, dtype=float)
-    dt = np.maximum(tb - ta, 1e-12)
-    robot_v = (b - a) / dt[:, None]
-    d0 = a - (p0 + v * (ta - mover.t)[:, None])  # relative position at the segment's start
-    w = robot_v - v  # relative velocity
-    ww = np.einsum("ij,ij->i", w, w)
-    tau = np.where(ww > 1e-18, -np.einsum("ij,ij->i", d0, w) / np.maximum(ww, 1e-18), 0.0)
-    tau = np.clip(tau, 0.0, tb - ta)
-    dist = np.linalg.norm(d0 + w * tau[:, None], axis=1)
-    return dist, ta + tau
+    return window_approach(a, b, ta, tb, p0, v, np.full(len(ta), mover.t), np.zeros(len(ta)))
 
 
 def _margins(motion: Motion, mover: MovingObstacle, robot_radius: float, safety_margin: float):
-    """Per segment of the motion: closest approach − collision distance (at the segment's end), and its time."""
+    """Per segment of the motion: the least distance to the mover's swept disc − its clearance (both at the
+    segment's end), and the time of that approach."""
     a, b = motion.points[:-1], motion.points[1:]
     ta, tb = motion.times[:-1], motion.times[1:]
-    dist, when = closest_approach(a, b, ta, tb, mover)
-    return dist - collision_distance(mover, robot_radius, safety_margin, tb - motion.times[0]), dist, when
+    ahead = tb - motion.times[0]
+    p0 = np.asarray(mover.position, dtype=float)
+    v = np.asarray(mover.velocity, dtype=float)
+    dist, when = window_approach(a, b, ta, tb, p0, v, np.full(len(ta), mover.t), timing_window(ahead))
+    return dist - clearance(mover, robot_radius, safety_margin, ahead), dist, when
+
+
+def _mover_arrays(movers: Sequence[MovingObstacle]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Positions (M, 2), velocities (M, 2), estimate times (M,) and radii (M,) of the movers."""
+    p = np.array([m.position for m in movers], dtype=float).reshape(-1, 2)
+    v = np.array([m.velocity for m in movers], dtype=float).reshape(-1, 2)
+    return p, v, np.array([m.t for m in movers], dtype=float), np.array([m.radius for m in movers], dtype=float)
+
+
+def driving_unsafe(starts: np.ndarray, ends: np.ndarray, seconds: np.ndarray, times: np.ndarray,
+                   movers: Sequence[MovingObstacle], config: PlannerConfig, t0: float, step: float,
+                   nominal: bool = False) -> np.ndarray:
+    """(E, K): a collision is predicted (3.2) on the straight drive e, starts[e] → ends[e] in seconds[e]
+    (0: standing there), begun at lattice time times[k]; the timing window widened by half the lattice
+    ``step`` (so the lattice covers the times between its points) and taken at the drive's end.
+    ``nominal``: without the timing window and the heading drift (the bare prediction: for an emergency)."""
+    a = np.asarray(starts, dtype=float).reshape(-1, 1, 1, 2)
+    b = np.asarray(ends, dtype=float).reshape(-1, 1, 1, 2)
+    times = np.asarray(times, dtype=float)
+    if not movers:
+        return np.zeros((a.shape[0], len(times)), dtype=bool)
+    p, v, tm, radius = _mover_arrays(movers)
+    dur = np.asarray(seconds, dtype=float).reshape(-1, 1, 1)
+    ta = np.broadcast_to(times[None, :, None], (a.shape[0], len(times), len(movers)))
+    ahead = ta - t0 + dur
+    scale = 0.0 if nominal else 1.0
+    dist, _ = window_approach(a, b, ta, ta + dur, p[None, None], v[None, None], tm[None, None],
+                              scale * timing_window(ahead) + step / 2.0)
+    speed = np.hypot(v[:, 0], v[:, 1])
+    need = config.robot_radius + radius + config.safety_margin + scale * speed * HEADING_DRIFT * ahead
+    return (dist < need).any(axis=2)
+
+
+def standing_unsafe(points: np.ndarray, times: np.ndarray, movers: Sequence[MovingObstacle], config: PlannerConfig,
+                    t0: float, step: float, nominal: bool = False) -> np.ndarray:
+    """(P, K): a collision is predicted (3.2) for the robot standing at point p at lattice time times[k]
+    (the timing window widened by half the lattice ``step``; ``nominal``: see :func:`driving_unsafe`)."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    return driving_unsafe(pts, pts, np.zeros(len(pts)), times, movers, config, t0, step, nominal)
 
 
 def predict(motion: Motion, movers: Sequence[MovingObstacle], robot_radius: float,
@@ -273,79 +370,3 @@ def escape(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Ce
         if margin > best_margin + 1e-9:
             best, best_margin = cell, margin
     return best, best_margin
-
-
-@dataclass(frozen=True)
-class Avoidance:
-    """What the avoidance loop (3.2) decided: the step, and what it predicted and blocked on the way."""
-
-    status: str  # "move" | "wait"
-    next_cell: Cell | None  # None unless status == "move"
-    path: tuple[Cell, ...]  # the final safe path, or (robot,) when waiting, or (robot, cell) when evading
-    temporary_obstacles: tuple[Cell, ...]  # sorted
-    predicted_collisions: tuple[PredictedCollision, ...]  # every prediction, over all (re-)plans
-    replans: int  # how many times the path was planned again after a prediction
-    evaded: bool  # True when no safe path remained and the robot stepped aside (or stayed) by predicted distance
-
-    def decision(self, subgoal: Cell | None, **extra) -> Decision:
-        """The planner's :class:`Decision` for this outcome (``extra``: e.g. MSAC's ``marked`` cells)."""
-        return Decision(status=self.status, next_cell=self.next_cell, path=self.path, subgoal=subgoal,
-                        temporary_obstacles=self.temporary_obstacles, predicted_collisions=self.predicted_collisions,
-                        replans=self.replans, evaded=self.evaded, **extra)
-
-
-def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cell, robot: Cell, path: Sequence[Cell],
-          movers: Sequence[MovingObstacle], t: float, replan: Callable[[np.ndarray], Sequence[Cell]],
-          heading: float | None = None, position: tuple[float, float] | None = None) -> Avoidance:
-    """The collision-avoidance loop of one decision (paper 3.2), shared by every planner.
-
-    ``static`` is the static blocked grid of a window of the field whose cell (0, 0)
-    is the field cell ``origin`` (the window must hold the robot's neighbours);
-    ``path`` is the planner's static path in field cells, robot first (() when it
-    has none). Collisions with the movers are predicted along the path as the
-    robot will drive it (:func:`motion_along`: from ``position``, by default its
-    cell's centre, turning from its driving ``heading`` first and at every bend);
-    the cells around each predicted collision become temporary obstacles, and
-    ``replan(blocked)`` — ``blocked`` being ``static`` plus every temporary
-    obstacle so far, in window coordinates — returns the next path in field
-    cells (() when there is none), ``config.max_replans`` times at most. The
-    first path with no predicted collision is taken. With none left the robot
-    waits where it stands when that is predicted safe for WAIT_HORIZON
-    seconds; else it escapes (:func:`escape`): backs away along its heading,
-    drives to a neighbour or two cells straight on, or stands, whichever keeps
-    the largest predicted margin from every mover.
-    """
-    c = config
-    current = tuple(path)
-    if not movers and current:
-        return Avoidance("move", current[1], current, (), (), 0, False)
-    here = np.asarray(grid.center(robot) if position is None else position, dtype=float)
-    temporary: set[Cell] = set()
-    collisions: list[PredictedCollision] = []
-    replans = 0
-    while current:
-        points = np.vstack([here[None, :], grid.centers(np.asarray(current[1:]).reshape(-1, 2))])
-        found = predict(motion_along(points, t, grid, c, heading), movers, c.robot_radius, c.safety_margin)
-        if not found:
-            return Avoidance("move", current[1], current, tuple(sorted(temporary)), tuple(collisions), replans, False)
-        collisions.extend(found)
-        if replans >= c.max_replans:
-            break
-        for col in found:  # the predicted collision cells become static obstacles for this decision
-            temporary |= temporary_obstacles(col, movers[col.mover], grid, c.robot_radius, c.safety_margin, robot)
-        blocked = static.copy()
-        for i, j in temporary:
-            i, j = i - origin[0], j - origin[1]
-            if 0 <= i < blocked.shape[0] and 0 <= j < blocked.shape[1]:
-                blocked[i, j] = True
-        replans += 1
-        current = tuple(replan(blocked))
-
-    # No collision-free path: wait where it stands if that is safe, else escape.
-    seen = (tuple(sorted(temporary)), tuple(collisions), replans)
-    if waiting_is_safe(robot, t, WAIT_HORIZON, movers, grid, c.robot_radius, c.safety_margin, tuple(here)):
-        return Avoidance("wait", None, (robot,), *seen, False)
-    best, _ = escape(c, grid, static, origin, robot, movers, t, heading, tuple(here))
-    if best == robot:
-        return Avoidance("wait", None, (robot,), *seen, True)
-    return Avoidance("move", best, (robot, best), *seen, True)

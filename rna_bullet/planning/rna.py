@@ -29,7 +29,7 @@ import numpy as np
 from ..grid import Cell, GridSpec, field_edge, inflate_except_goal, inflation_cells, inflation_offsets
 from .base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
 from .msac import MSACResult, msac_in_vd
-from .prediction import avoid
+from .avoidance import Commitment, avoid
 from .subgoal import DistanceField, LocalView, Subgoal, local_view, memory_subgoal, paper_subgoal, window
 
 
@@ -68,6 +68,7 @@ class RNAPlanner:
         self._h_memory: np.ndarray | None = None  # the memory grid h was last brought up to date with
         self._h_occupied: np.ndarray | None = None
         self._h_blocked: np.ndarray | None = None
+        self.commitment = Commitment()  # the timed plan it follows among movers (planning/avoidance.py)
 
     @property
     def h(self) -> DistanceField | None:
@@ -177,5 +178,12 @@ class RNAPlanner:
             marked = res.marked
             return res.path
 
-        out = avoid(c, self.grid, static, view.origin, robot, res.path, movers, t, replan, heading, position)
+        def cost_to_go() -> np.ndarray:
+            """h on the window (rna): the timed plan's distance to the goal, the same at every decision."""
+            shape = static.shape
+            ii, jj = np.meshgrid(np.arange(shape[0]) + view.origin[0], np.arange(shape[1]) + view.origin[1], indexing="ij")
+            return self._h.values(np.stack([ii.ravel(), jj.ravel()], axis=1)).reshape(shape)
+
+        out = avoid(c, self.grid, static, view.origin, robot, res.path, movers, t, replan, heading, position,
+                    cost_to_go=cost_to_go if self.memory else None, vd=view.vd, goal=goal, commitment=self.commitment)
         return out.decision(target, marked=marked)

@@ -22,6 +22,8 @@ def decision_line(number: int, t: float, cell, decision) -> str:
         what += f" -> {tuple(int(v) for v in decision.next_cell)}"
     if decision.evaded:
         what += " (evading)"
+    if getattr(decision, "timed", False):
+        what += f" (timed: {' '.join(str(tuple(int(v) for v in c)) for c in decision.path[1:]) or 'standing'})"
     subgoal = "-" if decision.subgoal is None else str(tuple(int(v) for v in decision.subgoal))
     predicted = len(decision.predicted_collisions)
     extra = f" (replans {decision.replans})" if decision.replans else ""

@@ -20,7 +20,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..constants import PHYSICS_HZ
-from ..control.pure_pursuit import ControllerState, PurePursuitConfig, pure_pursuit
+from ..control.pure_pursuit import ControllerState, PurePursuitConfig, face, pure_pursuit
 from ..episode import CommandError, Judgement, Route, RunConfig, Velocity, Verdict, WheelSpeeds
 from ..planning.base import PlannerConfig, TurnModel
 from ..robot_model import RobotModel
@@ -127,7 +127,10 @@ class PhysicsBackend:
             robot.drive(0.0, 0.0)
             return
         if cmd.target is None and math.dist(pose[:2], cmd.points[-1]) < min(self.config.hold_tolerance, 0.4 * self.world.cell):
-            robot.drive(0.0, 0.0)
+            omega = 0.0
+            if cmd.face is not None:
+                omega, self.controller_state = face(pose, cmd.face, self.control, self.controller_state)
+            robot.drive(0.0, omega)
             return
         v, omega, self.controller_state = pure_pursuit(pose, cmd.points, self.control, self.controller_state, known=cmd.known)
         robot.drive(v, omega)

@@ -1,0 +1,272 @@
+"""The avoidance loop of one decision (paper Section 3.2), shared by every planner.
+
+1. **[paper]** Collisions are predicted along the planner's static path as the robot will
+   drive it; the cells around each predicted collision become temporary obstacles and the
+   planner plans again (the re-plan is the planner's own, handed in), a few times at most.
+   **[beyond]** A path is taken only when it is predicted clear for the whole plan horizon,
+   standing at its end after arriving included (the goal excepted): a path that ends where
+   movers will meet leads into a trap.
+2. **[beyond] A timed plan** (:mod:`.safe_interval`) when no such path remains: waiting,
+   turning and driving through the window among the predicted movers, the estimated
+   arrival at the goal least, ending only where the robot can stop safely.
+3. **[beyond] Commitment.** The timed plan is kept from one decision to the next while
+   the new prediction says it is still clear, and only then: a plan does not flip to
+   another side because that became slightly better. When its remaining horizon runs
+   short, a new one is searched, the old one's next step preferred by ``HYSTERESIS``
+   seconds.
+4. With no clear plan at all: wait where it stands when that is predicted safe for
+   WAIT_HORIZON seconds, else escape (:func:`.prediction.escape`, the largest margin).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..grid import Cell, GridSpec, move_graph
+from .base import Decision, MovingObstacle, PlannerConfig, PredictedCollision
+from .prediction import WAIT_HORIZON, escape, motion_along, predict, temporary_obstacles, waiting_is_safe
+from .safe_interval import SafeIntervalSearch, TimedPlan
+
+#: Seconds a path or a timed plan must be predicted clear (with standing at its end): the robot's own
+#: look-ahead for movers; it covers the visual domain's reach at V_R on the default grid.
+PLAN_HORIZON = 4.0
+#: Seconds between the times a timed plan may start a drive at; the prediction is widened by half of it.
+LATTICE = 0.1
+#: Seconds a timed plan must be able to stand where it ends on the window's ring.
+SETTLE = 1.0
+#: A committed plan is searched anew when less than this many seconds of it remain.
+RENEW = 2.0
+#: Seconds of estimated arrival a new plan must gain to change the committed plan's next step.
+HYSTERESIS = 1.0
+
+
+@dataclass
+class Commitment:
+    """What a planner committed to at its last decision (its own record, one per planner): the timed plan it
+    follows, and the cell it stepped to (its own: it waited)."""
+
+    plan: TimedPlan | None = None
+    step: Cell | None = None
+
+
+@dataclass(frozen=True)
+class Avoidance:
+    """What the avoidance loop (3.2) decided: the step, and what it predicted and blocked on the way."""
+
+    status: str  # "move" | "wait"
+    next_cell: Cell | None  # None unless status == "move"
+    path: tuple[Cell, ...]  # the final safe path, or (robot,) when waiting, or (robot, cell) when evading
+    temporary_obstacles: tuple[Cell, ...]  # sorted
+    predicted_collisions: tuple[PredictedCollision, ...]  # every prediction, over all (re-)plans
+    replans: int  # how many times the path was planned again after a prediction
+    evaded: bool  # True when no safe path remained and the robot stepped aside (or stayed) by predicted distance
+    timed: bool = False  # the step of a timed plan (its path: the plan's cells to its first wait)
+    plan: TimedPlan | None = field(default=None, compare=False)
+
+    def decision(self, subgoal: Cell | None, **extra) -> Decision:
+        """The planner's :class:`Decision` for this outcome (``extra``: e.g. MSAC's ``marked`` cells)."""
+        return Decision(status=self.status, next_cell=self.next_cell, path=self.path, subgoal=subgoal,
+                        temporary_obstacles=self.temporary_obstacles, predicted_collisions=self.predicted_collisions,
+                        replans=self.replans, evaded=self.evaded, timed=self.timed, **extra)
+
+
+def window_distances(static: np.ndarray, target: Cell, neighbourhood: int) -> np.ndarray:
+    """Metres-free grid distances (in cells) from every window cell to ``target`` (window coordinates) on ``static``."""
+    from scipy.sparse.csgraph import dijkstra
+
+    nx, ny = static.shape
+    blocked = static.copy()
+    blocked[target] = False
+    graph = move_graph(blocked, neighbourhood)
+    return dijkstra(graph.T, indices=target[0] * ny + target[1]).reshape(nx, ny)
+
+
+def _clear_over_horizon(points: np.ndarray, t: float, grid: GridSpec, config: PlannerConfig, heading: float | None,
+                        movers: Sequence[MovingObstacle], stand_until: float | None) -> tuple[PredictedCollision, ...]:
+    motion = motion_along(points, t, grid, config, heading, until=stand_until)
+    return predict(motion, movers, config.robot_radius, config.safety_margin)
+
+
+def _natural_stand(config: PlannerConfig, drive: float | None, a: np.ndarray, b: np.ndarray, still: bool) -> float:
+    """Seconds the robot stands at a before it drives off toward b at V_R: its turn, and the start from rest."""
+    turn = config.turn
+    stand = turn.seconds(turn.angle(drive, math.atan2(b[1] - a[1], b[0] - a[0]))) if drive is not None else 0.0
+    lag = config.speed / (2.0 * config.acceleration) if math.isfinite(config.acceleration) else 0.0
+    return stand + (lag if still or stand > 0 else 0.0)
+
+
+def _rest_of(plan: TimedPlan, robot: Cell, here: np.ndarray) -> tuple[np.ndarray, np.ndarray, tuple[Cell, ...]] | None:
+    """The rest of a committed plan from where the robot stands (points, not-before times, cells), or None when
+    the robot is not on it (pushed off, or past its end)."""
+    if robot not in plan.cells:
+        return None
+    i = len(plan.cells) - 1 - plan.cells[::-1].index(robot)
+    if i + 1 >= len(plan.cells):
+        return None
+    points = np.vstack([here[None, :], plan.points[i + 1:]])
+    return points, plan.leaves[i:-1], (robot, *plan.cells[i + 1:])
+
+
+def _step_of(plan_points: np.ndarray, not_before: np.ndarray, cells: tuple[Cell, ...], t: float, config: PlannerConfig,
+             heading: float | None, robot: Cell) -> tuple[str, tuple[Cell, ...]]:
+    """What the loop does now on a timed plan: wait where it stands, or drive along its cells to the first wait."""
+    if not_before[0] > t + _natural_stand(config, heading, plan_points[0], plan_points[1], True) + LATTICE / 2:
+        return "wait", (robot, cells[1])  # it waits where it stands, turned toward the cell it drives to next
+    keep = [cells[0], cells[1]]
+    drive = math.atan2(*(plan_points[1] - plan_points[0])[::-1])
+    clock = t + _natural_stand(config, heading, plan_points[0], plan_points[1], True) + \
+        float(np.hypot(*(plan_points[1] - plan_points[0]))) / config.speed
+    for k in range(1, len(plan_points) - 1):
+        a, b = plan_points[k], plan_points[k + 1]
+        natural = _natural_stand(config, drive, a, b, False)
+        if not_before[k] > clock + natural + LATTICE / 2:
+            break  # it waits there: the route ends there
+        keep.append(cells[k + 1])
+        clock = max(clock + natural, not_before[k]) + float(np.hypot(*(b - a))) / config.speed
+        drive = math.atan2(b[1] - a[1], b[0] - a[0])
+    return "move", tuple(keep)
+
+
+def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cell, robot: Cell, path: Sequence[Cell],
+          movers: Sequence[MovingObstacle], t: float, replan: Callable[[np.ndarray], Sequence[Cell]],
+          heading: float | None = None, position: tuple[float, float] | None = None, *,
+          cost_to_go: Callable[[], np.ndarray] | None = None, vd: np.ndarray | None = None, goal: Cell | None = None,
+          commitment: Commitment | None = None) -> Avoidance:
+    """The collision-avoidance loop of one decision (module docstring), shared by every planner.
+
+    ``static`` is the static blocked grid of a window of the field whose cell (0, 0)
+    is the field cell ``origin`` (the window must hold the robot's neighbours);
+    ``path`` is the planner's static path in field cells, robot first (() when it
+    has none). Collisions with the movers are predicted along the path as the
+    robot will drive it (:func:`.prediction.motion_along`: from ``position``, by default its
+    cell's centre, turning from its driving ``heading`` first and at every bend);
+    the cells around each predicted collision become temporary obstacles, and
+    ``replan(blocked)`` — ``blocked`` being ``static`` plus every temporary
+    obstacle so far, in window coordinates — returns the next path in field
+    cells (() when there is none), ``config.max_replans`` times at most.
+
+    The timed plan's cost to go is ``cost_to_go()`` (the window's distances to the goal in cells;
+    by default the window's own to the path's last cell), its ring the window cells outside
+    ``vd`` (by default the window's border), ``goal`` the goal's field cell; ``commitment``
+    the planner's own record of the plan it follows (None: no timed plans, the paper's loop
+    with waiting and escapes only).
+    """
+    c = config
+    current = tuple(path)
+    if not movers and current:
+        if commitment is not None:
+            commitment.plan, commitment.step = None, current[1]
+        return Avoidance("move", current[1], current, (), (), 0, False)
+    here = np.asarray(grid.center(robot) if position is None else position, dtype=float)
+    timed = commitment is not None
+
+    # A committed timed plan is kept while it is predicted clear and has time left.
+    if timed and commitment.plan is not None:
+        plan = commitment.plan
+        rest = _rest_of(plan, robot, here)
+        if rest is not None and plan.clear and (plan.leaves[-1] - t >= RENEW or plan.cells[-1] == goal) \
+                and _plan_is_clear(rest, plan, static, origin, t, grid, c, heading, movers):
+            status, step = _step_of(*rest, t, c, heading, robot)
+            return _timed_outcome(status, step, robot, (), (), 0, plan, commitment)
+        commitment.plan = None
+
+    temporary: set[Cell] = set()
+    collisions: list[PredictedCollision] = []
+    replans = 0
+    while current:
+        points = np.vstack([here[None, :], grid.centers(np.asarray(current[1:]).reshape(-1, 2))])
+        stand_until = None if (not timed or current[-1] == goal) else t + PLAN_HORIZON
+        found = predict(motion_along(points, t, grid, c, heading, until=stand_until), movers, c.robot_radius,
+                        c.safety_margin)
+        if not found:
+            if timed:
+                commitment.step = current[1]
+            return Avoidance("move", current[1], current, tuple(sorted(temporary)), tuple(collisions), replans, False)
+        collisions.extend(found)
+        if replans >= c.max_replans:
+            break
+        for col in found:  # the predicted collision cells become static obstacles for this decision
+            temporary |= temporary_obstacles(col, movers[col.mover], grid, c.robot_radius, c.safety_margin, robot)
+        blocked = static.copy()
+        for i, j in temporary:
+            i, j = i - origin[0], j - origin[1]
+            if 0 <= i < blocked.shape[0] and 0 <= j < blocked.shape[1]:
+                blocked[i, j] = True
+        replans += 1
+        current = tuple(replan(blocked))
+    seen = (tuple(sorted(temporary)), tuple(collisions), replans)
+
+    if timed:
+        plan = _timed_plan(c, grid, static, origin, robot, here, heading, movers, t, path, cost_to_go, vd, goal,
+                           commitment.step)
+        if plan is not None:
+            rest = _rest_of(plan, robot, here)
+            if rest is None:  # it stands where it is to the end of the plan
+                return _timed_outcome("wait", (robot,), robot, *seen, plan, commitment)
+            status, step = _step_of(*rest, t, c, heading, robot)
+            return _timed_outcome(status, step, robot, *seen, plan, commitment)
+
+    # No collision-free plan: wait where it stands if that is safe, else escape.
+    if waiting_is_safe(robot, t, WAIT_HORIZON, movers, grid, c.robot_radius, c.safety_margin, tuple(here)):
+        return Avoidance("wait", None, (robot,), *seen, False)
+    best, _ = escape(c, grid, static, origin, robot, movers, t, heading, tuple(here))
+    if best == robot:
+        return Avoidance("wait", None, (robot,), *seen, True)
+    return Avoidance("move", best, (robot, best), *seen, True)
+
+
+def _timed_outcome(status: str, step: tuple[Cell, ...], robot: Cell, temporary, collisions, replans: int,
+                   plan: TimedPlan, commitment: Commitment) -> Avoidance:
+    commitment.plan = plan
+    commitment.step = step[1] if status == "move" else robot
+    if status == "wait":
+        return Avoidance("wait", None, step, tuple(temporary), tuple(collisions), replans, False, True, plan)
+    return Avoidance("move", step[1], step, tuple(temporary), tuple(collisions), replans, False, True, plan)
+
+
+def _plan_is_clear(rest, plan: TimedPlan, static: np.ndarray, origin: Cell, t: float, grid: GridSpec,
+                   config: PlannerConfig, heading: float | None, movers: Sequence[MovingObstacle]) -> bool:
+    """Is the rest of a committed plan still on free cells of the window and predicted clear to its end?"""
+    points, not_before, cells = rest
+    for cell in cells[1:]:
+        i, j = cell[0] - origin[0], cell[1] - origin[1]
+        if not (0 <= i < static.shape[0] and 0 <= j < static.shape[1]) or static[i, j]:
+            return False
+    motion = motion_along(points, t, grid, config, heading, not_before=not_before, until=plan.leaves[-1])
+    return not predict(motion, movers, config.robot_radius, config.safety_margin)
+
+
+def _timed_plan(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cell, robot: Cell, here: np.ndarray,
+                heading: float | None, movers: Sequence[MovingObstacle], t: float, path: Sequence[Cell],
+                cost_to_go: Callable[[], np.ndarray] | None, vd: np.ndarray | None, goal: Cell | None,
+                prefer: Cell | None) -> TimedPlan | None:
+    """The safe-interval search's plan from where the robot stands, or None."""
+    if cost_to_go is not None:
+        distances = cost_to_go()
+    else:
+        if not path:
+            return None
+        target = (path[-1][0] - origin[0], path[-1][1] - origin[1])
+        if not (0 <= target[0] < static.shape[0] and 0 <= target[1] < static.shape[1]):
+            return None
+        distances = window_distances(static, target, config.neighbourhood)
+    if vd is None:
+        ring = np.zeros(static.shape, dtype=bool)
+        ring[[0, -1], :] = ring[:, [0, -1]] = True
+    else:
+        ring = ~vd
+    goal_in = None
+    if goal is not None and 0 <= goal[0] - origin[0] < static.shape[0] and 0 <= goal[1] - origin[1] < static.shape[1]:
+        goal_in = goal
+    search = SafeIntervalSearch(config, grid, static, origin, movers, t, PLAN_HORIZON, LATTICE)
+    plan = search.plan(robot, here, heading, distances * config.cell, ring, goal_in, SETTLE, prefer, HYSTERESIS)
+    if plan is not None and plan.clear:
+        return plan
+    # None is clear with the timing window: an emergency. The bare prediction's plan, clear or clear longest.
+    bare = SafeIntervalSearch(config, grid, static, origin, movers, t, PLAN_HORIZON, LATTICE, nominal=True)
+    nominal = bare.plan(robot, here, heading, distances * config.cell, ring, goal_in, SETTLE, prefer, HYSTERESIS)
+    return nominal if nominal is not None else plan

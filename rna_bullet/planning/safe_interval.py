@@ -1,0 +1,258 @@
+"""Safe-interval search: a timed path through the window among predicted movers (3.2 [beyond]).
+
+The paper answers a predicted collision by blocking its cells for one decision and planning
+again in space only. Among movers as fast as the robot that fails both ways: the detour is
+cut by another mover, or every detour is and the robot stands where it will be hit. This
+search plans in space *and time*: SIPP, safe-interval path planning (Phillips and Likhachev,
+ICRA 2011), on the window's cells. A cell's *safe intervals* are the stretches of the
+horizon during which the robot may stand on its centre with no collision predicted (the one
+prediction of :mod:`.prediction`). A state is a cell and the safe interval it was reached
+in, at the earliest time (the direction it drove in is kept for the next turn). From a
+state the robot may stand (inside the interval: waiting, turning as the turn model says,
+accelerating from rest) and drive to a neighbour; a drive is taken only when its whole
+traversal is predicted clear. Drives start on a lattice of ``step`` seconds, and the
+prediction is widened by half a step, so the lattice misses nothing between its points.
+
+The cost is the estimated arrival at the goal: when the plan reaches its last state plus
+the planner's distance to the goal from there at V_R (a lower bound: A*). A plan ends at the
+horizon, at the goal, or on the window's ring once standing there stays safe for
+``settle`` seconds: only in a state the robot can stop in. A state from which every
+continuation is predicted to collide within the horizon is therefore never part of a plan
+(the inevitable collision states of Fraichard and Asama, 2004, as far as the prediction
+sees). When no plan is clear to the end, the search has seen every state the robot can
+reach, and it returns the one that keeps the robot clear longest (``TimedPlan.clear_until``).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..grid import GridSpec, moves
+from .base import Cell, MovingObstacle, PlannerConfig
+from .prediction import driving_unsafe, standing_unsafe
+
+
+@dataclass(frozen=True)
+class TimedPlan:
+    """A timed path. The robot stands at points[k] until ``leaves[k]`` (turning, waiting, accelerating),
+    then drives at V_R to points[k + 1]; ``leaves[-1]`` is when the plan ends, standing at its last point."""
+
+    cells: tuple[Cell, ...]  # field cells of the points: the robot's first
+    points: np.ndarray  # (n, 2) metres: where the robot stands, then cell centres
+    leaves: np.ndarray  # (n,) absolute times
+    cost: float  # estimated arrival at the goal, absolute time
+    t0: float  # when the plan starts (the decision's time)
+    clear_until: float  # absolute time up to which it is predicted clear (the horizon's end when it is clear throughout)
+    horizon_end: float  # the horizon's end
+
+    @property
+    def clear(self) -> bool:
+        """Predicted clear to the end of the horizon (not only the least bad)."""
+        return self.clear_until >= self.horizon_end - 1e-9
+
+
+@dataclass
+class _Node:
+    cell: Cell  # window coordinates
+    direction: int  # index into the moves; -1: the robot's own heading (the start)
+    t: float  # arrival time
+    moving: bool  # arrived driving: a straight continuation needs no start from rest
+    parent: _Node | None
+    leave: float  # when the robot started driving from the parent at V_R (the start: nan)
+    first: Cell | None  # the cell of the plan's first drive (None: none yet)
+    end: float = math.nan  # a plan ending here stands until this time (nan: not an end)
+
+
+class SafeIntervalSearch:
+    """The safe intervals of one decision's window (computed once), and :meth:`plan` from the robot's state."""
+
+    def __init__(self, config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cell,
+                 movers: Sequence[MovingObstacle], t0: float, horizon: float, step: float, nominal: bool = False):
+        self.c, self.static, self.origin, self.nominal = config, static, origin, nominal
+        self.movers, self.t0, self.step = movers, t0, step
+        self.k_max = max(1, int(math.ceil(horizon / step - 1e-9)))
+        self.end = t0 + self.k_max * step
+        self.times = t0 + step * np.arange(self.k_max + 1)
+        nx, ny = static.shape
+        ii, jj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+        self.centres = grid.centers(np.stack([ii.ravel(), jj.ravel()], axis=1) + np.asarray(origin)).reshape(nx, ny, 2)
+        safe = ~standing_unsafe(self.centres.reshape(-1, 2), self.times, movers, config, t0, step, nominal)
+        self.safe = safe.reshape(nx, ny, -1) & ~static[:, :, None]
+        rises = self.safe & ~np.concatenate([np.zeros((nx, ny, 1), dtype=bool), self.safe[:, :, :-1]], axis=2)
+        self.interval = np.where(self.safe, np.cumsum(rises, axis=2) - 1, -1)
+        # the last lattice time of the run of safe times each lattice time belongs to (-1: unsafe then)
+        self.safe_until = np.full(self.safe.shape, -1, dtype=np.int64)
+        self.safe_until[:, :, -1] = np.where(self.safe[:, :, -1], self.k_max, -1)
+        for k in range(self.k_max - 1, -1, -1):
+            self.safe_until[:, :, k] = np.where(self.safe[:, :, k], np.maximum(self.safe_until[:, :, k + 1], k), -1)
+        self.moves = moves(config.neighbourhood)
+        self.directions = [math.atan2(dj, di) for di, dj in self.moves]
+        self.lag = config.speed / (2.0 * config.acceleration) if math.isfinite(config.acceleration) else 0.0
+        self._drives: dict[Cell, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.expanded = 0
+
+    def _k(self, t: float) -> int:
+        """The lattice index nearest to time t."""
+        return int(round((t - self.t0) / self.step))
+
+    def _allowed(self, cell: Cell, di: int, dj: int) -> bool:
+        nx, ny = self.static.shape
+        i, j = cell[0] + di, cell[1] + dj
+        if not (0 <= i < nx and 0 <= j < ny) or self.static[i, j]:
+            return False
+        return not (di and dj) or not (self.static[cell[0] + di, cell[1]] or self.static[cell[0], cell[1] + dj])
+
+    def _drive_rows(self, cell: Cell, start: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For each move from ``cell``: the drive's start point, its seconds at V_R, and (moves, K + 1) True where
+        driving it from lattice time k on is predicted clear. ``start``: the robot's own position (not cached)."""
+        if start is None and cell in self._drives:
+            return self._drives[cell]
+        a = self.centres[cell] if start is None else np.asarray(start, dtype=float)
+        nx, ny = self.static.shape
+        ends = np.array([self.centres[min(max(cell[0] + di, 0), nx - 1), min(max(cell[1] + dj, 0), ny - 1)]
+                         for di, dj in self.moves])
+        seconds = np.hypot(*(ends - a).T) / self.c.speed
+        clear = ~driving_unsafe(np.broadcast_to(a, ends.shape), ends, seconds, self.times, self.movers, self.c, self.t0,
+                                self.step, self.nominal)
+        out = (a, seconds, clear)
+        if start is None:
+            self._drives[cell] = out
+        return out
+
+    def plan(self, robot: Cell, position, heading: float | None, cost_to_go: np.ndarray, ring: np.ndarray,
+             goal: Cell | None, settle: float, prefer: Cell | None = None, hysteresis: float = 0.0) -> TimedPlan | None:
+        """The timed plan of least estimated arrival from where the robot stands (``position`` in field cell
+        ``robot``, driving heading ``heading``; at rest); when none is clear to the horizon's end, the one clear
+        longest; None when the robot cannot even get away.
+
+        ``cost_to_go``: the window's metres to the goal (inf: no way); ``ring``: the window cells a plan may
+        end on after ``settle`` seconds of safe standing; ``goal``: the goal's field cell (a plan ends there);
+        ``prefer``: the field cell of the step the robot is committed to (its own cell: standing), which
+        every other first step pays ``hysteresis`` seconds to replace.
+        """
+        speed, turn = self.c.speed, self.c.turn
+        here = np.asarray(position, dtype=float)
+        start = self._window(robot)
+        goal_w = None if goal is None else self._window(goal)
+        prefer_w = None if prefer is None else self._window(prefer)
+        here_safe = ~standing_unsafe(here[None, :], self.times, self.movers, self.c, self.t0, self.step, self.nominal)[0]
+
+        def penalty(first: Cell | None) -> float:
+            return 0.0 if prefer_w is None or (first if first is not None else start) == prefer_w else hysteresis
+
+        heap: list = []
+        tie = 0
+
+        def push(node: _Node, f: float) -> None:
+            nonlocal tie
+            tie += 1
+            heapq.heappush(heap, (f + penalty(node.first), -node.t, tie, node))
+
+        push(_Node(start, -1, self.t0, False, None, math.nan, None), 0.0)
+        closed: set = set()
+        longest: tuple[float, float, _Node] | None = None  # (clear until, -f, a node standing until then)
+        while heap:
+            f, _, _, node = heapq.heappop(heap)
+            if not math.isnan(node.end):
+                return self._unwind(node, f, here, self.end)
+            cell, root = node.cell, node.parent is None
+            k0 = self._k(node.t)
+            if k0 > self.k_max:
+                continue
+            row = here_safe if root else self.safe[cell]
+            iv = -2 if root else int(self.interval[cell][k0])
+            key = (cell, iv if iv >= 0 else (iv, k0, node.direction))
+            if key in closed:
+                continue
+            closed.add(key)
+            self.expanded += 1
+            h = float(cost_to_go[cell])
+            if not root and cell == goal_w:
+                push(self._end(node, node.t), node.t)
+                continue
+            # the last lattice time it may stand here from its arrival on (k0 - 1: it may not stop)
+            until = k0 - 1
+            while until < self.k_max and row[until + 1]:
+                until += 1
+            stands_to = self.t0 + until * self.step
+            if until >= k0 and (longest is None or (stands_to - penalty(node.first), -f) > longest[:2]):
+                longest = (stands_to - penalty(node.first), -f, self._end(node, stands_to))
+            if until >= self.k_max:
+                push(self._end(node, self.end), self.end + h / speed)
+            elif not root and ring[cell] and stands_to >= node.t + settle - 1e-9:
+                push(self._end(node, node.t + settle), node.t + h / speed)
+            self._expand(node, push, row, until, cost_to_go, here if root else None, heading if root else None, turn, speed)
+        if longest is None:
+            return None
+        return self._unwind(longest[2], -longest[1], here, longest[2].end)
+
+    def _expand(self, node: _Node, push, row: np.ndarray, until: int, cost_to_go: np.ndarray, here, heading,
+                turn, speed: float) -> None:
+        """Push every drive from the node: to each free neighbour, the earliest clear one into each safe
+        interval of the neighbour (waiting first if it must), and one that passes through."""
+        cell, root = node.cell, node.parent is None
+        k0 = self._k(node.t)
+        a, seconds, clear = self._drive_rows(cell, here)
+        drive = heading if root else self.directions[node.direction]
+        for m, (di, dj) in enumerate(self.moves):
+            if not self._allowed(cell, di, dj):
+                continue
+            nb = (cell[0] + di, cell[1] + dj)
+            h_nb = float(cost_to_go[nb])
+            if not math.isfinite(h_nb):
+                continue
+            b = self.centres[nb]
+            stand = turn.seconds(turn.angle(drive, math.atan2(b[1] - a[1], b[0] - a[0]))) if drive is not None else 0.0
+            straight = node.moving and stand == 0.0
+            # The earliest drive at V_R: at once straight on, else after turning and the start from rest; later ones
+            # (waiting first) start from rest too, on the lattice. It must be able to stand until then (the start
+            # excepted: it must get away even when standing is unsafe).
+            go = node.t if straight else node.t + stand + self.lag
+            k_go = self._k(go)
+            if not (straight or root) and k_go > until:
+                continue
+            first = node.first if node.first is not None else (nb[0] + self.origin[0], nb[1] + self.origin[1])
+            seen: set = set()
+            for k in [k_go, *range(max(k_go + 1, self._k(node.t + stand + self.lag)), until + 1)]:
+                leave = go if k == k_go else self.t0 + k * self.step
+                arrive = leave + seconds[m]
+                if k > self.k_max or self._k(arrive) > self.k_max:  # it drives on beyond the horizon
+                    if k > self.k_max or clear[m, k]:
+                        push(_Node(nb, m, arrive, True, node, leave, first, end=arrive), arrive + h_nb / speed)
+                    break
+                if not clear[m, k]:
+                    continue
+                iv = int(self.interval[nb][self._k(arrive)])
+                if iv in seen:
+                    continue
+                seen.add(iv)  # the earliest arrival in each safe interval (-1: passing through, once)
+                push(_Node(nb, m, arrive, True, node, leave, first), arrive + h_nb / speed)
+
+    @staticmethod
+    def _end(node: _Node, until: float) -> _Node:
+        """A plan's end: standing at the node's cell until ``until``."""
+        return _Node(node.cell, node.direction, until, False, node, until, node.first, end=until)
+
+    def _unwind(self, final: _Node, cost: float, here: np.ndarray, clear_until: float) -> TimedPlan:
+        chain = []
+        node = final.parent if final.cell == final.parent.cell and final.leave == final.end and final.moving is False \
+            else final
+        while node is not None:
+            chain.append(node)
+            node = node.parent
+        chain.reverse()
+        cells = tuple(self._field(n.cell) for n in chain)
+        points = np.asarray([here] + [self.centres[n.cell] for n in chain[1:]], dtype=float)
+        leaves = np.asarray([n.leave for n in chain[1:]] + [final.end], dtype=float)
+        return TimedPlan(cells, points, leaves, cost, self.t0, clear_until, self.end)
+
+    def _window(self, cell: Cell) -> Cell:
+        return (cell[0] - self.origin[0], cell[1] - self.origin[1])
+
+    def _field(self, cell: Cell) -> Cell:
+        return (int(cell[0] + self.origin[0]), int(cell[1] + self.origin[1]))
