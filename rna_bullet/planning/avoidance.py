@@ -28,7 +28,7 @@ import numpy as np
 
 from ..grid import Cell, GridSpec, move_graph
 from .base import Decision, MovingObstacle, PlannerConfig, PredictedCollision
-from .prediction import WAIT_HORIZON, escape, motion_along, predict, temporary_obstacles, waiting_is_safe
+from .prediction import BARE, COMFORT, NORMAL, WAIT_HORIZON, escape, motion_along, predict, temporary_obstacles, waiting_is_safe
 from .safe_interval import SafeIntervalSearch, TimedPlan
 
 #: Seconds a path or a timed plan must be predicted clear (with standing at its end): the robot's own
@@ -42,6 +42,10 @@ SETTLE = 1.0
 RENEW = 2.0
 #: Seconds of estimated arrival a new plan must gain to change the committed plan's next step.
 HYSTERESIS = 1.0
+#: Cells: the robot is at a plan's point when this near it (the loop decides 0.1 m before a cell's centre), and
+#: on a leg while this near its line.
+ARRIVED = 0.3
+ON_LEG = 0.35
 
 
 @dataclass
@@ -50,6 +54,7 @@ class Commitment:
     follows, and the cell it stepped to (its own: it waited)."""
 
     plan: TimedPlan | None = None
+    leg: int = 0  # the plan's leg the robot is on: from point leg to the next
     step: Cell | None = None
 
 
@@ -99,16 +104,22 @@ def _natural_stand(config: PlannerConfig, drive: float | None, a: np.ndarray, b:
     return stand + (lag if still or stand > 0 else 0.0)
 
 
-def _rest_of(plan: TimedPlan, robot: Cell, here: np.ndarray) -> tuple[np.ndarray, np.ndarray, tuple[Cell, ...]] | None:
-    """The rest of a committed plan from where the robot stands (points, not-before times, cells), or None when
-    the robot is not on it (pushed off, or past its end)."""
-    if robot not in plan.cells:
+def _rest_of(plan: TimedPlan, leg: int, here: np.ndarray, cell: float
+             ) -> tuple[tuple[np.ndarray, np.ndarray, tuple[Cell, ...]], int] | None:
+    """The rest of a committed plan from where the robot stands (points, not-before times, cells) and the leg it
+    is on (it drives from point ``leg`` to the next), or None when it is not on the plan any more (pushed off,
+    or past its end). The loop decides again as the robot nears the next point: then the next leg is on."""
+    if leg + 1 < len(plan.points) and math.dist(here, plan.points[leg + 1]) <= ARRIVED * cell:
+        leg += 1
+    if leg + 1 >= len(plan.points):
         return None
-    i = len(plan.cells) - 1 - plan.cells[::-1].index(robot)
-    if i + 1 >= len(plan.cells):
+    a, b = plan.points[leg], plan.points[leg + 1]
+    d = b - a
+    u = float(np.clip(np.dot(here - a, d) / max(float(np.dot(d, d)), 1e-12), 0.0, 1.0))
+    if math.dist(here, a + u * d) > ON_LEG * cell:
         return None
-    points = np.vstack([here[None, :], plan.points[i + 1:]])
-    return points, plan.leaves[i:-1], (robot, *plan.cells[i + 1:])
+    points = np.vstack([here[None, :], plan.points[leg + 1:]])
+    return (points, plan.leaves[leg:-1], (plan.cells[leg], *plan.cells[leg + 1:])), leg
 
 
 def _step_of(plan_points: np.ndarray, not_before: np.ndarray, cells: tuple[Cell, ...], t: float, config: PlannerConfig,
@@ -116,7 +127,7 @@ def _step_of(plan_points: np.ndarray, not_before: np.ndarray, cells: tuple[Cell,
     """What the loop does now on a timed plan: wait where it stands, or drive along its cells to the first wait."""
     if not_before[0] > t + _natural_stand(config, heading, plan_points[0], plan_points[1], True) + LATTICE / 2:
         return "wait", (robot, cells[1])  # it waits where it stands, turned toward the cell it drives to next
-    keep = [cells[0], cells[1]]
+    keep = [robot, cells[1]]
     drive = math.atan2(*(plan_points[1] - plan_points[0])[::-1])
     clock = t + _natural_stand(config, heading, plan_points[0], plan_points[1], True) + \
         float(np.hypot(*(plan_points[1] - plan_points[0]))) / config.speed
@@ -167,11 +178,11 @@ def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cel
     # A committed timed plan is kept while it is predicted clear and has time left.
     if timed and commitment.plan is not None:
         plan = commitment.plan
-        rest = _rest_of(plan, robot, here)
-        if rest is not None and plan.clear and (plan.leaves[-1] - t >= RENEW or plan.cells[-1] == goal) \
-                and _plan_is_clear(rest, plan, static, origin, t, grid, c, heading, movers):
-            status, step = _step_of(*rest, t, c, heading, robot)
-            return _timed_outcome(status, step, robot, (), (), 0, plan, commitment)
+        on = _rest_of(plan, commitment.leg, here, c.cell)
+        if on is not None and plan.clear and (plan.leaves[-1] - t >= RENEW or plan.cells[-1] == goal) \
+                and _plan_is_clear(on[0], plan, static, origin, t, grid, c, heading, movers):
+            status, step = _step_of(*on[0], t, c, heading, robot)
+            return _timed_outcome(status, step, robot, (), (), 0, plan, commitment, on[1])
         commitment.plan = None
 
     temporary: set[Cell] = set()
@@ -204,11 +215,11 @@ def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cel
         plan = _timed_plan(c, grid, static, origin, robot, here, heading, movers, t, path, cost_to_go, vd, goal,
                            commitment.step)
         if plan is not None:
-            rest = _rest_of(plan, robot, here)
-            if rest is None:  # it stands where it is to the end of the plan
-                return _timed_outcome("wait", (robot,), robot, *seen, plan, commitment)
+            if len(plan.points) < 2:  # it stands where it is to the end of the plan
+                return _timed_outcome("wait", (robot,), robot, *seen, plan, commitment, 0)
+            rest = (plan.points, plan.leaves[:-1], plan.cells)
             status, step = _step_of(*rest, t, c, heading, robot)
-            return _timed_outcome(status, step, robot, *seen, plan, commitment)
+            return _timed_outcome(status, step, robot, *seen, plan, commitment, 0)
 
     # No collision-free plan: wait where it stands if that is safe, else escape.
     if waiting_is_safe(robot, t, WAIT_HORIZON, movers, grid, c.robot_radius, c.safety_margin, tuple(here)):
@@ -220,8 +231,8 @@ def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cel
 
 
 def _timed_outcome(status: str, step: tuple[Cell, ...], robot: Cell, temporary, collisions, replans: int,
-                   plan: TimedPlan, commitment: Commitment) -> Avoidance:
-    commitment.plan = plan
+                   plan: TimedPlan, commitment: Commitment, leg: int) -> Avoidance:
+    commitment.plan, commitment.leg = plan, leg
     commitment.step = step[1] if status == "move" else robot
     if status == "wait":
         return Avoidance("wait", None, step, tuple(temporary), tuple(collisions), replans, False, True, plan)
@@ -262,11 +273,11 @@ def _timed_plan(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origi
     goal_in = None
     if goal is not None and 0 <= goal[0] - origin[0] < static.shape[0] and 0 <= goal[1] - origin[1] < static.shape[1]:
         goal_in = goal
-    search = SafeIntervalSearch(config, grid, static, origin, movers, t, PLAN_HORIZON, LATTICE)
-    plan = search.plan(robot, here, heading, distances * config.cell, ring, goal_in, SETTLE, prefer, HYSTERESIS)
-    if plan is not None and plan.clear:
-        return plan
-    # None is clear with the timing window: an emergency. The bare prediction's plan, clear or clear longest.
-    bare = SafeIntervalSearch(config, grid, static, origin, movers, t, PLAN_HORIZON, LATTICE, nominal=True)
-    nominal = bare.plan(robot, here, heading, distances * config.cell, ring, goal_in, SETTLE, prefer, HYSTERESIS)
-    return nominal if nominal is not None else plan
+    fallback = None
+    for caution in (COMFORT, NORMAL, BARE):  # a comfortable distance if it can; none clear: an emergency
+        search = SafeIntervalSearch(config, grid, static, origin, movers, t, PLAN_HORIZON, LATTICE, caution)
+        plan = search.plan(robot, here, heading, distances * config.cell, ring, goal_in, SETTLE, prefer, HYSTERESIS)
+        if plan is not None and (plan.clear or caution is BARE):
+            return plan
+        fallback = fallback or plan
+    return fallback

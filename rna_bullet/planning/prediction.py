@@ -52,12 +52,17 @@ TIMING_DRIFT = 0.1
 #: A tracked velocity's direction is an estimate too: the mover's disc grows by this share of the way it
 #: covers in the time ahead, across its motion as along it.
 HEADING_DRIFT = 0.05
+#: Metres the robot may be off the motion the prediction gives it: pure pursuit rounds the cell path's bends,
+#: and it still rolls when the model has it stand (measured on the crossing suite: 0.11 m across its path at
+#: the 99th percentile, 0.18 m while "standing" at the 90th).
+DEVIATION = 0.15
 
 
 def clearance(mover: MovingObstacle, robot_radius: float, safety_margin: float, ahead: float | np.ndarray = 0.0):
     """Centre distance below which the robot and a mover's swept disc are predicted to collide (3.2): the sum
-    of their radii, the safety margin, and HEADING_DRIFT of the way the mover covers in ``ahead`` seconds."""
-    return robot_radius + mover.radius + safety_margin + math.hypot(*mover.velocity) * HEADING_DRIFT * ahead
+    of their radii, the safety margin, the robot's DEVIATION and HEADING_DRIFT of the way the mover covers in
+    ``ahead`` seconds."""
+    return robot_radius + mover.radius + safety_margin + DEVIATION + math.hypot(*mover.velocity) * HEADING_DRIFT * ahead
 
 
 def timing_window(ahead: float | np.ndarray) -> float | np.ndarray:
@@ -199,13 +204,29 @@ def _mover_arrays(movers: Sequence[MovingObstacle]) -> tuple[np.ndarray, np.ndar
     return p, v, np.array([m.t for m in movers], dtype=float), np.array([m.radius for m in movers], dtype=float)
 
 
+@dataclass(frozen=True)
+class Caution:
+    """How much of the prediction's allowances a search keeps: ``scale`` of the timing window and the heading
+    drift, and ``extra`` metres of clearance on top."""
+
+    scale: float = 1.0
+    extra: float = 0.0
+
+
+#: The prediction as it stands (every check of a path or a route uses it).
+NORMAL = Caution()
+#: A comfortable distance on top: CrowdNav's discomfort distance, 0.2 m between the bodies.
+COMFORT = Caution(extra=0.2)
+#: The bare prediction, no allowances: for an emergency, when nothing is clear with them.
+BARE = Caution(scale=0.0)
+
+
 def driving_unsafe(starts: np.ndarray, ends: np.ndarray, seconds: np.ndarray, times: np.ndarray,
                    movers: Sequence[MovingObstacle], config: PlannerConfig, t0: float, step: float,
-                   nominal: bool = False) -> np.ndarray:
+                   caution: Caution = NORMAL) -> np.ndarray:
     """(E, K): a collision is predicted (3.2) on the straight drive e, starts[e] → ends[e] in seconds[e]
     (0: standing there), begun at lattice time times[k]; the timing window widened by half the lattice
-    ``step`` (so the lattice covers the times between its points) and taken at the drive's end.
-    ``nominal``: without the timing window and the heading drift (the bare prediction: for an emergency)."""
+    ``step`` (so the lattice covers the times between its points) and taken at the drive's end."""
     a = np.asarray(starts, dtype=float).reshape(-1, 1, 1, 2)
     b = np.asarray(ends, dtype=float).reshape(-1, 1, 1, 2)
     times = np.asarray(times, dtype=float)
@@ -215,20 +236,20 @@ def driving_unsafe(starts: np.ndarray, ends: np.ndarray, seconds: np.ndarray, ti
     dur = np.asarray(seconds, dtype=float).reshape(-1, 1, 1)
     ta = np.broadcast_to(times[None, :, None], (a.shape[0], len(times), len(movers)))
     ahead = ta - t0 + dur
-    scale = 0.0 if nominal else 1.0
     dist, _ = window_approach(a, b, ta, ta + dur, p[None, None], v[None, None], tm[None, None],
-                              scale * timing_window(ahead) + step / 2.0)
+                              caution.scale * timing_window(ahead) + step / 2.0)
     speed = np.hypot(v[:, 0], v[:, 1])
-    need = config.robot_radius + radius + config.safety_margin + scale * speed * HEADING_DRIFT * ahead
+    need = (config.robot_radius + radius + config.safety_margin + caution.extra
+            + caution.scale * (DEVIATION + speed * HEADING_DRIFT * ahead))
     return (dist < need).any(axis=2)
 
 
 def standing_unsafe(points: np.ndarray, times: np.ndarray, movers: Sequence[MovingObstacle], config: PlannerConfig,
-                    t0: float, step: float, nominal: bool = False) -> np.ndarray:
+                    t0: float, step: float, caution: Caution = NORMAL) -> np.ndarray:
     """(P, K): a collision is predicted (3.2) for the robot standing at point p at lattice time times[k]
-    (the timing window widened by half the lattice ``step``; ``nominal``: see :func:`driving_unsafe`)."""
+    (the timing window widened by half the lattice ``step``)."""
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    return driving_unsafe(pts, pts, np.zeros(len(pts)), times, movers, config, t0, step, nominal)
+    return driving_unsafe(pts, pts, np.zeros(len(pts)), times, movers, config, t0, step, caution)
 
 
 def predict(motion: Motion, movers: Sequence[MovingObstacle], robot_radius: float,

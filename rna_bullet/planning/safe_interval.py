@@ -34,7 +34,7 @@ import numpy as np
 
 from ..grid import GridSpec, moves
 from .base import Cell, MovingObstacle, PlannerConfig
-from .prediction import driving_unsafe, standing_unsafe
+from .prediction import NORMAL, Caution, driving_unsafe, standing_unsafe
 
 
 @dataclass(frozen=True)
@@ -72,8 +72,8 @@ class SafeIntervalSearch:
     """The safe intervals of one decision's window (computed once), and :meth:`plan` from the robot's state."""
 
     def __init__(self, config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cell,
-                 movers: Sequence[MovingObstacle], t0: float, horizon: float, step: float, nominal: bool = False):
-        self.c, self.static, self.origin, self.nominal = config, static, origin, nominal
+                 movers: Sequence[MovingObstacle], t0: float, horizon: float, step: float, caution: Caution = NORMAL):
+        self.c, self.static, self.origin, self.caution = config, static, origin, caution
         self.movers, self.t0, self.step = movers, t0, step
         self.k_max = max(1, int(math.ceil(horizon / step - 1e-9)))
         self.end = t0 + self.k_max * step
@@ -81,7 +81,7 @@ class SafeIntervalSearch:
         nx, ny = static.shape
         ii, jj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
         self.centres = grid.centers(np.stack([ii.ravel(), jj.ravel()], axis=1) + np.asarray(origin)).reshape(nx, ny, 2)
-        safe = ~standing_unsafe(self.centres.reshape(-1, 2), self.times, movers, config, t0, step, nominal)
+        safe = ~standing_unsafe(self.centres.reshape(-1, 2), self.times, movers, config, t0, step, caution)
         self.safe = safe.reshape(nx, ny, -1) & ~static[:, :, None]
         rises = self.safe & ~np.concatenate([np.zeros((nx, ny, 1), dtype=bool), self.safe[:, :, :-1]], axis=2)
         self.interval = np.where(self.safe, np.cumsum(rises, axis=2) - 1, -1)
@@ -118,7 +118,7 @@ class SafeIntervalSearch:
                          for di, dj in self.moves])
         seconds = np.hypot(*(ends - a).T) / self.c.speed
         clear = ~driving_unsafe(np.broadcast_to(a, ends.shape), ends, seconds, self.times, self.movers, self.c, self.t0,
-                                self.step, self.nominal)
+                                self.step, self.caution)
         out = (a, seconds, clear)
         if start is None:
             self._drives[cell] = out
@@ -140,7 +140,7 @@ class SafeIntervalSearch:
         start = self._window(robot)
         goal_w = None if goal is None else self._window(goal)
         prefer_w = None if prefer is None else self._window(prefer)
-        here_safe = ~standing_unsafe(here[None, :], self.times, self.movers, self.c, self.t0, self.step, self.nominal)[0]
+        here_safe = ~standing_unsafe(here[None, :], self.times, self.movers, self.c, self.t0, self.step, self.caution)[0]
 
         def penalty(first: Cell | None) -> float:
             return 0.0 if prefer_w is None or (first if first is not None else start) == prefer_w else hysteresis
