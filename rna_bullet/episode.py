@@ -253,6 +253,17 @@ class Observer(Protocol):
 # ---------------------------------------------------------------------------- the episode
 
 
+def _takes(planner, keyword: str) -> bool:
+    """Does the planner's ``decide`` take this keyword (by name, or any keyword)?"""
+    import inspect
+
+    try:
+        params = inspect.signature(planner.decide).parameters.values()
+    except (TypeError, ValueError, AttributeError):
+        return False
+    return any(p.name == keyword or p.kind is inspect.Parameter.VAR_KEYWORD for p in params)
+
+
 def _backend_for(mode: str, world: World, config: RunConfig, geometry: RobotModel) -> Backend:
     if mode == "physics":
         from .sim.backend import PhysicsBackend
@@ -346,6 +357,7 @@ class Episode:
                 self.planner = make_planner(self.planner_name, self.pcfg, true_static=truth)
             else:
                 self.planner = self._planner_arg
+            self._speed_kw = _takes(self.planner, "speed")  # a planner of one's own may not take the robot's speed
             rng = np.random.default_rng(self.seed)
             verdict = self.backend.spawn(rng)
             self.perception = _perception_for(self.backend, self.world, self.config)
@@ -470,7 +482,16 @@ class Episode:
         here = np.asarray(pose[:2], dtype=float)
         k0, _ = closest_segment(self.route, here)
         points = np.vstack([here[None, :], self.route[k0 + 1 :]])
-        return route_is_safe(self.pcfg, points, self.backend.t, self.backend.driving_heading(pose), self.tracks, self.grid)
+        return route_is_safe(self.pcfg, points, self.backend.t, self.backend.driving_heading(pose), self.tracks, self.grid,
+                             self._speed_along(pose))
+
+    def _speed_along(self, pose) -> float:
+        """How fast the robot drives along its driving heading now (m/s; 0 when it moves against it)."""
+        heading = self.backend.driving_heading(pose)
+        if heading is None:
+            return 0.0
+        v = self.backend.velocity()[0]
+        return max(0.0, v * math.cos(heading - pose[2]))
 
     def _to_go(self, pose) -> float:
         """Distance still to go along the route's first leg to its end (lateral offset ignored)."""
@@ -487,6 +508,8 @@ class Episode:
         t = self.backend.t
         t0 = time.perf_counter()
         where = {"heading": self.backend.driving_heading(pose), "position": (pose[0], pose[1])}
+        if self._speed_kw:
+            where["speed"] = self._speed_along(pose)
         decision = self.planner.decide(self.planning_map, cell, self.goal_cell, self.tracks, t, **where)
         evidence = self.perception.state
         if decision.status == "unreachable" and self.planning_map is not evidence:

@@ -84,6 +84,11 @@ class TrackerConfig:
     # ... sooner for a track whose hits stand where an earlier scan saw free space (something moved in):
     early_obs: int = 4  # centres, from the first scan on, before its speed is trusted
     early_confirm: int = 1  # consecutive scans above the threshold (nothing static to rule out)
+    # ... and at once for a young track that moves fast, clearly: a mover as fast as the robot covers 0.5 m in
+    # the 0.5 s the others wait (nothing static slides that fast, that straight, uncut and round)
+    fast_obs: int = 4  # centres, from the first scan on
+    fast_speed: float = 0.5  # m/s
+    fast_significance: float = 6.0  # speed / its standard error, when the sensor is noisy
     min_significance: float = 0.0  # speed / its standard error needed as well (0: not asked; for_noise sets 3)
     gate: float = 0.6  # metres between a track's predicted centre and a cluster's
     max_coast: float = 0.6  # seconds a track survives unseen
@@ -640,11 +645,17 @@ class Tracker:
             enough = False
         early = not enough and tr.moved_in and not tr.moving and len(ts) >= cfg.early_obs
         trusted = (enough or early) and tr.fit_rms <= cfg.max_fit_rms
+        # the slope's standard error from the residuals (2-D RMS, n − 2 degrees of freedom)
+        dt = used - used.mean()
+        se = tr.fit_rms * math.sqrt(len(used) / max(len(used) - 2, 1) / max(float(dt @ dt), 1e-12))
         if trusted and cfg.min_significance > 0:
-            # the slope's standard error from the residuals (2-D RMS, n − 2 degrees of freedom)
-            dt = used - used.mean()
-            se = tr.fit_rms * math.sqrt(len(used) / max(len(used) - 2, 1) / float(dt @ dt))
             trusted = speed >= cfg.min_significance * se
+        if (not tr.moving and len(ts) >= cfg.fast_obs and len(ts) - sum(tr.cut_off) >= cfg.fast_obs
+                and speed >= cfg.fast_speed and tr.fit_rms <= cfg.max_fit_rms
+                and (cfg.min_significance <= 0 or speed >= cfg.fast_significance * se)):
+            tr.moving = True  # fast and clear: no need to watch it longer
+            tr.above, tr.below = max(tr.above, 1), 0
+            return
         if trusted and speed >= cfg.speed_threshold:
             tr.above += 1
             tr.below = 0

@@ -137,6 +137,7 @@ class AStarOraclePlanner:
         t: float,
         heading: float | None = None,
         position: tuple[float, float] | None = None,
+        speed: float = 0.0,
     ) -> Decision:
         robot_cell, goal_cell = tuple(robot_cell), tuple(goal_cell)
         if robot_cell == goal_cell:
@@ -151,4 +152,5 @@ class AStarOraclePlanner:
                 break
         blocked = self.blocked.copy()
         blocked[robot_cell] = False
-        return avoid_movers(self.config, blocked, tuple(local), movers, t, heading, position, self.commitment, goal_cell)
+        return avoid_movers(self.config, blocked, tuple(local), movers, t, heading, position, self.commitment, goal_cell,
+                            speed)

@@ -28,7 +28,8 @@ import numpy as np
 
 from ..grid import Cell, GridSpec, move_graph
 from .base import Decision, MovingObstacle, PlannerConfig, PredictedCollision
-from .prediction import BARE, COMFORT, NORMAL, WAIT_HORIZON, escape, motion_along, predict, temporary_obstacles, waiting_is_safe
+from .prediction import (BARE, COMFORT, NORMAL, WAIT_HORIZON, drives_on, escape, motion_along, predict, stopping,
+                         temporary_obstacles, waiting_is_safe)
 from .safe_interval import SafeIntervalSearch, TimedPlan
 
 #: Seconds a path or a timed plan must be predicted clear (with standing at its end): the robot's own
@@ -90,18 +91,17 @@ def window_distances(static: np.ndarray, target: Cell, neighbourhood: int) -> np
     return dijkstra(graph.T, indices=target[0] * ny + target[1]).reshape(nx, ny)
 
 
-def _clear_over_horizon(points: np.ndarray, t: float, grid: GridSpec, config: PlannerConfig, heading: float | None,
-                        movers: Sequence[MovingObstacle], stand_until: float | None) -> tuple[PredictedCollision, ...]:
-    motion = motion_along(points, t, grid, config, heading, until=stand_until)
-    return predict(motion, movers, config.robot_radius, config.safety_margin)
-
-
-def _natural_stand(config: PlannerConfig, drive: float | None, a: np.ndarray, b: np.ndarray, still: bool) -> float:
-    """Seconds the robot stands at a before it drives off toward b at V_R: its turn, and the start from rest."""
+def _natural_stand(config: PlannerConfig, drive: float | None, a: np.ndarray, b: np.ndarray, still: bool,
+                   speed: float = 0.0) -> float:
+    """Seconds before the robot at a drives off toward b at V_R: braking (driving at ``speed``), its turn, and
+    the start from rest; none when it drives on straight."""
+    direction = math.atan2(b[1] - a[1], b[0] - a[0])
+    if drives_on(config, drive, speed, direction):
+        return 0.0
     turn = config.turn
-    stand = turn.seconds(turn.angle(drive, math.atan2(b[1] - a[1], b[0] - a[0]))) if drive is not None else 0.0
+    stand = turn.seconds(turn.angle(drive, direction)) if drive is not None else 0.0
     lag = config.speed / (2.0 * config.acceleration) if math.isfinite(config.acceleration) else 0.0
-    return stand + (lag if still or stand > 0 else 0.0)
+    return stopping(a, drive, speed, config)[1] + stand + (lag if still or stand > 0 or speed > 0 else 0.0)
 
 
 def _rest_of(plan: TimedPlan, leg: int, here: np.ndarray, cell: float
@@ -123,14 +123,14 @@ def _rest_of(plan: TimedPlan, leg: int, here: np.ndarray, cell: float
 
 
 def _step_of(plan_points: np.ndarray, not_before: np.ndarray, cells: tuple[Cell, ...], t: float, config: PlannerConfig,
-             heading: float | None, robot: Cell) -> tuple[str, tuple[Cell, ...]]:
+             heading: float | None, robot: Cell, speed: float = 0.0) -> tuple[str, tuple[Cell, ...]]:
     """What the loop does now on a timed plan: wait where it stands, or drive along its cells to the first wait."""
-    if not_before[0] > t + _natural_stand(config, heading, plan_points[0], plan_points[1], True) + LATTICE / 2:
+    start = _natural_stand(config, heading, plan_points[0], plan_points[1], True, speed)
+    if not_before[0] > t + start + LATTICE / 2:
         return "wait", (robot, cells[1])  # it waits where it stands, turned toward the cell it drives to next
     keep = [robot, cells[1]]
     drive = math.atan2(*(plan_points[1] - plan_points[0])[::-1])
-    clock = t + _natural_stand(config, heading, plan_points[0], plan_points[1], True) + \
-        float(np.hypot(*(plan_points[1] - plan_points[0]))) / config.speed
+    clock = t + start + float(np.hypot(*(plan_points[1] - plan_points[0]))) / config.speed
     for k in range(1, len(plan_points) - 1):
         a, b = plan_points[k], plan_points[k + 1]
         natural = _natural_stand(config, drive, a, b, False)
@@ -146,7 +146,7 @@ def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cel
           movers: Sequence[MovingObstacle], t: float, replan: Callable[[np.ndarray], Sequence[Cell]],
           heading: float | None = None, position: tuple[float, float] | None = None, *,
           cost_to_go: Callable[[], np.ndarray] | None = None, vd: np.ndarray | None = None, goal: Cell | None = None,
-          commitment: Commitment | None = None) -> Avoidance:
+          commitment: Commitment | None = None, speed: float = 0.0) -> Avoidance:
     """The collision-avoidance loop of one decision (module docstring), shared by every planner.
 
     ``static`` is the static blocked grid of a window of the field whose cell (0, 0)
@@ -164,7 +164,7 @@ def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cel
     by default the window's own to the path's last cell), its ring the window cells outside
     ``vd`` (by default the window's border), ``goal`` the goal's field cell; ``commitment``
     the planner's own record of the plan it follows (None: no timed plans, the paper's loop
-    with waiting and escapes only).
+    with waiting and escapes only). ``speed``: how fast the robot drives along its heading now.
     """
     c = config
     current = tuple(path)
@@ -180,8 +180,8 @@ def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cel
         plan = commitment.plan
         on = _rest_of(plan, commitment.leg, here, c.cell)
         if on is not None and plan.clear and (plan.leaves[-1] - t >= RENEW or plan.cells[-1] == goal) \
-                and _plan_is_clear(on[0], plan, static, origin, t, grid, c, heading, movers):
-            status, step = _step_of(*on[0], t, c, heading, robot)
+                and _plan_is_clear(on[0], plan, static, origin, t, grid, c, heading, movers, speed):
+            status, step = _step_of(*on[0], t, c, heading, robot, speed)
             return _timed_outcome(status, step, robot, (), (), 0, plan, commitment, on[1])
         commitment.plan = None
 
@@ -191,8 +191,8 @@ def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cel
     while current:
         points = np.vstack([here[None, :], grid.centers(np.asarray(current[1:]).reshape(-1, 2))])
         stand_until = None if (not timed or current[-1] == goal) else t + PLAN_HORIZON
-        found = predict(motion_along(points, t, grid, c, heading, until=stand_until), movers, c.robot_radius,
-                        c.safety_margin)
+        found = predict(motion_along(points, t, grid, c, heading, until=stand_until, speed=speed), movers,
+                        c.robot_radius, c.safety_margin)
         if not found:
             if timed:
                 commitment.step = current[1]
@@ -213,12 +213,12 @@ def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cel
 
     if timed:
         plan = _timed_plan(c, grid, static, origin, robot, here, heading, movers, t, path, cost_to_go, vd, goal,
-                           commitment.step)
+                           commitment.step, speed)
         if plan is not None:
             if len(plan.points) < 2:  # it stands where it is to the end of the plan
                 return _timed_outcome("wait", (robot,), robot, *seen, plan, commitment, 0)
             rest = (plan.points, plan.leaves[:-1], plan.cells)
-            status, step = _step_of(*rest, t, c, heading, robot)
+            status, step = _step_of(*rest, t, c, heading, robot, speed)
             return _timed_outcome(status, step, robot, *seen, plan, commitment, 0)
 
     # No collision-free plan: wait where it stands if that is safe, else escape.
@@ -240,21 +240,21 @@ def _timed_outcome(status: str, step: tuple[Cell, ...], robot: Cell, temporary, 
 
 
 def _plan_is_clear(rest, plan: TimedPlan, static: np.ndarray, origin: Cell, t: float, grid: GridSpec,
-                   config: PlannerConfig, heading: float | None, movers: Sequence[MovingObstacle]) -> bool:
+                   config: PlannerConfig, heading: float | None, movers: Sequence[MovingObstacle], speed: float) -> bool:
     """Is the rest of a committed plan still on free cells of the window and predicted clear to its end?"""
     points, not_before, cells = rest
     for cell in cells[1:]:
         i, j = cell[0] - origin[0], cell[1] - origin[1]
         if not (0 <= i < static.shape[0] and 0 <= j < static.shape[1]) or static[i, j]:
             return False
-    motion = motion_along(points, t, grid, config, heading, not_before=not_before, until=plan.leaves[-1])
+    motion = motion_along(points, t, grid, config, heading, not_before=not_before, until=plan.leaves[-1], speed=speed)
     return not predict(motion, movers, config.robot_radius, config.safety_margin)
 
 
 def _timed_plan(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cell, robot: Cell, here: np.ndarray,
                 heading: float | None, movers: Sequence[MovingObstacle], t: float, path: Sequence[Cell],
                 cost_to_go: Callable[[], np.ndarray] | None, vd: np.ndarray | None, goal: Cell | None,
-                prefer: Cell | None) -> TimedPlan | None:
+                prefer: Cell | None, speed: float) -> TimedPlan | None:
     """The safe-interval search's plan from where the robot stands, or None."""
     if cost_to_go is not None:
         distances = cost_to_go()
@@ -276,7 +276,7 @@ def _timed_plan(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origi
     fallback = None
     for caution in (COMFORT, NORMAL, BARE):  # a comfortable distance if it can; none clear: an emergency
         search = SafeIntervalSearch(config, grid, static, origin, movers, t, PLAN_HORIZON, LATTICE, caution)
-        plan = search.plan(robot, here, heading, distances * config.cell, ring, goal_in, SETTLE, prefer, HYSTERESIS)
+        plan = search.plan(robot, here, heading, distances * config.cell, ring, goal_in, SETTLE, prefer, HYSTERESIS, speed)
         if plan is not None and (plan.clear or caution is BARE):
             return plan
         fallback = fallback or plan

@@ -129,4 +129,5 @@ class Planner(Protocol):
         t: float,
         heading: float | None = None,  # the robot's driving heading (radians), for the time it needs to turn
         position: tuple[float, float] | None = None,  # where the robot stands (metres; default its cell's centre)
+        speed: float = 0.0,  # how fast it drives along that heading now (m/s): the loop passes it when decide takes it
     ) -> Decision: ...

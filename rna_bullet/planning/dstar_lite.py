@@ -384,6 +384,7 @@ class DStarLitePlanner:
         t: float,
         heading: float | None = None,
         position: tuple[float, float] | None = None,
+        speed: float = 0.0,
     ) -> Decision:
         robot_cell, goal_cell = tuple(robot_cell), tuple(goal_cell)
         if robot_cell == goal_cell:
@@ -393,7 +394,7 @@ class DStarLitePlanner:
             return Decision(status="unreachable", next_cell=None, path=(robot_cell,), subgoal=goal_cell)
         cfg = self.config
         path = self.search.path(robot_cell, keep=lambda c: in_vd(c, robot_cell, cfg.visual_range, cfg.vd_shape))
-        return avoid_movers(cfg, blocked, tuple(path), movers, t, heading, position, self.commitment, goal_cell)
+        return avoid_movers(cfg, blocked, tuple(path), movers, t, heading, position, self.commitment, goal_cell, speed)
 
 
 def avoid_movers(
@@ -406,6 +407,7 @@ def avoid_movers(
     position: tuple[float, float] | None = None,
     commitment: Commitment | None = None,
     goal: Cell | None = None,
+    speed: float = 0.0,
 ) -> Decision:
     """The baselines' mover handling: :func:`~rna_bullet.planning.prediction.avoid` on a local static path.
 
@@ -425,4 +427,4 @@ def avoid_movers(
 
     grid = GridSpec(cell=c.cell, shape=tuple(blocked.shape))
     return avoid(c, grid, static, lo, robot, path, movers, t, replan, heading, position, vd=vd, goal=goal,
-                 commitment=commitment).decision(target)
+                 commitment=commitment, speed=speed).decision(target)

@@ -45,17 +45,17 @@ ESCAPE_REACH = (0.5, 1.0)
 #: Seconds by which the robot may run off its V_R schedule (turning in place, accelerating, re-planning): the
 #: robot is taken to meet each mover anywhere in a window of ± this much time about the schedule, so a mover's
 #: predicted disc is swept this far forwards and backwards along its velocity (a capsule, not a bigger disc).
-TIMING_SLACK = 0.5
+TIMING_SLACK = float(__import__("os").environ.get("RNA_SLACK", 0.5))
 #: ... and the window grows by this fraction of the time ahead: the further ahead, the less sure the schedule
 #: (the robot's, which re-plans, and the tracked mover's speed, which is an estimate).
-TIMING_DRIFT = 0.1
+TIMING_DRIFT = float(__import__("os").environ.get("RNA_DRIFT", 0.1))
 #: A tracked velocity's direction is an estimate too: the mover's disc grows by this share of the way it
 #: covers in the time ahead, across its motion as along it.
 HEADING_DRIFT = 0.05
 #: Metres the robot may be off the motion the prediction gives it: pure pursuit rounds the cell path's bends,
 #: and it still rolls when the model has it stand (measured on the crossing suite: 0.11 m across its path at
 #: the 99th percentile, 0.18 m while "standing" at the 90th).
-DEVIATION = 0.15
+DEVIATION = float(__import__("os").environ.get("RNA_DEV", 0.15))
 
 
 def clearance(mover: MovingObstacle, robot_radius: float, safety_margin: float, ahead: float | np.ndarray = 0.0):
@@ -124,12 +124,31 @@ class Motion:
     times: np.ndarray  # (n,) absolute times; a point repeated is the robot standing (turning)
 
 
+def stopping(position, heading: float | None, speed: float, config: PlannerConfig) -> tuple[np.ndarray, float]:
+    """Where a robot driving at ``speed`` (m/s along its driving ``heading``) comes to rest when it brakes at
+    its acceleration, and how many seconds that takes (where it is and 0 when it stands)."""
+    here = np.asarray(position, dtype=float)
+    if speed <= 0.0 or heading is None or not math.isfinite(config.acceleration):
+        return here, 0.0
+    way = speed * speed / (2.0 * config.acceleration)
+    return here + way * np.array([math.cos(heading), math.sin(heading)]), speed / config.acceleration
+
+
+def drives_on(config: PlannerConfig, heading: float | None, speed: float, direction: float) -> bool:
+    """Does a robot driving at ``speed`` along ``heading`` go on along ``direction`` without stopping (within
+    the turn model's done angle)?"""
+    return speed > 0.0 and heading is not None and config.turn.angle(heading, direction) <= config.turn.done
+
+
 def motion_along(points: np.ndarray, t0: float, grid: GridSpec, config: PlannerConfig, heading: float | None,
-                 delay: float = 0.0, not_before: Sequence[float] | None = None, until: float | None = None) -> Motion:
+                 delay: float = 0.0, not_before: Sequence[float] | None = None, until: float | None = None,
+                 speed: float = 0.0) -> Motion:
     """How the robot really drives a polyline from where it stands (points[0]): ``delay`` seconds
     standing, a turn from its driving ``heading`` toward the first leg and at every bend (the
     turn model of ``config``), the lag of accelerating from standstill after each, and V_R on
-    the legs (3.2 [beyond]: the paper's robot moves one cell per step at V_R).
+    the legs (3.2 [beyond]: the paper's robot moves one cell per step at V_R). A robot already
+    driving at ``speed`` along its heading drives on when the first leg goes that way; else it
+    first brakes to a stop (:func:`stopping`).
 
     A timed plan (:mod:`.safe_interval`) adds ``not_before``: per point, the earliest time the robot
     drives off from it at V_R (it stands there until then, and starts from rest), and ``until``: it
@@ -143,6 +162,16 @@ def motion_along(points: np.ndarray, t0: float, grid: GridSpec, config: PlannerC
         times.append(t)
     still = True  # standing: the next leg starts from rest
     drive = heading
+    if speed > 0.0 and len(pts) > 1:
+        if drives_on(config, heading, speed, math.atan2(pts[1][1] - pts[0][1], pts[1][0] - pts[0][0])):
+            still = False
+        else:
+            stop, seconds = stopping(pts[0], heading, speed, config)
+            if seconds > 0:
+                t += seconds
+                out.append(stop)
+                times.append(t)
+                pts = np.vstack([stop[None, :], pts[1:]])
     for k, (a, b) in enumerate(itertools.pairwise(pts)):
         leg = float(np.hypot(*(b - a)))
         if leg < 1e-9:
@@ -221,35 +250,81 @@ COMFORT = Caution(extra=0.2)
 BARE = Caution(scale=0.0)
 
 
+def _need(mover: MovingObstacle, config: PlannerConfig, caution: Caution, ahead: np.ndarray) -> np.ndarray:
+    """The clearance a search asks of a mover ``ahead`` seconds from the decision, with ``caution``."""
+    speed = math.hypot(*mover.velocity)
+    return (config.robot_radius + mover.radius + config.safety_margin + caution.extra
+            + caution.scale * (DEVIATION + speed * HEADING_DRIFT * ahead))
+
+
+def _sweep(mover: MovingObstacle, times: np.ndarray, t0: float, window: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The ends (K, 2) of the mover's swept disc's centre line at each time: where it is ``window`` seconds before
+    and after."""
+    p = np.asarray(mover.position, dtype=float)
+    v = np.asarray(mover.velocity, dtype=float)
+    centre = p + v * (times - mover.t)[:, None]
+    return centre - v * window[:, None], centre + v * window[:, None]
+
+
 def driving_unsafe(starts: np.ndarray, ends: np.ndarray, seconds: np.ndarray, times: np.ndarray,
                    movers: Sequence[MovingObstacle], config: PlannerConfig, t0: float, step: float,
                    caution: Caution = NORMAL) -> np.ndarray:
     """(E, K): a collision is predicted (3.2) on the straight drive e, starts[e] → ends[e] in seconds[e]
     (0: standing there), begun at lattice time times[k]; the timing window widened by half the lattice
-    ``step`` (so the lattice covers the times between its points) and taken at the drive's end."""
-    a = np.asarray(starts, dtype=float).reshape(-1, 1, 1, 2)
-    b = np.asarray(ends, dtype=float).reshape(-1, 1, 1, 2)
+    ``step`` (so the lattice covers the times between its points) and taken at the drive's end. Each
+    mover is measured only against the drives its sweep over the times can reach."""
+    a = np.asarray(starts, dtype=float).reshape(-1, 2)
+    b = np.asarray(ends, dtype=float).reshape(-1, 2)
     times = np.asarray(times, dtype=float)
-    if not movers:
-        return np.zeros((a.shape[0], len(times)), dtype=bool)
-    p, v, tm, radius = _mover_arrays(movers)
-    dur = np.asarray(seconds, dtype=float).reshape(-1, 1, 1)
-    ta = np.broadcast_to(times[None, :, None], (a.shape[0], len(times), len(movers)))
-    ahead = ta - t0 + dur
-    dist, _ = window_approach(a, b, ta, ta + dur, p[None, None], v[None, None], tm[None, None],
-                              caution.scale * timing_window(ahead) + step / 2.0)
-    speed = np.hypot(v[:, 0], v[:, 1])
-    need = (config.robot_radius + radius + config.safety_margin + caution.extra
-            + caution.scale * (DEVIATION + speed * HEADING_DRIFT * ahead))
-    return (dist < need).any(axis=2)
+    dur = np.asarray(seconds, dtype=float).reshape(-1)
+    out = np.zeros((len(a), len(times)), dtype=bool)
+    lo_d, hi_d = np.minimum(a, b), np.maximum(a, b)
+    for m in movers:
+        ahead = times[None, :] - t0 + dur[:, None]  # (E, K)
+        need = _need(m, config, caution, ahead)
+        window = caution.scale * timing_window(ahead) + step / 2.0
+        w = float(window.max())
+        ends_m = _sweep(m, np.array([times[0], times[-1] + float(dur.max())]), t0, np.array([w, w]))
+        reach = float(need.max())
+        lo = np.minimum(ends_m[0].min(axis=0), ends_m[1].min(axis=0)) - reach
+        hi = np.maximum(ends_m[0].max(axis=0), ends_m[1].max(axis=0)) + reach
+        near = np.flatnonzero(((hi_d >= lo) & (lo_d <= hi)).all(axis=1))
+        if near.size == 0:
+            continue
+        p0 = np.asarray(m.position, dtype=float)
+        v = np.asarray(m.velocity, dtype=float)
+        ta = np.broadcast_to(times[None, :], (near.size, len(times)))
+        dist, _ = window_approach(a[near][:, None, :], b[near][:, None, :], ta, ta + dur[near][:, None], p0, v,
+                                  np.full(ta.shape, m.t), window[near])
+        out[near] |= dist < need[near]
+    return out
 
 
 def standing_unsafe(points: np.ndarray, times: np.ndarray, movers: Sequence[MovingObstacle], config: PlannerConfig,
                     t0: float, step: float, caution: Caution = NORMAL) -> np.ndarray:
     """(P, K): a collision is predicted (3.2) for the robot standing at point p at lattice time times[k]
-    (the timing window widened by half the lattice ``step``)."""
+    (the timing window widened by half the lattice ``step``): its distance to the mover's swept centre line
+    then, for the points near that sweep only."""
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    return driving_unsafe(pts, pts, np.zeros(len(pts)), times, movers, config, t0, step, caution)
+    times = np.asarray(times, dtype=float)
+    out = np.zeros((len(pts), len(times)), dtype=bool)
+    ahead = times - t0
+    for m in movers:
+        need = _need(m, config, caution, ahead)  # (K,)
+        first, last = _sweep(m, times, t0, caution.scale * timing_window(ahead) + step / 2.0)
+        reach = float(need.max())
+        lo = np.minimum(first.min(axis=0), last.min(axis=0)) - reach
+        hi = np.maximum(first.max(axis=0), last.max(axis=0)) + reach
+        near = np.flatnonzero(((pts >= lo) & (pts <= hi)).all(axis=1))
+        if near.size == 0:
+            continue
+        q = pts[near][:, None, :]  # (N, 1, 2)
+        d = (last - first)[None, :, :]  # (1, K, 2)
+        dd = np.maximum(np.einsum("...i,...i->...", d, d), 1e-18)
+        u = np.clip(np.einsum("...i,...i->...", q - first[None], d) / dd, 0.0, 1.0)
+        gap = np.hypot(*(q - first[None] - u[..., None] * d).transpose(2, 0, 1))
+        out[near] |= gap < need[None, :]
+    return out
 
 
 def predict(motion: Motion, movers: Sequence[MovingObstacle], robot_radius: float,
@@ -278,10 +353,10 @@ def least_margin(motion: Motion, movers: Sequence[MovingObstacle], robot_radius:
 
 
 def route_is_safe(config: PlannerConfig, points: np.ndarray, t: float, heading: float | None,
-                  movers: Sequence[MovingObstacle], grid: GridSpec) -> bool:
+                  movers: Sequence[MovingObstacle], grid: GridSpec, speed: float = 0.0) -> bool:
     """Whether the rest of a route, driven as the robot really drives it from where it stands
-    (points[0], driving heading ``heading``), is predicted collision-free (3.2)."""
-    motion = motion_along(points, t, grid, config, heading)
+    (points[0], driving heading ``heading`` at ``speed``), is predicted collision-free (3.2)."""
+    motion = motion_along(points, t, grid, config, heading, speed=speed)
     return not predict(motion, movers, config.robot_radius, config.safety_margin)
 
 

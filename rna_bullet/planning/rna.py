@@ -138,7 +138,8 @@ class RNAPlanner:
         return msac_in_vd(blocked, view.origin, view.vd, view.robot, target, self.config.neighbourhood)
 
     def decide(self, memory: np.ndarray, robot_cell: Cell, goal_cell: Cell, movers: Sequence[MovingObstacle],
-               t: float, heading: float | None = None, position: tuple[float, float] | None = None) -> Decision:
+               t: float, heading: float | None = None, position: tuple[float, float] | None = None,
+               speed: float = 0.0) -> Decision:
         c = self.config
         robot = (int(robot_cell[0]), int(robot_cell[1]))
         goal = (int(goal_cell[0]), int(goal_cell[1]))
@@ -185,5 +186,6 @@ class RNAPlanner:
             return self._h.values(np.stack([ii.ravel(), jj.ravel()], axis=1)).reshape(shape)
 
         out = avoid(c, self.grid, static, view.origin, robot, res.path, movers, t, replan, heading, position,
-                    cost_to_go=cost_to_go if self.memory else None, vd=view.vd, goal=goal, commitment=self.commitment)
+                    cost_to_go=cost_to_go if self.memory else None, vd=view.vd, goal=goal, commitment=self.commitment,
+                    speed=speed)
         return out.decision(target, marked=marked)

@@ -34,7 +34,7 @@ import numpy as np
 
 from ..grid import GridSpec, moves
 from .base import Cell, MovingObstacle, PlannerConfig
-from .prediction import NORMAL, Caution, driving_unsafe, standing_unsafe
+from .prediction import NORMAL, Caution, drives_on, driving_unsafe, standing_unsafe, stopping
 
 
 @dataclass(frozen=True)
@@ -66,6 +66,7 @@ class _Node:
     leave: float  # when the robot started driving from the parent at V_R (the start: nan)
     first: Cell | None  # the cell of the plan's first drive (None: none yet)
     end: float = math.nan  # a plan ending here stands until this time (nan: not an end)
+    at: np.ndarray | None = None  # a start's own position (not its cell's centre)
 
 
 class SafeIntervalSearch:
@@ -73,7 +74,7 @@ class SafeIntervalSearch:
 
     def __init__(self, config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cell,
                  movers: Sequence[MovingObstacle], t0: float, horizon: float, step: float, caution: Caution = NORMAL):
-        self.c, self.static, self.origin, self.caution = config, static, origin, caution
+        self.c, self.grid, self.static, self.origin, self.caution = config, grid, static, origin, caution
         self.movers, self.t0, self.step = movers, t0, step
         self.k_max = max(1, int(math.ceil(horizon / step - 1e-9)))
         self.end = t0 + self.k_max * step
@@ -125,10 +126,12 @@ class SafeIntervalSearch:
         return out
 
     def plan(self, robot: Cell, position, heading: float | None, cost_to_go: np.ndarray, ring: np.ndarray,
-             goal: Cell | None, settle: float, prefer: Cell | None = None, hysteresis: float = 0.0) -> TimedPlan | None:
+             goal: Cell | None, settle: float, prefer: Cell | None = None, hysteresis: float = 0.0,
+             rolling: float = 0.0) -> TimedPlan | None:
         """The timed plan of least estimated arrival from where the robot stands (``position`` in field cell
-        ``robot``, driving heading ``heading``; at rest); when none is clear to the horizon's end, the one clear
-        longest; None when the robot cannot even get away.
+        ``robot``, driving heading ``heading`` at ``rolling`` m/s); when none is clear to the horizon's end, the
+        one clear longest; None when the robot cannot even get away. A rolling robot drives on straight, or
+        first brakes to a stop (prediction.stopping) and plans from there.
 
         ``cost_to_go``: the window's metres to the goal (inf: no way); ``ring``: the window cells a plan may
         end on after ``settle`` seconds of safe standing; ``goal``: the goal's field cell (a plan ends there);
@@ -137,10 +140,13 @@ class SafeIntervalSearch:
         """
         speed, turn = self.c.speed, self.c.turn
         here = np.asarray(position, dtype=float)
-        start = self._window(robot)
+        stop, braking = stopping(here, heading, rolling, self.c)
+        start = self._window(self.grid.cell_of(stop) if braking > 0 else robot)
+        if not (0 <= start[0] < self.static.shape[0] and 0 <= start[1] < self.static.shape[1]):
+            start, stop, braking = self._window(robot), here, 0.0
         goal_w = None if goal is None else self._window(goal)
         prefer_w = None if prefer is None else self._window(prefer)
-        here_safe = ~standing_unsafe(here[None, :], self.times, self.movers, self.c, self.t0, self.step, self.caution)[0]
+        stop_safe = ~standing_unsafe(stop[None, :], self.times, self.movers, self.c, self.t0, self.step, self.caution)[0]
 
         def penalty(first: Cell | None) -> float:
             return 0.0 if prefer_w is None or (first if first is not None else start) == prefer_w else hysteresis
@@ -153,26 +159,39 @@ class SafeIntervalSearch:
             tie += 1
             heapq.heappush(heap, (f + penalty(node.first), -node.t, tie, node))
 
-        push(_Node(start, -1, self.t0, False, None, math.nan, None), 0.0)
+        root = _Node(start, -1, self.t0 + braking, False, None, math.nan, None, at=stop)
+        push(root, 0.0)
+        if braking > 0:  # rolling: driving on toward a neighbour that lies straight ahead
+            on = _Node(self._window(robot), -1, self.t0, True, None, math.nan, None, at=here)
+            a, seconds, clear = self._drive_rows(on.cell, here)
+            for m, (di, dj) in enumerate(self.moves):
+                nb = (on.cell[0] + di, on.cell[1] + dj)
+                if not self._allowed(on.cell, di, dj) or not clear[m, 0] or not math.isfinite(float(cost_to_go[nb])):
+                    continue
+                b = self.centres[nb]
+                if drives_on(self.c, heading, rolling, math.atan2(b[1] - a[1], b[0] - a[0])):
+                    first = self._field(nb)
+                    push(_Node(nb, m, self.t0 + seconds[m], True, on, self.t0, first),
+                         self.t0 + seconds[m] + float(cost_to_go[nb]) / speed)
         closed: set = set()
         longest: tuple[float, float, _Node] | None = None  # (clear until, -f, a node standing until then)
         while heap:
             f, _, _, node = heapq.heappop(heap)
             if not math.isnan(node.end):
-                return self._unwind(node, f, here, self.end)
-            cell, root = node.cell, node.parent is None
+                return self._unwind(node, f, self.end)
+            cell, is_root = node.cell, node is root
             k0 = self._k(node.t)
             if k0 > self.k_max:
                 continue
-            row = here_safe if root else self.safe[cell]
-            iv = -2 if root else int(self.interval[cell][k0])
+            row = stop_safe if is_root else self.safe[cell]
+            iv = -2 if is_root else int(self.interval[cell][k0])
             key = (cell, iv if iv >= 0 else (iv, k0, node.direction))
             if key in closed:
                 continue
             closed.add(key)
             self.expanded += 1
             h = float(cost_to_go[cell])
-            if not root and cell == goal_w:
+            if not is_root and cell == goal_w:
                 push(self._end(node, node.t), node.t)
                 continue
             # the last lattice time it may stand here from its arrival on (k0 - 1: it may not stop)
@@ -184,18 +203,19 @@ class SafeIntervalSearch:
                 longest = (stands_to - penalty(node.first), -f, self._end(node, stands_to))
             if until >= self.k_max:
                 push(self._end(node, self.end), self.end + h / speed)
-            elif not root and ring[cell] and stands_to >= node.t + settle - 1e-9:
+            elif not is_root and ring[cell] and stands_to >= node.t + settle - 1e-9:
                 push(self._end(node, node.t + settle), node.t + h / speed)
-            self._expand(node, push, row, until, cost_to_go, here if root else None, heading if root else None, turn, speed)
+            self._expand(node, push, row, until, cost_to_go, stop if is_root else None, heading if is_root else None,
+                         turn, speed)
         if longest is None:
             return None
-        return self._unwind(longest[2], -longest[1], here, longest[2].end)
+        return self._unwind(longest[2], -longest[1], longest[2].end)
 
     def _expand(self, node: _Node, push, row: np.ndarray, until: int, cost_to_go: np.ndarray, here, heading,
                 turn, speed: float) -> None:
         """Push every drive from the node: to each free neighbour, the earliest clear one into each safe
         interval of the neighbour (waiting first if it must), and one that passes through."""
-        cell, root = node.cell, node.parent is None
+        cell, root = node.cell, node.at is not None
         k0 = self._k(node.t)
         a, seconds, clear = self._drive_rows(cell, here)
         drive = heading if root else self.directions[node.direction]
@@ -238,7 +258,7 @@ class SafeIntervalSearch:
         """A plan's end: standing at the node's cell until ``until``."""
         return _Node(node.cell, node.direction, until, False, node, until, node.first, end=until)
 
-    def _unwind(self, final: _Node, cost: float, here: np.ndarray, clear_until: float) -> TimedPlan:
+    def _unwind(self, final: _Node, cost: float, clear_until: float) -> TimedPlan:
         chain = []
         node = final.parent if final.cell == final.parent.cell and final.leave == final.end and final.moving is False \
             else final
@@ -246,8 +266,8 @@ class SafeIntervalSearch:
             chain.append(node)
             node = node.parent
         chain.reverse()
-        cells = tuple(self._field(n.cell) for n in chain)
-        points = np.asarray([here] + [self.centres[n.cell] for n in chain[1:]], dtype=float)
+        cells = (self.grid.cell_of(chain[0].at), *(self._field(n.cell) for n in chain[1:]))
+        points = np.asarray([chain[0].at] + [self.centres[n.cell] for n in chain[1:]], dtype=float)
         leaves = np.asarray([n.leave for n in chain[1:]] + [final.end], dtype=float)
         return TimedPlan(cells, points, leaves, cost, self.t0, clear_until, self.end)
 
