@@ -24,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..grid import Cell, field_edge, inflate_except_goal, inflation_offsets
-from .base import Decision, MovingObstacle, PlannerConfig
 from .avoidance import Commitment
+from .base import Decision, MovingObstacle, PlannerConfig
 from .dstar_lite import DIAG_MINUS_UNIT, UNIT, FlatGrid, avoid_movers
 from .subgoal import in_vd
 

@@ -28,8 +28,18 @@ import numpy as np
 
 from ..grid import Cell, GridSpec, move_graph
 from .base import Decision, MovingObstacle, PlannerConfig, PredictedCollision
-from .prediction import (BARE, COMFORT, NORMAL, WAIT_HORIZON, drives_on, escape, motion_along, predict, stopping,
-                         temporary_obstacles, waiting_is_safe)
+from .prediction import (
+    BARE,
+    COMFORT,
+    NORMAL,
+    WAIT_HORIZON,
+    escape,
+    motion_along,
+    predict,
+    start_delay,
+    temporary_obstacles,
+    waiting_is_safe,
+)
 from .safe_interval import SafeIntervalSearch, TimedPlan
 
 #: Seconds a path or a timed plan must be predicted clear (with standing at its end): the robot's own
@@ -91,17 +101,8 @@ def window_distances(static: np.ndarray, target: Cell, neighbourhood: int) -> np
     return dijkstra(graph.T, indices=target[0] * ny + target[1]).reshape(nx, ny)
 
 
-def _natural_stand(config: PlannerConfig, drive: float | None, a: np.ndarray, b: np.ndarray, still: bool,
-                   speed: float = 0.0) -> float:
-    """Seconds before the robot at a drives off toward b at V_R: braking (driving at ``speed``), its turn, and
-    the start from rest; none when it drives on straight."""
-    direction = math.atan2(b[1] - a[1], b[0] - a[0])
-    if drives_on(config, drive, speed, direction):
-        return 0.0
-    turn = config.turn
-    stand = turn.seconds(turn.angle(drive, direction)) if drive is not None else 0.0
-    lag = config.speed / (2.0 * config.acceleration) if math.isfinite(config.acceleration) else 0.0
-    return stopping(a, drive, speed, config)[1] + stand + (lag if still or stand > 0 or speed > 0 else 0.0)
+def _direction(a: np.ndarray, b: np.ndarray) -> float:
+    return math.atan2(b[1] - a[1], b[0] - a[0])
 
 
 def _rest_of(plan: TimedPlan, leg: int, here: np.ndarray, cell: float
@@ -124,21 +125,25 @@ def _rest_of(plan: TimedPlan, leg: int, here: np.ndarray, cell: float
 
 def _step_of(plan_points: np.ndarray, not_before: np.ndarray, cells: tuple[Cell, ...], t: float, config: PlannerConfig,
              heading: float | None, robot: Cell, speed: float = 0.0) -> tuple[str, tuple[Cell, ...]]:
-    """What the loop does now on a timed plan: wait where it stands, or drive along its cells to the first wait."""
-    start = _natural_stand(config, heading, plan_points[0], plan_points[1], True, speed)
+    """What the loop does now on a timed plan: wait where it stands, or drive along its cells to the first wait or
+    the first turn back (a route that doubles back on itself would confuse its follower, which steers by the leg
+    nearest to the robot; the loop decides again at the next cell anyway)."""
+    start = start_delay(config, heading, _direction(plan_points[0], plan_points[1]), speed)[0]
     if not_before[0] > t + start + LATTICE / 2:
         return "wait", (robot, cells[1])  # it waits where it stands, turned toward the cell it drives to next
     keep = [robot, cells[1]]
-    drive = math.atan2(*(plan_points[1] - plan_points[0])[::-1])
+    drive = _direction(plan_points[0], plan_points[1])
     clock = t + start + float(np.hypot(*(plan_points[1] - plan_points[0]))) / config.speed
     for k in range(1, len(plan_points) - 1):
         a, b = plan_points[k], plan_points[k + 1]
-        natural = _natural_stand(config, drive, a, b, False)
+        natural = start_delay(config, drive, _direction(a, b), config.speed)[0]
         if not_before[k] > clock + natural + LATTICE / 2:
             break  # it waits there: the route ends there
+        if abs(math.remainder(_direction(a, b) - drive, 2 * math.pi)) > math.pi / 2:
+            break  # it turns back there
         keep.append(cells[k + 1])
         clock = max(clock + natural, not_before[k]) + float(np.hypot(*(b - a))) / config.speed
-        drive = math.atan2(b[1] - a[1], b[0] - a[0])
+        drive = _direction(a, b)
     return "move", tuple(keep)
 
 

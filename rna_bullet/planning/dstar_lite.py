@@ -30,9 +30,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..grid import SQRT2, Cell, GridSpec, field_edge, inflate_except_goal, inflation_offsets, moves
+from .avoidance import Commitment, avoid
 from .base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
 from .msac import msac_in_vd
-from .avoidance import Commitment, avoid
 from .subgoal import in_vd, vd_mask, window
 
 INF = math.inf

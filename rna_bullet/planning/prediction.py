@@ -28,13 +28,13 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..grid import Cell, GridSpec, move_allowed, moves, traverse_rays
-from .base import Decision, MovingObstacle, PlannerConfig, PredictedCollision
+from .base import MovingObstacle, PlannerConfig, PredictedCollision
 
 #: Seconds (not steps: on a 0.15 m grid three steps are 0.9 s): waiting is safe when no collision is
 #: predicted for this long; an escape is judged over ESCAPE_HORIZON seconds (its turn, its drive, then
@@ -140,6 +140,26 @@ def drives_on(config: PlannerConfig, heading: float | None, speed: float, direct
     return speed > 0.0 and heading is not None and config.turn.angle(heading, direction) <= config.turn.done
 
 
+#: A robot under way rounds a bend up to this angle (pure pursuit turns its look-ahead round it, measured: a 45°
+#: bend costs it the turn and the start, as from rest); a sharper one it brakes for first (measured: a 90° bend
+#: costs the braking time more).
+BRAKE_ABOVE = math.radians(60)
+
+
+def start_delay(config: PlannerConfig, heading: float | None, direction: float, speed: float) -> tuple[float, bool]:
+    """Seconds before a robot driving at ``speed`` along ``heading`` (0: standing) drives off along ``direction``
+    at V_R, and whether it must brake to a stop first (then it rolls on: :func:`stopping`). Straight on (within the
+    done angle): none; a bend up to BRAKE_ABOVE: the turn and the start from rest; a sharper one, or from
+    standing: the same after braking."""
+    if drives_on(config, heading, speed, direction):
+        return 0.0, False
+    angle = config.turn.angle(heading, direction) if heading is not None else 0.0
+    lag = config.speed / (2.0 * config.acceleration) if math.isfinite(config.acceleration) else 0.0
+    delay = config.turn.seconds(angle) + lag
+    brake = speed > 0.0 and angle > BRAKE_ABOVE and math.isfinite(config.acceleration)
+    return delay + (speed / config.acceleration if brake else 0.0), brake
+
+
 def motion_along(points: np.ndarray, t0: float, grid: GridSpec, config: PlannerConfig, heading: float | None,
                  delay: float = 0.0, not_before: Sequence[float] | None = None, until: float | None = None,
                  speed: float = 0.0) -> Motion:
@@ -160,27 +180,25 @@ def motion_along(points: np.ndarray, t0: float, grid: GridSpec, config: PlannerC
     if delay > 0 and len(pts) > 1:
         out.append(pts[0])
         times.append(t)
-    still = True  # standing: the next leg starts from rest
-    drive = heading
+    drive, moving = heading, speed  # its driving heading, and how fast it drives along it
     if speed > 0.0 and len(pts) > 1:
-        if drives_on(config, heading, speed, math.atan2(pts[1][1] - pts[0][1], pts[1][0] - pts[0][0])):
-            still = False
-        else:
+        _, brake = start_delay(config, heading, math.atan2(pts[1][1] - pts[0][1], pts[1][0] - pts[0][0]), speed)
+        if brake:  # it brakes to a stop first, rolling on along its heading
             stop, seconds = stopping(pts[0], heading, speed, config)
-            if seconds > 0:
-                t += seconds
-                out.append(stop)
-                times.append(t)
-                pts = np.vstack([stop[None, :], pts[1:]])
+            t += seconds
+            out.append(stop)
+            times.append(t)
+            pts = np.vstack([stop[None, :], pts[1:]])
+            moving = 0.0
     for k, (a, b) in enumerate(itertools.pairwise(pts)):
         leg = float(np.hypot(*(b - a)))
         if leg < 1e-9:
             continue
         direction = math.atan2(b[1] - a[1], b[0] - a[0])
-        stand = config.turn.seconds(config.turn.angle(drive, direction)) if drive is not None else 0.0
-        if stand > 0:
-            still = True
-        stand += lag if still else 0.0
+        if drive is None:
+            stand = lag if moving <= 0.0 else 0.0
+        else:
+            stand, _ = start_delay(config, drive, direction, moving)
         if not_before is not None and k < len(not_before) and not_before[k] > t + stand:
             stand = not_before[k] - t  # it waits, then starts from rest (the lag is in the wait)
         if stand > 0:
@@ -191,7 +209,7 @@ def motion_along(points: np.ndarray, t0: float, grid: GridSpec, config: PlannerC
         out.append(b)
         times.append(t)
         drive = direction  # the driving heading is the direction of travel, forwards or backwards
-        still = False
+        moving = config.speed
     if until is not None and until > t:
         out.append(pts[-1])
         times.append(until)

@@ -27,9 +27,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..grid import Cell, GridSpec, field_edge, inflate_except_goal, inflation_cells, inflation_offsets
+from .avoidance import Commitment, avoid
 from .base import OCCUPIED, Decision, MovingObstacle, PlannerConfig
 from .msac import MSACResult, msac_in_vd
-from .avoidance import Commitment, avoid
 from .subgoal import DistanceField, LocalView, Subgoal, local_view, memory_subgoal, paper_subgoal, window
 
 

@@ -34,7 +34,7 @@ import numpy as np
 
 from ..grid import GridSpec, moves
 from .base import Cell, MovingObstacle, PlannerConfig
-from .prediction import NORMAL, Caution, drives_on, driving_unsafe, standing_unsafe, stopping
+from .prediction import NORMAL, Caution, driving_unsafe, standing_unsafe, start_delay, stopping
 
 
 @dataclass(frozen=True)
@@ -76,7 +76,7 @@ class SafeIntervalSearch:
                  movers: Sequence[MovingObstacle], t0: float, horizon: float, step: float, caution: Caution = NORMAL):
         self.c, self.grid, self.static, self.origin, self.caution = config, grid, static, origin, caution
         self.movers, self.t0, self.step = movers, t0, step
-        self.k_max = max(1, int(math.ceil(horizon / step - 1e-9)))
+        self.k_max = max(1, math.ceil(horizon / step - 1e-9))
         self.end = t0 + self.k_max * step
         self.times = t0 + step * np.arange(self.k_max + 1)
         nx, ny = static.shape
@@ -99,7 +99,7 @@ class SafeIntervalSearch:
 
     def _k(self, t: float) -> int:
         """The lattice index nearest to time t."""
-        return int(round((t - self.t0) / self.step))
+        return round((t - self.t0) / self.step)
 
     def _allowed(self, cell: Cell, di: int, dj: int) -> bool:
         nx, ny = self.static.shape
@@ -138,7 +138,7 @@ class SafeIntervalSearch:
         ``prefer``: the field cell of the step the robot is committed to (its own cell: standing), which
         every other first step pays ``hysteresis`` seconds to replace.
         """
-        speed, turn = self.c.speed, self.c.turn
+        speed = self.c.speed
         here = np.asarray(position, dtype=float)
         stop, braking = stopping(here, heading, rolling, self.c)
         start = self._window(self.grid.cell_of(stop) if braking > 0 else robot)
@@ -161,18 +161,20 @@ class SafeIntervalSearch:
 
         root = _Node(start, -1, self.t0 + braking, False, None, math.nan, None, at=stop)
         push(root, 0.0)
-        if braking > 0:  # rolling: driving on toward a neighbour that lies straight ahead
+        if braking > 0:  # rolling: driving on toward a neighbour ahead, or rounding the bend to one beside
             on = _Node(self._window(robot), -1, self.t0, True, None, math.nan, None, at=here)
             a, seconds, clear = self._drive_rows(on.cell, here)
             for m, (di, dj) in enumerate(self.moves):
                 nb = (on.cell[0] + di, on.cell[1] + dj)
-                if not self._allowed(on.cell, di, dj) or not clear[m, 0] or not math.isfinite(float(cost_to_go[nb])):
+                if not self._allowed(on.cell, di, dj) or not math.isfinite(float(cost_to_go[nb])):
                     continue
                 b = self.centres[nb]
-                if drives_on(self.c, heading, rolling, math.atan2(b[1] - a[1], b[0] - a[0])):
-                    first = self._field(nb)
-                    push(_Node(nb, m, self.t0 + seconds[m], True, on, self.t0, first),
-                         self.t0 + seconds[m] + float(cost_to_go[nb]) / speed)
+                delay, brake = start_delay(self.c, heading, math.atan2(b[1] - a[1], b[0] - a[0]), rolling)
+                k = self._k(self.t0 + delay)
+                if brake or k > self.k_max or not clear[m, k]:
+                    continue  # (braking first: the stopped start's)
+                arrive = self.t0 + delay + seconds[m]
+                push(_Node(nb, m, arrive, True, on, self.t0 + delay, self._field(nb)), arrive + float(cost_to_go[nb]) / speed)
         closed: set = set()
         longest: tuple[float, float, _Node] | None = None  # (clear until, -f, a node standing until then)
         while heap:
@@ -205,18 +207,16 @@ class SafeIntervalSearch:
                 push(self._end(node, self.end), self.end + h / speed)
             elif not is_root and ring[cell] and stands_to >= node.t + settle - 1e-9:
                 push(self._end(node, node.t + settle), node.t + h / speed)
-            self._expand(node, push, row, until, cost_to_go, stop if is_root else None, heading if is_root else None,
-                         turn, speed)
+            self._expand(node, push, row, until, cost_to_go, stop if is_root else None, heading if is_root else None, speed)
         if longest is None:
             return None
         return self._unwind(longest[2], -longest[1], longest[2].end)
 
     def _expand(self, node: _Node, push, row: np.ndarray, until: int, cost_to_go: np.ndarray, here, heading,
-                turn, speed: float) -> None:
+                speed: float) -> None:
         """Push every drive from the node: to each free neighbour, the earliest clear one into each safe
         interval of the neighbour (waiting first if it must), and one that passes through."""
         cell, root = node.cell, node.at is not None
-        k0 = self._k(node.t)
         a, seconds, clear = self._drive_rows(cell, here)
         drive = heading if root else self.directions[node.direction]
         for m, (di, dj) in enumerate(self.moves):
@@ -227,18 +227,21 @@ class SafeIntervalSearch:
             if not math.isfinite(h_nb):
                 continue
             b = self.centres[nb]
-            stand = turn.seconds(turn.angle(drive, math.atan2(b[1] - a[1], b[0] - a[0]))) if drive is not None else 0.0
-            straight = node.moving and stand == 0.0
-            # The earliest drive at V_R: at once straight on, else after turning and the start from rest; later ones
-            # (waiting first) start from rest too, on the lattice. It must be able to stand until then (the start
-            # excepted: it must get away even when standing is unsafe).
-            go = node.t if straight else node.t + stand + self.lag
+            # The earliest drive at V_R: at once straight on, else after turning (braking first for a sharp bend)
+            # and the start from rest; later ones (waiting first) start from rest too, on the lattice. It must be
+            # able to stand until then (the start excepted: it must get away even when standing is unsafe).
+            delay, brake = start_delay(self.c, drive, math.atan2(b[1] - a[1], b[0] - a[0]), speed if node.moving else 0.0)
+            straight = node.moving and not brake
+            go = node.t + delay
             k_go = self._k(go)
             if not (straight or root) and k_go > until:
                 continue
+            rest, _ = start_delay(self.c, drive, math.atan2(b[1] - a[1], b[0] - a[0]), 0.0)
+            brake_time = speed / self.c.acceleration if node.moving and math.isfinite(self.c.acceleration) else 0.0
+            k_wait = self._k(node.t + brake_time + rest)  # from rest after a stop
             first = node.first if node.first is not None else (nb[0] + self.origin[0], nb[1] + self.origin[1])
             seen: set = set()
-            for k in [k_go, *range(max(k_go + 1, self._k(node.t + stand + self.lag)), until + 1)]:
+            for k in [k_go, *range(max(k_go + 1, k_wait), until + 1)]:
                 leave = go if k == k_go else self.t0 + k * self.step
                 arrive = leave + seconds[m]
                 if k > self.k_max or self._k(arrive) > self.k_max:  # it drives on beyond the horizon
