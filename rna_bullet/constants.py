@@ -14,6 +14,9 @@ WALL_THICKNESS = 0.2
 #: The most rays one PyBullet ``rayTestBatch`` casts (``pybullet.MAX_RAY_INTERSECTION_BATCH_SIZE``,
 #: checked against PyBullet by tests/test_lidar.py): the most rays a [sensor] may have.
 MAX_RAYS = 16384
+#: Metres between the robot's footprint and a mover below which a person would be uncomfortable: CrowdNav's
+#: discomfort distance (Chen et al., ICRA 2019). The judges report the share of the run's time spent closer.
+DISCOMFORT_DISTANCE = 0.2
 #: The bodies' colours (RGBA) in the PyBullet scene, and so in the recordings' legend.
 SCENE_COLOURS = {
     "wall": (0.55, 0.55, 0.55, 1.0),

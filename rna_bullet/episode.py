@@ -341,6 +341,7 @@ class Episode:
         self.unreachable_since: float | None = None
         self._last_command = None  # a controller's latest command (drives=True)
         self.decisions = self.predicted = 0
+        self.side_changes, self._side = 0, 0  # the evasion's side of the way to the goal, and how often it changed
         self.predicted_points: list[tuple[float, float, float]] = []
         self.subgoals: list[tuple[float, int, int]] = []
         self.planning_ms: list[float] = []
@@ -525,6 +526,7 @@ class Episode:
         if decision.subgoal is not None and (not self.subgoals or self.subgoals[-1][1:] != tuple(decision.subgoal)):
             self.subgoals.append((t, int(decision.subgoal[0]), int(decision.subgoal[1])))
         self.decision = decision
+        self._note_side(decision, pose)
         if decision.status not in ("move", "wait", "arrived", "unreachable"):
             raise CommandError(f"unknown decision status {decision.status!r}")
         if decision.status == "unreachable":
@@ -565,6 +567,19 @@ class Episode:
         else:  # "wait" (or "arrived" by cell while the base is not yet within δ/2): hold at the cell's centre
             self._hold(cell)
         return None
+
+    def _note_side(self, decision: Decision, pose) -> None:
+        """Count the times an evasion from movers (an escape, or a timed plan's step) changes the side of the straight
+        way to the goal it goes to: dithering between two ways round is what this counts."""
+        if decision.status != "move" or decision.next_cell is None or not (decision.evaded or decision.timed):
+            return
+        nx, ny = self.grid.center(decision.next_cell)
+        gx, gy = self.goal_xy[0] - pose[0], self.goal_xy[1] - pose[1]
+        cross = gx * (ny - pose[1]) - gy * (nx - pose[0])
+        side = (cross > 1e-9) - (cross < -1e-9)
+        if side:
+            self.side_changes += self._side not in (0, side)
+            self._side = side
 
     def _control(self, pose):
         """A controller's wheel command for this period (planners registered with ``drives``, e.g. dwa)."""
@@ -653,8 +668,12 @@ class Episode:
             planning_ms=planning_stats(self.planning_ms), predicted_collisions=self.predicted,
             trajectory=tuple(b.trajectory), mode=b.mode, message=self.message, subgoals=tuple(self.subgoals),
             predicted_points=tuple(self.predicted_points), timing=dict(b.timing) | self.timing,
-            extras=dict(judged.extras) | self._planner_extras(),
+            extras=dict(judged.extras) | self._planner_extras() | self._mover_extras(),
         )
+
+    def _mover_extras(self) -> dict:
+        """The loop's own number among movers (docs/results.md "extras"): how often the evasion changed side."""
+        return {"evasion_side_changes": self.side_changes} if self.world.movers else {}
 
     def _planner_extras(self) -> dict:
         """The planner's own counters (a planner with an ``extras()`` method, as dwa's recoveries)."""

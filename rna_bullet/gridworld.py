@@ -30,6 +30,7 @@ import time
 
 import numpy as np
 
+from .constants import DISCOMFORT_DISTANCE
 from .episode import CommandError, Judgement, Route, Verdict
 from .planning.base import PlannerConfig
 from .planning.subgoal import in_vd, vd_mask, window
@@ -79,9 +80,10 @@ class GridBackend:
         self.speed_now = 0.0
         self.target = None
         self.min_mover = math.inf
+        self.discomfort_time = 0.0  # seconds closer than DISCOMFORT_DISTANCE to a mover
         self.min_clear = self._static_clearance(np.array([[self.x, self.y]]))
         if self.movers:  # validated free of movers at t = 0, but the disc may still touch one
-            gap, hit = self._mover_gap(np.array([0.0]), np.array([[self.x, self.y]]))
+            gap, hit, _ = self._mover_gap(np.array([0.0]), np.array([[self.x, self.y]]))
             self.min_mover = gap
             self.min_clear = min(self.min_clear, gap)
             if hit is not None:
@@ -141,16 +143,19 @@ class GridBackend:
         return float(self.geometry.distances(points).min()) - self.robot_radius
 
     def _mover_gap(self, ts: np.ndarray, pts: np.ndarray):
-        """Per mover: the gaps between discs at the sample times; returns (min gap, first overlap (t, k, p))."""
+        """Per mover: the gaps between discs at the sample times; returns (min gap, first overlap (t, k, p), the share
+        of the samples closer than DISCOMFORT_DISTANCE to a mover)."""
         best, first = math.inf, None
+        nearest = np.full(len(ts), math.inf)
         for k, m in enumerate(self.movers):
             mp = np.array([m.position(float(s)) for s in ts])
             gaps = np.hypot(*(pts - mp).T) - self.robot_radius - m.radius
+            nearest = np.minimum(nearest, gaps)
             best = min(best, float(gaps.min()))
             hit = np.flatnonzero(gaps < 0.0)
             if len(hit) and (first is None or ts[hit[0]] < first[0]):
                 first = (float(ts[hit[0]]), k, (float(pts[hit[0], 0]), float(pts[hit[0], 1])))
-        return best, first
+        return best, first, float(np.mean(nearest < DISCOMFORT_DISTANCE))
 
     def advance(self, until: float) -> Verdict | None:
         """One step to the target cell, or one straight step's time in place."""
@@ -180,8 +185,9 @@ class GridBackend:
         clear = self._static_clearance(pts)
         hit = None
         if self.movers:
-            gap, hit = self._mover_gap(ts, pts)
+            gap, hit, close = self._mover_gap(ts, pts)
             self.min_mover = min(self.min_mover, gap)
+            self.discomfort_time += close * duration
             clear = min(clear, gap)
         self.min_clear = min(self.min_clear, clear)
         if hit is not None:
@@ -216,6 +222,8 @@ class GridBackend:
 
     def judgement(self) -> Judgement:
         extras = {"steps": self.steps, "cells": tuple(self.cells), "min_mover_distance": self.min_mover}
+        if self.movers:
+            extras["discomfort"] = self.discomfort_time / self.t if self.t > 0 else 0.0
         return Judgement(sim_time=self.t, min_clearance=self.min_clear, extras=extras)
 
     def scene(self):

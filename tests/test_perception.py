@@ -1055,3 +1055,75 @@ def test_a_moving_track_keeps_its_own_motion_when_its_mover_is_merged_into_a_blo
     for seed in range(3):
         scans, kept = _tracked_through_an_overlap(sigma, seed)
         assert kept >= 0.8 * scans, f"seed {seed}: the merged mover was reported with its own motion on {kept} of {scans} scans"
+
+
+def _fast_mover_latency(sigma: float, seed: int, speed: float) -> float | None:
+    """A sensor that has just started (its first scan at 0.1 s: no earlier scan to tell that something moved in)
+    sees a mover (radius 0.3 m) crossing its view 2 m ahead at ``speed``. Returns the time of its first report
+    within 0.3 m, moving its way (None: not within 1.5 s)."""
+    rng = np.random.default_rng(seed)
+    origin = np.array([5.0, 5.0])
+    tracker = Tracker(TrackerConfig.for_noise(sigma))
+    memory = MemoryGrid.for_noise(GridSpec(cell=0.25, shape=(40, 40)), sigma)
+    for k in range(1, 16):
+        t = 0.1 * k
+        mover = np.array([4.0 + speed * (t - 0.1), 7.0])
+        scan = _circle_scan(t, origin, [(mover, 0.3)])
+        if sigma > 0:
+            scan = _noisy(scan, rng, sigma, 0.0)
+        found = tracker.update(scan, memory)
+        memory.update(scan, exclude=tracker.moving_indices)
+        if any(math.dist(m.position, mover) < 0.3 and m.velocity[0] > 0.5 * speed for m in found):
+            return t
+    return None
+
+
+@pytest.mark.parametrize("sigma", [0.0, 0.01], ids=["clean", "noise1cm"])
+@pytest.mark.parametrize("speed", [0.9, 1.5])
+def test_a_fast_mover_in_view_from_the_first_scan_is_reported_on_the_fourth(sigma, speed):
+    """Late answers among fast movers (crossing_square_051 of the crossing suite's development set: hit 0.96 s
+    after the start): a new track was confirmed moving after 5 centres over 0.5 s and 3 scans above the
+    threshold, 0.7 s, in which a mover at 1.5 m/s covers a metre; at the start no earlier scan tells that
+    something moved in, so the early confirmation cannot help. A young track that moves fast and clearly (0.5 m/s
+    or more, six standard errors with noise, on four uncut views) is confirmed on its fourth centre: reported
+    0.4 s after the first scan (0.7 s before), three seeds."""
+    for seed in range(3):
+        reported = _fast_mover_latency(sigma, seed, speed)
+        assert reported is not None and reported <= 0.4 + 1e-9, f"seed {seed}: first reported at {reported} s"
+
+
+def _coasting_errors(sigma: float, seed: int, speed: float = 1.0) -> list[float]:
+    """A mover crossing the view of a standing sensor 2.5 m ahead at ``speed``, tracked for 2 s, then hidden for
+    0.8 s (every ray towards it returns nothing): per hidden scan, the distance from the reported obstacle nearest
+    to the mover's true centre (inf: none reported)."""
+    rng = np.random.default_rng(seed)
+    origin = np.array([5.0, 5.0])
+    tracker = Tracker(TrackerConfig.for_noise(sigma))
+    memory = MemoryGrid.for_noise(GridSpec(cell=0.25, shape=(40, 40)), sigma)
+    errors = []
+    for k in range(1, 29):
+        t = 0.1 * k
+        mover = np.array([3.5 + speed * t, 7.5])
+        scan = _circle_scan(t, origin, [(mover, 0.25)], max_range=6.0)
+        if sigma > 0:
+            scan = _noisy(scan, rng, sigma, 0.0)
+        hidden = t >= 2.0 - 1e-9
+        if hidden:
+            scan.ranges[scan.hit] = np.nan
+            scan.points[scan.hit] = np.nan
+            scan.hit[:] = False
+        found = tracker.update(scan, memory)
+        memory.update(scan, exclude=tracker.moving_indices)
+        if hidden:
+            errors.append(min((math.dist(m.position, mover) for m in found), default=math.inf))
+    return errors
+
+
+@pytest.mark.parametrize("sigma", [0.0, 0.01], ids=["clean", "noise1cm"])
+def test_a_hidden_moving_track_is_reported_where_its_motion_takes_it(sigma):
+    """A moving track unseen for a while is extrapolated with its velocity (moving_coast), so the planners
+    avoid the mover where it is, not where it was last seen: a mover at 1 m/s hidden for 0.8 s is reported within
+    0.15 m of its true centre on every hidden scan (a tracker that kept the last seen position would be 0.8 m off)."""
+    for seed in range(3):
+        errors = _coasting_errors(sigma, seed)
+        assert max(errors) <= 0.15, f"seed {seed}: reported {np.round(errors, 2).tolist()} m from the hidden mover"

@@ -27,8 +27,11 @@ from .jobs import Job, barn_score, oracle_length, run_config
 CSV_COLUMNS = (
     "world", "category", "planner", "seed", "mode", "range_sigma", "dropout", "status", "sim_time", "path_length", "optimal_length", "length_ratio",
     "time_ratio", "min_clearance", "planning_ms_p50", "planning_ms_p95", "predicted_collisions", "wall_time", "score", "message",
-    "trajectory_id", "barn_status", "barn_time", "barn_ot", "barn_score",
+    "trajectory_id", "barn_status", "barn_time", "barn_ot", "barn_score", "min_mover_distance", "discomfort",
+    "evasion_side_changes",
 )
+#: results.csv's columns taken from a result's ``extras`` (empty where the run has none: no movers, an error).
+MOVER_COLUMNS = ("min_mover_distance", "discomfort", "evasion_side_changes")
 
 
 @dataclass
@@ -114,6 +117,7 @@ def rows_for(results: Sequence[RunResult], worlds: dict[str, World], noise: tupl
             "planning_ms_p95": r.planning_ms.get("p95", 0.0), "predicted_collisions": r.predicted_collisions,
             "wall_time": r.wall_time, "score": score, "message": r.message, "trajectory_id": trajectory_id(r),
             "barn_status": None, "barn_time": None, "barn_ot": None, "barn_score": None,
+            **{k: (None if r.status == "error" else r.extras.get(k)) for k in MOVER_COLUMNS},
         })
         if protocol == "barn":
             from ..barn import optimal_time
@@ -221,6 +225,7 @@ def summary_markdown(rows: Sequence[dict], planners: Sequence[str], expected: in
                 mine = [r for r in rows if r["planner"] == p and r["category"] == c]
                 cells.append(f"{sum(r['status'] == 'arrived' for r in mine)}/{len(mine)}")
             lines.append(f"| {p} | " + " | ".join(cells) + " |")
+    lines += mover_table(rows, planners)
     lines += ["", *seed_table(rows, planners)]
     bad = [r for r in rows if r["status"] != "arrived"]
     if bad:
@@ -237,6 +242,35 @@ def summary_markdown(rows: Sequence[dict], planners: Sequence[str], expected: in
          "the challenge's score). Planning times: the median over runs of each run's p50 / p95 per decision."),
     ]
     return "\n".join(lines) + "\n"
+
+
+def mover_table(rows: Sequence[dict], planners: Sequence[str]) -> list[str]:
+    """summary.md's table of the runs with movers: how close the robot came to them, how long it was uncomfortably
+    close (CrowdNav's discomfort), and how often its evasion changed side (dithering); empty without movers."""
+    with_movers = [r for r in rows if r["min_mover_distance"] is not None]
+    if not with_movers:
+        return []
+    out = ["", "Among movers (the runs of worlds with movers; the judge's true shapes):", "",
+           "| planner | runs | least separation, m: min | p5 | median | discomfort: mean % | runs above 5 % "
+           "| evasion side changes: mean | max |",
+           "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for p in planners:
+        mine = [r for r in with_movers if r["planner"] == p]
+        if not mine:
+            continue
+        sep = np.array([r["min_mover_distance"] if r["min_mover_distance"] is not None else np.nan for r in mine], dtype=float)
+        sep = sep[np.isfinite(sep)]
+        disc = np.array([r["discomfort"] or 0.0 for r in mine])
+        sides = np.array([r["evasion_side_changes"] or 0 for r in mine])
+        out.append(f"| {p} | {len(mine)} | {_fmt(float(sep.min()) if sep.size else None)} "
+                   f"| {_fmt(float(np.percentile(sep, 5)) if sep.size else None)} | {_fmt(float(np.median(sep)) if sep.size else None)} "
+                   f"| {_fmt(100.0 * float(disc.mean()), 2)} | {int(np.sum(disc > 0.05))} "
+                   f"| {_fmt(float(sides.mean()), 2)} | {int(sides.max())} |")
+    out += ["", ("Least separation: the least gap between the robot's footprint and a mover's disc over the run (below 0: "
+                 "they touched). Discomfort: the share of the run's time the gap was below 0.2 m, CrowdNav's discomfort "
+                 "distance. Evasion side changes: how often an evasion from movers went to the other side of the straight way "
+                 "to the goal than the one before.")]
+    return out
 
 
 def _seed_independent(row: dict) -> bool:

@@ -30,8 +30,7 @@ from ..grid import Cell, GridSpec, move_graph
 from .base import Decision, MovingObstacle, PlannerConfig, PredictedCollision
 from .prediction import (
     BARE,
-    COMFORT,
-    NORMAL,
+    CAUTIONS,
     WAIT_HORIZON,
     escape,
     motion_along,
@@ -279,7 +278,7 @@ def _timed_plan(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origi
     if goal is not None and 0 <= goal[0] - origin[0] < static.shape[0] and 0 <= goal[1] - origin[1] < static.shape[1]:
         goal_in = goal
     fallback = None
-    for caution in (COMFORT, NORMAL, BARE):  # a comfortable distance if it can; none clear: an emergency
+    for caution in CAUTIONS:  # a comfortable distance if it can; none clear: an emergency, allowances cut
         search = SafeIntervalSearch(config, grid, static, origin, movers, t, PLAN_HORIZON, LATTICE, caution)
         plan = search.plan(robot, here, heading, distances * config.cell, ring, goal_in, SETTLE, prefer, HYSTERESIS, speed)
         if plan is not None and (plan.clear or caution is BARE):

@@ -42,20 +42,22 @@ from .base import MovingObstacle, PlannerConfig, PredictedCollision
 WAIT_HORIZON = 3.0
 ESCAPE_HORIZON = 4.0
 ESCAPE_REACH = (0.5, 1.0)
-#: Seconds by which the robot may run off its V_R schedule (turning in place, accelerating, re-planning): the
-#: robot is taken to meet each mover anywhere in a window of ± this much time about the schedule, so a mover's
+#: Seconds by which the robot may run off its schedule (turning in place, accelerating, re-planning): the robot
+#: is taken to meet each mover anywhere in a window of ± this much time about the schedule, so a mover's
 #: predicted disc is swept this far forwards and backwards along its velocity (a capsule, not a bigger disc).
-TIMING_SLACK = float(__import__("os").environ.get("RNA_SLACK", 0.5))
+#: Measured on the crossing suite against the motion model: the robot is within ±0.14 m of where the model has
+#: it along its way (5th to 95th percentile, the first second after a decision: ±0.14 s at 1 m/s).
+TIMING_SLACK = 0.3
 #: ... and the window grows by this fraction of the time ahead: the further ahead, the less sure the schedule
-#: (the robot's, which re-plans, and the tracked mover's speed, which is an estimate).
-TIMING_DRIFT = float(__import__("os").environ.get("RNA_DRIFT", 0.1))
+#: (the robot's, which re-plans, and the tracked mover's speed, which is an estimate: 0.045 m/s at the 90th
+#: percentile of its error along the motion, measured on the crossing suite).
+TIMING_DRIFT = 0.05
 #: A tracked velocity's direction is an estimate too: the mover's disc grows by this share of the way it
-#: covers in the time ahead, across its motion as along it.
+#: covers in the time ahead, across its motion as along it (measured: 0.027 of its speed at the 90th percentile).
 HEADING_DRIFT = 0.05
-#: Metres the robot may be off the motion the prediction gives it: pure pursuit rounds the cell path's bends,
-#: and it still rolls when the model has it stand (measured on the crossing suite: 0.11 m across its path at
-#: the 99th percentile, 0.18 m while "standing" at the 90th).
-DEVIATION = float(__import__("os").environ.get("RNA_DEV", 0.15))
+#: Metres the robot may be off the motion the prediction gives it, across its way: pure pursuit rounds the cell
+#: path's bends (measured on the crossing suite: 0.07 m at the 99th percentile in the first second).
+DEVIATION = 0.1
 
 
 def clearance(mover: MovingObstacle, robot_radius: float, safety_margin: float, ahead: float | np.ndarray = 0.0):
@@ -254,9 +256,10 @@ def _mover_arrays(movers: Sequence[MovingObstacle]) -> tuple[np.ndarray, np.ndar
 @dataclass(frozen=True)
 class Caution:
     """How much of the prediction's allowances a search keeps: ``scale`` of the timing window and the heading
-    drift, and ``extra`` metres of clearance on top."""
+    drift, ``deviation`` of the robot's own DEVIATION, and ``extra`` metres of clearance on top."""
 
     scale: float = 1.0
+    deviation: float = 1.0
     extra: float = 0.0
 
 
@@ -264,15 +267,20 @@ class Caution:
 NORMAL = Caution()
 #: A comfortable distance on top: CrowdNav's discomfort distance, 0.2 m between the bodies.
 COMFORT = Caution(extra=0.2)
-#: The bare prediction, no allowances: for an emergency, when nothing is clear with them.
-BARE = Caution(scale=0.0)
+#: For an emergency, when nothing is clear with the allowances: half the timing window, then none (the robot's
+#: own deviation kept: it is measured, not a guess), then the bare prediction.
+TIGHT = Caution(scale=0.5)
+UNTIMED = Caution(scale=0.0)
+BARE = Caution(scale=0.0, deviation=0.0)
+#: The searches of a decision, in turn, until one is clear.
+CAUTIONS = (COMFORT, NORMAL, TIGHT, UNTIMED, BARE)
 
 
 def _need(mover: MovingObstacle, config: PlannerConfig, caution: Caution, ahead: np.ndarray) -> np.ndarray:
     """The clearance a search asks of a mover ``ahead`` seconds from the decision, with ``caution``."""
     speed = math.hypot(*mover.velocity)
     return (config.robot_radius + mover.radius + config.safety_margin + caution.extra
-            + caution.scale * (DEVIATION + speed * HEADING_DRIFT * ahead))
+            + caution.deviation * DEVIATION + caution.scale * speed * HEADING_DRIFT * ahead)
 
 
 def _sweep(mover: MovingObstacle, times: np.ndarray, t0: float, window: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

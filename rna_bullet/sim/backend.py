@@ -168,7 +168,10 @@ class PhysicsBackend:
         self._sample(force=True)
 
     def judgement(self) -> Judgement:
-        return Judgement(sim_time=round(self.sim.t, 6), min_clearance=self.sim.min_clearance)
+        sim, extras = self.sim, {}
+        if self.world.movers:  # the movers' own judges (docs/results.md "extras"), on the true shapes
+            extras = {"min_mover_distance": sim.min_mover_gap, "discomfort": sim.discomfort_steps / max(sim.steps, 1)}
+        return Judgement(sim_time=round(sim.t, 6), min_clearance=sim.min_clearance, extras=extras)
 
     def scene(self) -> SimScene:
         return self._scene

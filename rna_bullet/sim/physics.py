@@ -16,7 +16,7 @@ from typing import Self
 import numpy as np
 import pybullet as p
 
-from ..constants import PHYSICS_HZ, SCENE_COLOURS, WALL_HEIGHT, WALL_THICKNESS
+from ..constants import DISCOMFORT_DISTANCE, PHYSICS_HZ, SCENE_COLOURS, WALL_HEIGHT, WALL_THICKNESS
 from ..robot_model import RobotModel
 from ..world import StaticGeometry, World
 from .robot import DiffDrive
@@ -92,6 +92,8 @@ class Simulation:
         x, y, yaw = self.robot.pose()
         self._static_probe = (x, y, self._static_geometry.distance((x, y))) if self._outline is None else \
             (x, y, yaw, self._outline_distance((x, y, yaw)))
+        self.min_mover_gap = math.inf  # the least gap between the footprint and a mover since t = 0, kept by step()
+        self.discomfort_steps = 0  # steps ended closer than DISCOMFORT_DISTANCE to a mover
         self.min_clearance = self.clearance()  # the smallest clearance since t = 0, kept by step()
 
     # ------------------------------------------------------------------ building
@@ -192,14 +194,21 @@ class Simulation:
         x, y, _ = self.robot.pose()
         rho = self.robot.geometry.footprint_radius
         best = self.min_clearance + rho
-        for (mx, my), m in zip(self._mover_xy, self.world.movers):
-            best = min(best, math.hypot(mx - x, my - y) - m.radius)
+        if self._mover_xy:
+            gap = min(math.hypot(mx - x, my - y) - m.radius for (mx, my), m in zip(self._mover_xy, self.world.movers)) - rho
+            self._note_mover_gap(gap)
+            best = min(best, gap + rho)
         qx, qy, d = self._static_probe
         if d - math.hypot(x - qx, y - qy) < best:
             d = self._static_geometry.distance((x, y))
             self._static_probe = (x, y, d)
             best = min(best, d)
         self.min_clearance = best - rho
+
+    def _note_mover_gap(self, gap: float) -> None:
+        self.min_mover_gap = min(self.min_mover_gap, gap)
+        if gap < DISCOMFORT_DISTANCE:
+            self.discomfort_steps += 1
 
     def _outline_distance(self, pose) -> float:
         """Least signed distance from the outline's points at ``pose`` to a static shape (walls included)."""
@@ -220,7 +229,10 @@ class Simulation:
         """As for a disc (below), with the outline: after a move of s metres and a turn of Δθ since the last
         measurement every point of the outline has moved at most s + R·|Δθ| (R its reach from the base)."""
         x, y, yaw = self.robot.pose()
-        best = min(self.min_clearance, self._mover_gap((x, y, yaw)))
+        gap = self._mover_gap((x, y, yaw))
+        if self.world.movers:
+            self._note_mover_gap(gap)
+        best = min(self.min_clearance, gap)
         qx, qy, qyaw, d = self._static_probe
         moved = math.hypot(x - qx, y - qy) + self._reach * abs(math.remainder(yaw - qyaw, 2 * math.pi))
         if d - moved < best:
