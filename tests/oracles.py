@@ -14,9 +14,12 @@ cannot hide in the oracle:
   occupied cell (the closest point of the square found by clamping);
 * the robot's motion is re-derived from the documented drive (the controller's
   turn law solved in closed form, reversing with its hysteresis, the lag of
-  speeding up from standing), and the closest approach of two discs moving at
-  constant velocity is the least of a parabola per piece of that motion; only
-  the prediction's documented constants (TIMING_SLACK, TIMING_DRIFT, the
+  speeding up from standing, braking before a sharp bend or a turn while under way,
+  waiting until a timed plan's departure), and the closest approach of the robot to
+  a mover met anywhere within a window of times about the schedule is the least of
+  a convex quadratic in two variables (the time along the piece and the offset in
+  the window) over a box, solved from its Hessian; only the prediction's documented
+  constants (TIMING_SLACK, TIMING_DRIFT, HEADING_DRIFT, DEVIATION, BRAKE_ABOVE, the
   horizons and reaches) are taken from the package, as parameters.
 """
 
@@ -30,7 +33,8 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from rna_bullet.planning.prediction import TIMING_DRIFT, TIMING_SLACK
+from rna_bullet.planning.prediction import (BRAKE_ABOVE, DEVIATION, HEADING_DRIFT, RAMP_STEP, TIMING_DRIFT, TIMING_SLACK,
+                                            WINDOW_STEP)
 
 SQRT2 = math.sqrt(2.0)
 
@@ -203,36 +207,79 @@ def start_lag(drive: Drive) -> float:
 
 
 def robot_motion(points, t0: float, drive: Drive, heading: float | None = None, delay: float = 0.0,
-                 until: float | None = None):
+                 until: float | None = None, speed: float = 0.0, not_before=None):
     """The robot's motion along a polyline from where it stands (points[0]), as pieces (start point,
     velocity, start time, duration), by the documented rules: ``delay`` seconds standing; then, per leg,
     a stop where it must turn toward the leg (from ``heading`` before the first — none without one — and
     from the last leg's direction of travel at every bend), lengthened by the start lag whenever it
-    drives off from standing (at the start, after any stop), then the leg at V_R; at the end, standing
-    until ``until``."""
+    drives off from standing (at the start, after any stop), and by the braking time V/a when it is under
+    way and the turn is sharper than BRAKE_ABOVE; then the leg at V_R; at the end, standing until
+    ``until``. Driving at ``speed`` along ``heading`` at the start, it goes on without a stop when the first
+    leg lies within the done angle, rounds a bend up to BRAKE_ABOVE as under way, and for a sharper one
+    first brakes (V²/(2a) metres along its heading in V/a seconds), then turns from rest. ``not_before``
+    (per point): the robot stands there until then at the least (it waits, and starts from rest after)."""
     pts = [(float(p[0]), float(p[1])) for p in points]
     out, t = [], t0
     if delay > 0 and len(pts) > 1:
         out.append((pts[0], (0.0, 0.0), t, delay))
         t += delay
-    standing, facing = True, heading
-    for a, b in itertools.pairwise(pts):
+    moving, facing = speed, heading  # how fast it drives along ``facing``
+    finite = math.isfinite(drive.acceleration)
+    if speed > 0 and len(pts) > 1 and facing is not None and finite:
+        direction = math.atan2(pts[1][1] - pts[0][1], pts[1][0] - pts[0][0])
+        angle = turn_angle(drive, facing, direction)
+        if angle > drive.done and angle > BRAKE_ABOVE:  # it brakes along its heading first
+            brake = speed / drive.acceleration
+            u = (math.cos(facing), math.sin(facing))
+            out.append((pts[0], (u[0] * speed / 2.0, u[1] * speed / 2.0), t, brake))  # on average at half its speed
+            t += brake
+            way = speed * speed / (2.0 * drive.acceleration)
+            pts[0] = (pts[0][0] + u[0] * way, pts[0][1] + u[1] * way)
+            moving = 0.0
+    for k, (a, b) in enumerate(itertools.pairwise(pts)):
         length = math.dist(a, b)
         if length < 1e-9:
             continue
         direction = math.atan2(b[1] - a[1], b[0] - a[0])
-        turning = 0.0 if facing is None else turn_seconds(drive, turn_angle(drive, facing, direction))
-        standing = standing or turning > 0
-        stop = turning + (start_lag(drive) if standing else 0.0)
+        angle = 0.0 if facing is None else turn_angle(drive, facing, direction)
+        turning = turn_seconds(drive, angle) if facing is not None else 0.0
+        if moving > 0 and angle <= drive.done:
+            stop = 0.0  # it drives on
+        else:
+            stop = turning + start_lag(drive)
+            if moving > 0 and angle > BRAKE_ABOVE and finite:
+                stop += moving / drive.acceleration
+        if not_before is not None and k < len(not_before) and not_before[k] > t + stop:
+            stop = not_before[k] - t
         if stop > 0:
             out.append((a, (0.0, 0.0), t, stop))
             t += stop
         duration = length / drive.speed
         out.append((a, ((b[0] - a[0]) / duration, (b[1] - a[1]) / duration), t, duration))
         t += duration
-        facing, standing = direction, False
+        facing, moving = direction, drive.speed
     if until is not None and until > t:
         out.append((pts[-1], (0.0, 0.0), t, until - t))
+    return judged_pieces(out, t0)
+
+
+def judged_pieces(pieces, t0: float):
+    """The motion as the pieces it is judged in (the window is taken at each one's end): cut at every
+    RAMP_STEP from the decision until TIMING_SLACK seconds after it, then at every WINDOW_STEP."""
+    marks, t = [], t0
+    while t < t0 + TIMING_SLACK - 1e-12:
+        t += RAMP_STEP
+        marks.append(min(t, t0 + TIMING_SLACK))
+    t = t0 + TIMING_SLACK
+    end = max((ts + d for _, _, ts, d in pieces), default=t0)
+    while t < end:
+        t += WINDOW_STEP
+        marks.append(t)
+    out = []
+    for p, v, ts, duration in pieces:
+        cuts = [ts] + [m for m in marks if ts + 1e-9 < m < ts + duration - 1e-9] + [ts + duration]
+        for a, b in itertools.pairwise(cuts):
+            out.append(((p[0] + v[0] * (a - ts), p[1] + v[1] * (a - ts)), v, a, b - a))
     return out
 
 
@@ -262,29 +309,70 @@ def closest_approach(p, v, q, u, duration: float) -> tuple[float, float]:
     return tau, math.hypot(dx + wx * tau, dy + wy * tau)
 
 
+def window(ahead: float) -> float:
+    """Half the window of times about the schedule at which the robot may meet a mover ``ahead`` seconds from
+    the decision: TIMING_SLACK plus TIMING_DRIFT of the time ahead, never more than the time ahead itself."""
+    return min(TIMING_SLACK + TIMING_DRIFT * ahead, max(ahead, 0.0))
+
+
 def collision_threshold(mover, robot_radius: float, safety_margin: float, ahead: float = 0.0) -> float:
-    """The centre distance below which a collision is predicted (3.2): both radii, the margin, and the
-    way the mover covers in the timing slack, TIMING_SLACK plus TIMING_DRIFT of the ``ahead`` seconds
-    from the decision (planning/prediction's documented constants)."""
-    return robot_radius + mover.radius + safety_margin + math.hypot(*mover.velocity) * (TIMING_SLACK + TIMING_DRIFT * ahead)
+    """The distance to a mover's swept centre line below which a collision is predicted (3.2): both radii,
+    the margin, the robot's DEVIATION and HEADING_DRIFT of the way the mover covers in the time ahead
+    (planning/prediction's documented constants)."""
+    return robot_radius + mover.radius + safety_margin + DEVIATION + math.hypot(*mover.velocity) * HEADING_DRIFT * ahead
 
 
-def approaches(segments, mover):
-    """Per motion piece: (absolute time, distance) of the robot's closest approach to the mover."""
+def windowed_approach(p, v, q, u, duration: float, half: float) -> tuple[float, float]:
+    """The robot at p + v·τ (τ in [0, duration]) and a mover met at its time shifted by s in [−half, half],
+    at q + u·(τ + s): the τ of their least distance and that distance. The squared distance
+    |d + w·τ − u·s|² (d = p − q, w = v − u) is a convex quadratic in (τ, s): its minimum over the box is the
+    unconstrained one when that lies inside, else the least over the box's four edges (each a parabola)."""
+    d = np.array([p[0] - q[0], p[1] - q[1]], dtype=float)
+    w = np.array([v[0] - u[0], v[1] - u[1]], dtype=float)
+    m = -np.array([u[0], u[1]], dtype=float)
+
+    def f(tau, s):
+        return float(np.hypot(*(d + w * tau + m * s)))
+
+    best = None
+    hessian = np.array([[w @ w, w @ m], [w @ m, m @ m]])
+    grad = np.array([w @ d, m @ d])
+    if abs(np.linalg.det(hessian)) > 1e-12:
+        tau, s = np.linalg.solve(hessian, -grad)
+        if 0.0 <= tau <= duration and -half <= s <= half:
+            best = (float(tau), f(tau, s))
+    # edges: s = ±half (τ free in [0, duration]) and τ = 0, duration (s free in [−half, half])
+    for s in (-half, half):
+        a = w @ w
+        tau = 0.0 if a == 0.0 else min(max(-float(w @ (d + m * s)) / a, 0.0), duration)
+        cand = (tau, f(tau, s))
+        best = cand if best is None or cand[1] < best[1] else best
+    for tau in (0.0, duration):
+        a = m @ m
+        s = 0.0 if a == 0.0 else min(max(-float(m @ (d + w * tau)) / a, -half), half)
+        cand = (tau, f(tau, s))
+        best = cand if best is None or cand[1] < best[1] else best
+    return best
+
+
+def approaches(segments, mover, t0: float | None = None):
+    """Per motion piece: (absolute time, distance) of the robot's closest approach to the mover's swept
+    centre line, the window taken at the piece's end (``t0``, default the first piece's start: no time ahead)."""
+    t0 = segments[0][2] if t0 is None else t0
     out = []
     for p, v, ts, duration in segments:
         q = (mover.position[0] + mover.velocity[0] * (ts - mover.t), mover.position[1] + mover.velocity[1] * (ts - mover.t))
-        tau, dist = closest_approach(p, v, q, mover.velocity, duration)
+        tau, dist = windowed_approach(p, v, q, mover.velocity, duration, window(ts + duration - t0))
         out.append((ts + tau, dist))
     return out
 
 
 def piece_margins(segments, mover, robot_radius: float, safety_margin: float, t0: float | None = None):
-    """Per piece: (time, distance, threshold) of the closest approach, the threshold's slack taken at the
-    piece's end, ``t0`` (default the first piece's start: the decision) counting as no time ahead."""
+    """Per piece: (time, distance, threshold) of the closest approach, the window and the threshold's drift
+    taken at the piece's end, ``t0`` (default the first piece's start: the decision) counting as no time ahead."""
     t0 = segments[0][2] if t0 is None else t0
     return [(t, d, collision_threshold(mover, robot_radius, safety_margin, ts + duration - t0))
-            for (t, d), (_p, _v, ts, duration) in zip(approaches(segments, mover), segments, strict=True)]
+            for (t, d), (_p, _v, ts, duration) in zip(approaches(segments, mover, t0), segments, strict=True)]
 
 
 def least_margin(segments, movers, robot_radius: float, safety_margin: float, t0: float | None = None) -> float:

@@ -166,7 +166,7 @@ import rna_bullet
 from rna_bullet.episode import RunConfig
 r = rna_bullet.run(sys.argv[1], planner="rna", seed=int(sys.argv[2]), config=RunConfig(range_sigma=0.05, dropout=0.2))
 print(json.dumps({"status": r.status, "contacts": len(r.collisions), "predicted": r.predicted_collisions,
-                  "trajectory": r.trajectory}))
+                  "trajectory": r.trajectory, "points": r.predicted_points}))
 """
 
 
@@ -174,9 +174,10 @@ def test_noisy_closed_loop_runs_arrive_repeat_across_processes_with_one_seed_and
     """A mover crosses the robot's line; the lidar has 5 cm range noise and drops 20 % of its rays, so the
     tracks, and with them the predictions and the drive, depend on the noise. Two processes with seed 1
     give the same physics trajectory and predictions to the last bit; seed 2, in a third, gives other
-    predictions (or another trajectory); all arrive without contact. (With issue 12's tracking under
-    noise, seeds 1-5 drove the same trajectory here with 5 or 6 predicted collisions, seed 6 another:
-    the noise changes the tracks and the predictions, and a decision only now and then.)"""
+    predictions (where the mover was predicted to cut the way: its track is another draw of the noise) or
+    another trajectory; all arrive without contact. (With issue 12's tracking under noise, seeds 1-5 drove
+    the same trajectory here with 5 or 6 predicted collisions, seed 6 another: the noise changes the tracks
+    and the predictions, and a decision only now and then.)"""
     world = tmp_path / "crossed.toml"
     world.write_text(CROSSED_WORLD)
     procs = [subprocess.Popen([sys.executable, "-c", NOISY_RUN, str(world), seed], stdout=subprocess.PIPE,
@@ -188,5 +189,5 @@ def test_noisy_closed_loop_runs_arrive_repeat_across_processes_with_one_seed_and
         runs.append(json.loads(out))
     assert all(r["status"] == "arrived" and r["contacts"] == 0 for r in runs), [(r["status"], r["contacts"]) for r in runs]
     assert runs[0]["predicted"] >= 1  # the mover did cut the robot's way
-    assert (runs[0]["trajectory"], runs[0]["predicted"]) == (runs[1]["trajectory"], runs[1]["predicted"])
-    assert (runs[0]["trajectory"], runs[0]["predicted"]) != (runs[2]["trajectory"], runs[2]["predicted"])
+    assert (runs[0]["trajectory"], runs[0]["points"]) == (runs[1]["trajectory"], runs[1]["points"])
+    assert (runs[0]["trajectory"], runs[0]["points"]) != (runs[2]["trajectory"], runs[2]["points"])

@@ -148,11 +148,15 @@ def test_every_field_of_a_physics_and_a_grid_result_is_documented():
     assert not sorted(set(documented) - set(grid) - set(physics)), "docs/results.md documents fields no result has"
 
 
-def test_every_key_of_the_grid_worlds_extras_is_documented():
-    grid = run(load_world("crossing"), mode="grid", config=RunConfig(max_decisions=3)).to_dict()
+def test_every_key_of_the_extras_of_a_run_among_movers_is_documented():
     text = sections(DOCS / "results.md")["`extras`: the mode's own numbers"]
     documented = {n for row in table_rows(text) if "key" in row for n in first_cell_names(row)}
-    assert set(grid["extras"]) == {"steps", "cells", "min_mover_distance"} <= documented
+    grid = run(load_world("crossing"), mode="grid", config=RunConfig(max_decisions=3)).to_dict()
+    physics = run(load_world("crossing"), mode="physics", config=RunConfig(max_decisions=3)).to_dict()
+    movers = {"min_mover_distance", "discomfort", "evasion_side_changes"}
+    assert set(grid["extras"]) == {"steps", "cells"} | movers
+    assert set(physics["extras"]) == movers
+    assert set(grid["extras"]) | set(physics["extras"]) <= documented
 
 
 def test_every_results_csv_column_is_documented():

@@ -48,13 +48,15 @@ MEASURED_RATIO = {
     "open_field": {"dstar-lite": 1.000, "rna": 1.000, "rna-paper": 1.000},
     "rooms": {"dstar-lite": 1.038, "rna": 1.038, "rna-paper": 1.038},
     "u_trap": {"dstar-lite": 1.303, "rna": 1.342},
-    "crossing": {"astar-oracle": 1.000, "dstar-lite": 1.000, "rna": 1.114, "rna-paper": 1.114},
+    "crossing": {"astar-oracle": 1.114, "dstar-lite": 1.114, "rna": 1.114, "rna-paper": 1.114},
     "default": {"astar-oracle": 1.013, "dstar-lite": 1.101, "rna": 1.101, "rna-paper": 1.101},
     "dynamic_dense": {"astar-oracle": 1.049, "dstar-lite": 1.033, "rna": 1.066, "rna-paper": 1.033},
 }
 # Re-measured when issue 11's prediction was merged: its collision distance grows by TIMING_DRIFT of the time
 # ahead, so RNA keeps further from the movers of crossing (1.061 before) and dynamic_dense (rna 1.049,
-# astar-oracle 1.033 before); with TIMING_DRIFT = 0 the walks are the earlier ones.
+# astar-oracle 1.033 before); with TIMING_DRIFT = 0 the walks are the earlier ones. Re-measured for issue 26's
+# timed plans among movers: on crossing D* Lite and the A* oracle step round the second mover where they waited
+# for it (1.000 before), and arrive sooner for it (30.07 s, 31.0 s before), as RNA did.
 LENGTH_SLACK = 0.05
 #: For a world or planner added after the table: the physics tests' bound (tests/test_loop.py). Pin it here.
 UNPINNED_RATIO = 1.3

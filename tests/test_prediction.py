@@ -10,6 +10,7 @@ from oracles import Drive, cell_centre, escape_choices, least_margin, path_point
 
 from rna_bullet.grid import GridSpec
 from rna_bullet.planning.base import FREE, OCCUPIED, MovingObstacle, PlannerConfig, TurnModel
+from rna_bullet.planning.avoidance import PLAN_HORIZON
 from rna_bullet.planning.prediction import ESCAPE_HORIZON, ESCAPE_REACH, WAIT_HORIZON, motion_along, predict
 from rna_bullet.planning.rna import RNAPlanner
 
@@ -92,7 +93,7 @@ def test_head_on_mover_in_open_space_is_side_stepped():
 
 def test_next_cell_is_never_one_the_prediction_says_will_be_hit_random_scenes():
     rng = np.random.default_rng(314)
-    checked = {"move": 0, "wait": 0, "evaded": 0}
+    checked = {"move": 0, "timed": 0, "wait": 0, "evaded": 0}
     for _ in range(120):
         shape = (int(rng.integers(12, 30)), int(rng.integers(12, 30)))
         occ = rng.random(shape) < 0.12
@@ -107,11 +108,20 @@ def test_next_cell_is_never_one_the_prediction_says_will_be_hit_random_scenes():
             movers.append(MovingObstacle(position=p, velocity=v, radius=float(rng.uniform(0.1, 0.4)), t=0.0))
         t = float(rng.uniform(0, 2))
         name_memory = bool(rng.random() < 0.5)
-        d = RNAPlanner(config(shape, r=5), memory=name_memory).decide(memory, robot, goal, movers, t)
-        if d.status == "move" and not d.evaded:
+        planner = RNAPlanner(config(shape, r=5), memory=name_memory)
+        d = planner.decide(memory, robot, goal, movers, t)
+        if d.timed:  # a timed plan (planning/safe_interval.py) that says it is clear is, waits and all
+            plan = planner.commitment.plan
+            checked["timed"] += 1
+            motion = robot_motion([centre(robot), *plan.points[1:]], t, GRID_DRIVE, not_before=list(plan.leaves[:-1]),
+                                  until=float(plan.leaves[-1]))
+            assert not plan.clear or least_margin(motion, movers, RHO, MARGIN) > 0, (d, plan)
+            assert d.status == "wait" or d.next_cell == plan.cells[1]
+        elif d.status == "move" and not d.evaded:
             checked["move"] += 1
             assert d.path[0] == robot and d.path[1] == d.next_cell
-            assert path_is_safe(d.path, t, movers)
+            until = None if d.path[-1] == goal else t + PLAN_HORIZON
+            assert least_margin(robot_motion(path_points(d.path, CELL), t, GRID_DRIVE, until=until), movers, RHO, MARGIN) > 0
         elif d.status == "wait" and not d.evaded:
             checked["wait"] += 1
             assert least_margin(robot_motion([centre(robot)], t, GRID_DRIVE, until=t + WAIT_HORIZON), movers, RHO, MARGIN) > 0
@@ -127,7 +137,7 @@ def test_next_cell_is_never_one_the_prediction_says_will_be_hit_random_scenes():
 
             chosen = d.next_cell if d.status == "move" else robot
             assert margin(chosen) >= max(margin(c) for c in options) - 1e-9
-    assert checked["move"] > 30 and checked["wait"] + checked["evaded"] > 5, checked
+    assert checked["move"] > 30 and checked["timed"] > 5, checked
 
 
 def test_inflation_on_a_fine_grid_keeps_the_robot_radius_plus_margin_from_every_obstacle():
@@ -178,7 +188,8 @@ def test_a_crossing_that_clears_at_once_is_refused_when_the_robot_must_first_tur
     points = grid.centers(np.asarray(path))
     assert predict(motion_along(points, 0.0, grid, at_once, math.pi / 2), [mover], RHO, MARGIN) == ()
     late = motion_along(points, 0.0, grid, turning, math.pi / 2)
-    assert late.times[1] == pytest.approx(turn_seconds(drive, math.pi / 2) + start_lag(drive))
+    moved = int(np.argmax(np.hypot(*(late.points - points[0]).T) > 1e-9))  # its first point off the start
+    assert late.times[moved - 1] == pytest.approx(turn_seconds(drive, math.pi / 2) + start_lag(drive))
     assert predict(late, [mover], RHO, MARGIN)
     d = RNAPlanner(turning).decide(free_memory((40, 21)), (5, 10), (30, 10), [mover], 0.0, heading=math.pi / 2)
     if d.status == "move" and not d.evaded:

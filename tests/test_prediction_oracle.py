@@ -23,6 +23,7 @@ from oracles import (
     cell_centre,
     closest_approach,
     escape_choices,
+    judged_pieces,
     least_margin,
     path_points,
     piece_margins,
@@ -30,12 +31,15 @@ from oracles import (
     start_lag,
     turn_angle,
     turn_seconds,
+    window,
+    windowed_approach,
 )
 from scipy.integrate import solve_ivp
 
 from rna_bullet.grid import GridSpec
 from rna_bullet.planning import make_planner
 from rna_bullet.planning.base import FREE, OCCUPIED, MovingObstacle, PlannerConfig, TurnModel
+from rna_bullet.planning.avoidance import PLAN_HORIZON
 from rna_bullet.planning.prediction import (
     ESCAPE_HORIZON,
     ESCAPE_REACH,
@@ -114,6 +118,24 @@ def test_closed_form_closest_approach_equals_dense_sampling():
         assert dist == pytest.approx(math.hypot(*(p - q + (v - u) * tau)), abs=1e-12)  # dist is at tau
         assert sampled.min() >= dist - 1e-9  # nothing closer anywhere
         assert sampled.min() <= dist + np.hypot(*(v - u)) * duration / 4000  # and the sampling finds it
+
+
+def test_windowed_closest_approach_equals_dense_sampling_of_both_times():
+    """The robot against a mover met anywhere within ± half a window of times about the schedule: the oracle's
+    quadratic-over-a-box least against sampling the time along the piece and the offset in the window densely."""
+    rng = np.random.default_rng(17)
+    for _ in range(400):
+        p, v, q, u = (rng.uniform(-3, 3, 2) for _ in range(4))
+        if rng.random() < 0.2:
+            v = np.zeros(2)  # standing
+        duration, half = float(rng.uniform(0.0, 3.0)), float(rng.uniform(0.0, 1.0))
+        tau, dist = windowed_approach(p, v, q, u, duration, half)
+        taus, offsets = np.meshgrid(np.linspace(0.0, duration, 401), np.linspace(-half, half, 401), indexing="ij")
+        gaps = np.hypot(p[0] + v[0] * taus - q[0] - u[0] * (taus + offsets), p[1] + v[1] * taus - q[1] - u[1] * (taus + offsets))
+        grid_step = (np.hypot(*(v - u)) * duration + np.hypot(*u) * 2 * half) / 400
+        assert 0.0 <= tau <= duration
+        assert gaps.min() >= dist - 1e-9  # nothing closer anywhere
+        assert gaps.min() <= dist + grid_step + 1e-9  # and the sampling finds it
 
 
 def test_oracle_turn_law_and_start_lag_equal_integrating_the_controller_and_the_acceleration():
@@ -218,17 +240,25 @@ def test_predict_equals_the_closed_form_on_thousands_of_random_motions_with_turn
         counts["miss"] += len(movers) - len(expected)
         for c in got:
             s, t, d = expected[c.mover]
-            assert c.t == pytest.approx(t, abs=1e-9) and c.distance == pytest.approx(d, abs=1e-9)
+            assert c.distance == pytest.approx(d, abs=1e-9), (c, d)
+            # the time reported is one at which that least distance is reached (the least may hold over a stretch
+            # of time: standing, or moving along the mover's line), on the first piece that comes within it
             m = movers[c.mover]
-            assert c.position == pytest.approx((m.position[0] + m.velocity[0] * (t - m.t), m.position[1] + m.velocity[1] * (t - m.t)),
+            p, v, ts, duration = segments[s]
+            assert ts - 1e-9 <= c.t <= ts + duration + 1e-9
+            at = (p[0] + v[0] * (c.t - ts), p[1] + v[1] * (c.t - ts))
+            half = window(ts + duration - t0)
+            offsets = np.linspace(-half, half, 2001)
+            centres = np.array([m.position]) + np.array([m.velocity]) * (c.t + offsets - m.t)[:, None]
+            assert float(np.hypot(*(centres - at).T).min()) == pytest.approx(d, abs=2e-3 * max(half, 1e-3) + 1e-9)
+            assert c.position == pytest.approx((m.position[0] + m.velocity[0] * (c.t - m.t), m.position[1] + m.velocity[1] * (c.t - m.t)),
                                                abs=1e-9)
             # the robot is then on piece s, nearer (in time) to one of its ends: the cell holding that end is reported
-            p, v, ts, duration = segments[s]
             ends = [p, (p[0] + v[0] * duration, p[1] + v[1] * duration)]
             cells = [(math.floor(e[0] / CELL), math.floor(e[1] / CELL)) for e in ends]
             assert c.cell in cells
-            if abs((t - ts) - (ts + duration - t)) > 1e-9:
-                assert c.cell == cells[0 if t - ts < ts + duration - t else 1]
+            if abs((c.t - ts) - (ts + duration - c.t)) > 1e-9:
+                assert c.cell == cells[0 if c.t - ts < ts + duration - c.t else 1]
     assert counts["hit"] > 1000 and counts["miss"] > 1000, counts
     assert min(counts["first turn"], counts["bend turn"], counts["reversed"], counts["lag"], counts["off centre"]) > 500, counts
 
@@ -248,7 +278,7 @@ def test_clearance_and_waiting_safety_equal_the_closed_form():
                   (start, ((end[0] - start[0]) / max(duration, 1e-12), (end[1] - start[1]) / max(duration, 1e-12)),
                    t0 + delay, duration),
                   (end, (0.0, 0.0), t0 + delay + duration, dwell)]
-        expected = least_margin([p for p in pieces if p[3] > 0] or pieces[:1], movers, RHO, MARGIN, t0)
+        expected = least_margin(judged_pieces([p for p in pieces if p[3] > 0] or pieces[:1], t0), movers, RHO, MARGIN, t0)
         got = clearance_of(start, end, t0, duration, dwell, movers, RHO, MARGIN, delay)
         assert got == pytest.approx(expected, abs=1e-9)
         stay = least_margin(robot_motion([start], t0, Drive(SPEED), until=t0 + WAIT_HORIZON), movers, RHO, MARGIN)
@@ -310,16 +340,26 @@ def scene(rng):
     return occ, robot, goal, movers, t, heading
 
 
+def plan_is_clear(plan, position, t, drive, heading, movers) -> bool:
+    """A timed plan driven by the documented drive from where the robot stands, waiting where it says until it
+    says, then standing at its end until it ends: clear of every mover by the closed form?"""
+    points = [position, *[tuple(q) for q in plan.points[1:]]]
+    motion = robot_motion(points, t, drive, heading, not_before=list(plan.leaves[:-1]), until=float(plan.leaves[-1]))
+    return least_margin(motion, movers, RHO, MARGIN) > 0
+
+
 @pytest.mark.parametrize("name", ["rna", "rna-paper", "dstar-lite", "astar-oracle"])
 def test_every_decision_is_safe_by_the_closed_form_on_every_branch(name):
-    """With a random drive and the robot standing anywhere in its cell: move: the whole planned path,
-    driven from where it stands (its turns and start lags included), keeps every mover beyond collision
-    distance; wait: standing there for WAIT_HORIZON does; evade (no safe path, and waiting is unsafe by
-    the oracle too): the escape taken keeps the largest closed-form margin over ESCAPE_HORIZON of
-    standing and every escape the rule allows (ESCAPE_REACH along each legal move and along the heading
-    both ways, over free cells), each driven as the drive says."""
+    """With a random drive and the robot standing anywhere in its cell: move along the planner's path: the
+    whole path, driven from where it stands (its turns and start lags included), then standing at its end to
+    PLAN_HORIZON (unless it ends at the goal), keeps every mover beyond collision distance; a timed plan
+    (planning/safe_interval.py) that says it is clear: its whole motion, waits included, does, and the step
+    taken is its first; wait: standing there for WAIT_HORIZON does; evade (no plan at all, and waiting is
+    unsafe by the oracle too): the escape taken keeps the largest closed-form margin over ESCAPE_HORIZON of
+    standing and every escape the rule allows (ESCAPE_REACH along each legal move and along the heading both
+    ways, over free cells), each driven as the drive says."""
     rng = np.random.default_rng({"rna": 1, "rna-paper": 2, "dstar-lite": 3, "astar-oracle": 4}[name])
-    branches = {"move": 0, "wait": 0, "evade": 0, "evade by driving": 0}
+    branches = {"move": 0, "timed": 0, "timed, none clear": 0, "wait": 0, "evade": 0, "evade by driving": 0}
     for _ in range(150):
         occ, robot, goal, movers, t, heading = scene(rng)
         drive = random_drive(rng)
@@ -328,10 +368,22 @@ def test_every_decision_is_safe_by_the_closed_form_on_every_branch(name):
         d = planner.decide(np.where(occ, OCCUPIED, FREE).astype(np.uint8), robot, goal, movers, t, heading, position)
         if d.status in ("arrived", "unreachable"):
             continue
-        if not d.evaded and d.status == "move":
+        if d.timed:
+            plan = planner.commitment.plan
+            assert plan is not None and plan.cells[0] == robot, d
+            if d.status == "move":
+                assert d.next_cell == plan.cells[1] and d.path[0] == robot, (d, plan)
+            if plan.clear:
+                branches["timed"] += 1
+                assert plan_is_clear(plan, position, t, drive, heading, movers), (d, plan)
+            else:
+                branches["timed, none clear"] += 1
+        elif not d.evaded and d.status == "move":
             branches["move"] += 1
             assert d.path[0] == robot and d.path[1] == d.next_cell
-            assert least_margin(robot_motion(path_points(d.path, CELL, position), t, drive, heading), movers, RHO, MARGIN) > 0, d
+            until = None if d.path[-1] == goal else t + PLAN_HORIZON
+            motion = robot_motion(path_points(d.path, CELL, position), t, drive, heading, until=until)
+            assert least_margin(motion, movers, RHO, MARGIN) > 0, d
         elif not d.evaded:
             branches["wait"] += 1
             stay = robot_motion([position], t, drive, until=t + WAIT_HORIZON)
@@ -349,4 +401,4 @@ def test_every_decision_is_safe_by_the_closed_form_on_every_branch(name):
             branches["evade by driving"] += chosen != robot
             assert chosen in options, d
             assert margin(chosen) >= max(margin(c) for c in options) - 1e-9, d
-    assert branches["move"] >= 40 and branches["wait"] >= 15 and branches["evade by driving"] >= 15, branches
+    assert branches["move"] >= 30 and branches["timed"] >= 15, branches

@@ -281,7 +281,7 @@ def _timed_plan(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origi
     for caution in CAUTIONS:  # a comfortable distance if it can; none clear: an emergency, allowances cut
         search = SafeIntervalSearch(config, grid, static, origin, movers, t, PLAN_HORIZON, LATTICE, caution)
         plan = search.plan(robot, here, heading, distances * config.cell, ring, goal_in, SETTLE, prefer, HYSTERESIS, speed)
-        if plan is not None and (plan.clear or caution is BARE):
-            return plan
+        if plan is not None and (plan.clear_until >= plan.horizon_end - 1e-9 or caution is BARE):
+            return plan  # (clear with this caution; TimedPlan.clear says whether that was with all the allowances)
         fallback = fallback or plan
     return fallback

@@ -67,6 +67,12 @@ def clearance(mover: MovingObstacle, robot_radius: float, safety_margin: float, 
     return robot_radius + mover.radius + safety_margin + DEVIATION + math.hypot(*mover.velocity) * HEADING_DRIFT * ahead
 
 
+#: Seconds: a predicted motion is judged in pieces of at most this long, the window taken at each one's end;
+#: while the window still grows (its first TIMING_SLACK seconds), in pieces of at most RAMP_STEP.
+WINDOW_STEP = 0.25
+RAMP_STEP = 0.05
+
+
 def timing_window(ahead: float | np.ndarray) -> float | np.ndarray:
     """Half the window of times (seconds) about the schedule at which the robot may meet a mover ``ahead``
     seconds from now: TIMING_SLACK plus TIMING_DRIFT of the time ahead, but never more than the time ahead
@@ -215,8 +221,24 @@ def motion_along(points: np.ndarray, t0: float, grid: GridSpec, config: PlannerC
     if until is not None and until > t:
         out.append(pts[-1])
         times.append(until)
-    pts_out = np.asarray(out)
-    return Motion(tuple(grid.cell_of(q) for q in pts_out), pts_out, np.asarray(times))
+    pts_out, times_out = _fine(np.asarray(out), np.asarray(times))
+    return Motion(tuple(grid.cell_of(q) for q in pts_out), pts_out, times_out)
+
+
+def _fine(points: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The motion cut into the pieces it is judged in: the timing window is taken at each piece's end, so a long
+    piece would let it reach back past the present (see :func:`timing_window`). Pieces of at most RAMP_STEP
+    seconds while the window still grows with the time ahead (the first TIMING_SLACK seconds), of at most
+    WINDOW_STEP after."""
+    if len(times) < 2:
+        return points, times
+    t0, ramp = times[0], times[0] + TIMING_SLACK
+    cuts = np.concatenate([np.arange(t0, min(ramp, times[-1]), RAMP_STEP), np.arange(ramp, times[-1], WINDOW_STEP)])
+    cuts = np.union1d(cuts[cuts > t0 + 1e-9], times)
+    k = np.clip(np.searchsorted(times, cuts, side="right") - 1, 0, len(times) - 2)
+    span = np.maximum(times[k + 1] - times[k], 1e-12)
+    u = np.clip((cuts - times[k]) / span, 0.0, 1.0)
+    return points[k] + u[:, None] * (points[k + 1] - points[k]), cuts
 
 
 def path_motion(path: Sequence[Cell], t0: float, grid: GridSpec, speed: float, delay: float = 0.0) -> Motion:
@@ -411,9 +433,8 @@ def clearance_of(start: tuple[float, float], end: tuple[float, float], t0: float
 
     Positive: no collision predicted over any of it.
     """
-    points = np.array([start, start, end, end], dtype=float)
-    times = t0 + np.cumsum([0.0, delay, duration, dwell])
-    return least_margin(Motion(((0, 0),) * 4, points, times), movers, robot_radius, safety_margin)
+    points, times = _fine(np.array([start, start, end, end], dtype=float), t0 + np.cumsum([0.0, delay, duration, dwell]))
+    return least_margin(Motion(((0, 0),) * len(points), points, times), movers, robot_radius, safety_margin)
 
 
 def waiting_is_safe(robot_cell: Cell, t: float, horizon: float, movers: Sequence[MovingObstacle], grid: GridSpec,
@@ -481,13 +502,11 @@ def escape(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Ce
     c = config
     here = np.asarray(grid.center(robot) if position is None else position, dtype=float)
     end = t + ESCAPE_HORIZON
-    stay = Motion((robot, robot), np.array([here, here]), np.array([t, end]))
+    points, times = _fine(np.array([here, here]), np.array([t, end]))
+    stay = Motion((robot,) * len(points), points, times)
     best, best_margin = robot, least_margin(stay, movers, c.robot_radius, c.safety_margin)
     for cell in escape_options(c, static, origin, robot, here, heading):
-        motion = motion_along(np.array([here, grid.center(cell)]), t, grid, c, heading)
-        if motion.times[-1] < end:
-            motion = Motion(motion.cells + motion.cells[-1:], np.vstack([motion.points, motion.points[-1:]]),
-                            np.append(motion.times, end))
+        motion = motion_along(np.array([here, grid.center(cell)]), t, grid, c, heading, until=end)
         margin = least_margin(motion, movers, c.robot_radius, c.safety_margin)
         if margin > best_margin + 1e-9:
             best, best_margin = cell, margin

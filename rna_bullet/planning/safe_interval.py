@@ -49,17 +49,20 @@ class TimedPlan:
     t0: float  # when the plan starts (the decision's time)
     clear_until: float  # absolute time up to which it is predicted clear (the horizon's end when it is clear throughout)
     horizon_end: float  # the horizon's end
+    caution: Caution = NORMAL  # the allowances it was planned with
 
     @property
     def clear(self) -> bool:
-        """Predicted clear to the end of the horizon (not only the least bad)."""
-        return self.clear_until >= self.horizon_end - 1e-9
+        """Predicted clear to the end of the horizon, with all the prediction's allowances (not only the least bad,
+        nor an emergency's plan with some allowances cut)."""
+        full = self.caution.scale >= NORMAL.scale and self.caution.deviation >= NORMAL.deviation
+        return full and self.clear_until >= self.horizon_end - 1e-9
 
 
 @dataclass
 class _Node:
     cell: Cell  # window coordinates
-    direction: int  # index into the moves; -1: the robot's own heading (the start)
+    direction: float | None  # the direction it drove in to get here (radians; None: the start, its own heading)
     t: float  # arrival time
     moving: bool  # arrived driving: a straight continuation needs no start from rest
     parent: _Node | None
@@ -67,6 +70,7 @@ class _Node:
     first: Cell | None  # the cell of the plan's first drive (None: none yet)
     end: float = math.nan  # a plan ending here stands until this time (nan: not an end)
     at: np.ndarray | None = None  # a start's own position (not its cell's centre)
+    hazard: float = math.inf  # the time from which the plan is predicted to collide (inf: never within the horizon)
 
 
 class SafeIntervalSearch:
@@ -92,7 +96,6 @@ class SafeIntervalSearch:
         for k in range(self.k_max - 1, -1, -1):
             self.safe_until[:, :, k] = np.where(self.safe[:, :, k], np.maximum(self.safe_until[:, :, k + 1], k), -1)
         self.moves = moves(config.neighbourhood)
-        self.directions = [math.atan2(dj, di) for di, dj in self.moves]
         self.lag = config.speed / (2.0 * config.acceleration) if math.isfinite(config.acceleration) else 0.0
         self._drives: dict[Cell, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.expanded = 0
@@ -159,35 +162,40 @@ class SafeIntervalSearch:
             tie += 1
             heapq.heappush(heap, (f + penalty(node.first), -node.t, tie, node))
 
-        root = _Node(start, -1, self.t0 + braking, False, None, math.nan, None, at=stop)
+        root = _Node(start, None, self.t0 + braking, False, None, math.nan, None, at=stop)
         push(root, 0.0)
         if braking > 0:  # rolling: driving on toward a neighbour ahead, or rounding the bend to one beside
-            on = _Node(self._window(robot), -1, self.t0, True, None, math.nan, None, at=here)
+            on = _Node(self._window(robot), None, self.t0, True, None, math.nan, None, at=here)
             a, seconds, clear = self._drive_rows(on.cell, here)
             for m, (di, dj) in enumerate(self.moves):
                 nb = (on.cell[0] + di, on.cell[1] + dj)
                 if not self._allowed(on.cell, di, dj) or not math.isfinite(float(cost_to_go[nb])):
                     continue
                 b = self.centres[nb]
-                delay, brake = start_delay(self.c, heading, math.atan2(b[1] - a[1], b[0] - a[0]), rolling)
+                angle = math.atan2(b[1] - a[1], b[0] - a[0])
+                delay, brake = start_delay(self.c, heading, angle, rolling)
                 k = self._k(self.t0 + delay)
                 if brake or k > self.k_max or not clear[m, k]:
                     continue  # (braking first: the stopped start's)
                 arrive = self.t0 + delay + seconds[m]
-                push(_Node(nb, m, arrive, True, on, self.t0 + delay, self._field(nb)), arrive + float(cost_to_go[nb]) / speed)
+                push(_Node(nb, angle, arrive, True, on, self.t0 + delay, self._field(nb)), arrive + float(cost_to_go[nb]) / speed)
         closed: set = set()
-        longest: tuple[float, float, _Node] | None = None  # (clear until, -f, a node standing until then)
+        longest: tuple[float, float, _Node] | None = None  # (clear until, -f, the end of a plan clear until then)
         while heap:
             f, _, _, node = heapq.heappop(heap)
             if not math.isnan(node.end):
-                return self._unwind(node, f, self.end)
+                if math.isinf(node.hazard):
+                    return self._unwind(node, f, self.end)
+                if longest is None or (node.hazard - penalty(node.first), -f) > longest[:2]:
+                    longest = (node.hazard - penalty(node.first), -f, node)
+                continue
             cell, is_root = node.cell, node is root
             k0 = self._k(node.t)
             if k0 > self.k_max:
                 continue
             row = stop_safe if is_root else self.safe[cell]
             iv = -2 if is_root else int(self.interval[cell][k0])
-            key = (cell, iv if iv >= 0 else (iv, k0, node.direction))
+            key = (cell, iv if iv >= 0 else (iv, k0, None if node.direction is None else round(node.direction, 3)))
             if key in closed:
                 continue
             closed.add(key)
@@ -201,8 +209,10 @@ class SafeIntervalSearch:
             while until < self.k_max and row[until + 1]:
                 until += 1
             stands_to = self.t0 + until * self.step
-            if until >= k0 and (longest is None or (stands_to - penalty(node.first), -f) > longest[:2]):
-                longest = (stands_to - penalty(node.first), -f, self._end(node, stands_to))
+            if until >= k0:
+                clear_to = min(stands_to, node.hazard)
+                if longest is None or (clear_to - penalty(node.first), -f) > longest[:2]:
+                    longest = (clear_to - penalty(node.first), -f, self._end(node, stands_to))
             if until >= self.k_max:
                 push(self._end(node, self.end), self.end + h / speed)
             elif not is_root and ring[cell] and stands_to >= node.t + settle - 1e-9:
@@ -210,7 +220,8 @@ class SafeIntervalSearch:
             self._expand(node, push, row, until, cost_to_go, stop if is_root else None, heading if is_root else None, speed)
         if longest is None:
             return None
-        return self._unwind(longest[2], -longest[1], longest[2].end)
+        end = longest[2]
+        return self._unwind(end, -longest[1], min(end.end, end.hazard) if not math.isnan(end.end) else end.hazard)
 
     def _expand(self, node: _Node, push, row: np.ndarray, until: int, cost_to_go: np.ndarray, here, heading,
                 speed: float) -> None:
@@ -218,7 +229,7 @@ class SafeIntervalSearch:
         interval of the neighbour (waiting first if it must), and one that passes through."""
         cell, root = node.cell, node.at is not None
         a, seconds, clear = self._drive_rows(cell, here)
-        drive = heading if root else self.directions[node.direction]
+        drive = heading if root else node.direction
         for m, (di, dj) in enumerate(self.moves):
             if not self._allowed(cell, di, dj):
                 continue
@@ -227,16 +238,20 @@ class SafeIntervalSearch:
             if not math.isfinite(h_nb):
                 continue
             b = self.centres[nb]
+            angle = math.atan2(b[1] - a[1], b[0] - a[0])
             # The earliest drive at V_R: at once straight on, else after turning (braking first for a sharp bend)
             # and the start from rest; later ones (waiting first) start from rest too, on the lattice. It must be
             # able to stand until then (the start excepted: it must get away even when standing is unsafe).
-            delay, brake = start_delay(self.c, drive, math.atan2(b[1] - a[1], b[0] - a[0]), speed if node.moving else 0.0)
-            straight = node.moving and not brake
+            delay, brake = start_delay(self.c, drive, angle, speed if node.moving else 0.0)
+            straight = node.moving and delay == 0.0  # it drives on (rounding a bend, the model has it stand the delay)
             go = node.t + delay
             k_go = self._k(go)
-            if not (straight or root) and k_go > until:
-                continue
-            rest, _ = start_delay(self.c, drive, math.atan2(b[1] - a[1], b[0] - a[0]), 0.0)
+            hazard = node.hazard
+            if k_go > until and not straight:
+                if not root:
+                    continue
+                hazard = min(hazard, self.t0 + max(until + 1, 0) * self.step)  # it must stand, unsafely, to turn away
+            rest, _ = start_delay(self.c, drive, angle, 0.0)
             brake_time = speed / self.c.acceleration if node.moving and math.isfinite(self.c.acceleration) else 0.0
             k_wait = self._k(node.t + brake_time + rest)  # from rest after a stop
             first = node.first if node.first is not None else (nb[0] + self.origin[0], nb[1] + self.origin[1])
@@ -246,7 +261,7 @@ class SafeIntervalSearch:
                 arrive = leave + seconds[m]
                 if k > self.k_max or self._k(arrive) > self.k_max:  # it drives on beyond the horizon
                     if k > self.k_max or clear[m, k]:
-                        push(_Node(nb, m, arrive, True, node, leave, first, end=arrive), arrive + h_nb / speed)
+                        push(_Node(nb, angle, arrive, True, node, leave, first, end=arrive, hazard=hazard), arrive + h_nb / speed)
                     break
                 if not clear[m, k]:
                     continue
@@ -254,12 +269,12 @@ class SafeIntervalSearch:
                 if iv in seen:
                     continue
                 seen.add(iv)  # the earliest arrival in each safe interval (-1: passing through, once)
-                push(_Node(nb, m, arrive, True, node, leave, first), arrive + h_nb / speed)
+                push(_Node(nb, angle, arrive, True, node, leave, first, hazard=hazard), arrive + h_nb / speed)
 
     @staticmethod
     def _end(node: _Node, until: float) -> _Node:
         """A plan's end: standing at the node's cell until ``until``."""
-        return _Node(node.cell, node.direction, until, False, node, until, node.first, end=until)
+        return _Node(node.cell, node.direction, until, False, node, until, node.first, end=until, hazard=node.hazard)
 
     def _unwind(self, final: _Node, cost: float, clear_until: float) -> TimedPlan:
         chain = []
@@ -272,7 +287,7 @@ class SafeIntervalSearch:
         cells = (self.grid.cell_of(chain[0].at), *(self._field(n.cell) for n in chain[1:]))
         points = np.asarray([chain[0].at] + [self.centres[n.cell] for n in chain[1:]], dtype=float)
         leaves = np.asarray([n.leave for n in chain[1:]] + [final.end], dtype=float)
-        return TimedPlan(cells, points, leaves, cost, self.t0, clear_until, self.end)
+        return TimedPlan(cells, points, leaves, cost, self.t0, clear_until, self.end, self.caution)
 
     def _window(self, cell: Cell) -> Cell:
         return (cell[0] - self.origin[0], cell[1] - self.origin[1])
