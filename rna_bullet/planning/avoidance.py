@@ -179,14 +179,20 @@ def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cel
     here = np.asarray(grid.center(robot) if position is None else position, dtype=float)
     timed = commitment is not None
 
-    # A committed timed plan is kept while it is predicted clear and has time left.
+    # A committed timed plan is kept while it is predicted clear, with the allowances it was planned with, and has
+    # time left. One planned with some allowances cut (an emergency's) is kept only until a search finds one
+    # clear with more of them.
+    kept = None
     if timed and commitment.plan is not None:
         plan = commitment.plan
         on = _rest_of(plan, commitment.leg, here, c.cell)
-        if on is not None and plan.clear and (plan.leaves[-1] - t >= RENEW or plan.cells[-1] == goal) \
+        if on is not None and plan.clear_until >= plan.horizon_end - 1e-9 \
+                and (plan.leaves[-1] - t >= RENEW or plan.cells[-1] == goal) \
                 and _plan_is_clear(on[0], plan, static, origin, t, grid, c, heading, movers, speed):
-            status, step = _step_of(*on[0], t, c, heading, robot, speed)
-            return _timed_outcome(status, step, robot, (), (), 0, plan, commitment, on[1])
+            if plan.clear:
+                status, step = _step_of(*on[0], t, c, heading, robot, speed)
+                return _timed_outcome(status, step, robot, (), (), 0, plan, commitment, on[1])
+            kept = (plan, on)
         commitment.plan = None
 
     temporary: set[Cell] = set()
@@ -216,8 +222,13 @@ def avoid(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cel
     seen = (tuple(sorted(temporary)), tuple(collisions), replans)
 
     if timed:
+        levels = CAUTIONS if kept is None else CAUTIONS[:CAUTIONS.index(kept[0].caution)]
         plan = _timed_plan(c, grid, static, origin, robot, here, heading, movers, t, path, cost_to_go, vd, goal,
-                           commitment.step, speed)
+                           commitment.step, speed, levels)
+        if kept is not None and (plan is None or plan.clear_until < plan.horizon_end - 1e-9):
+            plan, on = kept  # nothing clear with more allowances: the emergency's plan goes on
+            status, step = _step_of(*on[0], t, c, heading, robot, speed)
+            return _timed_outcome(status, step, robot, *seen, plan, commitment, on[1])
         if plan is not None:
             if len(plan.points) < 2:  # it stands where it is to the end of the plan
                 return _timed_outcome("wait", (robot,), robot, *seen, plan, commitment, 0)
@@ -252,13 +263,13 @@ def _plan_is_clear(rest, plan: TimedPlan, static: np.ndarray, origin: Cell, t: f
         if not (0 <= i < static.shape[0] and 0 <= j < static.shape[1]) or static[i, j]:
             return False
     motion = motion_along(points, t, grid, config, heading, not_before=not_before, until=plan.leaves[-1], speed=speed)
-    return not predict(motion, movers, config.robot_radius, config.safety_margin)
+    return not predict(motion, movers, config.robot_radius, config.safety_margin, plan.caution)
 
 
 def _timed_plan(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origin: Cell, robot: Cell, here: np.ndarray,
                 heading: float | None, movers: Sequence[MovingObstacle], t: float, path: Sequence[Cell],
                 cost_to_go: Callable[[], np.ndarray] | None, vd: np.ndarray | None, goal: Cell | None,
-                prefer: Cell | None, speed: float) -> TimedPlan | None:
+                prefer: Cell | None, speed: float, levels=CAUTIONS) -> TimedPlan | None:
     """The safe-interval search's plan from where the robot stands, or None."""
     if cost_to_go is not None:
         distances = cost_to_go()
@@ -278,7 +289,7 @@ def _timed_plan(config: PlannerConfig, grid: GridSpec, static: np.ndarray, origi
     if goal is not None and 0 <= goal[0] - origin[0] < static.shape[0] and 0 <= goal[1] - origin[1] < static.shape[1]:
         goal_in = goal
     fallback = None
-    for caution in CAUTIONS:  # a comfortable distance if it can; none clear: an emergency, allowances cut
+    for caution in levels:  # a comfortable distance if it can; none clear: an emergency, allowances cut
         search = SafeIntervalSearch(config, grid, static, origin, movers, t, PLAN_HORIZON, LATTICE, caution)
         plan = search.plan(robot, here, heading, distances * config.cell, ring, goal_in, SETTLE, prefer, HYSTERESIS, speed)
         if plan is not None and (plan.clear_until >= plan.horizon_end - 1e-9 or caution is BARE):

@@ -60,6 +60,29 @@ HEADING_DRIFT = 0.05
 DEVIATION = 0.1
 
 
+@dataclass(frozen=True)
+class Caution:
+    """How much of the prediction's allowances a search keeps: ``scale`` of the timing window and the heading
+    drift, ``deviation`` of the robot's own DEVIATION, and ``extra`` metres of clearance on top."""
+
+    scale: float = 1.0
+    deviation: float = 1.0
+    extra: float = 0.0
+
+
+#: The prediction as it stands (every check of a path or a route uses it).
+NORMAL = Caution()
+#: A comfortable distance on top: CrowdNav's discomfort distance, 0.2 m between the bodies.
+COMFORT = Caution(extra=0.2)
+#: For an emergency, when nothing is clear with the allowances: half the timing window, then none (the robot's
+#: own deviation kept: it is measured, not a guess), then the bare prediction.
+TIGHT = Caution(scale=0.5)
+UNTIMED = Caution(scale=0.0)
+BARE = Caution(scale=0.0, deviation=0.0)
+#: The searches of a decision, in turn, until one is clear.
+CAUTIONS = (COMFORT, NORMAL, TIGHT, UNTIMED, BARE)
+
+
 def clearance(mover: MovingObstacle, robot_radius: float, safety_margin: float, ahead: float | np.ndarray = 0.0):
     """Centre distance below which the robot and a mover's swept disc are predicted to collide (3.2): the sum
     of their radii, the safety margin, the robot's DEVIATION and HEADING_DRIFT of the way the mover covers in
@@ -256,16 +279,19 @@ def closest_approach(a: np.ndarray, b: np.ndarray, ta: np.ndarray, tb: np.ndarra
     return window_approach(a, b, ta, tb, p0, v, np.full(len(ta), mover.t), np.zeros(len(ta)))
 
 
-def _margins(motion: Motion, mover: MovingObstacle, robot_radius: float, safety_margin: float):
+def _margins(motion: Motion, mover: MovingObstacle, robot_radius: float, safety_margin: float, caution: Caution | None = None):
     """Per segment of the motion: the least distance to the mover's swept disc − its clearance (both at the
-    segment's end), and the time of that approach."""
+    segment's end; the allowances as ``caution`` keeps them, all by default), and the time of that approach."""
+    caution = caution or NORMAL
     a, b = motion.points[:-1], motion.points[1:]
     ta, tb = motion.times[:-1], motion.times[1:]
     ahead = tb - motion.times[0]
     p0 = np.asarray(mover.position, dtype=float)
     v = np.asarray(mover.velocity, dtype=float)
-    dist, when = window_approach(a, b, ta, tb, p0, v, np.full(len(ta), mover.t), timing_window(ahead))
-    return dist - clearance(mover, robot_radius, safety_margin, ahead), dist, when
+    dist, when = window_approach(a, b, ta, tb, p0, v, np.full(len(ta), mover.t), caution.scale * timing_window(ahead))
+    need = (robot_radius + mover.radius + safety_margin + caution.extra + caution.deviation * DEVIATION
+            + caution.scale * math.hypot(*mover.velocity) * HEADING_DRIFT * ahead)
+    return dist - need, dist, when
 
 
 def _mover_arrays(movers: Sequence[MovingObstacle]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -273,29 +299,6 @@ def _mover_arrays(movers: Sequence[MovingObstacle]) -> tuple[np.ndarray, np.ndar
     p = np.array([m.position for m in movers], dtype=float).reshape(-1, 2)
     v = np.array([m.velocity for m in movers], dtype=float).reshape(-1, 2)
     return p, v, np.array([m.t for m in movers], dtype=float), np.array([m.radius for m in movers], dtype=float)
-
-
-@dataclass(frozen=True)
-class Caution:
-    """How much of the prediction's allowances a search keeps: ``scale`` of the timing window and the heading
-    drift, ``deviation`` of the robot's own DEVIATION, and ``extra`` metres of clearance on top."""
-
-    scale: float = 1.0
-    deviation: float = 1.0
-    extra: float = 0.0
-
-
-#: The prediction as it stands (every check of a path or a route uses it).
-NORMAL = Caution()
-#: A comfortable distance on top: CrowdNav's discomfort distance, 0.2 m between the bodies.
-COMFORT = Caution(extra=0.2)
-#: For an emergency, when nothing is clear with the allowances: half the timing window, then none (the robot's
-#: own deviation kept: it is measured, not a guess), then the bare prediction.
-TIGHT = Caution(scale=0.5)
-UNTIMED = Caution(scale=0.0)
-BARE = Caution(scale=0.0, deviation=0.0)
-#: The searches of a decision, in turn, until one is clear.
-CAUTIONS = (COMFORT, NORMAL, TIGHT, UNTIMED, BARE)
 
 
 def _need(mover: MovingObstacle, config: PlannerConfig, caution: Caution, ahead: np.ndarray) -> np.ndarray:
@@ -376,14 +379,15 @@ def standing_unsafe(points: np.ndarray, times: np.ndarray, movers: Sequence[Movi
 
 
 def predict(motion: Motion, movers: Sequence[MovingObstacle], robot_radius: float,
-            safety_margin: float) -> tuple[PredictedCollision, ...]:
-    """The first predicted collision with each mover along the motion (at most one per mover)."""
+            safety_margin: float, caution: Caution | None = None) -> tuple[PredictedCollision, ...]:
+    """The first predicted collision with each mover along the motion (at most one per mover); with the
+    allowances ``caution`` keeps (all of them by default)."""
     if len(motion.points) < 2 or not movers:
         return ()
     ta, tb = motion.times[:-1], motion.times[1:]
     found = []
     for k, m in enumerate(movers):
-        margin, dist, when = _margins(motion, m, robot_radius, safety_margin)
+        margin, dist, when = _margins(motion, m, robot_radius, safety_margin, caution)
         hit = np.flatnonzero(margin < 0)
         if len(hit):
             s = int(hit[0])
