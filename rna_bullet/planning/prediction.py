@@ -119,31 +119,37 @@ def window_approach(a: np.ndarray, b: np.ndarray, ta: np.ndarray, tb: np.ndarray
     difference is d0 + W·τ − v·u (d0 at τ = u = 0, W the relative velocity): a parallelogram in the
     plane, its least norm 0 when it holds the origin, else on one of its four edges. Broadcasts over
     leading axes (points and velocities in the last axis)."""
+    a, b, p0, v = (np.asarray(x, dtype=float) for x in (a, b, p0, v))
     T = np.maximum(tb - ta, 0.0)
-    dur = np.maximum(T, 1e-12)[..., None]
-    w = (b - a) / dur
-    d0 = a - (p0 + v * (ta - tm)[..., None])
-    W = w - v
-    U = -v
-    s = np.asarray(slack, dtype=float)[..., None]
-    WT = W * T[..., None]
-    Us = U * s
-    starts = np.stack(np.broadcast_arrays(d0 - Us, d0 + Us, d0 - Us, d0 + WT - Us), axis=0)
-    spans = np.stack(np.broadcast_arrays(WT, WT, 2 * Us, 2 * Us), axis=0)
-    ss = np.einsum("...i,...i->...", spans, spans)
-    lam = np.where(ss > 1e-24, np.clip(-np.einsum("...i,...i->...", starts, spans) / np.maximum(ss, 1e-24), 0.0, 1.0), 0.0)
-    dist = np.linalg.norm(starts + spans * lam[..., None], axis=-1)  # (4, ...)
-    edge = np.argmin(dist, axis=0)
-    best = np.take_along_axis(dist, edge[None], axis=0)[0]
-    tau = np.choose(edge, [lam[0] * T, lam[1] * T, np.zeros_like(T) + 0 * lam[2], T + 0 * lam[3]])
-    det = W[..., 0] * U[..., 1] - U[..., 0] * W[..., 1]
-    safe_det = np.where(np.abs(det) > 1e-12, det, 1.0)
-    tau_in = (-d0[..., 0] * U[..., 1] + U[..., 0] * d0[..., 1]) / safe_det
-    u_in = (-W[..., 0] * d0[..., 1] + d0[..., 0] * W[..., 1]) / safe_det
-    inside = (np.abs(det) > 1e-12) & (tau_in >= 0) & (tau_in <= T) & (np.abs(u_in) <= s[..., 0])
-    best = np.where(inside, 0.0, best)
-    tau = np.where(inside, tau_in, tau)
-    return best, ta + tau
+    dur = np.maximum(T, 1e-12)
+    vx, vy = v[..., 0], v[..., 1]
+    wx, wy = (b[..., 0] - a[..., 0]) / dur - vx, (b[..., 1] - a[..., 1]) / dur - vy  # W, the relative velocity
+    lag = ta - tm
+    dx, dy = a[..., 0] - (p0[..., 0] + vx * lag), a[..., 1] - (p0[..., 1] + vy * lag)  # d0
+    s = np.asarray(slack, dtype=float)
+    sx, sy = -vx * s, -vy * s  # the mover's side of the window, U·s (U = −v)
+    tx, ty = wx * T, wy * T  # W·T
+
+    def edge(px, py, qx, qy):
+        """Distance from the origin to the segment p → p + q, and where along it (0..1) it is nearest."""
+        qq = qx * qx + qy * qy
+        lam = np.clip(-(px * qx + py * qy) / np.maximum(qq, 1e-24), 0.0, 1.0)
+        lam = np.where(qq > 1e-24, lam, 0.0)
+        return np.hypot(px + lam * qx, py + lam * qy), lam
+
+    d1, l1 = edge(dx - sx, dy - sy, tx, ty)
+    d2, l2 = edge(dx + sx, dy + sy, tx, ty)
+    d3, _ = edge(dx - sx, dy - sy, 2 * sx, 2 * sy)
+    d4, _ = edge(dx + tx - sx, dy + ty - sy, 2 * sx, 2 * sy)
+    best = np.minimum(np.minimum(d1, d2), np.minimum(d3, d4))
+    tau = np.where(best == d1, l1 * T, np.where(best == d2, l2 * T, np.where(best == d3, 0.0, T)))
+    det = wx * -vy - -vx * wy  # W × U
+    ok = np.abs(det) > 1e-12
+    safe = np.where(ok, det, 1.0)
+    tau_in = (-dx * -vy + -vx * dy) / safe
+    u_in = (-wx * dy + dx * wy) / safe
+    inside = ok & (tau_in >= 0) & (tau_in <= T) & (np.abs(u_in) <= s)
+    return np.where(inside, 0.0, best), ta + np.where(inside, tau_in, tau)
 
 
 @dataclass(frozen=True)
@@ -279,18 +285,21 @@ def closest_approach(a: np.ndarray, b: np.ndarray, ta: np.ndarray, tb: np.ndarra
     return window_approach(a, b, ta, tb, p0, v, np.full(len(ta), mover.t), np.zeros(len(ta)))
 
 
-def _margins(motion: Motion, mover: MovingObstacle, robot_radius: float, safety_margin: float, caution: Caution | None = None):
-    """Per segment of the motion: the least distance to the mover's swept disc − its clearance (both at the
-    segment's end; the allowances as ``caution`` keeps them, all by default), and the time of that approach."""
+def _margins(motion: Motion, movers: Sequence[MovingObstacle], robot_radius: float, safety_margin: float,
+             caution: Caution | None = None):
+    """(M, S), per mover and segment of the motion: the least distance to the mover's swept disc − its clearance
+    (both at the segment's end; the allowances as ``caution`` keeps them, all by default), that distance, and
+    the time of that approach."""
     caution = caution or NORMAL
     a, b = motion.points[:-1], motion.points[1:]
     ta, tb = motion.times[:-1], motion.times[1:]
     ahead = tb - motion.times[0]
-    p0 = np.asarray(mover.position, dtype=float)
-    v = np.asarray(mover.velocity, dtype=float)
-    dist, when = window_approach(a, b, ta, tb, p0, v, np.full(len(ta), mover.t), caution.scale * timing_window(ahead))
-    need = (robot_radius + mover.radius + safety_margin + caution.extra + caution.deviation * DEVIATION
-            + caution.scale * math.hypot(*mover.velocity) * HEADING_DRIFT * ahead)
+    p, v, tm, radius = _mover_arrays(movers)
+    dist, when = window_approach(a[None], b[None], ta[None], tb[None], p[:, None], v[:, None], tm[:, None],
+                                 caution.scale * timing_window(ahead)[None])
+    speed = np.hypot(v[:, 0], v[:, 1])[:, None]
+    need = (robot_radius + radius[:, None] + safety_margin + caution.extra + caution.deviation * DEVIATION
+            + caution.scale * speed * HEADING_DRIFT * ahead[None])
     return dist - need, dist, when
 
 
@@ -328,27 +337,29 @@ def driving_unsafe(starts: np.ndarray, ends: np.ndarray, seconds: np.ndarray, ti
     b = np.asarray(ends, dtype=float).reshape(-1, 2)
     times = np.asarray(times, dtype=float)
     dur = np.asarray(seconds, dtype=float).reshape(-1)
-    out = np.zeros((len(a), len(times)), dtype=bool)
-    lo_d, hi_d = np.minimum(a, b), np.maximum(a, b)
-    for m in movers:
-        ahead = times[None, :] - t0 + dur[:, None]  # (E, K)
-        need = _need(m, config, caution, ahead)
-        window = caution.scale * timing_window(ahead) + step / 2.0
-        w = float(window.max())
-        ends_m = _sweep(m, np.array([times[0], times[-1] + float(dur.max())]), t0, np.array([w, w]))
-        reach = float(need.max())
-        lo = np.minimum(ends_m[0].min(axis=0), ends_m[1].min(axis=0)) - reach
-        hi = np.maximum(ends_m[0].max(axis=0), ends_m[1].max(axis=0)) + reach
-        near = np.flatnonzero(((hi_d >= lo) & (lo_d <= hi)).all(axis=1))
-        if near.size == 0:
-            continue
-        p0 = np.asarray(m.position, dtype=float)
-        v = np.asarray(m.velocity, dtype=float)
-        ta = np.broadcast_to(times[None, :], (near.size, len(times)))
-        dist, _ = window_approach(a[near][:, None, :], b[near][:, None, :], ta, ta + dur[near][:, None], p0, v,
-                                  np.full(ta.shape, m.t), window[near])
-        out[near] |= dist < need[near]
-    return out
+    if not movers:
+        return np.zeros((len(a), len(times)), dtype=bool)
+    ahead = times[None, :] - t0 + dur[:, None]  # (E, K)
+    window = caution.scale * timing_window(ahead) + step / 2.0
+    lo_d, hi_d = np.minimum(a, b).min(axis=0), np.maximum(a, b).max(axis=0)
+    p, v, tm, radius = _mover_arrays(movers)
+    # the movers whose sweep over the times comes within reach of the drives at all
+    w = float(window.max())
+    span = (times[0] - tm - w, times[-1] + float(dur.max()) - tm + w)
+    first, last = p + v * span[0][:, None], p + v * span[1][:, None]
+    speed = np.hypot(v[:, 0], v[:, 1])
+    reach = (config.robot_radius + radius + config.safety_margin + caution.extra + caution.deviation * DEVIATION
+             + caution.scale * speed * HEADING_DRIFT * float(ahead.max()))
+    near = np.flatnonzero(((np.maximum(first, last) + reach[:, None] >= lo_d) & (np.minimum(first, last) - reach[:, None] <= hi_d)).all(axis=1))
+    if near.size == 0:
+        return np.zeros((len(a), len(times)), dtype=bool)
+    p, v, tm, radius, speed = p[near], v[near], tm[near], radius[near], speed[near]
+    ta = np.broadcast_to(times[None, None, :], (near.size, len(a), len(times)))
+    dist, _ = window_approach(a[None, :, None, :], b[None, :, None, :], ta, ta + dur[None, :, None], p[:, None, None, :],
+                              v[:, None, None, :], tm[:, None, None], window[None])
+    need = (config.robot_radius + radius[:, None, None] + config.safety_margin + caution.extra + caution.deviation * DEVIATION
+            + caution.scale * speed[:, None, None] * HEADING_DRIFT * ahead[None])
+    return (dist < need).any(axis=0)
 
 
 def standing_unsafe(points: np.ndarray, times: np.ndarray, movers: Sequence[MovingObstacle], config: PlannerConfig,
@@ -385,23 +396,22 @@ def predict(motion: Motion, movers: Sequence[MovingObstacle], robot_radius: floa
     if len(motion.points) < 2 or not movers:
         return ()
     ta, tb = motion.times[:-1], motion.times[1:]
+    margin, dist, when = _margins(motion, movers, robot_radius, safety_margin, caution)
     found = []
-    for k, m in enumerate(movers):
-        margin, dist, when = _margins(motion, m, robot_radius, safety_margin, caution)
-        hit = np.flatnonzero(margin < 0)
-        if len(hit):
-            s = int(hit[0])
-            t = float(when[s])
-            cell = motion.cells[s] if t - ta[s] <= tb[s] - t else motion.cells[s + 1]
-            found.append(PredictedCollision(t=t, position=m.position_at(t), cell=cell, distance=float(dist[s]), mover=k))
+    for k in np.flatnonzero((margin < 0).any(axis=1)):
+        s = int(np.argmax(margin[k] < 0))
+        t = float(when[k, s])
+        cell = motion.cells[s] if t - ta[s] <= tb[s] - t else motion.cells[s + 1]
+        found.append(PredictedCollision(t=t, position=movers[k].position_at(t), cell=cell, distance=float(dist[k, s]),
+                                        mover=int(k)))
     return tuple(sorted(found, key=lambda c: c.t))
 
 
 def least_margin(motion: Motion, movers: Sequence[MovingObstacle], robot_radius: float, safety_margin: float) -> float:
     """The least predicted margin (distance − collision distance) over the motion and every mover; inf without movers."""
-    if len(motion.points) < 2:
+    if len(motion.points) < 2 or not movers:
         return math.inf
-    return min((float(_margins(motion, m, robot_radius, safety_margin)[0].min()) for m in movers), default=math.inf)
+    return float(_margins(motion, movers, robot_radius, safety_margin)[0].min())
 
 
 def route_is_safe(config: PlannerConfig, points: np.ndarray, t: float, heading: float | None,
