@@ -251,8 +251,8 @@ def mover_table(rows: Sequence[dict], planners: Sequence[str]) -> list[str]:
     if not with_movers:
         return []
     out = ["", "Among movers (the runs of worlds with movers; the judge's true shapes):", "",
-           "| planner | runs | least separation, m: min | p5 | median | discomfort: mean % | runs above 5 % "
-           "| evasion side changes: mean | max |",
+           ("| planner | runs | least separation, m: min | p5 | median | discomfort: mean % | runs above 5 % "
+            "| evasion side changes: mean | max |"),
            "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for p in planners:
         mine = [r for r in with_movers if r["planner"] == p]

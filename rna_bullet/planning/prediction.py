@@ -63,24 +63,22 @@ DEVIATION = 0.1
 @dataclass(frozen=True)
 class Caution:
     """How much of the prediction's allowances a search keeps: ``scale`` of the timing window and the heading
-    drift, ``deviation`` of the robot's own DEVIATION, and ``extra`` metres of clearance on top."""
+    drift, ``deviation`` of the robot's own DEVIATION."""
 
     scale: float = 1.0
     deviation: float = 1.0
-    extra: float = 0.0
 
 
 #: The prediction as it stands (every check of a path or a route uses it).
 NORMAL = Caution()
-#: A comfortable distance on top: CrowdNav's discomfort distance, 0.2 m between the bodies.
-COMFORT = Caution(extra=0.2)
 #: For an emergency, when nothing is clear with the allowances: half the timing window, then none (the robot's
 #: own deviation kept: it is measured, not a guess), then the bare prediction.
 TIGHT = Caution(scale=0.5)
 UNTIMED = Caution(scale=0.0)
 BARE = Caution(scale=0.0, deviation=0.0)
-#: The searches of a decision, in turn, until one is clear.
-CAUTIONS = (COMFORT, NORMAL, TIGHT, UNTIMED, BARE)
+#: The searches of a decision, in turn, until one is clear. (A comfortable distance first, CrowdNav's 0.2 m
+#: between the bodies, cost arrivals: on 200 crossings of the development set 176 arrived with it, 184 without.)
+CAUTIONS = (NORMAL, TIGHT, UNTIMED, BARE)
 
 
 def clearance(mover: MovingObstacle, robot_radius: float, safety_margin: float, ahead: float | np.ndarray = 0.0):
@@ -298,7 +296,7 @@ def _margins(motion: Motion, movers: Sequence[MovingObstacle], robot_radius: flo
     dist, when = window_approach(a[None], b[None], ta[None], tb[None], p[:, None], v[:, None], tm[:, None],
                                  caution.scale * timing_window(ahead)[None])
     speed = np.hypot(v[:, 0], v[:, 1])[:, None]
-    need = (robot_radius + radius[:, None] + safety_margin + caution.extra + caution.deviation * DEVIATION
+    need = (robot_radius + radius[:, None] + safety_margin + caution.deviation * DEVIATION
             + caution.scale * speed * HEADING_DRIFT * ahead[None])
     return dist - need, dist, when
 
@@ -313,7 +311,7 @@ def _mover_arrays(movers: Sequence[MovingObstacle]) -> tuple[np.ndarray, np.ndar
 def _need(mover: MovingObstacle, config: PlannerConfig, caution: Caution, ahead: np.ndarray) -> np.ndarray:
     """The clearance a search asks of a mover ``ahead`` seconds from the decision, with ``caution``."""
     speed = math.hypot(*mover.velocity)
-    return (config.robot_radius + mover.radius + config.safety_margin + caution.extra
+    return (config.robot_radius + mover.radius + config.safety_margin
             + caution.deviation * DEVIATION + caution.scale * speed * HEADING_DRIFT * ahead)
 
 
@@ -331,8 +329,9 @@ def driving_unsafe(starts: np.ndarray, ends: np.ndarray, seconds: np.ndarray, ti
                    caution: Caution = NORMAL) -> np.ndarray:
     """(E, K): a collision is predicted (3.2) on the straight drive e, starts[e] → ends[e] in seconds[e]
     (0: standing there), begun at lattice time times[k]; the timing window widened by half the lattice
-    ``step`` (so the lattice covers the times between its points) and taken at the drive's end. Each
-    mover is measured only against the drives its sweep over the times can reach."""
+    ``step`` (so the lattice covers the times between its points) and taken at the drive's end, the heading
+    drift WINDOW_STEP later still (where a predicted motion's piece may end: the plan must pass
+    :func:`predict`). Only the movers whose sweep over the times comes within reach are measured."""
     a = np.asarray(starts, dtype=float).reshape(-1, 2)
     b = np.asarray(ends, dtype=float).reshape(-1, 2)
     times = np.asarray(times, dtype=float)
@@ -348,8 +347,8 @@ def driving_unsafe(starts: np.ndarray, ends: np.ndarray, seconds: np.ndarray, ti
     span = (times[0] - tm - w, times[-1] + float(dur.max()) - tm + w)
     first, last = p + v * span[0][:, None], p + v * span[1][:, None]
     speed = np.hypot(v[:, 0], v[:, 1])
-    reach = (config.robot_radius + radius + config.safety_margin + caution.extra + caution.deviation * DEVIATION
-             + caution.scale * speed * HEADING_DRIFT * float(ahead.max()))
+    reach = (config.robot_radius + radius + config.safety_margin + caution.deviation * DEVIATION
+             + caution.scale * speed * HEADING_DRIFT * (float(ahead.max()) + WINDOW_STEP))
     near = np.flatnonzero(((np.maximum(first, last) + reach[:, None] >= lo_d) & (np.minimum(first, last) - reach[:, None] <= hi_d)).all(axis=1))
     if near.size == 0:
         return np.zeros((len(a), len(times)), dtype=bool)
@@ -357,8 +356,8 @@ def driving_unsafe(starts: np.ndarray, ends: np.ndarray, seconds: np.ndarray, ti
     ta = np.broadcast_to(times[None, None, :], (near.size, len(a), len(times)))
     dist, _ = window_approach(a[None, :, None, :], b[None, :, None, :], ta, ta + dur[None, :, None], p[:, None, None, :],
                               v[:, None, None, :], tm[:, None, None], window[None])
-    need = (config.robot_radius + radius[:, None, None] + config.safety_margin + caution.extra + caution.deviation * DEVIATION
-            + caution.scale * speed[:, None, None] * HEADING_DRIFT * ahead[None])
+    need = (config.robot_radius + radius[:, None, None] + config.safety_margin + caution.deviation * DEVIATION
+            + caution.scale * speed[:, None, None] * HEADING_DRIFT * (ahead[None] + WINDOW_STEP))
     return (dist < need).any(axis=0)
 
 
@@ -372,7 +371,7 @@ def standing_unsafe(points: np.ndarray, times: np.ndarray, movers: Sequence[Movi
     out = np.zeros((len(pts), len(times)), dtype=bool)
     ahead = times - t0
     for m in movers:
-        need = _need(m, config, caution, ahead)  # (K,)
+        need = _need(m, config, caution, ahead + WINDOW_STEP)  # (K,)
         first, last = _sweep(m, times, t0, caution.scale * timing_window(ahead) + step / 2.0)
         reach = float(need.max())
         lo = np.minimum(first.min(axis=0), last.min(axis=0)) - reach

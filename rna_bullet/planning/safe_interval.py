@@ -36,6 +36,9 @@ from ..grid import GridSpec, moves
 from .base import Cell, MovingObstacle, PlannerConfig
 from .prediction import NORMAL, Caution, driving_unsafe, standing_unsafe, start_delay, stopping
 
+#: Knight's moves: two cells along one axis and one along the other.
+KNIGHT_MOVES = ((2, 1), (1, 2), (-1, 2), (-2, 1), (-2, -1), (-1, -2), (1, -2), (2, -1))
+
 
 @dataclass(frozen=True)
 class TimedPlan:
@@ -95,7 +98,10 @@ class SafeIntervalSearch:
         self.safe_until[:, :, -1] = np.where(self.safe[:, :, -1], self.k_max, -1)
         for k in range(self.k_max - 1, -1, -1):
             self.safe_until[:, :, k] = np.where(self.safe[:, :, k], np.maximum(self.safe_until[:, :, k + 1], k), -1)
-        self.moves = moves(config.neighbourhood)
+        # A robot that turns (physics) may also drive knight's moves, two cells by one: headings every 26.6° or
+        # 18.4°, not 45° only, so fewer bends to turn at (the grid world's robot steps from cell to cell).
+        knight = config.neighbourhood == 8 and math.isfinite(config.turn.max_rate)
+        self.moves = moves(config.neighbourhood) + (KNIGHT_MOVES if knight else ())
         self.lag = config.speed / (2.0 * config.acceleration) if math.isfinite(config.acceleration) else 0.0
         self._drives: dict[Cell, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.expanded = 0
@@ -105,10 +111,15 @@ class SafeIntervalSearch:
         return round((t - self.t0) / self.step)
 
     def _allowed(self, cell: Cell, di: int, dj: int) -> bool:
+        """The move stays on free cells and cuts no corner (a knight's move: both cells its line passes between)."""
         nx, ny = self.static.shape
         i, j = cell[0] + di, cell[1] + dj
         if not (0 <= i < nx and 0 <= j < ny) or self.static[i, j]:
             return False
+        if abs(di) == 2:  # its line passes between the two cells half-way along i
+            return not (self.static[cell[0] + di // 2, cell[1]] or self.static[cell[0] + di // 2, j])
+        if abs(dj) == 2:
+            return not (self.static[cell[0], cell[1] + dj // 2] or self.static[i, cell[1] + dj // 2])
         return not (di and dj) or not (self.static[cell[0] + di, cell[1]] or self.static[cell[0], cell[1] + dj])
 
     def _drive_rows(self, cell: Cell, start: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
