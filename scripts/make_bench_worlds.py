@@ -13,6 +13,12 @@ that is not reachable (dense clutter can close the way) is replaced by the next
 seed of the same generator, and the seed actually used is in its description:
 nothing is tuned by hand.
 
+The crossing suite (rna_bullet/worlds/bench/crossing/*.toml, category "crossing") holds
+N_CROSSING crossings of CrowdNav's two scenarios, circle and square crossing, in turn: 3-8
+scripted movers at 0.5-1.5 times the robot's 1 m/s, radii 0.2-0.4 m, walking straight there
+and back, the robot crossing a 4 m circle within 25 s with a 1 cm noisy lidar (see
+crossing_world for the recipe and the rules a draw must keep).
+
 The dynamic suite (rna_bullet/worlds/bench/dynamic/*.toml, category "movers" and
 "dynabarn") holds worlds made for moving obstacles: 4 to 10 scripted movers
 on pingpong segments and closed loops (triangles, rectangles) at 0.15-0.4 m/s,
@@ -640,13 +646,15 @@ def write_suite(worlds: list[World], out_dir: Path, keep=lambda name: False) -> 
 
 
 def main(out_dir: Path = BENCH_DIR, barn_grids: Path | None = BARN_GRIDS) -> int:
-    """The suite in out_dir, the dynamic suite in out_dir/dynamic."""
+    """The suite in out_dir, the dynamic suite in out_dir/dynamic, the crossing suite in out_dir/crossing."""
     if write_suite(suite(), out_dir):
         return 1
     barn = barn_grids is not None and barn_grids.is_dir()
     if not barn:
         print(f"{barn_grids}: no BARN grids; the DynaBARN worlds present are kept as they are", file=sys.stderr)
-    return write_suite(dynamic_suite(barn_grids), out_dir / DYNAMIC_SUBDIR, keep=lambda name: not barn and name.startswith("dynabarn_"))
+    if write_suite(dynamic_suite(barn_grids), out_dir / DYNAMIC_SUBDIR, keep=lambda name: not barn and name.startswith("dynabarn_")):
+        return 1
+    return write_suite(crossing_suite(), out_dir / CROSSING_SUBDIR)
 
 
 if __name__ == "__main__":

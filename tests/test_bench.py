@@ -247,6 +247,7 @@ def test_barn_score():
 
 SUITE = sorted(BENCH_DIR.glob("*.toml"))
 DYNAMIC_SUITE = sorted((BENCH_DIR / "dynamic").glob("*.toml"))
+CROSSING_SUITE = sorted((BENCH_DIR / "crossing").glob("*.toml"))
 
 
 def _lane(m, step: float = 0.05):
@@ -303,6 +304,49 @@ def test_the_dynamic_suite_has_60_worlds_of_4_to_10_crossing_movers_that_leave_r
             assert min(geometry.distance(tuple(q)) - m.radius for q in _lane(m)) >= 0.4 - 0.01, w.name  # a free lane
     for w in worlds:
         assert math.isfinite(bench.oracle_length(w)), f"{w.name}: goal not reachable"
+
+
+def test_the_crossing_suite_is_500_crowdnav_crossings_by_its_recipe():
+    """CrowdNav's circle and square crossings (crowd_sim.py) in turn, 3-8 movers at 0.5-1.5x the robot's 1 m/s with
+    radii 0.2-0.4 m walking straight there and back; starts and goals keep CrowdNav's discomfort distance from
+    every other agent's; a lane keeps LANE_GAP from the robot's disc at its start and goal, and is at least
+    MIN_LANE long; 25 s, 1 cm of range noise, open field."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+    import make_bench_worlds as mbw
+
+    worlds = [load_world(p) for p in CROSSING_SUITE]
+    assert len(worlds) == 500 and {w.tags[0] for w in worlds} == {"crossing"}
+    kinds = {"circle": 0, "square": 0}
+    counts = set()
+    for w in worlds:
+        kind = "circle" if "_circle_" in w.name else "square"
+        kinds[kind] += 1
+        counts.add(len(w.movers))
+        assert w.robot.speed == 1.0 and w.time_limit == 25.0 and w.sensor.range_sigma == 0.01 and not w.walls
+        c = np.asarray(mbw.CROSSING_CENTRE)
+        start, goal = np.asarray(w.spawn_point), np.asarray(w.goal)
+        assert np.allclose(start, c + (0, -4)) and np.allclose(goal, c + (0, 4)), w.name
+        agents = [(start, goal, w.robot_model.footprint_radius)]
+        for m in w.movers:
+            assert m.mode == "pingpong" and len(m.path) == 2 and m.phase == 0.0, w.name
+            assert 0.5 - 1e-9 <= m.speed <= 1.5 + 1e-9 and 0.2 <= m.radius <= 0.4, w.name
+            p, q = (np.asarray(e) for e in m.path)
+            assert np.linalg.norm(q - p) >= mbw.MIN_LANE - 1e-9, w.name
+            if kind == "circle":  # start on the 4 m circle, give or take v_pref / 2 per axis; goal opposite
+                assert np.allclose(p + q, 2 * c, atol=0.011), w.name
+                assert abs(np.linalg.norm(p - c) - 4.0) <= m.speed * 0.71 + 0.01, w.name
+            else:  # start in one half of the 10 m square, goal in the other
+                assert (p[0] - c[0]) * (q[0] - c[0]) <= 1e-9 and np.all(np.abs(np.vstack([p, q]) - c) <= 5.0 + 1e-9), w.name
+            for e in (start, goal):
+                t = np.clip(np.dot(e - p, q - p) / np.dot(q - p, q - p), 0.0, 1.0)
+                lane = np.linalg.norm(e - (p + t * (q - p))) - m.radius - w.robot_model.footprint_radius
+                assert lane >= mbw.LANE_GAP - 0.011, (w.name, lane)
+            for s0, g0, r in agents:
+                for e in (p, q):
+                    for f in (s0, g0):
+                        assert np.linalg.norm(e - f) >= m.radius + r + mbw.DISCOMFORT - 0.011, w.name
+            agents.append((p, q, m.radius))
+    assert kinds == {"circle": 250, "square": 250} and counts == set(range(3, 9))
 
 
 def test_bench_reports_the_dynamic_suite_as_its_own_categories(tmp_path):
@@ -363,6 +407,10 @@ def test_the_suite_is_what_the_seeded_script_writes(tmp_path):
     assert set(fresh) == set(shipped)
     stale = [n for n in shipped if fresh[n] != shipped[n]]
     assert not stale, f"{stale}: differ from what the script writes; run python scripts/make_bench_worlds.py"
+    fresh = {p.name: p.read_text() for p in (tmp_path / "crossing").glob("*.toml")}
+    shipped = {p.name: p.read_text() for p in CROSSING_SUITE}
+    assert set(fresh) == set(shipped) and all(fresh[n] == shipped[n] for n in shipped), \
+        "the crossing suite differs from what the script writes; run python scripts/make_bench_worlds.py"
 
 
 # Python's own Ctrl-C handler: a shell's background job (CI may be one) may have inherited "ignore SIGINT".
