@@ -33,8 +33,15 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from rna_bullet.planning.prediction import (BRAKE_ABOVE, DEVIATION, HEADING_DRIFT, RAMP_STEP, TIMING_DRIFT, TIMING_SLACK,
-                                            WINDOW_STEP)
+from rna_bullet.planning.prediction import (
+    BRAKE_ABOVE,
+    DEVIATION,
+    HEADING_DRIFT,
+    RAMP_STEP,
+    TIMING_DRIFT,
+    TIMING_SLACK,
+    WINDOW_STEP,
+)
 
 SQRT2 = math.sqrt(2.0)
 

@@ -9,8 +9,8 @@ import pytest
 from oracles import Drive, cell_centre, escape_choices, least_margin, path_points, robot_motion, start_lag, turn_seconds
 
 from rna_bullet.grid import GridSpec
-from rna_bullet.planning.base import FREE, OCCUPIED, MovingObstacle, PlannerConfig, TurnModel
 from rna_bullet.planning.avoidance import PLAN_HORIZON
+from rna_bullet.planning.base import FREE, OCCUPIED, MovingObstacle, PlannerConfig, TurnModel
 from rna_bullet.planning.prediction import ESCAPE_HORIZON, ESCAPE_REACH, WAIT_HORIZON, motion_along, predict
 from rna_bullet.planning.rna import RNAPlanner
 

@@ -38,8 +38,8 @@ from scipy.integrate import solve_ivp
 
 from rna_bullet.grid import GridSpec
 from rna_bullet.planning import make_planner
-from rna_bullet.planning.base import FREE, OCCUPIED, MovingObstacle, PlannerConfig, TurnModel
 from rna_bullet.planning.avoidance import PLAN_HORIZON
+from rna_bullet.planning.base import FREE, OCCUPIED, MovingObstacle, PlannerConfig, TurnModel
 from rna_bullet.planning.prediction import (
     ESCAPE_HORIZON,
     ESCAPE_REACH,
@@ -239,7 +239,7 @@ def test_predict_equals_the_closed_form_on_thousands_of_random_motions_with_turn
         counts["hit"] += len(expected)
         counts["miss"] += len(movers) - len(expected)
         for c in got:
-            s, t, d = expected[c.mover]
+            s, _, d = expected[c.mover]
             assert c.distance == pytest.approx(d, abs=1e-9), (c, d)
             # the time reported is one at which that least distance is reached (the least may hold over a stretch
             # of time: standing, or moving along the mover's line), on the first piece that comes within it

@@ -272,7 +272,8 @@ def test_a_simulation_refuses_a_robot_the_world_does_not_name():
 def test_the_disc_runs_a_shipped_world_exactly_as_before_robot_models():
     """The trajectory of crossing (rna, seed 0, physics) recorded on main at 756a88d, before the robot
     became a setting (first recorded on faa8e0b; main's issues 11-14 changed the run itself, and so did the
-    tracker's early confirmation, re-recorded on issue-11r with the robot model untouched): the disc's
+    tracker's early confirmation, re-recorded on issue-11r, and issue 26's prediction, re-recorded on issue-26,
+    each with the robot model untouched): the disc's
     torque, joints and limits now come from its URDF, bit for bit the same."""
     recorded = json.loads((DATA / "disc_crossing_rna_seed0.json").read_text())
     result = rna_bullet.run(resolve_world_path("crossing"), planner="rna", seed=0, mode="physics")

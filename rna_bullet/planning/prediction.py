@@ -1,27 +1,30 @@
-"""Collision prediction and avoidance with moving obstacles (paper Section 3.2).
+"""Collision prediction with moving obstacles (paper Section 3.2): the robot's motion, the movers', and where they meet.
 
 Within one robot step every moving obstacle is taken to move in a straight line
 at constant velocity, p + v·t [paper]. The robot walks the planned path at V_R
 (δ or δ√2 per step) [paper]; on a physical robot [beyond] it does so from
-where it stands, first turning on the spot toward the path (and at every bend)
-as its controller does, with the lag of speeding up from standstill
-(:func:`motion_along`, the one motion model of every prediction: the planners'
-path check and the episode's check of the route it drives, :func:`route_is_safe`).
-On each piece of the motion the relative motion of robot and obstacle is
-linear, so their closest approach has a closed form; a collision is predicted
-where it falls below robot_radius + obstacle radius + safety_margin [spec],
-plus the way the obstacle covers in TIMING_SLACK seconds, growing by
-TIMING_DRIFT of the time ahead [beyond]: a physical robot runs off its
-schedule (it re-plans) and a tracked velocity is an estimate. Any number of
-obstacles is handled [beyond].
+where it stands: braking first when it drives off another way, turning on the
+spot toward the path (and at every sharp bend) as its controller does, with the
+lag of speeding up from standstill (:func:`motion_along`, the one motion model
+of every prediction: the planners' path check, the timed search's and the loop's
+check of the route it drives, :func:`route_is_safe`).
 
-:func:`avoid` is the one avoidance loop every planner runs on its static local
-path: predict → temporary obstacles → re-plan (a few times at most) → wait
-where the robot stands when that is predicted safe, else escape (:func:`escape`:
-back away along the heading, a neighbour, two cells straight on, or stand,
-whichever keeps the largest predicted margin). Waiting is judged with the same
-prediction as moving. Only the re-plan differs between planners (RNA also
-re-chooses its sub-goal), so the planner hands it in as a callback.
+A collision is predicted where the robot comes closer to a mover than
+robot_radius + obstacle radius + safety_margin [spec] plus the measured
+allowances [beyond]: the robot's DEVIATION from its predicted way, the mover's
+HEADING_DRIFT, and a window of times about the robot's schedule
+(:func:`timing_window`: TIMING_SLACK seconds, growing by TIMING_DRIFT of the time
+ahead) at which it may meet the mover, which sweeps the mover's disc into a
+capsule along its velocity. On each piece of the motion the relative motion is
+linear, so the least distance over the piece and the window has a closed form
+(:func:`window_approach`). A :class:`Caution` says how much of the allowances a
+check keeps (all of them but in an emergency). Any number of obstacles is handled
+[beyond].
+
+The avoidance loop that uses all this is :mod:`.avoidance`; the timed search,
+:mod:`.safe_interval`. :func:`escape` is the loop's last resort when nothing is
+clear: back away along the heading, drive to a neighbour or two cells straight
+on, or stand, whichever keeps the largest predicted margin.
 """
 
 from __future__ import annotations
@@ -45,18 +48,18 @@ ESCAPE_REACH = (0.5, 1.0)
 #: Seconds by which the robot may run off its schedule (turning in place, accelerating, re-planning): the robot
 #: is taken to meet each mover anywhere in a window of ± this much time about the schedule, so a mover's
 #: predicted disc is swept this far forwards and backwards along its velocity (a capsule, not a bigger disc).
-#: Measured on the crossing suite against the motion model: the robot is within ±0.14 m of where the model has
+#: Measured on development crossings (the crossing suite's recipe, other seeds) against the motion model: the robot is within ±0.14 m of where the model has
 #: it along its way (5th to 95th percentile, the first second after a decision: ±0.14 s at 1 m/s).
 TIMING_SLACK = 0.3
 #: ... and the window grows by this fraction of the time ahead: the further ahead, the less sure the schedule
 #: (the robot's, which re-plans, and the tracked mover's speed, which is an estimate: 0.045 m/s at the 90th
-#: percentile of its error along the motion, measured on the crossing suite).
+#: percentile of its error along the motion, measured on development crossings).
 TIMING_DRIFT = 0.05
 #: A tracked velocity's direction is an estimate too: the mover's disc grows by this share of the way it
 #: covers in the time ahead, across its motion as along it (measured: 0.027 of its speed at the 90th percentile).
 HEADING_DRIFT = 0.05
 #: Metres the robot may be off the motion the prediction gives it, across its way: pure pursuit rounds the cell
-#: path's bends (measured on the crossing suite: 0.07 m at the 99th percentile in the first second).
+#: path's bends (measured on development crossings: 0.07 m at the 99th percentile in the first second).
 DEVIATION = 0.1
 
 

@@ -253,7 +253,7 @@ class SafeIntervalSearch:
             # The earliest drive at V_R: at once straight on, else after turning (braking first for a sharp bend)
             # and the start from rest; later ones (waiting first) start from rest too, on the lattice. It must be
             # able to stand until then (the start excepted: it must get away even when standing is unsafe).
-            delay, brake = start_delay(self.c, drive, angle, speed if node.moving else 0.0)
+            delay = start_delay(self.c, drive, angle, speed if node.moving else 0.0)[0]
             straight = node.moving and delay == 0.0  # it drives on (rounding a bend, the model has it stand the delay)
             go = node.t + delay
             k_go = self._k(go)
