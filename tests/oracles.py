@@ -411,6 +411,27 @@ def crossed_cells(a, b, cell: float) -> set[tuple[int, int]]:
     return out
 
 
+def wall_gap(points, blocked: np.ndarray, cell: float) -> float:
+    """The least distance (metres) from the polyline through ``points`` to any blocked cell's square: 0 when it
+    meets one (:func:`crossed_cells`), else the least of each square's corners to each segment and each
+    segment's ends to each square (for convex shapes apart, one of those is the nearest pair)."""
+    best = math.inf
+    squares = [(i * cell, (i + 1) * cell, j * cell, (j + 1) * cell) for i, j in zip(*np.nonzero(blocked))]
+    for a, b in itertools.pairwise([tuple(map(float, q)) for q in points]):
+        if any(blocked[c] for c in crossed_cells(a, b, cell)
+               if 0 <= c[0] < blocked.shape[0] and 0 <= c[1] < blocked.shape[1]):
+            return 0.0
+        d = (b[0] - a[0], b[1] - a[1])
+        dd = max(d[0] * d[0] + d[1] * d[1], 1e-24)
+        for x0, x1, y0, y1 in squares:
+            for x, y in ((x0, y0), (x0, y1), (x1, y0), (x1, y1)):
+                u = min(max(((x - a[0]) * d[0] + (y - a[1]) * d[1]) / dd, 0.0), 1.0)
+                best = min(best, math.hypot(a[0] + u * d[0] - x, a[1] + u * d[1] - y))
+            for px, py in (a, b):
+                best = min(best, math.hypot(max(x0 - px, 0.0, px - x1), max(y0 - py, 0.0, py - y1)))
+    return best
+
+
 def escape_choices(blocked: np.ndarray, robot, position, heading: float | None, cell: float, reach,
                    neighbourhood: int = 8) -> list[tuple[int, int]]:
     """The cells an escape may drive to by the documented rule (planning/prediction's escape): for each

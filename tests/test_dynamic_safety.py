@@ -20,18 +20,25 @@ PLANNERS = ("rna", "dstar-lite")
 
 class Watch:
     """An observer: per control tick, the true distance from the robot's footprint to each mover's disc,
-    and what the robot did (the decision's status, whether it was turning on the spot)."""
+    and what the robot did (the decision's status, whether it was turning on the spot); and per mover, the
+    ticks at which the robot tracked it (a reported mover within 0.3 m of its true centre)."""
 
     def __init__(self):
         self.ticks: list[tuple[float, str, bool, list[float]]] = []
+        self.tracked: list[list[float]] = []
 
     def on_tick(self, view) -> None:
         x, y, _ = view.pose
+        truth = [m.position(view.t) for m in view.world.movers]  # ground truth, to judge the scene
         gaps = [math.hypot(mx - x, my - y) - m.radius - view.robot_radius
-                for m in view.world.movers for mx, my in [m.position(view.t)]]  # ground truth, to judge the scene
+                for m, (mx, my) in zip(view.world.movers, truth)]
         v, omega = view.velocity
         status = view.decision.status if view.decision is not None else "none"
         self.ticks.append((view.t, status, abs(v) < 0.05 and abs(omega) > 0.5, gaps))
+        self.tracked += [[] for _ in range(len(truth) - len(self.tracked))]
+        for k, (mx, my) in enumerate(truth):
+            if any(math.dist(tr.position_at(view.t), (mx, my)) < 0.3 for tr in view.tracks):
+                self.tracked[k].append(view.t)
 
     def on_end(self, view, result) -> None:
         pass
@@ -98,7 +105,9 @@ def test_a_mover_arriving_from_behind_while_the_robot_turns_on_the_spot_never_to
     no_contact(res)
     assert any(turning and gaps[0] < 0.6 for _, _, turning, gaps in watch.ticks), \
         "the mover never came within 0.6 m while the robot turned on the spot: the scene tests nothing"
-    assert res.predicted_collisions >= 1
+    near = [t for t, _, _, gaps in watch.ticks if gaps[0] < 0.6]
+    assert any(near[0] - 0.5 <= t <= near[-1] for t in watch.tracked[0]), \
+        "the robot never tracked the mover as it came near: its safety was luck"
 
 
 def test_two_movers_closing_in_from_opposite_sides_never_touch_the_robot():

@@ -31,6 +31,7 @@ from oracles import (
     start_lag,
     turn_angle,
     turn_seconds,
+    wall_gap,
     window,
     windowed_approach,
 )
@@ -353,8 +354,8 @@ def test_every_decision_is_safe_by_the_closed_form_on_every_branch(name):
     """With a random drive and the robot standing anywhere in its cell: move along the planner's path: the
     whole path, driven from where it stands (its turns and start lags included), then standing at its end to
     PLAN_HORIZON (unless it ends at the goal), keeps every mover beyond collision distance; a timed plan
-    (planning/safe_interval.py) that says it is clear: its whole motion, waits included, does, and the step
-    taken is its first; wait: standing there for WAIT_HORIZON does; evade (no plan at all, and waiting is
+    (planning/safe_interval.py) keeps half a cell from every occupied cell, and when it says it is clear its
+    whole motion, waits included, does, and the step taken is its first; wait: standing there for WAIT_HORIZON does; evade (no plan at all, and waiting is
     unsafe by the oracle too): the escape taken keeps the largest closed-form margin over ESCAPE_HORIZON of
     standing and every escape the rule allows (ESCAPE_REACH along each legal move and along the heading both
     ways, over free cells), each driven as the drive says."""
@@ -373,6 +374,9 @@ def test_every_decision_is_safe_by_the_closed_form_on_every_branch(name):
             assert plan is not None and plan.cells[0] == robot, d
             if d.status == "move":
                 assert d.next_cell == plan.cells[1] and d.path[0] == robot, (d, plan)
+            # its moves keep the robot off every occupied cell at least as far as a straight move along a wall
+            # does (half a cell), knight's moves included
+            assert wall_gap([cell_centre(c, CELL) for c in plan.cells], occ, CELL) >= CELL / 2 - 1e-9, (d, plan)
             if plan.clear:
                 branches["timed"] += 1
                 assert plan_is_clear(plan, position, t, drive, heading, movers), (d, plan)

@@ -111,15 +111,15 @@ class SafeIntervalSearch:
         return round((t - self.t0) / self.step)
 
     def _allowed(self, cell: Cell, di: int, dj: int) -> bool:
-        """The move stays on free cells and cuts no corner (a knight's move: both cells its line passes between)."""
+        """The move stays on free cells and cuts no corner. A knight's move passes the two corners half-way along
+        its long axis 0.22 cells off, so the six cells round them must be free (then it keeps 0.67 cells from any
+        other, more than a straight move beside a wall keeps: half a cell)."""
         nx, ny = self.static.shape
         i, j = cell[0] + di, cell[1] + dj
         if not (0 <= i < nx and 0 <= j < ny) or self.static[i, j]:
             return False
-        if abs(di) == 2:  # its line passes between the two cells half-way along i
-            return not (self.static[cell[0] + di // 2, cell[1]] or self.static[cell[0] + di // 2, j])
-        if abs(dj) == 2:
-            return not (self.static[cell[0], cell[1] + dj // 2] or self.static[i, cell[1] + dj // 2])
+        if abs(di) == 2 or abs(dj) == 2:  # (di, dj) = (±2, ±1) or (±1, ±2): the 2 x 3 block it crosses, all free
+            return not self.static[min(cell[0], i):max(cell[0], i) + 1, min(cell[1], j):max(cell[1], j) + 1].any()
         return not (di and dj) or not (self.static[cell[0] + di, cell[1]] or self.static[cell[0], cell[1] + dj])
 
     def _drive_rows(self, cell: Cell, start: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
