@@ -366,6 +366,7 @@ class Episode:
         except Exception as exc:  # noqa: BLE001 - a run that cannot start is an "error" result
             self._fail_to_start(f"{type(exc).__name__}: {exc}")
             return
+        self.timing["setup"] = time.perf_counter() - self.wall0  # the world built, the planner and perception made
         outcome = (verdict.status, verdict.message, verdict.contacts) if verdict is not None else self._judge()
         if outcome is not None:  # a contact at the start, or the start is the goal
             self._finish(*outcome)
@@ -667,7 +668,7 @@ class Episode:
             min_clearance=clearance, robot_radius=radius, collisions=self.collisions,
             planning_ms=planning_stats(self.planning_ms), predicted_collisions=self.predicted,
             trajectory=tuple(b.trajectory), mode=b.mode, message=self.message, subgoals=tuple(self.subgoals),
-            predicted_points=tuple(self.predicted_points), timing=dict(b.timing) | self.timing,
+            predicted_points=tuple(self.predicted_points), timing=dict(b.timing) | self.timing | dict(getattr(self.perception, "timing", {})),
             extras=dict(judged.extras) | self._planner_extras() | self._mover_extras(),
         )
 

@@ -156,6 +156,33 @@ def inflate(occupied: np.ndarray, offsets: np.ndarray) -> np.ndarray:
 
 
 
+#: The 3 × 3 block round a cell (a dilation by one cell in the 8 directions).
+BLOCK_3X3 = np.array([(di, dj) for di in (-1, 0, 1) for dj in (-1, 0, 1)])
+
+
+def component(free: np.ndarray, seed: Cell) -> np.ndarray:
+    """The 4-connected component of ``free`` that holds ``seed`` (bool mask; empty when the seed is not free).
+
+    Grown from the seed one cell a round within ``free`` until it stops (as many rounds as the component's
+    farthest cell is moves away): cheaper than a labelling library's import for the planner's small windows."""
+    comp = np.zeros_like(free, dtype=bool)
+    if not free[seed]:
+        return comp
+    comp[seed] = True
+    size = 1
+    while True:
+        grown = comp.copy()
+        grown[1:] |= comp[:-1]
+        grown[:-1] |= comp[1:]
+        grown[:, 1:] |= comp[:, :-1]
+        grown[:, :-1] |= comp[:, 1:]
+        grown &= free
+        n = int(np.count_nonzero(grown))
+        if n == size:
+            return grown
+        comp, size = grown, n
+
+
 def inflate_except_goal(occupied: np.ndarray, offsets: np.ndarray, goal: Cell, lo: Cell = (0, 0),
                         hi: Cell | None = None, origin: Cell = (0, 0), k: int | None = None,
                         field: tuple[int, int] | None = None, edge: int = 0) -> np.ndarray:
@@ -216,8 +243,8 @@ class GridSpec:
     def cells_of(self, xy: np.ndarray) -> np.ndarray:
         """Vectorised :meth:`cell_of` for an (N, 2) array of points; returns (N, 2) ints."""
         ij = np.floor(np.asarray(xy, dtype=float) / self.cell).astype(np.int64)
-        ij[:, 0] = np.clip(ij[:, 0], 0, self.shape[0] - 1)
-        ij[:, 1] = np.clip(ij[:, 1], 0, self.shape[1] - 1)
+        np.maximum(ij, 0, out=ij)  # clipped to the grid (np.clip's overhead is most of the cost on a few points)
+        np.minimum(ij, np.array(self.shape) - 1, out=ij)
         return ij
 
     def center(self, ij) -> tuple[float, float]:

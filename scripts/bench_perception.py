@@ -51,6 +51,7 @@ def main(argv=None) -> int:
     sim = Simulation(world)
     cfg = LidarConfig.for_world(world, sim.robot.geometry.footprint_radius, n_rays=args.rays, range_sigma=sigma, dropout=dropout)
     lidar = Lidar(sim.client, sim.robot.body_id, cfg, np.random.default_rng(0))
+    lidar.cpu_timing = True
     memory = MemoryGrid.for_noise(world.grid, cfg.range_sigma)
     tracker = Tracker(TrackerConfig.for_noise(cfg.range_sigma))
     steps = round(PHYSICS_HZ / cfg.rate_hz)

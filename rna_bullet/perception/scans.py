@@ -9,6 +9,8 @@ The planner reads the held map (:attr:`MemoryGrid.planning_state`).
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from ..grid import GridSpec
@@ -27,6 +29,8 @@ class LidarPerception:
         self.tracker = Tracker(TrackerConfig.for_noise(self.range_sigma))
         self.tracks: tuple[MovingObstacle, ...] = ()
         self.last_scan: Scan | None = None
+        #: wall seconds of its two parts (the run's ``timing``: perception_tracking, perception_mapping)
+        self.timing = {"perception_tracking": 0.0, "perception_mapping": 0.0}
 
     @property
     def state(self) -> np.ndarray:
@@ -38,10 +42,14 @@ class LidarPerception:
 
     def update(self, scan: Scan, t: float) -> tuple[np.ndarray, tuple[MovingObstacle, ...]]:
         self.last_scan = scan
+        t0 = time.perf_counter()
         self.tracks = tuple(self.tracker.update(scan, self.memory))
+        t1 = time.perf_counter()
         self.memory.update(scan, exclude=self.tracker.moving_indices)
         for track in self.tracks:  # the cells under a mover held its hits, not a static obstacle's
             self.memory.release(disc_cells(track.position, track.radius + self.grid.cell / 2, self.grid))
+        self.timing["perception_tracking"] += t1 - t0
+        self.timing["perception_mapping"] += time.perf_counter() - t1
         return self.memory.planning_state, self.tracks
 
     def clear(self) -> None:

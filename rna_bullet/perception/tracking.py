@@ -142,7 +142,12 @@ class Track:
 
     @property
     def radius(self) -> float:
-        return float(np.median(self.radii)) if self.radii else 0.3
+        """The median of its fitted radii (0.3 m before the first)."""
+        if not self.radii:
+            return 0.3
+        s = sorted(self.radii)
+        m = len(s) // 2
+        return float(s[m]) if len(s) % 2 else float((s[m - 1] + s[m]) / 2)
 
     def predict(self, t: float) -> np.ndarray:
         return np.asarray(self.position) + np.asarray(self.velocity) * (t - self.t[-1])
@@ -155,16 +160,21 @@ def cluster_scan(scan, gap: float) -> list[np.ndarray]:
     if idx.size == 0:
         return []
     pts = scan.points[idx]
-    step = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)  # from each hit to the next, cyclic
+    diff = np.empty_like(pts)
+    np.subtract(pts[1:], pts[:-1], out=diff[:-1])
+    np.subtract(pts[0], pts[-1], out=diff[-1])
+    step = np.hypot(diff[:, 0], diff[:, 1])  # from each hit to the next, cyclic
     if not getattr(scan, "closed", True):
         step[-1] = np.inf  # the ends of a partial sweep do not meet
     cuts = np.flatnonzero(step > gap)
     if cuts.size == 0:
         return [idx]
     # clusters run from just after one cut to the next; the sweep's wrap joins the last and first
-    starts = (cuts + 1) % idx.size
+    starts = ((cuts + 1) % idx.size).tolist()
+    ends = cuts.tolist()
+    ends = ends[1:] + ends[:1]
     out = []
-    for a, b in zip(starts, np.roll(cuts, -1)):
+    for a, b in zip(starts, ends):
         out.append(idx[a : b + 1] if a <= b else np.concatenate([idx[a:], idx[: b + 1]]))
     return out
 
@@ -213,7 +223,7 @@ def occluded(scan, ray_idx: np.ndarray) -> bool:
 
 def fit_circle(pts: np.ndarray) -> tuple[np.ndarray, float, float]:
     """Kåsa's algebraic circle fit: centre, radius and RMS radial residual (inf when degenerate)."""
-    m = pts.mean(axis=0)
+    m = pts.sum(axis=0) / len(pts)
     q = pts - m
     a = np.column_stack([q, np.ones(len(q))])
     b = -(q**2).sum(axis=1)
@@ -234,7 +244,7 @@ def refine_centre(pts: np.ndarray, centre: np.ndarray, radius: float, iterations
         d = c - pts
         n = np.hypot(d[:, 0], d[:, 1])
         n[n == 0] = 1e-12
-        c = (pts + radius * d / n[:, None]).mean(axis=0)
+        c = (pts + radius * d / n[:, None]).sum(axis=0) / len(pts)  # the mean (numpy's own sum, then / n)
     return c
 
 
@@ -260,15 +270,19 @@ class Tracker:
         pts = scan.points[ray_idx]
         if len(pts) < cfg.min_points:
             return None
+        # the tests are pure: the cheap ones first (most clusters are walls, too wide)
+        if _ends_apart(pts) > cfg.max_extent + 1e-9:
+            return None
+        mean = pts.sum(axis=0) / len(pts)
+        rel = pts - mean
+        if 2.0 * np.max(np.hypot(rel[:, 0], rel[:, 1])) > cfg.max_extent:
+            return None
         if self._cut_by_sensor(scan, ray_idx):
             return None
         cutting = occluders(scan, ray_idx)
         cut = [(end, k) for end, k in cutting if self._established(scan.points[[k]], memory, near=1).all()]
         if cut and not self._steady_view(scan, cut, memory):
             return None  # cut by static structure: the same, as the object emerges or the robot moves
-        mean = pts.mean(axis=0)
-        if 2.0 * np.max(np.hypot(*(pts - mean).T)) > cfg.max_extent:
-            return None
         if memory is not None and self._established(pts, memory, moved_in=scan.t).mean() >= cfg.established_fraction:
             return None
         centre, r, rms = fit_circle(pts)
@@ -298,7 +312,9 @@ class Tracker:
         if len(ray_idx) < 2 * cfg.min_points:
             return None
         pts = scan.points[ray_idx]
-        mean = pts.mean(axis=0)
+        if _ends_apart(pts) > cfg.blob_max_extent + 1e-9:
+            return None
+        mean = pts.sum(axis=0) / len(pts)
         radius = float(np.max(np.hypot(*(pts - mean).T)))
         if 2.0 * radius > cfg.blob_max_extent or radius < cfg.r_min:
             return None  # (first: it turns the walls away)
@@ -352,16 +368,18 @@ class Tracker:
         if memory is None:
             return np.ones(len(pts), dtype=bool)
         cells = memory.grid.cells_of(pts)
-        est = np.zeros(len(pts), dtype=bool)
         nx, ny = memory.state.shape
-        for di in range(-near, near + 1):
-            for dj in range(-near, near + 1):
-                i, j = np.clip(cells[:, 0] + di, 0, nx - 1), np.clip(cells[:, 1] + dj, 0, ny - 1)
-                ok = (memory.state[i, j] == OCCUPIED) & (memory.hit_scans[i, j] >= self.config.established_scans)
-                if moved_in is not None and self._free_at is not None:
-                    ok &= self._free_at[i, j] <= moved_in - self.config.moved_in_seconds
-                est |= ok
-        return est
+        if near:
+            offsets = np.arange(-near, near + 1)
+            i = np.clip(cells[:, 0, None, None] + offsets[None, :, None], 0, nx - 1)  # (point, di, dj)
+            j = np.clip(cells[:, 1, None, None] + offsets[None, None, :], 0, ny - 1)
+            i, j = np.broadcast_arrays(i, j)
+        else:
+            i, j = cells[:, 0], cells[:, 1]
+        ok = (memory.state[i, j] == OCCUPIED) & (memory.hit_scans[i, j] >= self.config.established_scans)
+        if moved_in is not None and self._free_at is not None:
+            ok &= self._free_at[i, j] <= moved_in - self.config.moved_in_seconds
+        return ok.reshape(len(pts), -1).any(axis=1)
 
     def _stamp_free(self, scan, memory, t: float) -> None:
         """When each cell was last seen free (``_free_at``), kept over the cells within the sensor's range
@@ -369,8 +387,14 @@ class Tracker:
         the stamps read are those of the whole grid, without a pass over it per scan (a 384² map)."""
         if self._free_at is None or self._free_at.shape != memory.state.shape:
             self._free_at = np.full(memory.state.shape, -np.inf)
-        reach = float(scan.max_range) + memory.grid.cell
-        (i0, j0), (i1, j1) = memory.grid.cells_of(np.asarray(scan.origin, dtype=float) + np.array([[-reach], [reach]]))
+        grid = memory.grid
+        reach = float(scan.max_range) + grid.cell
+        ox, oy = float(scan.origin[0]), float(scan.origin[1])
+        def cell(o: float, n: int) -> int:  # as GridSpec.cells_of, for one coordinate
+            return min(max(math.floor(o / grid.cell), 0), n - 1)
+
+        i0, i1 = cell(ox - reach, grid.shape[0]), cell(ox + reach, grid.shape[0])
+        j0, j1 = cell(oy - reach, grid.shape[1]), cell(oy + reach, grid.shape[1])
         box = (slice(i0, i1 + 1), slice(j0, j1 + 1))
         np.copyto(self._free_at[box], t, where=memory.state[box] == FREE)
 
@@ -697,6 +721,14 @@ def _turn_split(ts: np.ndarray, xy: np.ndarray, floor: float) -> int | None:
     return k
 
 
+def _ends_apart(pts: np.ndarray) -> float:
+    """The distance between a cluster's first and last hits: at most twice the largest distance of a hit from
+    the hits' mean (the triangle inequality), so a cluster whose ends lie farther apart than an extent is
+    wider than it, with no pass over its points."""
+    (ax, ay), (bx, by) = pts[0].tolist(), pts[-1].tolist()
+    return math.hypot(ax - bx, ay - by)
+
+
 def _claimed(scan, indices: list[np.ndarray]) -> np.ndarray:
     """Per ray of the scan: is it among ``indices`` (the rays followed tracks or candidates took)?"""
     mask = np.zeros(len(scan.ranges), dtype=bool)
@@ -715,10 +747,10 @@ def _runs(ray_idx: np.ndarray, keep: np.ndarray) -> list[np.ndarray]:
 
 def _constant_velocity_fit(ts: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Least squares p(t) = p0 + v·(t − t̄): the velocity, the position at the newest time, the residuals."""
-    tm = ts.mean()
+    tm = ts.sum() / len(ts)  # the means, as numpy's mean computes them, without its overhead
     dt = ts - tm
     den = float(dt @ dt)
-    p0 = xy.mean(axis=0)
+    p0 = xy.sum(axis=0) / len(xy)
     v = (dt @ (xy - p0)) / den if den > 0 else np.zeros(2)
     resid = xy - (p0 + dt[:, None] * v)
     return v, p0 + v * (ts[-1] - tm), resid

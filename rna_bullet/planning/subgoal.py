@@ -21,8 +21,9 @@ The ring is the set of cells just outside VD (Chebyshev r + 1 for the square
 VD; for the circle, the cells outside VD that touch it). Every path leaving VD
 enters the ring, so a ring cell is reachable inside VD exactly when it is
 adjacent, by an admissible move, to a VD cell of the robot's component; without
-corner cutting, 8-connected components equal 4-connected ones, so one labelling
-(``scipy.ndimage.label``) answers it for all ring cells at once.
+corner cutting, 8-connected components equal 4-connected ones, so the robot's
+4-connected component (:func:`~rna_bullet.grid.component`) answers it for all ring
+cells at once.
 """
 
 from __future__ import annotations
@@ -32,10 +33,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 from scipy.sparse.csgraph import dijkstra
 
-from ..grid import SQRT2, Cell, move_graph, moves
+from ..grid import BLOCK_3X3, SQRT2, Cell, component, inflate, move_graph, moves
 
 INF = math.inf
 
@@ -98,7 +98,7 @@ def ring_offsets(r: int, vd_shape: str) -> np.ndarray:
     rng = np.arange(-r - 1, r + 2)
     di, dj = np.meshgrid(rng, rng, indexing="ij")
     inside = vd_mask((-r - 1, -r - 1), di.shape, (0, 0), r, vd_shape)
-    grown = ndimage.binary_dilation(inside, structure=np.ones((3, 3), dtype=bool))
+    grown = inflate(inside, BLOCK_3X3)
     keep = grown & ~inside
     out = np.stack([di[keep], dj[keep]], axis=1)
     return out[np.argsort(np.arctan2(out[:, 1], out[:, 0]), kind="stable")]
@@ -119,16 +119,15 @@ def local_view(blocked_window: np.ndarray, origin: Cell, shape: tuple[int, int],
 def reachable(view: LocalView, blocked: np.ndarray, neighbourhood: int) -> tuple[np.ndarray, bool]:
     """Which ring cells a path inside VD reaches from the robot (bool per ring cell), and a label map.
 
-    Returns (ring_ok, component) where ``component`` is the bool window mask of the
+    Returns (ring_ok, connected) where ``connected`` is the bool window mask of the
     VD cells connected to the robot. ``blocked`` is the window's blocked mask
     (the static one, or with temporary obstacles added).
     """
     free_vd = view.vd & ~blocked
-    labels, _ = ndimage.label(free_vd)  # 4-connectivity: equal to 8 without corner cutting
     robot = view.local(view.robot)
     if not free_vd[robot]:
         return np.zeros(len(view.ring), dtype=bool), np.zeros_like(free_vd)
-    component = labels == labels[robot]
+    connected = component(free_vd, robot)  # 4-connectivity: equal to 8 without corner cutting
     nx, ny = blocked.shape
     ring = view.ring - np.asarray(view.origin)
     ok = np.zeros(len(ring), dtype=bool)
@@ -142,11 +141,11 @@ def reachable(view: LocalView, blocked: np.ndarray, neighbourhood: int) -> tuple
         return out
 
     for di, dj in moves(neighbourhood):
-        step = at(component, ri + di, rj + dj, False)
+        step = at(connected, ri + di, rj + dj, False)
         if di and dj:  # no corner cutting (field edges count as blocked, as in grid.move_allowed)
             step &= ~at(blocked, ri + di, rj, True) & ~at(blocked, ri, rj + dj, True)
         ok |= step
-    return ok & free_ring, component
+    return ok & free_ring, connected
 
 
 # ----------------------------------------------------------------------------- the two rules
@@ -186,8 +185,8 @@ def _angle_order(ring: np.ndarray, robot: Cell, toward: tuple[float, float]) -> 
 def paper_subgoal(view: LocalView, goal: Cell, r: int, vd_shape: str, blocked: np.ndarray,
                   neighbourhood: int) -> Subgoal:
     """The paper's mapping of g_end (3.1): the goal if in VD, else the line cell, corrected when it fails."""
-    ring_ok, component = reachable(view, blocked, neighbourhood)
-    if view.in_vd(goal) and component[view.local(goal)]:
+    ring_ok, connected = reachable(view, blocked, neighbourhood)
+    if view.in_vd(goal) and connected[view.local(goal)]:
         return Subgoal(goal, "goal", goal)
     raw = line_cell(view.robot, goal, r, vd_shape)
     if len(view.ring) == 0:
@@ -224,8 +223,8 @@ def vd_distances(view: LocalView, blocked: np.ndarray, neighbourhood: int) -> np
 def memory_subgoal(view: LocalView, goal: Cell, h: DistanceField, blocked: np.ndarray,
                    neighbourhood: int) -> Subgoal:
     """The memory rule (3.1 [beyond]): the reachable ring cell of least d_VD(P_R, c) + h(c)."""
-    ring_ok, component = reachable(view, blocked, neighbourhood)
-    goal_seen = view.in_vd(goal) and component[view.local(goal)]
+    ring_ok, connected = reachable(view, blocked, neighbourhood)
+    goal_seen = view.in_vd(goal) and connected[view.local(goal)]
     if not ring_ok.any():
         return Subgoal(goal, "goal", goal) if goal_seen else Subgoal(None, "none")
     ring = view.ring[ring_ok]

@@ -50,7 +50,9 @@ class PhysicsBackend:
         self.steps_sample = round(PHYSICS_HZ / config.sample_hz)
         self.sim: Simulation | None = None
         self.trajectory: list[tuple[float, float, float, float]] = []
-        self.timing = {"physics": 0.0, "sensing": 0.0, "control": 0.0}
+        #: wall seconds per stage, and the parts that are PyBullet's own: stepSimulation within physics (the rest
+        #: is the simulation's bookkeeping: movers, contacts, clearance), rayTestBatch within sensing
+        self.timing = {"physics": 0.0, "sensing": 0.0, "control": 0.0, "physics_stepping": 0.0, "sensing_cast": 0.0}
 
     def planner_config(self, base: PlannerConfig) -> PlannerConfig:
         """The planners' prediction counts the time the robot needs to turn and to accelerate (3.2 on a real
@@ -95,6 +97,7 @@ class PhysicsBackend:
         self._pending.append(self.lidar.scan(self.sim.robot.pose(), self.sim.t))
         self._scanned_at = self.sim.steps
         self.timing["sensing"] += time.perf_counter() - t0
+        self.timing["sensing_cast"] += self.lidar.last_cast_seconds
 
     def observations(self) -> list[Scan]:
         if self.sim.steps % self.steps_scan == 0 and self._scanned_at != self.sim.steps:
@@ -144,6 +147,7 @@ class PhysicsBackend:
             t0 = time.perf_counter()
             contacts = sim.step()
             self.timing["physics"] += time.perf_counter() - t0
+            self.timing["physics_stepping"] = sim.stepping_seconds
             if sim.steps % self.steps_scan == 0 and sim.steps % self.steps_control:
                 self._scan()  # a scan between two control ticks (a rate that does not divide the control rate)
             self._sample()

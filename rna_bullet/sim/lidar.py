@@ -123,7 +123,10 @@ class Lidar:
         else:
             self._start = ray_start_offset(boundary_distance(np.asarray(config.outline), self._local_angles))
         self.last_cast_seconds = 0.0  # wall time of the rayTestBatch calls of the last scan
-        self.last_cast_cpu_seconds = 0.0  # and the CPU time of this thread for them (immune to other processes)
+        #: when True, also the CPU time of this thread for them (immune to other processes; a benchmark's
+        #: clock: ``time.thread_time`` costs microseconds, off the hot path otherwise)
+        self.cpu_timing = False
+        self.last_cast_cpu_seconds = 0.0
 
     def scan(self, pose, t: float) -> Scan:
         """A sweep from ``pose`` = (x, y, yaw radians) at time t.
@@ -146,7 +149,7 @@ class Lidar:
         # PyBullet 3.2.x answers at most MAX_RAY_INTERSECTION_BATCH_SIZE − 1 rays per call and silently
         # drops the rest of a full batch, so batches stay one below the constant.
         batch = MAX_RAYS - 1
-        t0, c0 = time.perf_counter(), time.thread_time()
+        t0, c0 = time.perf_counter(), (time.thread_time() if self.cpu_timing else 0.0)
         for a in range(0, n, batch):
             res = p.rayTestBatch(
                 starts[a : a + batch].tolist(), ends[a : a + batch].tolist(), numThreads=cfg.num_threads, physicsClientId=self.client
@@ -156,7 +159,8 @@ class Lidar:
             body[a : a + len(res)] = [r[0] for r in res]
             fraction[a : a + len(res)] = [r[2] for r in res]
         self.last_cast_seconds = time.perf_counter() - t0
-        self.last_cast_cpu_seconds = time.thread_time() - c0
+        if self.cpu_timing:
+            self.last_cast_cpu_seconds = time.thread_time() - c0
 
         hit = body >= 0
         ranges = np.where(hit, start + fraction * (cfg.max_range - start), cfg.max_range)

@@ -10,6 +10,7 @@ here and only here: the navigator sees the world through the lidar alone.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from typing import Self
 
@@ -64,6 +65,7 @@ class Simulation:
         self.client = p.connect(p.DIRECT)
         self.t = 0.0
         self.steps = 0
+        self.stepping_seconds = 0.0  # wall seconds inside stepSimulation (the rest of step() is bookkeeping)
         self.names: dict[int, str] = {}
         try:
             p.resetSimulation(physicsClientId=self.client)
@@ -174,7 +176,9 @@ class Simulation:
             self.t = self.steps * DT
             if self.mover_ids:
                 self._place_movers(self.t)
+            t0 = time.perf_counter()
             p.stepSimulation(physicsClientId=self.client)
+            self.stepping_seconds += time.perf_counter() - t0
             contacts.extend(self.robot_contacts())
             self._update_min_clearance()
         return contacts
