@@ -213,7 +213,7 @@ def lookahead_point(path, position, lookahead: float, capture=math.inf) -> tuple
     and whether it is the path's end. Plain Python: the routes are a few cells
     long and this runs at the control rate.
     """
-    pts = [(float(q[0]), float(q[1])) for q in path]
+    pts = _points(path)
     px, py = float(position[0]), float(position[1])
     if len(pts) == 1:
         return pts[0], True
@@ -237,11 +237,18 @@ def lookahead_point(path, position, lookahead: float, capture=math.inf) -> tuple
     return pts[-1], True
 
 
+def _points(path) -> list[tuple[float, float]]:
+    """The polyline's points as Python floats (an array's at C speed)."""
+    if isinstance(path, np.ndarray) and path.dtype == np.float64:
+        return list(map(tuple, path[:, :2].tolist()))
+    return [(float(q[0]), float(q[1])) for q in path]
+
+
 def closest_segment(path, position) -> tuple[int, list[tuple[float, float, float, float, float]]]:
     """The index of the polyline segment nearest to the point, and every segment as
     (ax, ay, dx, dy, u): its start, its direction vector, and where along it (0..1) the point projects."""
     px, py = float(position[0]), float(position[1])
-    pts = [(float(q[0]), float(q[1])) for q in path]
+    pts = _points(path)
     segs = []
     k0, best = 0, math.inf
     for k, ((ax, ay), (bx, by)) in enumerate(itertools.pairwise(pts)):
