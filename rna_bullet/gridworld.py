@@ -148,7 +148,7 @@ class GridBackend:
         best, first = math.inf, None
         nearest = np.full(len(ts), math.inf)
         for k, m in enumerate(self.movers):
-            mp = np.array([m.position(float(s)) for s in ts])
+            mp = m.positions(ts)
             gaps = np.hypot(*(pts - mp).T) - self.robot_radius - m.radius
             nearest = np.minimum(nearest, gaps)
             best = min(best, float(gaps.min()))

@@ -7,7 +7,6 @@ navigator never sees it (it learns obstacles from its own scans).
 
 from __future__ import annotations
 
-import bisect
 import difflib
 import itertools
 import json
@@ -173,37 +172,59 @@ class Mover:
         """Length L of the walked polyline (the closed polygon for "loop")."""
         return self._walk[1][-1]
 
-    def _arc(self, t: float) -> tuple[float, float]:
-        """Arc length along the polyline at time t, and the direction of travel (+1/−1)."""
+    @cached_property
+    def _table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The walk as arrays: vertices, arc length at each, and per segment the one a point on it is placed
+        on (itself, or the next with a length: a repeated waypoint makes a segment of none)."""
+        pts, ends = self._walk
+        vertices, arc = np.array(pts, dtype=float), np.array(ends, dtype=float)
+        placed = np.arange(len(pts) - 1)
+        for k in range(len(pts) - 3, -1, -1):
+            if arc[k + 1] - arc[k] == 0.0:
+                placed[k] = placed[k + 1]
+        return vertices, arc, placed
+
+    def _arcs(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Arc length along the polyline at times t, and the direction of travel (+1/−1)."""
         length = self.length
         s = self.phase + self.speed * t
         if self.mode == "loop":
-            return s % length, 1.0
+            return s % length, np.ones_like(s)
         s = s % (2 * length)
-        return (s, 1.0) if s <= length else (2 * length - s, -1.0)
+        back = s > length
+        return np.where(back, 2 * length - s, s), np.where(back, -1.0, 1.0)
 
-    def _locate(self, s: float) -> tuple[tuple[float, float], tuple[float, float]]:
-        """The point at arc length s and the unit direction of its segment."""
-        pts, ends = self._walk
-        k = min(max(bisect.bisect_left(ends, s) - 1, 0), len(pts) - 2)
-        while ends[k + 1] - ends[k] == 0.0 and k < len(pts) - 2:
-            k += 1
-        seg = ends[k + 1] - ends[k]
-        (ax, ay), (bx, by) = pts[k], pts[k + 1]
-        if seg == 0.0:
-            return (ax, ay), (0.0, 0.0)
-        u = (s - ends[k]) / seg
-        return (ax + u * (bx - ax), ay + u * (by - ay)), ((bx - ax) / seg, (by - ay) / seg)
+    def _locate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The points at arc lengths s, and the unit directions of their segments ((0, 0) on one of no length)."""
+        vertices, arc, placed = self._table
+        k = placed[np.clip(np.searchsorted(arc, s, side="left") - 1, 0, len(vertices) - 2)]
+        a, b = vertices[k], vertices[k + 1]
+        seg = arc[k + 1] - arc[k]
+        none = seg == 0.0
+        seg = np.where(none, 1.0, seg)
+        u = (s - arc[k]) / seg
+        xy = a + u[:, None] * (b - a)
+        d = (b - a) / seg[:, None]
+        if none.any():
+            xy[none], d[none] = a[none], 0.0
+        return xy, d
+
+    def positions(self, t) -> np.ndarray:
+        """The points at arc length phase + speed·t for an array of times, (N, 2): back and forth
+        ("pingpong") or around ("loop")."""
+        return self._locate(self._arcs(np.asarray(t, dtype=float).reshape(-1))[0])[0]
 
     def position(self, t: float) -> tuple[float, float]:
-        """The point at arc length phase + speed·t, back and forth ("pingpong") or around ("loop")."""
-        return self._locate(self._arc(t)[0])[0]
+        """The point at time t (:meth:`positions` of one time)."""
+        x, y = self.positions(t)[0].tolist()
+        return x, y
 
     def velocity(self, t: float) -> tuple[float, float]:
         """The mover's velocity at time t (the derivative of :meth:`position`)."""
-        s, sign = self._arc(t)
+        s, sign = self._arcs(np.array([float(t)]))
         _, d = self._locate(s)
-        return (sign * self.speed * d[0], sign * self.speed * d[1])
+        vx, vy = (sign[0] * self.speed * d[0]).tolist()
+        return vx, vy
 
 
 @dataclass(frozen=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import subprocess
 import sys
@@ -10,7 +11,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from rna_bullet.world import WorldError, dump_world, load_world, shipped_worlds, static_occupancy
+from rna_bullet.world import Mover, WorldError, dump_world, load_world, shipped_worlds, static_occupancy
 
 GOOD = """
 size = [10.0, 8.0]
@@ -312,3 +313,35 @@ def test_field_edge_distance_inside_and_outside():
     w = World(name="w", size=(10.0, 8.0), start=(1.0, 1.0), goal=(9.0, 7.0))
     assert field_edge_distance(w, [(1.0, 3.0), (5.0, 4.0)]) == pytest.approx(1.0)
     assert field_edge_distance(w, [(13.0, 12.0)]) == pytest.approx(5.0)  # outside: the distance to the corner
+
+
+def _walked_point(m, t):
+    """Oracle: the mover's point and velocity at time t, walked segment by segment in plain Python."""
+    pts = list(m.path) + ([m.path[0]] if m.mode == "loop" else [])
+    ends = [0.0]
+    for (ax, ay), (bx, by) in itertools.pairwise(pts):
+        ends.append(ends[-1] + math.hypot(bx - ax, by - ay))
+    length, s = ends[-1], m.phase + m.speed * t
+    if m.mode == "loop":
+        s, sign = s % length, 1.0
+    else:
+        s = s % (2 * length)
+        s, sign = (s, 1.0) if s <= length else (2 * length - s, -1.0)
+    k = next((k for k in range(len(pts) - 1) if ends[k] <= s <= ends[k + 1] and ends[k + 1] > ends[k]), len(pts) - 2)
+    (ax, ay), (bx, by) = pts[k], pts[k + 1]
+    seg = ends[k + 1] - ends[k]
+    u = (s - ends[k]) / seg
+    return (ax + u * (bx - ax), ay + u * (by - ay)), (sign * m.speed * (bx - ax) / seg, sign * m.speed * (by - ay) / seg)
+
+
+@pytest.mark.parametrize("mode", ["pingpong", "loop"])
+def test_mover_positions_at_many_times_are_the_walked_points_repeated_waypoints_included(mode):
+    m = Mover(radius=0.3, path=((1.0, 1.0), (4.0, 1.0), (4.0, 1.0), (4.0, 5.0), (2.0, 6.5)), speed=0.7, mode=mode, phase=0.4)
+    ts = np.arange(0, 6000) / 240.0
+    got = m.positions(ts)
+    assert got.shape == (len(ts), 2)
+    for t, xy in zip(ts[::7], got[::7]):
+        want, v = _walked_point(m, float(t))
+        assert xy == pytest.approx(want, abs=1e-12)
+        assert m.position(float(t)) == tuple(xy.tolist())  # one time is the batch's own number
+        assert m.velocity(float(t)) == pytest.approx(v, abs=1e-12)

@@ -24,6 +24,9 @@ from .robot import DiffDrive
 
 DT = 1.0 / PHYSICS_HZ
 SOLVER_ITERATIONS = 20
+#: Physics steps of mover positions computed in one vectorised call per mover (1 s: the call's overhead is
+#: then a fraction of a microsecond per step).
+MOVER_BATCH = 240
 #: A contact point counts when its distance (getContactPoints field 8) is at most this: touching or overlapping.
 CONTACT_DISTANCE = 0.0
 #: Metres between two measured points of the edges of a footprint that is not a disc (min_clearance).
@@ -78,6 +81,9 @@ class Simulation:
             self._build_walls()
             self._build_static()
             self.mover_ids = [self._build_mover(k) for k in range(len(world.movers))]
+            self._batch: list = []  # mover positions of MOVER_BATCH steps from _batch_start on (_movers_at_step)
+            self._batch_start = 0
+            self._mover_radii = [m.radius for m in world.movers]
             self._place_movers(0.0)
             x, y = world.spawn_point
             self.robot = DiffDrive(self.client, (x, y), math.radians(world.spawn_yaw), geometry)
@@ -159,9 +165,22 @@ class Simulation:
         return bid
 
     def _place_movers(self, t: float) -> None:
-        self._mover_xy = [m.position(t) for m in self.world.movers]
-        for m, bid, (x, y) in zip(self.world.movers, self.mover_ids, self._mover_xy):
+        self._put_movers([m.position(t) for m in self.world.movers])
+
+    def _put_movers(self, xy) -> None:
+        self._mover_xy = xy
+        for m, bid, (x, y) in zip(self.world.movers, self.mover_ids, xy):
             p.resetBasePositionAndOrientation(bid, (x, y, m.height / 2), (0, 0, 0, 1), physicsClientId=self.client)
+
+    def _movers_at_step(self, step: int) -> list:
+        """Where the movers stand at physics step ``step`` (t = step·DT), computed for MOVER_BATCH steps at a time
+        (one vectorised call per mover, the same numbers as Mover.position at each step's time)."""
+        k = step - self._batch_start
+        if not 0 <= k < len(self._batch):
+            ts = np.arange(step, step + MOVER_BATCH) * DT
+            self._batch = np.stack([m.positions(ts) for m in self.world.movers], axis=1).tolist()
+            self._batch_start, k = step, 0
+        return self._batch[k]
 
     # ------------------------------------------------------------------ running
 
@@ -175,7 +194,7 @@ class Simulation:
             self.steps += 1
             self.t = self.steps * DT
             if self.mover_ids:
-                self._place_movers(self.t)
+                self._put_movers(self._movers_at_step(self.steps))
             t0 = time.perf_counter()
             p.stepSimulation(physicsClientId=self.client)
             self.stepping_seconds += time.perf_counter() - t0
@@ -199,7 +218,7 @@ class Simulation:
         rho = self.robot.geometry.footprint_radius
         best = self.min_clearance + rho
         if self._mover_xy:
-            gap = min(math.hypot(mx - x, my - y) - m.radius for (mx, my), m in zip(self._mover_xy, self.world.movers)) - rho
+            gap = min(math.hypot(mx - x, my - y) - r for (mx, my), r in zip(self._mover_xy, self._mover_radii)) - rho
             self._note_mover_gap(gap)
             best = min(best, gap + rho)
         qx, qy, d = self._static_probe
