@@ -19,6 +19,7 @@ import warnings
 from pathlib import Path
 
 from .io import own_temporaries_removed, prepare_output, write_problem
+from .text import counted
 from .world import WorldError, load_world, printable, resolve_world_path
 
 
@@ -41,7 +42,7 @@ def _world_summary(path: Path, w) -> str:
     nx, ny = w.grid.shape
     return (
         f"{printable(str(path), 200)}: {printable(w.name)}: {w.size[0]:g} x {w.size[1]:g} m, {nx} x {ny} cells of {w.cell:g} m, "
-        f"{len(w.boxes)} boxes, {len(w.cylinders)} cylinders, {len(w.movers)} movers"
+        f"{counted(len(w.boxes), 'box', 'boxes')}, {counted(len(w.cylinders), 'cylinder')}, {counted(len(w.movers), 'mover')}"
     )
 
 
@@ -162,14 +163,14 @@ def _needs(args, options, output: str, what: str) -> None:
 
 
 def cmd_run(args) -> int:
-    from .planning import planner_names, planner_spec
+    from .planning import planner_names, planner_spec, unknown_planner
 
     if args.mode == "physics":
         _import_pybullet_quietly()
     from .episode import RunConfig
 
     if args.planner not in planner_names():
-        raise UsageError(f"--planner {args.planner}: unknown planner (known: {', '.join(planner_names())})")
+        raise UsageError(f"--planner {args.planner}: {unknown_planner(args.planner)}")
     if args.mode not in planner_spec(args.planner).modes:
         raise UsageError(f"--planner {args.planner}: drives the wheels itself, so it needs --mode physics")
     noise = parse_noise(args.noise)

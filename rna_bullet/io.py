@@ -22,6 +22,32 @@ from pathlib import Path
 
 TEMP_PREFIX = ".rna-tmp-"
 _TEMP_NAME = re.compile(re.escape(TEMP_PREFIX) + r"(\d+)-")
+_UNSAFE = re.compile(r"[^A-Za-z0-9_.+-]")
+#: Bytes of a file-name component made from a name (file systems allow 255; room is left for the rest).
+MAX_COMPONENT = 160
+
+
+def file_component(name: str) -> str:
+    """A name (a world's, from someone else's file) as a part of a file name that is never a path: every
+    character but letters, digits and ``_.+-`` percent-encoded (``/`` as %2F, so ``../x`` stays in its
+    folder), a leading dot too (no hidden file, no ``..``); a long one cut, with a hash of the whole so
+    two names stay two."""
+    out = _UNSAFE.sub(lambda m: "".join(f"%{b:02X}" for b in m.group().encode("utf-8")), name)
+    if out.startswith("."):
+        out = "%2E" + out[1:]
+    if len(out) > MAX_COMPONENT:
+        import hashlib
+
+        out = out[: MAX_COMPONENT - 17] + "~" + hashlib.sha256(name.encode("utf-8")).hexdigest()[:16]
+    return out or "%"
+
+
+_MARKDOWN = re.compile(r"([\\`*_\[\]<>|~])")
+
+
+def markdown_text(text: str) -> str:
+    """Text shown as it is in Markdown (a world's name in summary.md): its markup characters escaped."""
+    return _MARKDOWN.sub(r"\\\1", text)
 
 
 def temporary_sibling(path: str | Path, suffix: str | None = None) -> Path:

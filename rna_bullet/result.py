@@ -82,6 +82,7 @@ class RunResult:
         d["predicted_points"] = [list(s) for s in self.predicted_points]
         if not math.isfinite(d["min_clearance"]):
             d["min_clearance"] = None
+        d["robot_radius"] = round(d["robot_radius"], 9)  # 0.17, not the URDF sum's 0.17000000000000004
         d["extras"] = _json_value(self.extras)
         order = ["format", "world", "world_file", "planner", "seed", "status", "sim_time", "wall_time", "decisions", "path_length",
                  "min_clearance", "robot_radius", "collisions", "planning_ms", "predicted_collisions", "trajectory"]

@@ -177,7 +177,7 @@ def maze(seed: int = 3, nx: int = 8, ny: int = 6, name: str = "maze", tags=("tra
                 boxes.append(rect(x0 + corridor, y0 + corridor, x0 + pitch, y0 + pitch))
     return World(
         name=name,
-        description=f"A {nx}x{ny} perfect maze of 1 m corridors (seed {seed}).",
+        description=f"{'An' if str(nx).startswith('8') or nx in (11, 18) else 'A'} {nx}x{ny} perfect maze of 1 m corridors (seed {seed}).",
         tags=tuple(tags),
         size=size,
         start=(0.75, 0.75),

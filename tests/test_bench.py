@@ -19,6 +19,7 @@ import pytest
 
 from rna_bullet import bench
 from rna_bullet.cli import main
+from rna_bullet.io import file_component
 from rna_bullet.record import summary
 from rna_bullet.result import STATUSES, validate_result_dict
 from rna_bullet.world import SHIPPED_WORLDS, load_world, static_occupancy
@@ -519,3 +520,28 @@ def test_noise_from_the_command_line_runs_as_jobs_of_their_own(tmp_path):
     with open(out / "results.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert [(r["seed"], r["range_sigma"], r["dropout"]) for r in rows] == [("0", "0.0200", "0.0500"), ("1", "0.0200", "0.0500")]
+
+
+def test_a_world_name_never_becomes_a_path_and_shows_as_written_in_the_summary(tmp_path):
+    """A bench is often someone else's folder of world files: a name like ../../../x must not make the run's JSON
+    land outside OUT/runs/, and a name with Markdown's markup must read as written in summary.md."""
+    src = (BENCH_DIR / "maze_0.toml").read_text()
+    names = ["../../../escaped", "a|b *c* [d](e) <f>", ".hidden"]
+    worlds = tmp_path / "worlds"
+    worlds.mkdir()
+    for k, name in enumerate(names):
+        # a time limit it cannot meet: the run is listed in summary.md by its world's name
+        (worlds / f"w{k}.toml").write_text(f"name = {json.dumps(name)}\ntime_limit = 2.0\ntags = [{json.dumps(name)}]\n" + "\n".join(
+            ln for ln in src.splitlines() if not ln.startswith(("name", "tags"))))
+    out = tmp_path / "deep" / "er" / "out"
+    assert main(["bench", str(worlds), "--planners", "rna", "--mode", "grid", "--out", str(out), "--quiet"]) == 0
+    written = sorted(p for p in tmp_path.rglob("*.json"))
+    assert len(written) == len(names) and all(p.parent == out / "runs" for p in written)
+    assert not any(p.name.startswith(".") for p in written)
+    assert sorted(json.loads(p.read_text())["world"] for p in written) == sorted(names)  # the result keeps the name
+    md = (out / "summary.md").read_text()
+    with open(out / "results.csv", newline="") as f:
+        assert sorted(r["world"] for r in csv.DictReader(f)) == sorted(names)  # csv quotes what it must
+    assert md.count("a\\|b \\*c\\* \\[d\\](e) \\<f\\>") >= 2  # listed as not arrived, and as a category (its tag)
+    assert "a|b" not in md and "*c*" not in md  # would break the table, or render as emphasis
+    assert {file_component(n) for n in names} == {p.name.split("__")[0] for p in written}

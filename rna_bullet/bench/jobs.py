@@ -17,7 +17,8 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..planning import planner_names, planner_spec
+from ..io import file_component
+from ..planning import planner_names, planner_spec, unknown_planner
 from ..result import RunResult
 from ..world import World, load_world, resolve_world_path, static_occupancy, unknown_world_problem, world_from_dict
 
@@ -43,9 +44,11 @@ class Job:
 
     @property
     def key(self) -> str:
+        """The run's file name (without ``.json``): the world's name escaped (:func:`~rna_bullet.io.file_component`),
+        never a path."""
         noise = "" if self.noise is None else f"__noise{self.noise[0]:g}-{self.noise[1]:g}"
         protocol = "" if self.protocol == "standard" else f"__{self.protocol}"
-        return f"{self.world}__{self.planner}__{self.mode}__s{self.seed}{noise}{protocol}"
+        return f"{file_component(self.world)}__{self.planner}__{self.mode}__s{self.seed}{noise}{protocol}"
 
     def load(self) -> World:
         return world_from_dict(tomllib.loads(self.world_text), file=self.world_file, default_name=Path(self.world_file).stem)
@@ -141,7 +144,7 @@ def parse_planners(text: str | Sequence[str]) -> list[str]:
         raise BenchError("--planners: no planner given")
     for n in names:
         if n not in planner_names():
-            raise BenchError(f"--planners: unknown planner {n!r} (known: {', '.join(planner_names())})")
+            raise BenchError(f"--planners: {unknown_planner(n)}")
     return list(dict.fromkeys(names))
 
 

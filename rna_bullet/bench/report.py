@@ -17,9 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import atomic_write_text
+from ..io import atomic_write_text, markdown_text
 from ..record.summary import write_summary_png
 from ..result import STATUSES, RunResult, trajectory_id
+from ..text import counted
 from ..world import World
 from .executors import _hms
 from .jobs import Job, barn_score, oracle_length, run_config
@@ -217,7 +218,7 @@ def summary_markdown(rows: Sequence[dict], planners: Sequence[str], expected: in
     cats = sorted({r["category"] for r in rows})
     if len(cats) > 1:
         lines += ["", "Arrivals by world category (arrived / runs):", ""]
-        lines.append("| planner | " + " | ".join(cats) + " |")
+        lines.append("| planner | " + " | ".join(markdown_text(c) for c in cats) + " |")
         lines.append("|---|" + "---:|" * len(cats))
         for p in planners:
             cells = []
@@ -231,8 +232,8 @@ def summary_markdown(rows: Sequence[dict], planners: Sequence[str], expected: in
     if bad:
         lines += ["", "Runs that did not arrive:", ""]
         for r in sorted(bad, key=lambda r: (r["planner"], r["world"], r["seed"])):
-            msg = (r["message"] or "").replace("|", "/")
-            lines.append(f"- {r['planner']} on {r['world']} (seed {r['seed']}): {r['status']}" + (f" - {msg}" if msg else ""))
+            msg = markdown_text(r["message"] or "")
+            lines.append(f"- {r['planner']} on {markdown_text(r['world'])} (seed {r['seed']}): {r['status']}" + (f" - {msg}" if msg else ""))
     lines += [
         "",
         ("Length ratio: metres driven / the A* optimum on the true static grid (arrived runs only); time ratio: "
@@ -279,7 +280,7 @@ def _seed_independent(row: dict) -> bool:
 
 
 def _count(items, noun: str) -> str:
-    return f"{len(items)} {noun}{'' if len(items) == 1 else 's'}"
+    return counted(len(items), noun)
 
 
 def per_seed(rows: Sequence[dict]) -> dict[int, list[dict]]:
@@ -322,12 +323,13 @@ def seed_table(rows: Sequence[dict], planners: Sequence[str]) -> list[str]:
     fixed = sorted({r["world"] for r in rows if _seed_independent(r)})
     seeds = sorted({r["seed"] for r in rows if not _seed_independent(r)})
     span = "-" if not seeds else (f"{seeds[0]}" if len(seeds) == 1 else f"{seeds[0]}–{seeds[-1]}" if seeds == list(range(seeds[0], seeds[-1] + 1)) else ", ".join(map(str, seeds)))
-    text = [(f"Over seeds: each metric per seed (over the category's worlds), then its mean [min–max] over the seeds. "
-            f"Seeds {span} on {_count(noisy, 'world')} with a noisy sensor")]
+    said = [f"seeds {span} on {_count(noisy, 'world')} with a noisy sensor"] if noisy else []
     if fixed:
-        text[0] += (f"; {_count(fixed, 'world')} whose runs do not depend on the seed (noise-free sensor or grid world) "
+        said.append(f"{_count(fixed, 'world')} whose runs do not depend on the seed (noise-free sensor or grid world) "
                     "ran once, standing for every seed")
-    text[0] += "."
+    sentence = "; ".join(said)
+    text = [("Over seeds: each metric per seed (over the category's worlds), then its mean [min–max] over the seeds."
+             + (f" {sentence[0].upper()}{sentence[1:]}." if sentence else ""))]
     cols = [m[0] for m in SEED_METRICS] + ["distinct runs"]
     text += ["", "| planner | category | worlds | seeds | " + " | ".join(cols) + " |", "|---|---|---:|---:|" + "---:|" * len(cols)]
     for p in planners:
@@ -344,7 +346,7 @@ def seed_table(rows: Sequence[dict], planners: Sequence[str]) -> list[str]:
                 mean, lo, hi, n_seeds = st
                 cells.append(_fmt(mean, digits) + (f" [{_fmt(lo, digits)}–{_fmt(hi, digits)}]" if n_seeds > 1 else ""))
             cells.append(f"{distinct}/{runs}")
-            text.append(f"| {p} | {c} | {len({r['world'] for r in mine})} | {n_seeds} | " + " | ".join(cells) + " |")
+            text.append(f"| {p} | {markdown_text(c)} | {len({r['world'] for r in mine})} | {n_seeds} | " + " | ".join(cells) + " |")
     text += ["", ("Distinct runs: the number of different trajectories among each world's runs (two runs are the same when "
                   "their trajectories are equal sample for sample: results.csv's trajectory_id), summed over the category's "
                   "worlds, over the number of runs; a world that ran once counts as one run. Runs of one world with the same "

@@ -43,6 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..text import counted
 from ..world import (
     DEFAULT_SAFETY_MARGIN,
     DEFAULT_SPEED,
@@ -100,7 +101,7 @@ class Imported:
         occ = float(self.occupancy.mean()) if self.occupancy.size else 0.0
         return (
             f"{w.name}: {w.size[0]:g} x {w.size[1]:g} m, {nx} x {ny} cells of {w.cell:g} m "
-            f"(native {self.source_cell:g} m), {occ:.1%} occupied, {len(w.boxes)} boxes, {len(w.cylinders)} cylinders, "
+            f"(native {self.source_cell:g} m), {occ:.1%} occupied, {counted(len(w.boxes), 'box', 'boxes')}, {counted(len(w.cylinders), 'cylinder')}, "
             f"shift ({self.shift[0]:g}, {self.shift[1]:g}) m"
         )
 

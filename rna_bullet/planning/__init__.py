@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..text import did_you_mean
 from .base import Planner, PlannerConfig
 from .msac import MSACResult, msac
 
@@ -125,7 +126,12 @@ def planner_spec(name: str) -> PlannerSpec:
     try:
         return _REGISTRY[name]
     except (KeyError, TypeError):
-        raise ValueError(f"unknown planner {name!r}; known planners: {', '.join(_REGISTRY)}") from None
+        raise ValueError(unknown_planner(name)) from None
+
+
+def unknown_planner(name) -> str:
+    """The one-line reason a name is no planner: a guess when one is close, and the known ones."""
+    return f"unknown planner {name!r}; {did_you_mean(name, _REGISTRY)}known planners: {', '.join(_REGISTRY)}"
 
 
 def make_planner(name: str, config: PlannerConfig, true_static: np.ndarray | None = None) -> Planner:
