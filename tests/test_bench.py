@@ -234,6 +234,16 @@ def test_scheduler_without_distributed_is_a_clear_error(monkeypatch, tmp_path, c
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
     assert main(["bench", str(BENCH_DIR / "maze_0.toml"), "--mode", "grid", "--out", str(tmp_path / "o"), "--scheduler", "tcp://127.0.0.1:1"]) == 2
     assert "distributed" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_scheduler_that_cannot_be_reached_is_an_error_that_leaves_no_folder(tmp_path, capsys):
+    pytest.importorskip("distributed")
+    out = tmp_path / "o"
+    assert main(["bench", str(BENCH_DIR / "maze_0.toml"), "--mode", "grid", "--out", str(out), "--scheduler", "tcp://127.0.0.1:1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot connect" in err[0], err
+    assert not out.exists()
 
 
 def test_barn_score():

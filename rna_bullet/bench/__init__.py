@@ -190,14 +190,7 @@ def bench_command(
             raise BenchError(f"--noise {noise[0]:g},{noise[1]:g}: {exc}") from None
     paths = find_worlds(worlds)
     jobs, loaded = make_jobs(paths, names, seeds, mode, noise, protocol)  # WorldError on a bad world file
-    for folder in (out_path, out_path / "runs"):  # writable before any run; temporaries of killed benches removed
-        try:
-            prepare_output(folder, folder=True)
-        except OSError as exc:
-            raise BenchError(f"--out {out}: {write_problem(exc, folder)}") from None
-    note = seed_note(loaded, seeds, mode, noise)
-    if note and progress:
-        print(note, file=sys.stderr)
+    # the workers first: a cluster that cannot be reached is an error before any folder is made
     if scheduler is not None:
         executor: _Executor = DaskExecutor(scheduler)
     elif workers == 0:
@@ -205,6 +198,14 @@ def bench_command(
     else:
         executor = PoolExecutor(workers or os.cpu_count() or 1)
     try:
+        for folder in (out_path, out_path / "runs"):  # writable before any run; temporaries of killed benches removed
+            try:
+                prepare_output(folder, folder=True)
+            except OSError as exc:
+                raise BenchError(f"--out {out}: {write_problem(exc, folder)}") from None
+        note = seed_note(loaded, seeds, mode, noise)
+        if note and progress:
+            print(note, file=sys.stderr)
         with own_temporaries_removed([out_path, out_path / "runs"]):
             return run_bench(jobs, loaded, out_path, executor, progress=progress, retry_errors=retry_errors)
     finally:
