@@ -16,7 +16,10 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from distributed import LocalCluster
+try:
+    from distributed import LocalCluster
+except ModuleNotFoundError:
+    sys.exit("error: this example needs Dask's distributed: pip install 'rna_bullet[cluster]'")
 
 import rna_bullet
 from rna_bullet.bench import bench_command

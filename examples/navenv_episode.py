@@ -4,8 +4,12 @@
 """
 
 import argparse
+import sys
 
-from rna_bullet.env import NavEnv  # needs gymnasium: pip install 'rna_bullet[gym]'
+try:
+    from rna_bullet.env import NavEnv
+except ModuleNotFoundError as exc:  # the [gym] extra is not installed
+    sys.exit(f"error: {exc}")
 
 ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 ap.add_argument("--planner", action="store_true", help="let the RNA planner drive instead of random commands")

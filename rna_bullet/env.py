@@ -43,9 +43,13 @@ import math
 from pathlib import Path
 from typing import ClassVar
 
-import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
+
+try:
+    import gymnasium as gym
+    from gymnasium import spaces
+except ModuleNotFoundError as exc:  # an extra: say which, in one line
+    raise ModuleNotFoundError("rna_bullet.env needs gymnasium: pip install 'rna_bullet[gym]'", name=exc.name) from None
 
 from .control.pure_pursuit import PurePursuitConfig
 from .episode import Episode, RunConfig, Velocity, WheelSpeeds

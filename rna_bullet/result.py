@@ -60,6 +60,8 @@ class RunResult:
     format: int = FORMAT_VERSION
 
     def __post_init__(self):
+        # the model's radius as written (0.17, not the URDF sum's 0.17000000000000004), in memory as in the JSON
+        object.__setattr__(self, "robot_radius", round(float(self.robot_radius), 9))
         if len(self.trajectory) == 1:  # a run of no duration (start = goal, an error at t = 0): its one pose, at start and end
             object.__setattr__(self, "trajectory", (tuple(self.trajectory[0]),) * 2)
 
@@ -82,7 +84,6 @@ class RunResult:
         d["predicted_points"] = [list(s) for s in self.predicted_points]
         if not math.isfinite(d["min_clearance"]):
             d["min_clearance"] = None
-        d["robot_radius"] = round(d["robot_radius"], 9)  # 0.17, not the URDF sum's 0.17000000000000004
         d["extras"] = _json_value(self.extras)
         order = ["format", "world", "world_file", "planner", "seed", "status", "sim_time", "wall_time", "decisions", "path_length",
                  "min_clearance", "robot_radius", "collisions", "planning_ms", "predicted_collisions", "trajectory"]

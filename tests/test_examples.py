@@ -84,3 +84,13 @@ def test_own_planner_is_registered_by_name_and_arrives_on_the_open_field_in_both
 def test_navenv_episode_driven_by_the_planner_ends_in_arrival():
     out = _run_script("navenv_episode.py", "--planner", "--world", "open_field")
     assert ": arrived," in out, out
+
+
+@pytest.mark.parametrize(("example", "missing", "extra"), [("navenv_episode.py", "gymnasium", "[gym]"), ("dask_sweep.py", "distributed", "[cluster]")])
+def test_an_example_whose_extra_is_missing_says_which_in_one_line(example, missing, extra):
+    """Run as a newcomer without the extra would: the package import fails, the example says how to install it."""
+    block = f"import sys, runpy; sys.modules[{missing!r}] = None; sys.argv = [{example!r}]; runpy.run_path({str(EXAMPLES / example)!r}, run_name='__main__')"
+    proc = subprocess.run([sys.executable, "-c", block], check=False, capture_output=True, text=True, timeout=120)
+    err = proc.stderr.strip().splitlines()
+    assert proc.returncode != 0 and len(err) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr and f"pip install 'rna_bullet{extra}'" in err[0]
