@@ -230,3 +230,14 @@ def test_every_anchor_a_doc_links_to_exists():
         for target, frag in re.findall(r"\]\(([^)#]*)#([^)]+)\)", path.read_text(encoding="utf-8")):
             doc = path.parent / target if target else path
             assert frag in {anchor(t) for t in sections(doc)}, f"{path.name}: #{frag} is no heading of {doc.name}"
+
+
+def test_every_registered_planner_is_in_the_readme_table_and_the_results_planner_field():
+    from rna_bullet.planning import planner_names
+
+    readme = (ROOT / "README.md").read_text()
+    table = readme[readme.index("## Planners"):readme.index("\n## ", readme.index("## Planners") + 1)]
+    rows = {line.split("|")[1].strip().strip("`") for line in table.splitlines() if line.startswith("| `")}
+    field = next(line for line in (DOCS / "results.md").read_text().splitlines() if line.startswith("| `planner` |"))
+    assert set(planner_names()) <= rows, set(planner_names()) - rows
+    assert all(f"`{name}`" in field for name in planner_names()), field
