@@ -11,10 +11,12 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
 $(RUN_STAMP): pyproject.toml | $(BIN)/python
+	@echo "Installing rna_bullet with pybullet, numpy, scipy, imageio and matplotlib into $(VENV) (a minute or two, once)"
 	$(BIN)/python -m pip install --quiet -e .
 	touch $(RUN_STAMP)
 
 $(STAMP): pyproject.toml | $(BIN)/python
+	@echo "Installing rna_bullet and its test tools (pytest, ruff, hypothesis, distributed, gymnasium) into $(VENV) (a minute or two, once)"
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP) $(RUN_STAMP)
 

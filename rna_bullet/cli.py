@@ -219,6 +219,11 @@ def _run(args, world, config, out, record, video, plot, plot_config) -> int:
         from .record.decisions import DecisionLog
 
         observers.append(DecisionLog(world))
+    elif not args.quiet and sys.stderr.isatty():  # a terminal: a progress line while it simulates
+        from .record.progress import ProgressLine
+
+        note = " (recording: 10-25x slower than a plain run)" if record is not None else ""
+        observers.append(ProgressLine(sys.stderr, config.time_limit_for(world), printable(world.name), note=note))
     result = run(world, planner=args.planner, seed=args.seed, mode=args.mode, config=config, observers=observers)
     if out is not None:
         result.save(out)
