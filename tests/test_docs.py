@@ -233,11 +233,13 @@ def test_every_anchor_a_doc_links_to_exists():
 
 
 def test_every_registered_planner_is_in_the_readme_table_and_the_results_planner_field():
-    from rna_bullet.planning import planner_names
-
+    # the registry of a fresh import: tests of this session may have registered planners of their own
+    names = subprocess.run([sys.executable, "-c", "from rna_bullet.planning import planner_names; print(*planner_names())"],
+                           check=True, capture_output=True, text=True).stdout.split()
+    assert "rna" in names and "dwa" in names
     readme = (ROOT / "README.md").read_text()
     table = readme[readme.index("## Planners"):readme.index("\n## ", readme.index("## Planners") + 1)]
     rows = {line.split("|")[1].strip().strip("`") for line in table.splitlines() if line.startswith("| `")}
     field = next(line for line in (DOCS / "results.md").read_text().splitlines() if line.startswith("| `planner` |"))
-    assert set(planner_names()) <= rows, set(planner_names()) - rows
-    assert all(f"`{name}`" in field for name in planner_names()), field
+    assert set(names) <= rows, set(names) - rows
+    assert all(f"`{name}`" in field for name in names), field
