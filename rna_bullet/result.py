@@ -60,8 +60,6 @@ class RunResult:
     format: int = FORMAT_VERSION
 
     def __post_init__(self):
-        # the model's radius as written (0.17, not the URDF sum's 0.17000000000000004), in memory as in the JSON
-        object.__setattr__(self, "robot_radius", round(float(self.robot_radius), 9))
         if len(self.trajectory) == 1:  # a run of no duration (start = goal, an error at t = 0): its one pose, at start and end
             object.__setattr__(self, "trajectory", (tuple(self.trajectory[0]),) * 2)
 

@@ -1,9 +1,8 @@
 """What the program prints reads as English: counts agree with their noun, a misspelt planner gets a guess,
-a bench without noisy worlds says nothing of seeds on none, and the result's radius is the robot's 0.17 m."""
+and a bench without noisy worlds says nothing of seeds on none."""
 
 from __future__ import annotations
 
-import json
 import textwrap
 
 import pytest
@@ -62,10 +61,3 @@ def test_a_bench_of_seed_independent_runs_says_nothing_of_seeds_on_no_world(tmp_
     assert "Over seeds" in md and "0 worlds" not in md and "Seeds -" not in md
     assert "1 world whose runs do not depend on the seed" in md
 
-
-def test_the_result_gives_the_robots_radius_as_written_in_its_model(tmp_path):
-    world = tmp_path / "w.toml"
-    world.write_text(textwrap.dedent(ONE_OF_EACH))
-    out = tmp_path / "r.json"
-    assert main(["run", str(world), "--mode", "grid", "--out", str(out), "--quiet"]) == 0
-    assert json.loads(out.read_text())["robot_radius"] == 0.17
