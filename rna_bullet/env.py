@@ -1,6 +1,7 @@
 """A gymnasium environment over the episode loop: one ``step`` is one control period.
 
     env = NavEnv("crossing", control="velocity")     # pip install 'rna_bullet[gym]'
+    env = gymnasium.make("rna_bullet/NavEnv-v0", world="crossing")   # the same, once rna_bullet.env is imported
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
@@ -14,11 +15,14 @@ The environment is :class:`rna_bullet.episode.Episode` ticked by the caller.
 
 The grid world (``mode="grid"``) moves cell by cell, so there only ``"planner"`` works.
 
-Observations (a ``Dict``): ``pose`` (x, y, yaw), ``velocity`` (the base's measured v, ω;
-zero after the end), ``goal`` (x, y of the goal cell's centre), in physics ``ranges`` (the
-latest lidar scan, one range per ray; a dropped ray, or none yet, reads the sensor's range),
-and with ``memory=True`` the memory grid (UNKNOWN 0 / FREE 1 / OCCUPIED 2, shape (nx, ny)).
-The robot senses once at ``reset``, before the first step.
+Observations (a ``Dict``; metres, seconds and radians, as gymnasium's control tasks, where run
+results give degrees): ``pose`` (x, y in the world's frame, yaw in [−π, π]), ``velocity`` (the
+base's measured v m/s, ω rad/s; zero after the end), ``goal`` (x, y of the goal cell's centre),
+in physics ``ranges`` (the latest lidar scan, one range per ray in m; a dropped ray, or none
+yet, reads the sensor's range), and with ``memory=True`` the memory grid (UNKNOWN 0 / FREE 1 /
+OCCUPIED 2, shape (nx, ny)). Every space is bounded: the pose by the field inside its walls
+(without walls, by how far the robot can drive in the time limit), the velocity by the wheels'
+top speed with a margin. The robot senses once at ``reset``, before the first step.
 
 ``terminated`` on arrival, collision, a goal proven unreachable (planner control) or an error;
 ``truncated`` on the time limit. ``info`` carries ``status`` ("running" or the run's final
@@ -60,6 +64,9 @@ ARRIVAL_REWARD = 10.0
 COLLISION_REWARD = -10.0
 
 
+ENV_ID = "rna_bullet/NavEnv-v0"  # gymnasium.make(ENV_ID, world=..., control=...), or "rna_bullet.env:" + ENV_ID without the import
+
+
 def _load(world) -> World:
     return world if isinstance(world, World) else load_world(resolve_world_path(world))
 
@@ -86,10 +93,12 @@ class NavEnv(gym.Env):
         geom = self.world.robot_model
         pp = self.config.controller or PurePursuitConfig.for_robot(geom, self.world.robot.speed)
         v, w = pp.speed, pp.max_yaw_rate
+        top = (v + w * geom.track_width / 2) / geom.wheel_radius  # rad/s: a wheel's speed at V_R while turning at its limit
+        # the base's measured (v, ω) stays within the wheels' top speed; half as much again for PyBullet's transients
+        self._speed_bounds = (1.5 * top * geom.wheel_radius, 1.5 * 2 * top * geom.wheel_radius / geom.track_width)
         if control == "velocity":
             self.action_space = spaces.Box(np.array([-v, -w], dtype=np.float32), np.array([v, w], dtype=np.float32), dtype=np.float32)
         elif control == "wheels":
-            top = (v + w * geom.track_width / 2) / geom.wheel_radius
             self.action_space = spaces.Box(-top, top, shape=(2,), dtype=np.float32)
         else:
             self.action_space = spaces.Discrete(1)
@@ -111,11 +120,12 @@ class NavEnv(gym.Env):
         return cfg.rays_cast, cfg.max_range
 
     def _space(self, world: World) -> spaces.Dict:
-        inf = np.inf
+        (x0, y0), (x1, y1) = self._field(world)
+        v, w = self._speed_bounds
         d = {
-            "pose": spaces.Box(np.array([-inf, -inf, -math.pi]), np.array([inf, inf, math.pi]), dtype=np.float64),
-            "velocity": spaces.Box(-inf, inf, shape=(2,), dtype=np.float64),
-            "goal": spaces.Box(-inf, inf, shape=(2,), dtype=np.float64),
+            "pose": spaces.Box(np.array([x0, y0, -math.pi]), np.array([x1, y1, math.pi]), dtype=np.float64),
+            "velocity": spaces.Box(np.array([-v, -w]), np.array([v, w]), dtype=np.float64),
+            "goal": spaces.Box(np.array([0.0, 0.0]), np.array(world.size, dtype=np.float64), dtype=np.float64),
         }
         if self.mode == "physics":
             n, reach = self._rays(world)
@@ -125,6 +135,12 @@ class NavEnv(gym.Env):
             d["memory"] = spaces.Box(0, 2, shape=world.grid.shape, dtype=np.uint8)
         return spaces.Dict(d)
 
+    def _field(self, world: World) -> tuple[tuple[float, float], tuple[float, float]]:
+        """Where the robot's centre can be: the field inside its walls; without walls, as far as it can drive in the time limit."""
+        w, h = world.size
+        reach = 0.0 if world.walls else self._speed_bounds[0] * self.config.time_limit_for(world)
+        return (-reach, -reach), (w + reach, h + reach)
+
     # ------------------------------------------------------------------ gymnasium
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -133,7 +149,7 @@ class NavEnv(gym.Env):
             world = _load(options["world"])
             if self._space(world) != self.observation_space:
                 self._space(self.world)
-                raise ValueError(f"world {world.name}: its observation space differs from {self.world.name}'s (grid shape or rays)")
+                raise ValueError(f"world {world.name}: its observation space differs from {self.world.name}'s (grid shape, rays or field bounds)")
             self._set_world(world)
             self._recorder = None
         if self._episode is not None:
@@ -224,3 +240,7 @@ class NavEnv(gym.Env):
             info["min_clearance"] = float(result.min_clearance)
             info["result"] = result
         return info
+
+
+if ENV_ID not in gym.registry:  # importing the module twice (reload) must not register twice
+    gym.register(ENV_ID, entry_point="rna_bullet.env:NavEnv")

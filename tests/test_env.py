@@ -102,3 +102,54 @@ def test_the_grid_world_refuses_wheel_commands_and_a_world_option_must_keep_the_
     with pytest.raises(ValueError, match="observation space differs"):
         env.reset(seed=0, options={"world": small(size=[5.0, 3.0])})
     env.close()
+
+
+def test_the_spaces_are_bounded_so_check_env_has_nothing_to_warn_about():
+    import warnings
+
+    import gymnasium
+
+    from rna_bullet.env import ENV_ID
+
+    for world in (small(), small(walls=False)):
+        env = gymnasium.make(ENV_ID, world=world, control="velocity", memory=True)  # with a spec, as check_env prefers
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            check_env(env.unwrapped)
+        said = [str(w.message) for w in caught]
+        # the one recommendation left: actions in physical units (m/s, rad/s), not rescaled to [-1, 1] (RescaleAction does that)
+        assert [m for m in said if "symmetric and normalized space" not in m] == [], said
+        for name, space in env.observation_space.spaces.items():
+            assert np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high)), name
+        env.close()
+    walled, open_field = NavEnv(small()), NavEnv(small(walls=False))
+    assert walled.observation_space["pose"].high[:2].tolist() == [4.0, 3.0]  # the field inside its walls
+    assert open_field.observation_space["pose"].high[0] > 4.0 + 10.0  # without walls: as far as it drives in 20 s
+    walled.close(), open_field.close()
+
+
+def test_driving_at_the_limits_keeps_every_observation_inside_its_space():
+    env = NavEnv(small(walls=False, box=[], goal=[0.75, 2.75], start_yaw=0.0), control="wheels", config=RunConfig(time_limit=9.0))
+    obs, _ = env.reset(seed=0)
+    top = env.action_space.high
+    done, k = False, 0
+    while not done:  # full speed ahead, then the hardest turn on the spot: the base's fastest v and ω
+        action = top if k < 420 else np.array([-top[0], top[1]], dtype=np.float32)
+        obs, _, terminated, truncated, info = env.step(action)
+        assert env.observation_space.contains(obs), (info["t"], obs["pose"], obs["velocity"])
+        done, k = terminated or truncated, k + 1
+    assert info["status"] == "timeout" and obs["pose"][0] > 4.0  # it drove off the wall-less field, and was still inside the space
+    env.close()
+
+
+def test_gymnasium_make_knows_the_environment_by_its_id():
+    import gymnasium
+
+    from rna_bullet.env import ENV_ID
+
+    env = gymnasium.make(ENV_ID, world=small(), control="planner")
+    _, info = env.reset(seed=1)
+    assert info["status"] == "running" and env.unwrapped.control == "planner"
+    _, _, terminated, truncated, _ = env.step(0)
+    assert not (terminated or truncated)
+    env.close()
