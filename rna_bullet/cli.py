@@ -82,7 +82,7 @@ def cmd_list(args) -> int:
     print(f"shipped worlds ({printable(str(SHIPPED_WORLDS), 200)}); give one by name, as in: rna-bullet run {worlds[0].name}")
     for w in worlds:
         tags = f" [{', '.join(w.tags)}]" if w.tags else ""
-        movers = f", {len(w.movers)} movers" if w.movers else ""
+        movers = f", {counted(len(w.movers), 'mover')}" if w.movers else ""
         print(f"  {w.name:<{width}}  {w.size[0]:g} x {w.size[1]:g} m{movers}{tags}: {printable(w.description.strip(), 300)}")
     suite = sorted((SHIPPED_WORLDS / "bench").glob("*.toml"))
     if suite:

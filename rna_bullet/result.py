@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from .io import atomic_write_text
+from .text import counted
 
 FORMAT_VERSION = 1
 STATUSES = ("arrived", "collision", "timeout", "unreachable", "error")
@@ -123,8 +124,8 @@ class RunResult:
         return (
             f"{self.world} [{self.planner}, {self.mode}, seed {self.seed}]: {self.status} in {self.sim_time:.2f} s sim, "
             f"path {self.path_length:.2f} m, min clearance {self.min_clearance:.3f} m, "
-            f"planning {p['p50']:.2f}/{p['p95']:.2f} ms p50/p95, {self.decisions} decisions, "
-            f"{self.predicted_collisions} predicted collisions, wall {self.wall_time:.1f} s"
+            f"planning {p['p50']:.2f}/{p['p95']:.2f} ms p50/p95, {counted(self.decisions, 'decision')}, "
+            f"{counted(self.predicted_collisions, 'predicted collision')}, wall {self.wall_time:.1f} s"
             + (f" ({self.message})" if self.message and self.status != "arrived" else "")
         )
 

@@ -356,6 +356,9 @@ def _link_frames(root: str, joints: dict, links: dict) -> dict[str, tuple[np.nda
     return frames
 
 
+NANOMETRE = 9  # decimals of a metre the footprint's extent keeps
+
+
 def _extent(links: dict, frames: dict) -> tuple[float, tuple[float, float], tuple[float, float]]:
     """The footprint of every collision shape seen from above: its reach from the base axis, and the
     corners (lo, hi) of the axis-aligned rectangle that holds it."""
@@ -405,7 +408,8 @@ def _extent(links: dict, frames: dict) -> tuple[float, tuple[float, float], tupl
             reach = max(reach, math.hypot(ox + cx, oy + cy) + extent)
     if not math.isfinite(lo[0]):
         raise RobotModelError("no collision shape: the footprint is unknown")
-    return float(reach), (float(lo[0]), float(lo[1])), (float(hi[0]), float(hi[1]))
+    # to the nanometre: sums of the URDF's decimals end in float noise (0.15 + 0.02 = 0.17000000000000004)
+    return round(reach, NANOMETRE), (round(lo[0], NANOMETRE), round(lo[1], NANOMETRE)), (round(hi[0], NANOMETRE), round(hi[1], NANOMETRE))
 
 
 def _float(text, where: str) -> float | None:

@@ -1,5 +1,5 @@
 """The README runs: every Python block and every shell command in it is executed, from a temporary folder
-(not the repository), with the installed ``rna-bullet`` and ``python`` first on PATH, as a user who has
+laid out as a clone (its ``examples/`` and ``.venv``, nothing else), with the installed ``rna-bullet`` and ``python`` first on PATH, as a user who has
 activated ``.venv`` has them.
 
 A command that is expected to fail says so in its comment, ``# exits N: why``, and must exit with N; every
@@ -12,7 +12,6 @@ examples/import_ros_map.py writes.
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import re
@@ -67,18 +66,12 @@ def outputs_named(command: str) -> list[str]:
     return re.findall(r"(?:--out|--plot|--record|-o)\s+(\S+)", command.split("#")[0])
 
 
-def write_small_ros_map(folder: Path) -> Path:
-    """The map examples/import_ros_map.py writes (4 x 4 m, a wall across, the map frame's origin at (-2, -2))."""
-    spec = importlib.util.spec_from_file_location("import_ros_map", ROOT / "examples" / "import_ros_map.py")
-    example = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(example)
-    return example.write_map(folder)
-
-
 @pytest.fixture(scope="module")
 def user_folder(tmp_path_factory) -> Path:
+    """A folder laid out as a clone is where the README's commands run: its examples and its .venv (this Python's)."""
     folder = tmp_path_factory.mktemp("readme_user")
-    write_small_ros_map(folder)
+    (folder / "examples").symlink_to(ROOT / "examples")
+    (folder / ".venv").symlink_to(Path(sys.executable).parent.parent)
     return folder
 
 

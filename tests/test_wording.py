@@ -61,3 +61,30 @@ def test_a_bench_of_seed_independent_runs_says_nothing_of_seeds_on_no_world(tmp_
     assert "Over seeds" in md and "0 worlds" not in md and "Seeds -" not in md
     assert "1 world whose runs do not depend on the seed" in md
 
+
+
+def test_the_robots_radius_reads_as_its_urdf_gives_it_not_with_float_noise(tmp_path):
+    from rna_bullet.robot_model import MODELS, RobotModel, load_model
+
+    disc = RobotModel.from_urdf()  # its chassis and wheels sum to 0.15 + 0.02 in floats: 0.17000000000000004
+    assert repr(disc.footprint_radius) == "0.17"
+    for name in MODELS:
+        model = load_model(name)
+        for value in (model.footprint_radius, *model.outline.offset, model.outline.length, model.outline.width):
+            assert value == round(value, 9)  # nanometres, no float noise
+    out = tmp_path / "r.json"
+    assert main(["run", "corridor", "--mode", "grid", "--out", str(out), "--quiet"]) in (0, 1)
+    assert '"robot_radius": 0.17,' in out.read_text()
+
+
+def test_one_run_on_one_world_reads_in_the_singular(tmp_path):
+    from rna_bullet.bench.report import BenchReport, report_line, rows_for, summary_markdown
+    from rna_bullet.result import RunResult
+
+    out = tmp_path / "r.json"
+    main(["run", "corridor", "--mode", "grid", "--out", str(out), "--quiet"])
+    result = RunResult.load(out)
+    line = report_line(BenchReport(out=tmp_path, executed=1, results=[result]))
+    assert ": 1 run (1 run now, 0 already done): 1 arrived;" in line
+    assert "\n1 run on 1 world, mode grid." in summary_markdown(rows_for([result], {}), ["rna"])
+    assert ", 0 predicted collisions, " in result.summary_line()

@@ -201,8 +201,8 @@ def summary_markdown(rows: Sequence[dict], planners: Sequence[str], expected: in
     modes = sorted({r["mode"] for r in rows})
     worlds = sorted({r["world"] for r in rows})
     lines = ["# Benchmark summary", ""]
-    lines.append(f"{len(rows)} runs{f' of {expected}' if expected is not None and expected != len(rows) else ''} "
-                 f"on {len(worlds)} worlds, mode {', '.join(modes) or '-'}"
+    lines.append(f"{counted(len(rows), 'run')}{f' of {expected}' if expected is not None and expected != len(rows) else ''} "
+                 f"on {counted(len(worlds), 'world')}, mode {', '.join(modes) or '-'}"
                  f"{', under the BARN challenge protocol' if protocol == 'barn' else ''}.")
     lines.append("")
     if protocol == "barn":
@@ -371,12 +371,12 @@ def copies_note(rows: Sequence[dict]) -> str | None:
     copies = seeded - sum(d for d, _ in counts)
     if not copies:
         return None
-    return (f"note: {copies} of {seeded} seeded runs drove the same trajectory as another seed of their world "
+    return (f"note: {copies} of {counted(seeded, 'seeded run')} drove the same trajectory as another seed of their world "
             "(copies, not trials); see summary.md 'distinct runs'")
 
 
 def report_line(report: BenchReport) -> str:
     counts = {s: sum(r.status == s for r in report.results) for s in STATUSES}
     told = ", ".join(f"{n} {s}" for s, n in counts.items() if n)
-    return (f"{report.out}: {len(report.results)} runs ({report.executed} run now, {report.skipped} already done): {told or 'none'}; "
+    return (f"{report.out}: {counted(len(report.results), 'run')} ({report.executed} run now, {report.skipped} already done): {told or 'none'}; "
             f"wall {_hms(report.wall_time)}; {report.summary_md}")
