@@ -2,9 +2,9 @@
 
 A folder gets four of the shipped worlds (any folder of world files will do);
 every (world, planner) runs as a job in a local process pool, and the bench
-writes one JSON per run, results.csv, summary.md and summary.png. Grid mode
-(the paper's own setting) keeps this quick; mode="physics" runs the same jobs
-in PyBullet.
+writes one JSON per run, results.csv, summary.md, summary.png and summary.html
+(open it in a browser and click a run to replay it). Grid mode (the paper's own
+setting) keeps this quick; mode="physics" runs the same jobs in PyBullet.
 
     python examples/compare_planners.py [OUT_DIR]      # default out/examples
 """
@@ -38,7 +38,7 @@ def main(out: str = "out/examples") -> int:
             cells.append(f"{row['status']} {float(row['length_ratio']):.2f}" if row["length_ratio"] else row["status"])
         print(f"{world:<12} " + " ".join(f"{c:>14}" for c in cells))
     print("(status, and the path length over the A* optimum for arrived runs)")
-    print(f"wrote {report.csv}, {report.summary_md} and {report.summary_png}")
+    print(f"wrote {report.csv}, {report.summary_md}, {report.summary_png} and {report.summary_html}")
     return 0 if not report.errors else 1
 
 

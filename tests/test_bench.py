@@ -456,7 +456,7 @@ def test_outputs_have_the_usual_permissions(pool_bench):
     out = pool_bench[0]
     mask = os.umask(0)
     os.umask(mask)
-    for name in ("results.csv", "summary.md", "summary.png", *(f"runs/{p.name}" for p in (out / "runs").glob("*.json"))):
+    for name in ("results.csv", "summary.md", "summary.png", "summary.html", *(f"runs/{p.name}" for p in (out / "runs").glob("*.json"))):
         assert (out / name).stat().st_mode & 0o777 == 0o666 & ~mask, name
 
 

@@ -7,8 +7,8 @@ Jobs go through a ``concurrent.futures``-style executor: a local
 futures have the same interface: ``submit``, ``wait``). A job carries the world
 file's text, so a remote worker needs no shared folder; the main process writes
 every result, atomically, as ``runs/<world>__<planner>__<mode>__s<seed>.json``
-(docs/results.md). At the end (and on Ctrl-C) ``results.csv``, ``summary.md`` and
-``summary.png`` are written from the JSON files present.
+(docs/results.md). At the end (and on Ctrl-C) ``results.csv``, ``summary.md``,
+``summary.png`` and ``summary.html`` are written from the JSON files present.
 
 Robustness: a job that raises, or whose worker process dies (BrokenProcessPool,
 a killed Dask worker), is recorded as status ``error`` with its message, and the
@@ -17,8 +17,8 @@ one at a time in a fresh process, so only the job that crashes is marked. A
 re-run skips jobs whose JSON exists (resume).
 
 Modules: :mod:`.jobs` (what one run is, what a worker does, the reference
-length and score), :mod:`.executors` (where jobs run) and :mod:`.report`
-(results.csv, summary.md, summary.png); this package drives them.
+length and score), :mod:`.executors` (where jobs run), :mod:`.report`
+(results.csv, summary.md, summary.png) and :mod:`.page` (summary.html); this package drives them.
 """
 
 from __future__ import annotations
@@ -76,7 +76,7 @@ def run_bench(
     progress: bool = True,
     retry_errors: bool = False,
 ) -> BenchReport:
-    """Run the jobs whose JSON is not yet in ``out/runs`` and write results.csv, summary.md and summary.png;
+    """Run the jobs whose JSON is not yet in ``out/runs`` and write results.csv, summary.md, summary.png and summary.html;
     with ``progress``, a line on stderr at the end when some seeded runs were copies (:func:`.report.copies_note`)."""
     out = Path(out)
     (out / "runs").mkdir(parents=True, exist_ok=True)

@@ -1,4 +1,4 @@
-"""Benchmark reports: results.csv, summary.md and summary.png from the runs' JSON files.
+"""Benchmark reports: results.csv, summary.md, summary.png and summary.html (:mod:`.page`) from the runs' JSON files.
 
 Every number of a run is read from its result (docs/results.md); the length ratio is
 against the A* optimum of :func:`.jobs.oracle_length`, the score BARN's
@@ -60,6 +60,10 @@ class BenchReport:
     def summary_png(self) -> Path:
         return self.out / "summary.png"
 
+    @property
+    def summary_html(self) -> Path:
+        return self.out / "summary.html"
+
 
 def result_path(out: Path, job: Job) -> Path:
     return Path(out) / "runs" / f"{job.key}.json"
@@ -76,6 +80,11 @@ def _fmt(x, digits: int = 3) -> str:
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return ""
     return f"{x:.{digits}f}" if isinstance(x, float) else str(x)
+
+
+def csv_cells(row: dict) -> dict[str, str]:
+    """A row of :func:`rows_for` as results.csv writes it: floats with 4 digits, empty for None and non-finite."""
+    return {k: _fmt(v, 4) if isinstance(v, float) else ("" if v is None else str(v)) for k, v in row.items()}
 
 
 def _category(world: World | None) -> str:
@@ -131,8 +140,10 @@ def rows_for(results: Sequence[RunResult], worlds: dict[str, World], noise: tupl
 
 
 def write_reports(jobs: Sequence[Job], worlds: dict[str, World], out: str | Path) -> tuple[list[RunResult], list[dict]]:
-    """results.csv, summary.md and summary.png from the JSON files present for these jobs (atomic writes);
-    returns those results and their rows (:func:`rows_for`)."""
+    """results.csv, summary.md, summary.png and summary.html from the JSON files present for these jobs (atomic
+    writes); returns those results and their rows (:func:`rows_for`)."""
+    from .page import write_summary_html  # the page reads this module's tables
+
     out = Path(out)
     results = [r for job in jobs if (r := _existing(result_path(out, job))) is not None]
     protocol = jobs[0].protocol if jobs else "standard"
@@ -141,11 +152,13 @@ def write_reports(jobs: Sequence[Job], worlds: dict[str, World], out: str | Path
     w = csv.DictWriter(buf, fieldnames=CSV_COLUMNS, lineterminator="\n")
     w.writeheader()
     for row in rows:
-        w.writerow({k: _fmt(v, 4) if isinstance(v, float) else ("" if v is None else v) for k, v in row.items()})
+        w.writerow(csv_cells(row))
     atomic_write_text(out / "results.csv", buf.getvalue())
     planners = list(dict.fromkeys(j.planner for j in jobs))
     atomic_write_text(out / "summary.md", summary_markdown(rows, planners, expected=len(jobs), protocol=protocol))
     write_summary_png(rows, planners, out / "summary.png")
+    write_summary_html(out / "summary.html", results, rows, worlds, planners, out / "summary.png",
+                       overview(rows, len(jobs), protocol))
     return results, rows
 
 
@@ -197,24 +210,36 @@ def barn_table(rows: Sequence[dict], planners: Sequence[str]) -> list[str]:
     return out + [""]
 
 
-def summary_markdown(rows: Sequence[dict], planners: Sequence[str], expected: int | None = None, protocol: str = "standard") -> str:
+#: The columns of the table per planner (summary.md's first table, summary.html's "Planners").
+PLANNER_COLUMNS = ("planner", "runs", "arrived", "collision", "timeout", "unreachable", "error", "length ratio mean", "worst",
+                   "time ratio mean", "planning ms p50 (median)", "p95 (median)", "BARN-style score", "wall s")
+
+
+def planner_cells(rows: Sequence[dict], planner: str) -> list[str]:
+    """A planner's row of the table per planner (:data:`PLANNER_COLUMNS`), formatted."""
+    s = planner_stats(rows, planner)
+    return [planner, *(str(s[k]) for k in ("runs", "arrived", "collision", "timeout", "unreachable", "error")),
+            _fmt(s["ratio_mean"]), _fmt(s["ratio_worst"]), _fmt(s["time_ratio_mean"]), _fmt(s["p50_median"], 2),
+            _fmt(s["p95_median"], 2), _fmt(s["score"]), _fmt(s["wall"], 0)]
+
+
+def overview(rows: Sequence[dict], expected: int | None = None, protocol: str = "standard") -> str:
+    """The summary's first sentence: how many runs (of how many jobs) on how many worlds, in which mode."""
     modes = sorted({r["mode"] for r in rows})
-    worlds = sorted({r["world"] for r in rows})
-    lines = ["# Benchmark summary", ""]
-    lines.append(f"{len(rows)} runs{f' of {expected}' if expected is not None and expected != len(rows) else ''} "
-                 f"on {len(worlds)} worlds, mode {', '.join(modes) or '-'}"
-                 f"{', under the BARN challenge protocol' if protocol == 'barn' else ''}.")
-    lines.append("")
+    worlds = {r["world"] for r in rows}
+    return (f"{len(rows)} runs{f' of {expected}' if expected is not None and expected != len(rows) else ''} "
+            f"on {len(worlds)} worlds, mode {', '.join(modes) or '-'}"
+            f"{', under the BARN challenge protocol' if protocol == 'barn' else ''}.")
+
+
+def summary_markdown(rows: Sequence[dict], planners: Sequence[str], expected: int | None = None, protocol: str = "standard") -> str:
+    lines = ["# Benchmark summary", "", overview(rows, expected, protocol), ""]
     if protocol == "barn":
         lines += barn_table(rows, planners)
-    lines.append("| planner | runs | arrived | collision | timeout | unreachable | error | length ratio mean | worst "
-                 "| time ratio mean | planning ms p50 (median) | p95 (median) | BARN-style score | wall s |")
-    lines.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    lines.append("| " + " | ".join(PLANNER_COLUMNS) + " |")
+    lines.append("|---|" + "---:|" * (len(PLANNER_COLUMNS) - 1))
     for p in planners:
-        s = planner_stats(rows, p)
-        lines.append(f"| {p} | {s['runs']} | {s['arrived']} | {s['collision']} | {s['timeout']} | {s['unreachable']} | {s['error']} "
-                     f"| {_fmt(s['ratio_mean'])} | {_fmt(s['ratio_worst'])} | {_fmt(s['time_ratio_mean'])} | {_fmt(s['p50_median'], 2)} | {_fmt(s['p95_median'], 2)} "
-                     f"| {_fmt(s['score'])} | {_fmt(s['wall'], 0)} |")
+        lines.append("| " + " | ".join(planner_cells(rows, p)) + " |")
     cats = sorted({r["category"] for r in rows})
     if len(cats) > 1:
         lines += ["", "Arrivals by world category (arrived / runs):", ""]
