@@ -56,7 +56,7 @@ from .planning.base import Decision, Planner, PlannerConfig
 from .planning.prediction import route_is_safe
 from .result import RunResult, error_result, planning_stats
 from .robot_model import RobotModel
-from .types import OCCUPIED, Cell, MovingObstacle, Pose
+from .types import OCCUPIED, Cell, MovingObstacle, Pose, Scan
 from .world import SensorConfig, World, field_edge_distance, load_world, sensor_problem, static_occupancy
 
 MODES = ("physics", "grid")
@@ -243,6 +243,7 @@ class LoopView:
     robot_radius: float = 0.17
     scene: Any = None  # physics: the backend's camera (sim.camera.SimScene); grid world: None
     velocity: tuple[float, float] = (0.0, 0.0)  # the base's measured (forward m/s, yaw rate rad/s): its odometry
+    scan: Scan | None = None  # physics: the latest lidar scan perception took in (types.Scan); grid world: None
 
 
 class Observer(Protocol):
@@ -629,7 +630,7 @@ class Episode:
             t=b.t, pose=b.pose(), memory=self.perception.state, tracks=self.tracks, decision=self.decision,
             trajectory=b.trajectory, planner=self.planner_name, status=status or self.status or "running",
             world=self.world, mode=b.mode, robot_radius=self.geometry.footprint_radius, scene=b.scene(),
-            velocity=b.velocity(),
+            velocity=b.velocity(), scan=getattr(self.perception, "last_scan", None),
         )
 
     def _fail_to_start(self, message: str) -> None:

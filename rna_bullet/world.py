@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .constants import MAX_RAYS, PHYSICS_HZ, WALL_HEIGHT, ray_start_offset
+from .constants import MAX_RAYS, PHYSICS_HZ, WALL_HEIGHT, WALL_THICKNESS, ray_start_offset
 from .grid import GridSpec
 from .robot_model import RobotGeometry
 
@@ -473,6 +473,17 @@ class StaticGeometry:
         if len(self.cyl_c):
             best = np.minimum(best, (np.hypot(self.cyl_c[:, 0] - x, self.cyl_c[:, 1] - y) - self.cyl_r).min(axis=1))
         return best
+
+
+def wall_boxes(world: World) -> tuple[Box, ...]:
+    """The field's boundary walls as boxes just outside it (none when ``walls = false``): bottom, top, left, right."""
+    if not world.walls:
+        return ()
+    sx, sy = world.size
+    t = WALL_THICKNESS
+    sides = ((sx / 2, -t / 2, sx / 2 + t, t / 2), (sx / 2, sy + t / 2, sx / 2 + t, t / 2),
+             (-t / 2, sy / 2, t / 2, sy / 2), (sx + t / 2, sy / 2, t / 2, sy / 2))
+    return tuple(Box(center=(cx, cy), size=(2 * hx, 2 * hy), height=WALL_HEIGHT) for cx, cy, hx, hy in sides)
 
 
 def point_in_box(p, box: Box) -> bool:

@@ -30,23 +30,44 @@ def decision_line(number: int, t: float, cell, decision) -> str:
     return f"#{number} t {t:.2f} s  cell {tuple(int(v) for v in cell)}  {what}  sub-goal {subgoal}  predicted {predicted}{extra}"
 
 
+class NewDecisions:
+    """Spots each new decision in the views an observer is handed, with where and when it was made (module docstring).
+
+    :meth:`observe` every view, in order; it returns ``(number, t, cell, decision)`` for a decision not seen before
+    (by identity: each decision is a new object), else None.
+    """
+
+    def __init__(self, world):
+        self.grid = world.grid
+        self.count = 0
+        self._seen = None  # the last decision returned
+        self._t, self._xy = 0.0, world.spawn_point  # where the loop stood at the previous call
+
+    def observe(self, view):
+        decision, new = view.decision, None
+        if decision is not None and decision is not self._seen:
+            self.count += 1
+            new = (self.count, self._t, self.grid.cell_of(self._xy), decision)
+            self._seen = decision
+        self._t, self._xy = view.t, view.pose[:2]
+        return new
+
+
 class DecisionLog:
     """Writes one line per decision of a run (either mode) to ``stream`` (default: stderr)."""
 
     def __init__(self, world, stream: TextIO | None = None):
-        self.grid = world.grid
         self.stream = stream if stream is not None else sys.stderr
-        self.count = 0
-        self._seen = None  # the last decision written (by identity: each decision is a new object)
-        self._t, self._xy = 0.0, world.spawn_point  # where the loop stood at the previous call
+        self.decisions = NewDecisions(world)
+
+    @property
+    def count(self) -> int:
+        return self.decisions.count
 
     def _observe(self, view) -> None:
-        decision = view.decision
-        if decision is not None and decision is not self._seen:
-            self.count += 1
-            self.stream.write(decision_line(self.count, self._t, self.grid.cell_of(self._xy), decision) + "\n")
-            self._seen = decision
-        self._t, self._xy = view.t, view.pose[:2]
+        new = self.decisions.observe(view)
+        if new is not None:
+            self.stream.write(decision_line(*new) + "\n")
 
     def on_tick(self, view) -> None:
         self._observe(view)

@@ -141,7 +141,7 @@ class PlannerPanel:
     def _cells_image(self, memory: np.ndarray, decision) -> np.ndarray:
         """The memory grid with the marked and temporary cells, one colour per cell, scaled to pixels."""
         nx, ny = memory.shape
-        colours = _STATE_LUT[np.minimum(memory, 2)]  # (nx, ny, 3)
+        colours = state_colours(memory)
         if decision is not None:
             marked = np.asarray(decision.marked, dtype=np.int64).reshape(-1, 2)
             if len(marked):
@@ -181,15 +181,14 @@ class PlannerPanel:
         decision = view.decision
         img = self._cells_image(view.memory, decision)
         robot_cell = self.grid.cell_of(view.pose[:2])
-        ci, cj = robot_cell
-        r = self.vd_range
-        if self.vd_shape == "circle":
+        kind, extent = vd_outline(self.grid.shape, robot_cell, self.vd_range, self.vd_shape)
+        if kind == "circle":
             c = g.cell_center_px(robot_cell)
-            draw.circle(img, c[0], c[1], (r + 0.5) * s, VD, self.line)
+            draw.circle(img, c[0], c[1], extent * s, VD, self.line)
         else:
-            nx, ny = self.grid.shape  # the square, clipped to the field (no cells beyond it to see)
-            x0, y0, _, _ = g.cell_rect(max(ci - r, 0), min(cj + r, ny - 1))
-            _, _, x1, y1 = g.cell_rect(min(ci + r, nx - 1), max(cj - r, 0))
+            i0, j0, i1, j1 = extent
+            x0, y0, _, _ = g.cell_rect(i0, j1)
+            _, _, x1, y1 = g.cell_rect(i1, j0)
             draw.rect_outline(img, x0, y0, x1, y1, VD, self.line)
         self._update_trajectory(view.trajectory)
         img[self._traj_mask] = TRAJECTORY
@@ -217,6 +216,20 @@ class PlannerPanel:
         footprint = getattr(view, "robot_radius", 0.17)
         robot(img, c[0], c[1], max(footprint / g.cell * s, ROBOT_MIN_PX), yaw)
         return img
+
+
+def state_colours(memory: np.ndarray) -> np.ndarray:
+    """The memory grid's cells in the panel's colours (unknown / free / occupied), ``(nx, ny, 3)`` uint8."""
+    return _STATE_LUT[np.minimum(memory, 2)]
+
+
+def vd_outline(shape: tuple[int, int], robot_cell, r: int, vd_shape: str) -> tuple[str, float | tuple[int, int, int, int]]:
+    """The visual domain's outline as drawn, in cells: ("circle", its radius about the robot cell's centre), or
+    ("square", (i0, j0, i1, j1): the in-field cells it spans, inclusive; there are no cells beyond the field to see)."""
+    if vd_shape == "circle":
+        return "circle", r + 0.5
+    (ci, cj), (nx, ny) = robot_cell, shape
+    return "square", (max(ci - r, 0), max(cj - r, 0), min(ci + r, nx - 1), min(cj + r, ny - 1))
 
 
 def robot(img: np.ndarray, cx: float, cy: float, radius: float, yaw: float, colour=ROBOT) -> None:

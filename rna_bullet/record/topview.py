@@ -22,7 +22,8 @@ HEADING_ARROW = (255, 215, 0)  # as over the 3-D scene (video.HEADING_ARROW)
 HEADING_LENGTH = 0.45  # metres ahead of the robot's centre
 
 
-def _rgb(kind: str) -> tuple[int, int, int]:
+def scene_rgb(kind: str) -> tuple[int, int, int]:
+    """A body's colour in the PyBullet scene (constants.SCENE_COLOURS), 0-255."""
     return tuple(round(255 * v) for v in SCENE_COLOURS[kind][:3])
 
 
@@ -36,16 +37,16 @@ class TopView:
         img[:] = BACKGROUND
         x0, y0 = g.to_px((0.0, world.size[1]))
         x1, y1 = g.to_px((world.size[0], 0.0))
-        draw.fill_rect(img, x0, y0, x1, y1, _rgb("ground"))
+        draw.fill_rect(img, x0, y0, x1, y1, scene_rgb("ground"))
         cols = (np.arange(width) + 0.5 - g.ox) / g.scale * g.cell  # metres of each pixel column's centre
         rows = (g.shape[1] - (np.arange(height) + 0.5 - g.oy) / g.scale) * g.cell
         for b in world.boxes:
-            self._fill(img, cols, rows, b.center, math.hypot(*b.size) / 2, _rgb("box"), self._box_test(b))
+            self._fill(img, cols, rows, b.center, math.hypot(*b.size) / 2, scene_rgb("box"), self._box_test(b))
         for c in world.cylinders:
-            self._fill(img, cols, rows, c.center, c.radius, _rgb("cylinder"),
+            self._fill(img, cols, rows, c.center, c.radius, scene_rgb("cylinder"),
                        lambda x, y, c=c: np.hypot(x - c.center[0], y - c.center[1]) < c.radius)
         if world.walls:
-            draw.rect_outline(img, x0, y0, x1, y1, _rgb("wall"), max(2, round(0.1 / g.cell * g.scale)))
+            draw.rect_outline(img, x0, y0, x1, y1, scene_rgb("wall"), max(2, round(0.1 / g.cell * g.scale)))
         self.background = img
 
     @staticmethod
@@ -74,7 +75,7 @@ class TopView:
         img = self.background.copy()
         for m in self.world.movers:
             c = g.to_px(m.position(view.t))
-            draw.disc(img, c[0], c[1], max(m.radius / g.cell * g.scale, 2.0), _rgb("mover"))
+            draw.disc(img, c[0], c[1], max(m.radius / g.cell * g.scale, 2.0), scene_rgb("mover"))
         x, y, yaw = view.pose
         c = g.to_px((x, y))
         robot(img, c[0], c[1], max(view.robot_radius / g.cell * g.scale, ROBOT_MIN_PX), yaw, ROBOT_COLOUR)

@@ -17,9 +17,9 @@ from typing import Self
 import numpy as np
 import pybullet as p
 
-from ..constants import DISCOMFORT_DISTANCE, PHYSICS_HZ, SCENE_COLOURS, WALL_HEIGHT, WALL_THICKNESS
+from ..constants import DISCOMFORT_DISTANCE, PHYSICS_HZ, SCENE_COLOURS, WALL_THICKNESS
 from ..robot_model import RobotModel
-from ..world import StaticGeometry, World
+from ..world import StaticGeometry, World, wall_boxes
 from .robot import DiffDrive
 
 DT = 1.0 / PHYSICS_HZ
@@ -136,17 +136,9 @@ class Simulation:
         return gid
 
     def _build_walls(self) -> None:
-        if not self.world.walls:
-            return
-        sx, sy = self.world.size
-        t, h = WALL_THICKNESS, WALL_HEIGHT
-        for cx, cy, hx, hy in (
-            (sx / 2, -t / 2, sx / 2 + t, t / 2),
-            (sx / 2, sy + t / 2, sx / 2 + t, t / 2),
-            (-t / 2, sy / 2, t / 2, sy / 2),
-            (sx + t / 2, sy / 2, t / 2, sy / 2),
-        ):
-            self.names[self._body(p.GEOM_BOX, (hx, hy, h / 2), 0, h, (cx, cy, h / 2), 0.0, "wall")] = "wall"
+        for w in wall_boxes(self.world):
+            half = (w.size[0] / 2, w.size[1] / 2, w.height / 2)
+            self.names[self._body(p.GEOM_BOX, half, 0, w.height, (w.center[0], w.center[1], w.height / 2), 0.0, "wall")] = "wall"
 
     def _build_static(self) -> None:
         for k, b in enumerate(self.world.boxes):
