@@ -16,7 +16,7 @@ $(RUN_STAMP): pyproject.toml | $(BIN)/python
 	touch $(RUN_STAMP)
 
 $(STAMP): pyproject.toml | $(BIN)/python
-	@echo "Installing rna_bullet and its test tools (pytest, ruff, hypothesis, distributed, gymnasium) into $(VENV) (a minute or two, once)"
+	@echo "Installing rna_bullet and its test tools (pytest, ruff, hypothesis, distributed, gymnasium, rerun-sdk) into $(VENV) (a minute or two, once)"
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP) $(RUN_STAMP)
 

@@ -178,6 +178,9 @@ def cmd_run(args) -> int:
     out = _out_path(args.out, ".json", "--out")
     record = _out_path(args.record, ".mp4", "--record")
     plot = _out_path(args.plot, (".png", ".svg", ".pdf"), "--plot")
+    rerun = _out_path(args.rerun, ".rrd", "--rerun")
+    if rerun is not None:
+        _require_rerun()
     if args.mode == "grid" and noise is not None:
         raise UsageError("--noise needs --mode physics (the grid world has no lidar)")
     if record is None:
@@ -200,13 +203,23 @@ def cmd_run(args) -> int:
         except ValueError as exc:
             raise UsageError(f"--plot-width: {exc}") from None
     world = load_world(resolve_world_path(args.world))
-    for path, option in ((out, "--out"), (record, "--record"), (plot, "--plot")):
+    for path, option in ((out, "--out"), (record, "--record"), (plot, "--plot"), (rerun, "--rerun")):
         _prepare(path, option)
-    with own_temporaries_removed(p.parent for p in (out, record, plot) if p is not None):
-        return _run(args, world, config, out, record, video, plot, plot_config)
+    with own_temporaries_removed(p.parent for p in (out, record, plot, rerun) if p is not None):
+        return _run(args, world, config, out, record, video, plot, plot_config, rerun)
 
 
-def _run(args, world, config, out, record, video, plot, plot_config) -> int:
+def _require_rerun() -> None:
+    """--rerun needs the [viz] extra: without rerun-sdk, one line naming the install command, before anything runs."""
+    try:
+        from .record import rerun  # noqa: F401
+    except ModuleNotFoundError as exc:
+        if not (exc.name or "").startswith(("rerun", "pyarrow")):
+            raise
+        raise UsageError("--rerun needs rerun-sdk: pip install 'rna_bullet[viz]'") from None
+
+
+def _run(args, world, config, out, record, video, plot, plot_config, rerun=None) -> int:
     """The run itself, once every input is checked and every output folder proven writable."""
     from .episode import run
 
@@ -215,6 +228,10 @@ def _run(args, world, config, out, record, video, plot, plot_config) -> int:
         from .record.video import VideoRecorder
 
         observers.append(VideoRecorder(record, world, video))
+    if rerun is not None:
+        from .record.rerun import RerunRecorder
+
+        observers.append(RerunRecorder(rerun, world))
     if args.verbose:
         from .record.decisions import DecisionLog
 
@@ -317,6 +334,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="FILE.json", help="write the run result (docs/results.md) here")
     p.add_argument("--record", metavar="FILE.mp4", help="write an MP4 recording of the run")
     p.add_argument("--plot", metavar="FILE.png", help="write a picture of the whole run: .png, or vector .svg / .pdf")
+    p.add_argument("--rerun", metavar="FILE.rrd", help="write a Rerun recording to scrub through (rerun FILE.rrd opens it); "
+                                                      "needs the [viz] extra")
     p.add_argument("--fps", type=float, help="with --record: frames per simulated second (default 10)")
     p.add_argument("--width", type=int, help="with --record: width of each panel in pixels, even (default 640; the frame is twice as wide)")
     p.add_argument("--height", type=int, help="with --record: height of the recording in pixels, even (default 480)")

@@ -102,9 +102,10 @@ def test_a_name_too_long_for_the_system_is_one_line_in_every_command(tmp_path, c
     ["run", "{world}", "--mode", "grid", "--out", "{blocker}/r.json"],
     ["run", "{world}", "--record", "{blocker}/r.mp4"],
     ["run", "{world}", "--plot", "{blocker}/sub/r.png"],
+    ["run", "{world}", "--rerun", "{blocker}/r.rrd"],
     ["import", "{map}", "--start", "0,0", "--goal", "2,0", "-o", "{blocker}/w.toml"],
     ["bench", "{world}", "--mode", "grid", "--planners", "rna", "--workers", "0", "--out", "{blocker}/bench"],
-], ids=["run --out", "run --record", "run --plot", "import -o", "bench --out"])
+], ids=["run --out", "run --record", "run --plot", "run --rerun", "import -o", "bench --out"])
 def test_an_unwritable_output_is_refused_in_one_line_before_anything_runs(tmp_path, capsys, monkeypatch, argv):
     import rna_bullet.bench
     import rna_bullet.episode
