@@ -20,10 +20,20 @@ from rna_bullet.planning.base import FREE, OCCUPIED, UNKNOWN, Decision, MovingOb
 from rna_bullet.record import draw
 from rna_bullet.record import panel as panel_mod
 from rna_bullet.record.figures import DPI, figure_rgb
-from rna_bullet.record.panel import PATH, PlannerPanel
-from rna_bullet.record.plot import CONTACT_C, MOVER_C, PlotConfig, plot_run, run_figure
+from rna_bullet.record.panel import PATH, SCALE_C, PlannerPanel
+from rna_bullet.record.plot import CONTACT_C, GOAL_SIZE, MOVER_C, ROBOT_C, PlotConfig, plot_run, run_figure
 from rna_bullet.record.summary import SIZE, STATUS_COLOURS, planner_colours, summary_figure, write_summary_png
-from rna_bullet.record.video import HEADING_ARROW, MIN_ROBOT_PX, SceneCamera, VideoConfig, VideoRecorder, resolve_view
+from rna_bullet.record.topview import GOAL_MARKER, START_MARKER, TopView
+from rna_bullet.record.video import (
+    HEADING_ARROW,
+    MIN_ROBOT_PX,
+    SCENE_LEGEND,
+    SceneCamera,
+    VideoConfig,
+    VideoRecorder,
+    ground_pixels,
+    resolve_view,
+)
 from rna_bullet.sim.camera import SimScene
 from rna_bullet.sim.physics import Simulation
 from rna_bullet.world import load_world, resolve_world_path, world_from_dict
@@ -198,6 +208,16 @@ def test_caption_text_is_readable_and_has_descenders(recorded_run):
     assert draw.text_mask("gyp")[ascent + 1:].sum() > 5 * draw.text_mask("aeo")[ascent + 1:].sum() + 5
 
 
+def test_mp4_marks_the_goal_in_the_3d_panel_and_has_a_scale_bar_on_the_map(recorded_run):
+    frames, lay, rec = recorded_run.frames, recorded_run.layout, recorded_run.rec
+    scene = frames[-1][lay.panel_top:lay.legend_top, :WIDTH - 1]  # the end: the camera follows the robot onto the goal
+    assert near(scene, GOAL_MARKER, 40).sum() >= 30  # the goal's disc around the robot (nothing else in the scene is purple)
+    bar = rec.panel.scale_bar
+    for f in (frames[0], frames[-1]):
+        shown = f[lay.panel_top + bar.y0:lay.panel_top + bar.y1, WIDTH + bar.x0:WIDTH + bar.x1]
+        assert near(shown, SCALE_C, 40).mean() > 0.9  # the bar, in every frame, within H.264's loss
+
+
 def test_recording_does_not_change_the_trajectory(recorded_run):
     from rna_bullet.episode import run
 
@@ -274,6 +294,50 @@ def test_plot_marks_a_contact_and_the_mover_where_it_was_at_that_moment(recorded
     plot_run(world, base, tmp_path / "clear.png", config)
     clear = iio.imread(tmp_path / "clear.png")
     assert np.abs(clear[dy, dx, :3].astype(int) - red).max() > 60
+
+
+def _by_gid(fig, gid):
+    """The one artist of the figure with this gid."""
+    found = fig.findobj(lambda a: a.get_gid() == gid)
+    assert len(found) == 1, (gid, found)
+    return found[0]
+
+
+def test_plot_draws_each_mover_where_it_was_when_the_robot_passed_it(recorded_run):
+    world = small_world(mover=[{"radius": 0.3, "path": [[1.0, 3.5], [5.0, 3.5]], "speed": 0.6},
+                               {"radius": 0.25, "path": [[5.5, 0.5], [5.5, 3.5]], "speed": 0.3, "phase": 1.0}])
+    result = recorded_run.result  # the trajectory of the world without movers: the picture only reads it
+    traj = np.asarray(result.trajectory)
+    fig = run_figure(world, result, PlotConfig(width=800, height=600))
+    for k, mover in enumerate(world.movers):
+        gaps = [math.dist(s[1:3], mover.position(s[0])) for s in traj]
+        t = traj[int(np.argmin(gaps)), 0]  # the sample at which the robot was nearest to the mover's true centre
+        assert math.dist(mover.position(t), mover.position(0.0)) > mover.radius  # not where it stood at t = 0
+        disc = _by_gid(fig, f"mover[{k}]-passed")
+        assert disc.center == pytest.approx(mover.position(t)) and disc.radius == mover.radius
+        labels = [a.get_text() for a in fig.axes[0].texts]
+        assert f"mover[{k}] at t = {t:.2f} s" in labels
+    assert sum(re.fullmatch(r"\d+\.\d(, \d+\.\d)* s", a.get_text()) is not None for a in fig.axes[0].texts) >= 4  # faint, timed
+
+
+@pytest.mark.parametrize("size", [(6.0, 4.0), (60.0, 40.0)])  # the robot 40 pixels across, and 4
+def test_plot_final_heading_arrow_shows_over_the_goal_star(recorded_run, size):
+    sx, sy = size
+    world = small_world(size=[sx, sy], goal=[sx - 0.75, sy - 0.75], box=[])
+    gx, gy = world.grid.center(world.goal_cell)
+    yaw = 30.0
+    end = (recorded_run.result.trajectory[-1][0], gx, gy, yaw)  # the robot stopped right on the goal's centre
+    result = dataclasses.replace(recorded_run.result, trajectory=(*recorded_run.result.trajectory[:-1], end))
+    fig = run_figure(world, result, PlotConfig(width=1000))
+    img = figure_rgb(fig)
+    star, arrow = _by_gid(fig, "goal"), _by_gid(fig, "final-heading")
+    assert arrow.get_zorder() > star.get_zorder()
+    (cx, cy), = _to_px(fig, [(gx, gy)])
+    star_px = math.sqrt(GOAL_SIZE) / 2 * fig.dpi / 72  # the star's radius in pixels
+    d = np.array([math.cos(math.radians(yaw)), -math.sin(math.radians(yaw))])  # rows grow downward
+    beyond = [img[int(cy + d[1] * r), int(cx + d[0] * r)] for r in np.arange(star_px + 2, star_px + 12)]
+    navy = np.asarray(to_rgb(ROBOT_C)) * 255
+    assert sum(np.abs(px.astype(int) - navy).max() <= 40 for px in beyond) >= 4  # the arrow reaches out past the star
 
 
 @pytest.mark.parametrize("suffix", [".svg", ".pdf"])
@@ -382,6 +446,55 @@ def test_summary_png_shows_outcomes_in_proportion_and_planning_time_on_a_log_sca
     assert "whiskers" in captions and "median" in captions
 
 
+def _drawn_tick_labels(ax_axis, minor: bool):
+    """The non-empty tick labels of an axis as drawn (the figure must have been drawn)."""
+    return [t.get_text() for t in ax_axis.get_ticklabels(minor=minor) if t.get_text()]
+
+
+def test_summary_counts_runs_in_whole_numbers_and_labels_log_ticks_as_plain_numbers():
+    few = [r for r in _rows() if r["seed"] < 1]  # one or two runs per planner: matplotlib would tick 0, 0.25, ... 2
+    for k, r in enumerate(few):
+        r["planning_ms_p50"] = 2.0 + 0.4 * k  # within one decade: matplotlib labels minor ticks ("2×10⁰", "3×10⁰")
+    for rows, minor_labels in ((few, True), (_rows(), False)):
+        fig = summary_figure(rows, ["fast", "slow"])
+        figure_rgb(fig)
+        outcome, planning = fig.axes[0], fig.axes[1]
+        ticks = [v for v in outcome.get_xticks() if outcome.get_xlim()[0] <= v <= outcome.get_xlim()[1]]
+        assert len(ticks) >= 2 and all(float(v).is_integer() for v in ticks), ticks
+        labels = _drawn_tick_labels(planning.yaxis, False) + _drawn_tick_labels(planning.yaxis, True)
+        assert labels and not any(c in label for label in labels for c in "×^$\\{"), labels
+        assert all(float(label) > 0 for label in labels)  # plain numbers: "0.1", "1", "10", "2", "3"
+        assert bool(_drawn_tick_labels(planning.yaxis, True)) == minor_labels
+
+
+def test_summary_legend_and_caption_have_room_of_their_own():
+    fig = summary_figure(_rows(), ["fast", "slow"])
+    figure_rgb(fig)
+    renderer = fig.canvas.get_renderer()
+    legend = next(a for a in fig.axes if a.get_legend() is not None and a.get_legend().get_title().get_text() == "planners")
+    key = legend.get_legend().get_window_extent(renderer)
+    caption = _by_gid(fig, "caption").get_window_extent(renderer)
+    charts = min(ax.get_tightbbox(renderer).y0 for ax in fig.axes[:4])
+    assert caption.y0 >= 0 and caption.y1 + 4 <= key.y0 and key.y1 + 4 <= charts  # stacked, apart, nothing cut off
+
+
+def test_summary_keeps_a_planner_without_arrivals_in_the_ratio_charts():
+    rows = _rows() + [{**r, "planner": "stuck", "status": "timeout", "length_ratio": None, "time_ratio": None}
+                      for r in _rows() if r["planner"] == "slow"]
+    rows = [r for r in rows if not (r["planner"] == "slow" and r["category"] == "maze")]  # "slow" ran no maze
+    fig = summary_figure(rows, ["fast", "stuck", "slow"])
+    for ax in fig.axes[2:4]:
+        ticks = [t.get_text().split()[0] for t in ax.get_xticklabels()]
+        assert ticks == ["maze", "open"]
+        width = 0.8 / 3
+        for cat, ci in (("maze", 0), ("open", 1)):
+            found = [t for t in ax.texts if t.get_gid() == f"empty-slot:stuck:{cat}"]
+            assert len(found) == 1 and found[0].get_text() == "no arrivals"
+            assert found[0].get_position()[0] == pytest.approx(ci - 0.4 + width * 1.5)  # its own slot, the middle one
+        assert [t.get_text() for t in ax.texts if t.get_gid() == "empty-slot:slow:maze"] == ["no runs"]
+        assert not [t for t in ax.texts if str(t.get_gid()).startswith("empty-slot:fast")]  # boxes need no note
+
+
 def test_summary_png_of_no_runs_is_still_a_picture(tmp_path):
     write_summary_png([], ["rna"], tmp_path / "s.png")
     with Image.open(tmp_path / "s.png") as im:
@@ -428,7 +541,7 @@ def test_panel_draws_each_layer_where_the_geometry_says(fake):
     for c in decision.path[2:-1]:
         assert at(*c) == PATH
     assert at(6, 2) == panel_mod.OCCUPIED_C
-    assert at(10, 1) == panel_mod.UNKNOWN_C
+    assert at(9, 4) == panel_mod.UNKNOWN_C  # (the bottom right corner holds the scale bar)
     assert at(8, 6) == panel_mod.FREE_C
     assert at(4, 1) == panel_mod.TEMPORARY
     marked = np.array(panel_mod.FREE_C) * (1 - panel_mod.MARKED_ALPHA) + np.array(panel_mod.MARKED) * panel_mod.MARKED_ALPHA
@@ -474,6 +587,76 @@ def test_scene_camera_projects_onto_the_robot_and_draws_its_heading_ahead_of_it(
     (hx, hy), = cam.project([(pose[0] + math.cos(pose[2]), pose[1] + math.sin(pose[2]), 0.07)])
     toward = np.array([hx - px, hy - py]) / math.hypot(hx - px, hy - py)
     assert len(rows) > 10 and (np.column_stack([cols - px, rows - py]) @ toward).mean() > 3.0
+
+
+def test_scene_camera_marks_the_start_and_goal_on_the_ground_behind_what_stands_on_them(fake):
+    world, _, _, _, sim = fake
+    cam = SceneCamera(world, VideoConfig(width=480, height=360, view="world"))
+    pose = sim.robot.pose()  # on the start
+    img = cam.render(SimScene(sim.client), pose)
+    before = img.copy()
+    cam.draw_markers(img)
+    changed = (img != before).any(axis=2)
+    assert changed.sum() > 100 and ground_pixels(before)[changed].all()  # painted on the ground only
+    assert robot_blue(img).sum() == robot_blue(before).sum() > 10  # the robot on the start stays in front of its disc
+    gx, gy = world.grid.center(world.goal_cell)
+    sx, sy = world.spawn_point
+    ring = 1.14 * sim.robot.geometry.footprint_radius  # on the start's disc (its fill: 1.28 footprints), outside the robot, toward the camera
+    (gc, gr), (sc, sr) = cam.project([(gx, gy, 0.0), (sx, sy - ring, 0.0)]).astype(int)
+    assert tuple(img[gr, gc]) == GOAL_MARKER and tuple(img[sr, sc]) == START_MARKER
+    assert tuple(before[gr, gc]) != GOAL_MARKER and tuple(before[sr, sc]) != START_MARKER
+    assert {"start", "goal"} <= {label for *_, label in SCENE_LEGEND}
+
+
+def test_scene_camera_leaves_out_a_marker_behind_it():
+    world = small_world(size=[6.0, 10.0], goal=[1.25, 7.75], box=[])
+    sim = Simulation(world)
+    try:
+        cam = SceneCamera(world, VideoConfig(width=320, height=240, view="follow"))
+        pose = (0.75, 0.75 + 2.57 + 3.65, 0.0)  # the camera 2.57 m back, 3.06 m up, 50° down: the start on its plane, half behind it
+        img = cam.render(SimScene(sim.client), pose)
+        before = img.copy()
+        cam.draw_markers(img)
+        rows, cols = np.nonzero((img != before).any(axis=2))
+        (gc, gr), = cam.project([world.grid.center(world.goal_cell) + (0.0,)])
+        assert len(rows) > 50  # the goal's disc, in view
+        reach = 2.0 * cam.pixels_per_metre()  # and nothing further from it: no mirror image of the start
+        assert np.hypot(cols - gc, rows - gr).max() < reach
+    finally:
+        sim.close()
+
+
+def test_top_view_marks_the_start_and_goal_and_has_the_panels_scale_bar(fake):
+    world, view, *_ = fake
+    top = TopView(world, 320, 240)
+    img = top.render(view(0.0, pose=(3.0, 3.5, 0.0)))
+    (gc, gr), (sc, sr) = top.geom.to_px([world.grid.center(world.goal_cell), world.spawn_point]).astype(int)
+    assert tuple(img[gr, gc]) == GOAL_MARKER and tuple(img[sr, sc]) == START_MARKER
+    assert top.scale_bar == PlannerPanel(world, 320, 240).scale_bar  # the same geometry, the same bar
+    assert (img[top.scale_bar.y0:top.scale_bar.y1, top.scale_bar.x0:top.scale_bar.x1] == SCALE_C).all()
+
+
+@pytest.mark.parametrize(("size", "metres"), [((6.0, 4.0), 1.0), ((60.0, 40.0), 10.0), ((3.0, 2.0), 0.5)])
+def test_panel_scale_bar_is_a_round_length_in_the_corner_away_from_start_and_goal(fake, size, metres):
+    _, view, *_ = fake
+    sx, sy = size
+    world = small_world(size=[sx, sy], start=[0.75, 0.75], goal=[sx - 0.75, sy - 0.75], box=[])
+    panel = PlannerPanel(world, 400, 300)
+    g, bar = panel.geom, panel.scale_bar
+    ppm = g.scale / g.cell
+    assert bar.metres == metres and bar.label == f"{metres:g} m"
+    assert bar.x1 - bar.x0 == round(metres * ppm) <= 0.25 * g.shape[0] * g.scale  # the bar is that many metres of the map
+    nx, ny = g.shape
+    bx0, by0, bx1, by1 = bar.box
+    left, right, bottom = g.ox + 4, g.ox + nx * g.scale - 4, min(g.oy + ny * g.scale, 300) - 4  # the field, inset 4 pixels
+    assert (bx1, by1) == (right, bottom)  # the bottom right corner: the start is bottom left, the goal top right
+    memory = np.full(world.grid.shape, FREE, dtype=np.uint8)
+    img = panel.render(view(0.0, world=world, memory=memory, pose=(1.0, 1.0, 0.0), tracks=(), decision=None, trajectory=[]))
+    assert (img[bar.y0:bar.y1, bar.x0:bar.x1] == SCALE_C).all()
+    assert (img[by0:bar.y0, bx0:bx1] == SCALE_C).all(axis=2).sum() > 20  # its label, above it
+    assert not (img[:, :bx0] == SCALE_C).all(axis=2).any()  # and nothing else of its colour
+    flipped = PlannerPanel(small_world(size=[sx, sy], start=[sx - 0.75, 0.75], goal=[0.75, sy - 0.75], box=[]), 400, 300)
+    assert (flipped.scale_bar.box[0], flipped.scale_bar.box[3]) == (left, bottom)  # start bottom right: the bar bottom left
 
 
 def test_auto_view_shows_the_whole_field_only_when_the_robot_is_big_enough_there(fake):

@@ -8,6 +8,7 @@ follows the file name: ``.png`` (RGB, exactly the figure's pixel size),
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,31 @@ def new_figure(width_px: int, height_px: int, layout_width: int = 0):
 
     dpi = DPI * min(1.0, width_px / layout_width) if layout_width else DPI
     return Figure(figsize=(width_px / dpi, height_px / dpi), dpi=dpi, facecolor="white")
+
+
+def plain_number(x: float) -> str:
+    """``x`` in positional notation to 3 significant digits, trailing zeros dropped: "0.05", "1", "1.5", "2000"."""
+    return np.format_float_positional(x, precision=3, unique=False, fractional=False, trim="-")
+
+
+@functools.cache
+def _plain_log_formatter():
+    """The class of :func:`plain_log_ticks` (made at first use: matplotlib is imported only when a picture is drawn)."""
+    from matplotlib.ticker import LogFormatter
+
+    class PlainLogFormatter(LogFormatter):
+        """The ticks matplotlib's log formatter labels, labelled as :func:`plain_number` instead of "2×10⁰"."""
+
+        def __call__(self, x, pos=None):
+            return plain_number(x) if super().__call__(x, pos) else ""
+
+    return PlainLogFormatter
+
+
+def plain_log_ticks(axis) -> None:
+    """Label the ticks of a log-scale ``axis`` (an Axis: ``ax.yaxis``), major and minor, as plain numbers."""
+    axis.set_major_formatter(_plain_log_formatter()(labelOnlyBase=False))
+    axis.set_minor_formatter(_plain_log_formatter()(labelOnlyBase=False))
 
 
 def figure_rgb(fig) -> np.ndarray:

@@ -4,9 +4,12 @@ What it shows, bottom layer first: the memory grid (unknown / free /
 occupied), the cells the scout ants marked (tinted), the temporary obstacles
 of a predicted collision, the visual domain's outline, the trajectory so far,
 the MSAC path and its sub-goal, the goal, the tracked movers with velocity
-arrows (1 s of motion), the predicted collision points, and the robot (a
-disc of its footprint, at least :data:`ROBOT_MIN_PX` in radius, with a white
-notched arrowhead along its heading). :data:`LEGEND` names the colours.
+arrows (1 s of motion), the predicted collision points, a scale bar (a round
+number of metres, about a quarter of the field's width at most, labelled, in
+the corner of the field farthest from the start and the goal: :func:`scale_bar`),
+and the robot (a disc of its footprint, at least :data:`ROBOT_MIN_PX` in
+radius, with a white notched arrowhead along its heading). :data:`LEGEND`
+names the colours.
 
 Geometry (the contract tests and readers rely on): for a panel of ``W × H``
 pixels and a grid of ``nx × ny`` cells,
@@ -48,6 +51,9 @@ PREDICTED = (255, 150, 0)
 ROBOT = (10, 40, 120)
 HEADING = (255, 255, 255)
 ROBOT_MIN_PX = 8.0  # the robot's drawn radius at least, so its heading shows at any scale
+SCALE_C = (250, 250, 250)  # the scale bar and its label: near white, not the robot's heading white
+SCALE_BG_ALPHA = 0.75  # the scale bar's backdrop: BACKGROUND blended over the map
+SCALE_FRACTION = 0.25  # the bar is at most this part of the field's drawn width
 
 # The legend strip under the panel, in drawing order: (swatch, colour, label); swatches as in draw.legend_strip.
 LEGEND = (
@@ -111,6 +117,70 @@ class PanelGeometry:
         return cols, rows
 
 
+@dataclass(frozen=True)
+class ScaleBar:
+    """Where a scale bar falls in a panel (pixels): the bar from column ``x0`` to ``x1`` (excluded), rows ``y0`` to
+    ``y1`` (excluded), standing for ``metres``; its label; the backdrop ``box`` (x0, y0, x1, y1) that holds both."""
+
+    metres: float
+    x0: int
+    x1: int
+    y0: int
+    y1: int
+    label: str
+    text_size: int
+    box: tuple[int, int, int, int]
+
+
+def scale_bar(geom: PanelGeometry, world, text_size: int = draw.TEXT_SIZE) -> ScaleBar | None:
+    """The scale bar of a panel of ``world``: the longest of 1, 2, 5 × 10^k metres within :data:`SCALE_FRACTION` of the
+    field's drawn width, in the corner of the field (inset 4 pixels) farthest from the start and the goal; None when it
+    would not fit in half the panel's width and a third of its height (a thumbnail)."""
+    ppm = geom.scale / geom.cell
+    nx, ny = geom.shape
+    field_px = nx * geom.scale
+    nice = [k * 10.0 ** e for e in range(-2, 5) for k in (1, 2, 5)]
+    metres = max([m for m in nice if m * ppm <= SCALE_FRACTION * field_px], default=nice[0])
+    length = round(metres * ppm)
+    label = f"{metres:g} m"
+    pad, lh = 4, draw.line_height(text_size)
+    thick = max(2, round(lh / 6))
+    w = max(length, draw.text_size(label, text_size)[0]) + 2 * pad
+    h = lh + thick + 2 * pad
+    if w > geom.width / 2 or h > geom.height / 3:
+        return None
+    fx0, fy0 = max(geom.ox, 0) + 4, max(geom.oy, 0) + 4  # the field's drawn rectangle, clipped to the panel, inset
+    fx1, fy1 = min(geom.ox + field_px, geom.width) - 4, min(geom.oy + ny * geom.scale, geom.height) - 4
+    corners = [(fx1 - w, fy1 - h), (fx0, fy0), (fx0, fy1 - h), (fx1 - w, fy0)]  # bottom right first: ties go there
+
+    avoid = geom.to_px([world.spawn_point, world.grid.center(world.goal_cell)])
+
+    def room(corner):
+        cx, cy = corner[0] + w / 2, corner[1] + h / 2
+        return min(math.dist((cx, cy), tuple(p)) for p in avoid)
+
+    bx, by = (round(v) for v in max(corners, key=room))
+    x0 = bx + (w - length) // 2
+    y1 = by + h - pad
+    return ScaleBar(metres, x0, x0 + length, y1 - thick, y1, label, text_size, (bx, by, bx + w, by + h))
+
+
+def draw_scale_bar(img: np.ndarray, bar: ScaleBar | None) -> None:
+    """The bar of :func:`scale_bar` with end ticks and its label centred above it, on a translucent backdrop."""
+    if bar is None:
+        return
+    bx0, by0, bx1, by1 = bar.box
+    backdrop = np.zeros(img.shape[:2], dtype=bool)
+    backdrop[max(by0, 0):by1, max(bx0, 0):bx1] = True
+    draw.blend(img, backdrop, BACKGROUND, SCALE_BG_ALPHA)
+    draw.fill_rect(img, bar.x0, bar.y0, bar.x1, bar.y1, SCALE_C)
+    tick = bar.y1 - bar.y0 + 3
+    draw.fill_rect(img, bar.x0, bar.y1 - tick, bar.x0 + 2, bar.y1, SCALE_C)
+    draw.fill_rect(img, bar.x1 - 2, bar.y1 - tick, bar.x1, bar.y1, SCALE_C)
+    tw = draw.text_size(bar.label, bar.text_size)[0]
+    draw.text(img, (bar.x0 + bar.x1 - tw) // 2, bar.y0 - draw.line_height(bar.text_size), bar.label, SCALE_C, bar.text_size)
+
+
 class PlannerPanel:
     """Draws :class:`~rna_bullet.episode.LoopView` states as the planner sees them.
 
@@ -119,7 +189,7 @@ class PlannerPanel:
     frame as a short one. Reads the view; never changes it.
     """
 
-    def __init__(self, world, width: int, height: int):
+    def __init__(self, world, width: int, height: int, text_size: int = draw.TEXT_SIZE):
         self.world = world
         self.grid = world.grid
         self.geom = PanelGeometry.fit(self.grid.shape, world.cell, width, height)
@@ -134,6 +204,7 @@ class PlannerPanel:
         self.line = max(1, round(s / 6))  # stroke width of thin features
         self.dot = max(2, round(s * 0.4))  # side of the path's cell marks
         self.goal_px = self.geom.cell_center_px(world.goal_cell)
+        self.scale_bar = scale_bar(self.geom, world, text_size)
         self.vd_range, self.vd_shape = world.robot.visual_range, world.robot.vd_shape
 
     # ------------------------------------------------------------------ layers
@@ -212,6 +283,7 @@ class PlannerPanel:
             for pc in decision.predicted_collisions:
                 c = g.to_px(pc.position)
                 draw.cross(img, c[0], c[1], max(s * 0.3, 2.0), PREDICTED, self.line)
+        draw_scale_bar(img, self.scale_bar)
         x, y, yaw = view.pose
         c = g.to_px((x, y))
         footprint = getattr(view, "robot_radius", 0.17)

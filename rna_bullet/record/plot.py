@@ -5,11 +5,16 @@ What it shows, in metres (axes ``x (m)``, ``y (m)``), bottom layer first:
 * the static obstacles as the world file gives them (boxes, cylinders, grey)
   and the field's walls (dark grey, :data:`~rna_bullet.constants.WALL_THICKNESS` thick);
 * each mover's swept area over the run (the ground its disc covered from
-  t = 0 to the run's end, light red), the path of its centre, and a ring
-  where it stood at t = 0, named as contacts name it (``mover[k]``);
+  t = 0 to the run's end, light red), the path of its centre, and its disc
+  where it was when the robot passed it (at the trajectory's sample nearest
+  to its true path, :func:`closest_approach`), labelled with that time, named
+  as contacts name it (``mover[k]``), with a dotted line to where the robot
+  was then; faint rings with their times show it at :data:`MOVER_MARKS`
+  evenly spaced moments of the run (one ring for the times it was at one place);
 * the robot's trajectory coloured by time (the colour bar, seconds);
 * the start (white disc), the goal (purple star), the final pose (the
-  robot's footprint with an arrow along its heading);
+  robot's footprint with an arrow along its heading, haloed in white, drawn
+  over the star and reaching beyond it);
 * the sub-goals (``result.subgoals``, green squares) and the predicted
   collision points (``result.predicted_points``, orange plus signs);
 * each contact (``result.collisions``) as a black cross, labelled with the
@@ -43,6 +48,10 @@ PREDICTED_C = "#ff8c00"
 CONTACT_C = "black"
 ROBOT_C = "#0a2878"
 SWEEP_RES = 0.05  # metres per pixel of the movers' swept-area raster
+MOVER_MARKS = 5  # faint rings of each mover at this many evenly spaced times, t = 0 to the run's end
+GOAL_SIZE = 260  # the goal star's marker area, points²
+GOAL_Z, FINAL_Z = 8, 11  # the final pose is drawn over the goal star (and the contacts' marks, 10)
+BEYOND_GOAL_PT = 14.0  # points the final heading arrow reaches past its footprint, more than the star's radius
 _MOVER_BODY = re.compile(r"^mover\[(\d+)\]$")
 
 
@@ -92,6 +101,15 @@ def _swept(mover, t_end: float, extent: tuple[float, float, float, float]) -> np
         inside &= (cc >= 0) & (cc < nx) & (rr >= 0) & (rr < ny)
         mask[rr[inside], cc[inside]] = True
     return mask
+
+
+def closest_approach(mover, trajectory) -> float:
+    """The time of the trajectory's sample at which the robot was nearest the mover's centre (0 without samples)."""
+    traj = np.asarray([s[:3] for s in trajectory], dtype=float).reshape(-1, 3)
+    if not len(traj):
+        return 0.0
+    gaps = np.hypot(*(traj[:, 1:3] - mover.positions(traj[:, 0])).T)
+    return float(traj[int(np.argmin(gaps)), 0])
 
 
 def _pose_at(trajectory, t: float) -> tuple[float, float, float]:
@@ -153,17 +171,14 @@ def run_figure(world, result, config: PlotConfig | None = None):
             ts = np.linspace(0.0, t_end, max(math.ceil(t_end / 0.05), 1) + 1)
             centre = np.array([m.position(t) for t in ts])
             ax.plot(centre[:, 0], centre[:, 1], color=MOVER_C, linewidth=0.8, linestyle="--", alpha=0.8, zorder=3)
-            x, y = m.position(0.0)
-            ax.add_patch(patches.Circle((x, y), m.radius, fill=False, edgecolor=MOVER_C, linewidth=1.2, zorder=4))
-            ax.text(x, y - m.radius - 0.05, f"mover[{k}] at t = 0", ha="center", va="top", fontsize=8, color=MOVER_C,
-                    zorder=4)  # the name a contact gives it
+            _mover_passed(ax, k, m, result.trajectory, t_end)
         x1 = extent[0] + swept.shape[1] * SWEEP_RES
         y0 = extent[3] - swept.shape[0] * SWEEP_RES
         ax.imshow(swept.astype(float), extent=(extent[0], x1, y0, extent[3]), origin="upper", interpolation="nearest",
                   cmap=ListedColormap([(1, 1, 1, 0), (*_rgb(MOVER_C), 0.22)]), vmin=0, vmax=1, zorder=1)
         ax.set_xlim(extent[0], extent[1])  # imshow resets the limits
         ax.set_ylim(extent[2], extent[3])
-        handles.append(patches.Patch(facecolor=(*_rgb(MOVER_C), 0.22), edgecolor=MOVER_C, linestyle="--", label="mover: area swept, centre path, ring at t = 0"))
+        handles.append(patches.Patch(facecolor=(*_rgb(MOVER_C), 0.22), edgecolor=MOVER_C, linestyle="--", label="mover: area swept, path, disc when nearest"))
 
     # the trajectory, coloured by time
     traj = np.asarray([s[:3] for s in result.trajectory], dtype=float).reshape(-1, 3)
@@ -194,11 +209,11 @@ def run_figure(world, result, config: PlotConfig | None = None):
     ax.scatter(*world.spawn_point, marker="o", s=70, facecolors=START_C, edgecolors="black", linewidths=1.2, zorder=8)
     handles.append(Line2D([], [], marker="o", linestyle="none", markerfacecolor=START_C, markeredgecolor="black", label="start"))
     gx, gy = world.grid.center(world.goal_cell)
-    ax.scatter(gx, gy, marker="*", s=260, color=GOAL_C, edgecolors="black", linewidths=0.8, zorder=8)
+    ax.scatter(gx, gy, marker="*", s=GOAL_SIZE, color=GOAL_C, edgecolors="black", linewidths=0.8, zorder=GOAL_Z, gid="goal")
     handles.append(Line2D([], [], marker="*", linestyle="none", markersize=13, markerfacecolor=GOAL_C, markeredgecolor="black",
                           label="goal"))
     if len(result.trajectory):
-        _robot(ax, *result.trajectory[-1][1:4], r, ROBOT_C, zorder=9)
+        _robot(ax, *result.trajectory[-1][1:4], r, ROBOT_C, zorder=FINAL_Z, final=True)
         handles.append(Line2D([], [], marker=r"$\rightarrow$", linestyle="none", markersize=12, color=ROBOT_C,
                               label=f"robot at the end ({result.status})"))
 
@@ -238,15 +253,51 @@ def _rgb(colour: str) -> tuple[float, float, float]:
     return to_rgb(colour)
 
 
-def _robot(ax, x: float, y: float, yaw_deg: float, radius: float, colour, zorder: int, dashed: bool = False) -> None:
-    """The robot's footprint at (x, y) with an arrow along its heading."""
+def _mover_passed(ax, k: int, mover, trajectory, t_end: float) -> None:
+    """Mover k's disc when the robot passed it, labelled with the time, a dotted line to the robot then; faint rings at other times."""
     from matplotlib import patches
 
+    t = closest_approach(mover, trajectory)
+    x, y = mover.position(t)
+    marks: list[tuple[tuple[float, float], list[float]]] = []  # where, and the times it was there (a pingpong returns)
+    for tm in np.linspace(0.0, t_end, MOVER_MARKS):
+        xy = mover.position(tm)
+        if math.dist(xy, (x, y)) < mover.radius:  # under the disc of the passing
+            continue
+        same = [times for at, times in marks if math.dist(at, xy) < mover.radius]
+        if same:
+            same[0].append(tm)
+        else:
+            marks.append((xy, [tm]))
+    for (xm, ym), times in marks:
+        ax.add_patch(patches.Circle((xm, ym), mover.radius, fill=False, edgecolor=MOVER_C, linewidth=0.8, alpha=0.4, zorder=3))
+        ax.text(xm, ym, ", ".join(f"{tm:.1f}" for tm in times) + " s", ha="center", va="center", fontsize=7, color=MOVER_C,
+                alpha=0.7, zorder=3)
+    ax.add_patch(patches.Circle((x, y), mover.radius, facecolor=(*_rgb(MOVER_C), 0.15), edgecolor=MOVER_C, linewidth=1.4, zorder=4,
+                                gid=f"mover[{k}]-passed"))
+    if len(trajectory):
+        rx, ry, _ = _pose_at(trajectory, t)
+        ax.plot([x, rx], [y, ry], color=MOVER_C, linewidth=1.0, linestyle=":", zorder=4)
+    ax.text(x, y - mover.radius - 0.05, f"mover[{k}] at t = {t:.2f} s", ha="center", va="top", fontsize=8, color=MOVER_C,
+            zorder=4)  # the name a contact gives it
+
+
+def _robot(ax, x: float, y: float, yaw_deg: float, radius: float, colour, zorder: int, dashed: bool = False,
+           final: bool = False) -> None:
+    """The robot's footprint at (x, y) with an arrow along its heading; ``final``: haloed in white, the arrow
+    reaching :data:`BEYOND_GOAL_PT` points past the footprint (so it shows over the goal star at any scale)."""
+    from matplotlib import patches, patheffects
+    from matplotlib.text import OffsetFrom
+
+    halo = [patheffects.withStroke(linewidth=4.0, foreground="white")] if final else None
     ax.add_patch(patches.Circle((x, y), radius, fill=False, edgecolor=colour, linewidth=1.6, linestyle="--" if dashed else "-",
-                                zorder=zorder))
+                                zorder=zorder, path_effects=halo))
     a = math.radians(yaw_deg)
-    ax.annotate("", xy=(x + 2.2 * radius * math.cos(a), y + 2.2 * radius * math.sin(a)), xytext=(x, y), zorder=zorder,
-                arrowprops={"arrowstyle": "-|>", "color": colour, "linewidth": 1.6, "shrinkA": 0, "shrinkB": 0})
+    reach, beyond = (1.0, BEYOND_GOAL_PT) if final else (2.2, 0.0)
+    head = OffsetFrom(ax.transData, (x + reach * radius * math.cos(a), y + reach * radius * math.sin(a)), unit="points")
+    ax.annotate("", xy=(beyond * math.cos(a), beyond * math.sin(a)), xycoords=head, xytext=(x, y), textcoords="data",
+                zorder=zorder, gid="final-heading" if final else None,
+                arrowprops={"arrowstyle": "-|>", "color": colour, "linewidth": 1.6, "shrinkA": 0, "shrinkB": 0, "path_effects": halo})
 
 
 def run_picture(world, result, config: PlotConfig | None = None) -> np.ndarray:

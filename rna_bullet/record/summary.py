@@ -7,11 +7,15 @@ Four charts from the rows of ``results.csv`` (:func:`rna_bullet.bench.rows_for`)
 * the planning time per decision (each run's median, ms) per planner, on a
   log scale so that fast and slow planners both show;
 * the length ratio (metres driven / the A* optimum) and the time ratio
-  (simulated time / T_opt) of the arrived runs, per world category and planner.
+  (simulated time / T_opt) of the arrived runs, per world category and planner;
+  a planner keeps its slot in every category, and a slot without a box says
+  why ("no arrivals", or "no runs" of that planner there).
 
-Distributions are box plots with every run as a dot on top; a caption under
-the charts says what the boxes and whiskers are. PNG, SVG or PDF by the file
-name, written atomically (:func:`~rna_bullet.record.figures.save_figure`).
+Run counts are ticked in whole numbers, log axes in plain numbers ("0.1",
+"2", "50"). Distributions are box plots with every run as a dot on top; under
+the charts, the planners' colours and, below them, a caption that says what the
+boxes and whiskers are. PNG, SVG or PDF by the file name, written atomically
+(:func:`~rna_bullet.record.figures.save_figure`).
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..result import STATUSES
-from .figures import new_figure, save_figure
+from .figures import new_figure, plain_log_ticks, save_figure
 
 SIZE = (1400, 1000)  # pixels of summary.png
 STATUS_COLOURS = {"arrived": "#2ca02c", "collision": "#d62728", "timeout": "#ff7f0e", "unreachable": "#8c8c8c", "error": "#202020"}
@@ -67,6 +71,8 @@ def _boxes(ax, groups: list[np.ndarray], positions: list[float], colours: list, 
 
 
 def _outcomes(ax, rows, planners: Sequence[str]) -> None:
+    from matplotlib.ticker import MaxNLocator
+
     y = np.arange(len(planners))[::-1]
     left = np.zeros(len(planners))
     for status in STATUSES:
@@ -81,6 +87,7 @@ def _outcomes(ax, rows, planners: Sequence[str]) -> None:
         left += counts
     ax.set_yticks(y, planners)
     ax.set_xlabel("runs")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # counts: whole numbers only
     ax.set_xlim(0, max(left.max(), 1) * 1.02)
     ax.set_title("Outcome of every run")
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=5, frameon=False, fontsize=9)
@@ -95,6 +102,7 @@ def _planning(ax, rows, planners: Sequence[str], colours) -> None:
         groups.append(v[v > 0])
     _boxes(ax, groups, list(range(len(planners))), [colours[p] for p in planners], 0.5)
     ax.set_yscale("log")
+    plain_log_ticks(ax.yaxis)
     ax.set_xticks(range(len(planners)), [f"{p}\nn={len(g)}" for p, g in zip(planners, groups)])
     ax.set_xlim(-0.6, len(planners) - 0.4)
     ax.set_ylabel("ms per decision (log scale)")
@@ -113,6 +121,12 @@ def _per_category(ax, rows, planners: Sequence[str], colours, key: str, title: s
             positions.append(ci - 0.4 + width * (k + 0.5))
             cols.append(colours[p])
     _boxes(ax, groups, positions, cols, width * 0.8)
+    for ci, cat in enumerate(cats):  # an empty slot says why, framed in its planner's colour
+        for k, p in enumerate(planners):
+            if not len(groups[ci * len(planners) + k]):
+                ax.text(positions[ci * len(planners) + k], 0.5, _why_empty(rows, p, cat), transform=ax.get_xaxis_transform(),
+                        rotation=90, ha="center", va="center", fontsize=9, color="#404040", zorder=4, gid=f"empty-slot:{p}:{cat}",
+                        bbox={"boxstyle": "round,pad=0.3", "facecolor": "white", "edgecolor": colours[p], "linewidth": 1.2})
     counts = [sum(len(groups[ci * len(planners) + k]) for k in range(len(planners))) for ci in range(len(cats))]
     ax.set_xticks(range(len(cats)), [f"{c}\nn={n}" for c, n in zip(cats, counts)])
     ax.set_xlim(-0.5, max(len(cats), 1) - 0.5)
@@ -121,8 +135,16 @@ def _per_category(ax, rows, planners: Sequence[str], colours, key: str, title: s
     ax.set_title(title)
     ax.grid(True, axis="y", color="#e6e6e6", linewidth=0.6)
     ax.set_axisbelow(True)
-    if not any(len(g) for g in groups):
-        ax.text(0.5, 0.5, "no arrived runs", transform=ax.transAxes, ha="center", va="center", color="#606060")
+    if not cats:
+        ax.text(0.5, 0.5, "no runs", transform=ax.transAxes, ha="center", va="center", color="#606060")
+
+
+def _why_empty(rows, planner: str, category: str) -> str:
+    """Why a (planner, category) slot of a ratio chart has no box: the planner's runs there did not arrive, or there were none."""
+    status = [r["status"] for r in rows if r["planner"] == planner and r["category"] == category]
+    if not status:
+        return "no runs"
+    return "no arrivals" if "arrived" not in status else "no ratio"
 
 
 def summary_figure(rows: Sequence[dict], planners: Sequence[str]):
@@ -137,18 +159,20 @@ def summary_figure(rows: Sequence[dict], planners: Sequence[str]):
     seeds = len({r["seed"] for r in rows})
     fig.suptitle(f"rna-bullet bench: {len(rows)} runs of {len(planners)} planners on {len({r['world'] for r in rows})} worlds "
                  f"({seeds} seed{'s' if seeds != 1 else ''}, mode {modes})", fontsize=14)
-    grid = fig.add_gridspec(3, 2, height_ratios=(1.0, 1.0, 0.3))
+    grid = fig.add_gridspec(4, 2, height_ratios=(1.0, 1.0, 1e-3, 1e-3))  # the two thin rows: as tall as the layout makes them
     a, b, c, d = (fig.add_subplot(grid[r, k]) for r in (0, 1) for k in (0, 1))
     _outcomes(a, rows, planners)
     _planning(b, rows, planners, colours)
     _per_category(c, rows, planners, colours, "length_ratio", "Path length / the optimum, per world category", "length ratio (1 = optimum)")
     _per_category(d, rows, planners, colours, "time_ratio", "Time / the optimum's time, per world category", "time ratio (1 = T_opt)")
-    foot = fig.add_subplot(grid[2, :])  # the planners' colours and the caption
+    # the planners' colours, then the caption: each hangs from an empty axes of no height, so the layout makes room for it
+    key, foot = fig.add_subplot(grid[2, :]), fig.add_subplot(grid[3, :])
+    key.axis("off")
     foot.axis("off")
-    foot.legend(handles=[Patch(facecolor=(*colours[p][:3], 0.35), edgecolor=colours[p], label=p) for p in planners],
-                loc="upper center", ncol=len(planners), frameon=False, fontsize=10, title="planners", title_fontsize=10)
-    foot.text(0.5, 0.0, CAPTION, transform=foot.transAxes, ha="center", va="bottom", fontsize=9, color="#404040",
-              linespacing=1.5).set_in_layout(False)  # as wide as the figure: it must not squeeze the charts
+    key.legend(handles=[Patch(facecolor=(*colours[p][:3], 0.35), edgecolor=colours[p], label=p) for p in planners],
+               loc="upper center", ncol=len(planners), frameon=False, fontsize=10, title="planners", title_fontsize=10)
+    foot.text(0.5, 1.0, CAPTION, transform=foot.transAxes, ha="center", va="top", fontsize=9, color="#404040", linespacing=1.5,
+              gid="caption")
     fig.get_layout_engine().set(h_pad=0.06)
     return fig
 

@@ -5,10 +5,14 @@ strip (time, world, camera; planner, status, the robot's position) above two
 panels of ``width`` pixels (:class:`FrameLayout`): on the left the 3-D scene
 rendered through the backend's camera (``view.scene``: PyBullet's TinyRenderer,
 the only renderer in DIRECT mode, :mod:`rna_bullet.sim.camera`), with
-the robot's heading drawn over it as a yellow arrow, the camera showing the
+the start and the goal marked on the ground (a white and a purple disc in a
+dark rim, projected through the camera onto the pixels that show the ground,
+so that what stands in front of them hides them: :meth:`SceneCamera.draw_markers`)
+and the robot's heading drawn over it as a yellow arrow, the camera showing the
 whole field (``view="world"``) or following the robot (``view="follow"``);
 a grid-world run has no camera, and shows there the true world from above
-(:mod:`.topview`: the shapes in the scene's colours, the movers, the robot); on the right the planner's view (:mod:`.panel`). Under each panel a legend
+(:mod:`.topview`: the shapes in the scene's colours, the start and goal discs, the movers, the robot, a scale
+bar); on the right the planner's view (:mod:`.panel`, with its scale bar). Under each panel a legend
 strip names its colours (left out of a small frame, where they would take
 more than a third of its height). ``view="auto"`` (the default) takes the whole field
 when the robot, seen whole, is at least :data:`MIN_ROBOT_PX` pixels across,
@@ -25,9 +29,10 @@ when the run ends. A run interrupted (Ctrl-C) or a recorder dropped before
 ``on_end`` leaves no file behind; a run that ends with status "error" still
 gets its (complete) recording, which is what one wants to look at.
 
-The recorder only reads: it never steps the simulation, moves a body, or
-touches the run's random generator, so a run gives the same trajectory with
-and without it.
+The recorder only reads: it never steps the simulation, moves or adds a body
+(the markers are drawn in the image, not placed in the scene, so no ray of the
+lidar can meet them), or touches the run's random generator, so a run gives the
+same trajectory with and without it.
 """
 
 from __future__ import annotations
@@ -48,7 +53,16 @@ from ..io import interrupts_deferred, publish, temporary_sibling
 from . import draw
 from . import panel as planner_panel
 from .panel import BACKGROUND, PlannerPanel
-from .topview import HEADING_ARROW, HEADING_LENGTH, ROBOT_COLOUR, TopView
+from .topview import (
+    GOAL_MARKER,
+    HEADING_ARROW,
+    HEADING_LENGTH,
+    MARKER_RIM,
+    ROBOT_COLOUR,
+    START_MARKER,
+    TopView,
+    draw_start_and_goal,
+)
 
 CAPTION_BG = (20, 20, 24)
 CAPTION_FG = (240, 240, 240)
@@ -60,7 +74,24 @@ MIN_ROBOT_PX = 6.0  # view="auto" shows the whole field when the robot is then a
 SCENE_LEGEND = tuple(("cell", tuple(round(255 * v) for v in SCENE_COLOURS[kind][:3]), label)
                      for kind, label in (("wall", "wall"), ("box", "box"), ("cylinder", "cylinder"), ("mover", "mover"))) + (
     ("cell", ROBOT_COLOUR, "robot"), ("arrow", HEADING_ARROW, "heading"),
+    ("marker", START_MARKER, "start"), ("marker", GOAL_MARKER, "goal"),
 )
+GROUND_RGB = np.asarray(SCENE_COLOURS["ground"][:3]) * 255
+GROUND_LIT = (0.8, 1.0)  # the ground's brightness in a render, a fraction of its colour: TinyRenderer's light on a flat floor
+GROUND_TOLERANCE = 3.0  # levels a ground pixel may differ from a multiple of the ground's colour
+NEAR = 0.05  # metres: the camera's near plane (sim/camera.py); a point closer, or behind it, has no place in the image
+
+
+def ground_pixels(img: np.ndarray) -> np.ndarray:
+    """Mask of the pixels of a render that show the ground: a multiple (within :data:`GROUND_LIT`) of its colour.
+
+    No body has a colour proportional to the ground's in that range (the walls' grey is too dark, the background
+    too white), so the mask is the ground nothing stands in front of.
+    """
+    px = img.astype(np.float32)
+    k = px @ GROUND_RGB / float(GROUND_RGB @ GROUND_RGB)
+    off = np.abs(px - k[..., None] * GROUND_RGB).max(axis=-1)
+    return (off <= GROUND_TOLERANCE) & (k >= GROUND_LIT[0]) & (k <= GROUND_LIT[1])
 
 
 @dataclass(frozen=True)
@@ -321,13 +352,30 @@ class SceneCamera:
         self._last = (view, proj)
         return img
 
-    def project(self, points) -> np.ndarray:
-        """World points (…, 3) in metres → pixel (column, row) floats (…, 2) in the latest render."""
+    def _clip(self, points) -> np.ndarray:
+        """World points (…, 3) → clip coordinates (…, 4) in the latest render (w > 0: in front of the camera)."""
         view, proj = (np.asarray(m, dtype=float).reshape(4, 4).T for m in self._last)  # pybullet's are column-major
         pts = np.asarray(points, dtype=float)
-        clip = np.concatenate([pts, np.ones(pts.shape[:-1] + (1,))], axis=-1) @ (proj @ view).T
+        return np.concatenate([pts, np.ones(pts.shape[:-1] + (1,))], axis=-1) @ (proj @ view).T
+
+    def project(self, points) -> np.ndarray:
+        """World points (…, 3) in metres → pixel (column, row) floats (…, 2) in the latest render."""
+        clip = self._clip(points)
         ndc = clip[..., :2] / clip[..., 3:4]
         return np.stack([(ndc[..., 0] + 1) / 2 * self.w, (1 - ndc[..., 1]) / 2 * self.h], axis=-1)
+
+    def draw_markers(self, img: np.ndarray) -> None:
+        """The start and the goal over the latest render: discs on the ground (topview.draw_start_and_goal), painted
+        on the pixels that show the ground only (:func:`ground_pixels`), so the robot or a mover on one stays in front."""
+
+        def to_px(xy):  # ground points; NaN behind the camera, where a projection mirrors
+            pts = np.column_stack([xy, np.zeros(len(xy))])
+            front = self._clip(pts)[:, 3] > NEAR
+            out = np.full((len(pts), 2), np.nan)
+            out[front] = self.project(pts[front])
+            return out
+
+        draw_start_and_goal(img, self.world, to_px, self.pixels_per_metre(), ground_pixels(img))
 
     def draw_heading(self, img: np.ndarray, pose) -> None:
         """The robot's heading over the latest render: an arrow from its centre, :data:`HEADING_LENGTH` ahead."""
@@ -346,6 +394,10 @@ def scene_swatch(img: np.ndarray, kind: str, colour, x0: int, y0: int, side: int
         cy = y0 + side / 2
         draw.arrow(img, x0, cy, x0 + side, cy, (0, 0, 0), 4, head=side / 2)
         draw.arrow(img, x0, cy, x0 + side, cy, colour, 2, head=side / 2)
+    elif kind == "marker":
+        cx, cy = x0 + side / 2, y0 + side / 2
+        draw.disc(img, cx, cy, side / 2, MARKER_RIM)
+        draw.disc(img, cx, cy, side / 2 - 2, colour)
     else:
         planner_panel.swatch(img, kind, colour, x0, y0, side)
 
@@ -381,7 +433,7 @@ class VideoRecorder:
         self.view = self.camera.view  # "world" or "follow"
         self.layout = self.config.layout
         pw, ph = self.config.panel_size
-        self.panel = PlannerPanel(world, pw, ph)
+        self.panel = PlannerPanel(world, pw, ph, self.config.text_px)
         self._legends = self._legend_strips() if self.layout.legend else None
         self._top = None  # the grid world's top view, made at its first frame
         self._stream: Mp4Stream | None = None
@@ -453,10 +505,11 @@ class VideoRecorder:
         if scene is not None:
             panels[:, :pw] = self.camera.render(scene, view.pose)
             t1 = time.perf_counter()
+            self.camera.draw_markers(panels[:, :pw])
             self.camera.draw_heading(panels[:, :pw], view.pose)
         else:  # no camera (the grid world): the true world from above
             if self._top is None:
-                self._top = TopView(self.world, pw, lay.panel)
+                self._top = TopView(self.world, pw, lay.panel, c.text_px)
             panels[:, :pw] = self._top.render(view)
             t1 = time.perf_counter()
         panels[:, pw:] = self.panel.render(view)
