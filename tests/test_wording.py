@@ -85,6 +85,6 @@ def test_one_run_on_one_world_reads_in_the_singular(tmp_path):
     main(["run", "corridor", "--mode", "grid", "--out", str(out), "--quiet"])
     result = RunResult.load(out)
     line = report_line(BenchReport(out=tmp_path, executed=1, results=[result]))
-    assert ": 1 run (1 run now, 0 already done): 1 arrived;" in line
+    assert ": 1 run (1 run now, 0 already done): 1 arrived;" in line and line.endswith("summary.md, summary.html")
     assert "\n1 run on 1 world, mode grid." in summary_markdown(rows_for([result], {}), ["rna"])
     assert ", 0 predicted collisions, " in result.summary_line()

@@ -404,4 +404,4 @@ def report_line(report: BenchReport) -> str:
     counts = {s: sum(r.status == s for r in report.results) for s in STATUSES}
     told = ", ".join(f"{n} {s}" for s, n in counts.items() if n)
     return (f"{report.out}: {counted(len(report.results), 'run')} ({report.executed} run now, {report.skipped} already done): {told or 'none'}; "
-            f"wall {_hms(report.wall_time)}; {report.summary_md}")
+            f"wall {_hms(report.wall_time)}; {report.summary_md}, {report.summary_html.name}")
