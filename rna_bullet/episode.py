@@ -51,6 +51,7 @@ import numpy as np
 from .constants import PHYSICS_HZ
 from .control.collision_check import KnownMap
 from .control.pure_pursuit import PurePursuitConfig, closest_segment
+from .oscillation import revisits
 from .planning import make_planner, planner_spec
 from .planning.base import Decision, Planner, PlannerConfig
 from .planning.prediction import route_is_safe
@@ -670,7 +671,8 @@ class Episode:
             planning_ms=planning_stats(self.planning_ms), predicted_collisions=self.predicted,
             trajectory=tuple(b.trajectory), mode=b.mode, message=self.message, subgoals=tuple(self.subgoals),
             predicted_points=tuple(self.predicted_points), timing=dict(b.timing) | self.timing | dict(getattr(self.perception, "timing", {})),
-            extras=dict(judged.extras) | self._planner_extras() | self._mover_extras(),
+            extras=dict(judged.extras) | self._planner_extras() | self._mover_extras()
+            | {"revisits": revisits(b.trajectory, self.world.cell)},
         )
 
     def _mover_extras(self) -> dict:

@@ -153,7 +153,7 @@ def test_every_key_of_the_extras_of_a_run_among_movers_is_documented():
     documented = {n for row in table_rows(text) if "key" in row for n in first_cell_names(row)}
     grid = run(load_world("crossing"), mode="grid", config=RunConfig(max_decisions=3)).to_dict()
     physics = run(load_world("crossing"), mode="physics", config=RunConfig(max_decisions=3)).to_dict()
-    movers = {"min_mover_distance", "discomfort", "evasion_side_changes"}
+    movers = {"min_mover_distance", "discomfort", "evasion_side_changes", "revisits"}
     assert set(grid["extras"]) == {"steps", "cells"} | movers
     assert set(physics["extras"]) == movers
     assert set(grid["extras"]) | set(physics["extras"]) <= documented

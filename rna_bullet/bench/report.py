@@ -12,7 +12,7 @@ import csv
 import io
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +29,7 @@ CSV_COLUMNS = (
     "world", "category", "planner", "seed", "mode", "range_sigma", "dropout", "status", "sim_time", "path_length", "optimal_length", "length_ratio",
     "time_ratio", "min_clearance", "planning_ms_p50", "planning_ms_p95", "predicted_collisions", "wall_time", "score", "message",
     "trajectory_id", "barn_status", "barn_time", "barn_ot", "barn_score", "min_mover_distance", "discomfort",
-    "evasion_side_changes",
+    "evasion_side_changes", "revisits", "clean_length_ratio",
 )
 #: results.csv's columns taken from a result's ``extras`` (empty where the run has none: no movers, an error).
 MOVER_COLUMNS = ("min_mover_distance", "discomfort", "evasion_side_changes")
@@ -105,9 +105,11 @@ def barn_verdict(result: RunResult, world: World | None):
 
 
 def rows_for(results: Sequence[RunResult], worlds: dict[str, World], noise: tuple[float, float] | None = None,
-             protocol: str = "standard") -> list[dict]:
+             protocol: str = "standard", clean: dict[tuple[str, str], RunResult] | None = None) -> list[dict]:
     """One CSV row (a dict over CSV_COLUMNS) per result; ``noise``: the bench's --noise (the sensor columns);
-    ``protocol`` "barn": the challenge's verdict in the barn_* columns (empty otherwise)."""
+    ``protocol`` "barn": the challenge's verdict in the barn_* columns (empty otherwise); ``clean``: the
+    noise-free run of a (world, planner), where the bench folder has one (:func:`clean_twins`)."""
+    clean = clean or {}
     optimum = {name: oracle_length(w) for name, w in worlds.items()}
     rows = []
     for r in results:
@@ -128,6 +130,8 @@ def rows_for(results: Sequence[RunResult], worlds: dict[str, World], noise: tupl
             "wall_time": r.wall_time, "score": score, "message": r.message, "trajectory_id": trajectory_id(r),
             "barn_status": None, "barn_time": None, "barn_ot": None, "barn_score": None,
             **{k: (None if r.status == "error" else r.extras.get(k)) for k in MOVER_COLUMNS},
+            "revisits": None if r.status == "error" else r.extras.get("revisits"),
+            "clean_length_ratio": _clean_ratio(r, clean.get((r.world, r.planner))),
         })
         if protocol == "barn":
             from ..barn import optimal_time
@@ -139,6 +143,31 @@ def rows_for(results: Sequence[RunResult], worlds: dict[str, World], noise: tupl
     return rows
 
 
+def _clean_ratio(result: RunResult, clean: RunResult | None) -> float | None:
+    """The noisy run's driven length over its world's clean run's, when both arrived."""
+    if clean is None or clean is result or result.status != "arrived" or clean.status != "arrived" or clean.path_length <= 0:
+        return None
+    return result.path_length / clean.path_length
+
+
+def clean_twins(jobs: Sequence[Job], worlds: dict[str, World], out: Path) -> dict[tuple[str, str], RunResult]:
+    """For each noisy job's (world, planner), the same world and planner's noise-free run in the bench folder:
+    run with ``--noise off`` (or without --noise, on a world whose sensor is clean) into the same OUT before."""
+    twins = {}
+    for job in jobs:
+        world = worlds.get(job.world)
+        if job.mode != "physics" or world is None or not run_config(job.noise).sensor_for(world).noisy:
+            continue
+        candidates = [replace(job, seed=0, noise=(0.0, 0.0))]
+        if not world.sensor.noisy:
+            candidates.append(replace(job, seed=0, noise=None))
+        for twin in candidates:
+            if (found := _existing(result_path(out, twin))) is not None:
+                twins[(job.world, job.planner)] = found
+                break
+    return twins
+
+
 def write_reports(jobs: Sequence[Job], worlds: dict[str, World], out: str | Path) -> tuple[list[RunResult], list[dict]]:
     """results.csv, summary.md, summary.png and summary.html from the JSON files present for these jobs (atomic
     writes); returns those results and their rows (:func:`rows_for`)."""
@@ -147,7 +176,7 @@ def write_reports(jobs: Sequence[Job], worlds: dict[str, World], out: str | Path
     out = Path(out)
     results = [r for job in jobs if (r := _existing(result_path(out, job))) is not None]
     protocol = jobs[0].protocol if jobs else "standard"
-    rows = rows_for(results, worlds, jobs[0].noise if jobs else None, protocol)
+    rows = rows_for(results, worlds, jobs[0].noise if jobs else None, protocol, clean_twins(jobs, worlds, out))
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=CSV_COLUMNS, lineterminator="\n")
     w.writeheader()
@@ -169,7 +198,11 @@ def planner_stats(rows: Sequence[dict], planner: str) -> dict:
     times = [r["time_ratio"] for r in mine if r["time_ratio"] is not None]
     p50 = [r["planning_ms_p50"] for r in mine if r["status"] != "error"]
     p95 = [r["planning_ms_p95"] for r in mine if r["status"] != "error"]
+    revisits = [r["revisits"] for r in mine if r.get("revisits") is not None]
+    clean = [r["clean_length_ratio"] for r in mine if r.get("clean_length_ratio") is not None]
     return {
+        "revisits_mean": float(np.mean(revisits)) if revisits else None,
+        "clean_mean": float(np.mean(clean)) if clean else None, "clean_worst": float(np.max(clean)) if clean else None,
         "runs": len(mine), **counts,
         "time_ratio_mean": float(np.mean(times)) if times else None,
         "ratio_mean": float(np.mean(ratios)) if ratios else None, "ratio_worst": float(np.max(ratios)) if ratios else None,
@@ -212,14 +245,16 @@ def barn_table(rows: Sequence[dict], planners: Sequence[str]) -> list[str]:
 
 #: The columns of the table per planner (summary.md's first table, summary.html's "Planners").
 PLANNER_COLUMNS = ("planner", "runs", "arrived", "collision", "timeout", "unreachable", "error", "length ratio mean", "worst",
-                   "time ratio mean", "planning ms p50 (median)", "p95 (median)", "BARN-style score", "wall s")
+                   "time ratio mean", "revisits mean", "length / clean run (mean, worst)", "planning ms p50 (median)", "p95 (median)",
+                   "BARN-style score", "wall s")
 
 
 def planner_cells(rows: Sequence[dict], planner: str) -> list[str]:
     """A planner's row of the table per planner (:data:`PLANNER_COLUMNS`), formatted."""
     s = planner_stats(rows, planner)
     return [planner, *(str(s[k]) for k in ("runs", "arrived", "collision", "timeout", "unreachable", "error")),
-            _fmt(s["ratio_mean"]), _fmt(s["ratio_worst"]), _fmt(s["time_ratio_mean"]), _fmt(s["p50_median"], 2),
+            _fmt(s["ratio_mean"]), _fmt(s["ratio_worst"]), _fmt(s["time_ratio_mean"]), _fmt(s["revisits_mean"], 2),
+            "-" if s["clean_mean"] is None else f"{_fmt(s['clean_mean'])}, {_fmt(s['clean_worst'])}", _fmt(s["p50_median"], 2),
             _fmt(s["p95_median"], 2), _fmt(s["score"]), _fmt(s["wall"], 0)]
 
 
