@@ -77,7 +77,7 @@ def valid_worlds(draw, max_cells: int = MAX_GRID_CELLS):
     sy = draw(st.floats(3.0, 20.0)).__round__(2)
     w = {"size": [sx, sy], "cell": cell, "start": [0.5 * cell, 0.5 * cell], "goal": [sx - 0.5 * cell, sy - 0.5 * cell]}
     if draw(st.booleans()):
-        w["robot"] = {"speed": draw(st.floats(MIN_ROBOT_SPEED, MAX_ROBOT_SPEED)), "visual_range": draw(st.integers(1, 8)),
+        w["robot"] = {"speed": draw(st.floats(MIN_ROBOT_SPEED, MAX_ROBOT_SPEED)), "visual_range": draw(st.integers(1, min(8, int(max(sx, sy) // cell)))),
                       "vd_shape": draw(st.sampled_from(["square", "circle"])), "neighbourhood": draw(st.sampled_from([4, 8]))}
     # a box's centre is at least 0.4·sx − δ along x from the start's and the goal's cells, so a box of side
     # below √2 of that, turned any way, stays clear of both (a larger one may cover the goal's cell at sx = 3)
