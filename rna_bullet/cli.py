@@ -19,8 +19,8 @@ import warnings
 from pathlib import Path
 
 from .io import own_temporaries_removed, prepare_output, write_problem
-from .text import counted
-from .world import WorldError, load_world, printable, resolve_world_path
+from .text import counted, printable
+from .world import WorldError, load_world, resolve_world_path
 
 
 class UsageError(Exception):

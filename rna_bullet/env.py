@@ -55,8 +55,9 @@ try:
 except ModuleNotFoundError as exc:  # an extra: say which, in one line
     raise ModuleNotFoundError("rna_bullet.env needs gymnasium: pip install 'rna_bullet[gym]'", name=exc.name) from None
 
+from .contract import RunConfig, Velocity, WheelSpeeds
 from .control.pure_pursuit import PurePursuitConfig
-from .episode import Episode, RunConfig, Velocity, WheelSpeeds
+from .episode import Episode
 from .world import World, load_world, resolve_world_path
 
 CONTROLS = ("velocity", "wheels", "planner")

@@ -31,7 +31,7 @@ import time
 import numpy as np
 
 from .constants import DISCOMFORT_DISTANCE
-from .episode import CommandError, Judgement, Route, Verdict
+from .contract import CommandError, Judgement, Route, Verdict
 from .planning.base import PlannerConfig
 from .planning.subgoal import in_vd, vd_mask, window
 from .types import FREE, OCCUPIED, MovingObstacle, VDObservation
@@ -49,7 +49,7 @@ def _contact(t: float, body: str, position: tuple[float, float]) -> dict:
 
 
 class GridBackend:
-    """:class:`~rna_bullet.episode.Backend` of the paper's grid world."""
+    """:class:`~rna_bullet.contract.Backend` of the paper's grid world."""
 
     mode = "grid"
 

@@ -20,6 +20,8 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from .text import printable
+
 TEMP_PREFIX = ".rna-tmp-"
 _TEMP_NAME = re.compile(re.escape(TEMP_PREFIX) + r"(\d+)-")
 _UNSAFE = re.compile(r"[^A-Za-z0-9_.+-]")
@@ -141,8 +143,6 @@ def prepare_output(path: str | Path, folder: bool = False) -> Path:
 
 def write_problem(exc: OSError, path: str | Path) -> str:
     """Why an output cannot be written to ``path`` (the folder :func:`prepare_output` tried), for a one-line message."""
-    from .world import printable
-
     where = printable(str(exc.filename or path), 160)
     if isinstance(exc, (FileExistsError, NotADirectoryError)):
         return f"cannot create the folder {where}: a file is in the way"

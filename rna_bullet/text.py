@@ -1,4 +1,5 @@
-"""Words for people: counts with the right number of the noun, and a guess at a misspelt name."""
+"""Words for people: counts with the right number of the noun, a guess at a misspelt name, and any text made
+printable on one line."""
 
 from __future__ import annotations
 
@@ -18,3 +19,12 @@ def did_you_mean(name: str, known: Iterable[str]) -> str:
     close = difflib.get_close_matches(name, known, n=3, cutoff=0.6)
     close += [k for k in known if name and k.startswith(name) and k not in close]
     return f"did you mean {' or '.join(close)}? " if close else ""
+
+
+def printable(text: str, limit: int = 120) -> str:
+    """``text`` for a one-line message: unprintable characters escaped (a newline as ``\\n``), shortened in the middle."""
+    out = "".join(ch if ch.isprintable() else ch.encode("unicode_escape", "backslashreplace").decode("ascii") for ch in str(text))
+    if len(out) > limit:
+        head = (limit - 3) * 2 // 3
+        out = out[:head] + "..." + out[len(out) - (limit - 3 - head):]
+    return out

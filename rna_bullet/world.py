@@ -25,6 +25,7 @@ import numpy as np
 from .constants import MAX_RAYS, PHYSICS_HZ, WALL_HEIGHT, WALL_THICKNESS, ray_start_offset
 from .grid import GridSpec
 from .robot_model import RobotGeometry
+from .text import printable
 
 SHIPPED_WORLDS = Path(__file__).resolve().parent / "worlds"
 
@@ -55,15 +56,6 @@ MAX_WAYPOINTS = 100  # per mover
 MAX_NAME = 200  # characters of the name and of each tag
 MAX_TAGS = 64
 MAX_DESCRIPTION = 10_000  # characters
-
-
-def printable(text: str, limit: int = 120) -> str:
-    """``text`` for a one-line message: unprintable characters escaped (a newline as ``\\n``), shortened in the middle."""
-    out = "".join(ch if ch.isprintable() else ch.encode("unicode_escape", "backslashreplace").decode("ascii") for ch in str(text))
-    if len(out) > limit:
-        head = (limit - 3) * 2 // 3
-        out = out[:head] + "..." + out[len(out) - (limit - 3 - head):]
-    return out
 
 
 class WorldError(ValueError):

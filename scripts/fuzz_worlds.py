@@ -50,7 +50,8 @@ import numpy as np
 from rna_bullet import cli
 from rna_bullet.episode import RunConfig, run
 from rna_bullet.result import validate_result_dict
-from rna_bullet.world import MAX_GRID_CELLS, MAX_LENGTH, MIN_CELL, load_world, printable
+from rna_bullet.text import printable
+from rna_bullet.world import MAX_GRID_CELLS, MAX_LENGTH, MIN_CELL, load_world
 
 # --------------------------------------------------------------------------- TOML text
 

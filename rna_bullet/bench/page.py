@@ -19,6 +19,7 @@ import html
 import json
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +29,6 @@ from ..io import atomic_write_text
 from ..record.plot import GOAL_C, MOVER_C, ROBOT_C, STATIC_C, STATIC_EDGE, WALL_C
 from ..result import RunResult
 from ..world import World
-from .report import CSV_COLUMNS, PLANNER_COLUMNS, csv_cells, planner_cells
 
 #: The most poses a run's replay keeps: a longer trajectory is thinned evenly (its first and last pose kept).
 MAX_FRAMES = 2000
@@ -40,17 +40,26 @@ COLOURS = {"static": STATIC_C, "static_edge": STATIC_EDGE, "wall": WALL_C, "move
            "robot": ROBOT_C, "ahead": "#b8c4e0", "ground": "#ffffff", "contact": "#000000"}
 
 
+@dataclass(frozen=True)
+class Table:
+    """A table as the report formats it: its column names and its rows of cell texts."""
+
+    columns: Sequence[str]
+    rows: Sequence[Sequence[str]]
+
+
 def write_summary_html(path: str | Path, results: Sequence[RunResult], rows: Sequence[dict], worlds: dict[str, World],
-                       planners: Sequence[str], figure: str | Path | None, overview: str) -> Path:
+                       planners: Table, runs: Table, figure: str | Path | None, overview: str) -> Path:
     """Write summary.html (atomically) for these results and their rows (:func:`.report.rows_for`, in one order);
-    ``figure``: summary.png, embedded when it exists."""
+    ``planners`` and ``runs``: the report's table per planner and results.csv's table; ``figure``: summary.png,
+    embedded when it exists."""
     png = Path(figure).read_bytes() if figure is not None and Path(figure).is_file() else None
-    return atomic_write_text(path, summary_html(results, rows, worlds, planners, png, overview))
+    return atomic_write_text(path, summary_html(results, rows, worlds, planners, runs, png, overview))
 
 
-def summary_html(results: Sequence[RunResult], rows: Sequence[dict], worlds: dict[str, World], planners: Sequence[str],
+def summary_html(results: Sequence[RunResult], rows: Sequence[dict], worlds: dict[str, World], planners: Table, runs: Table,
                  png: bytes | None, overview: str) -> str:
-    """The page's text: ``results[k]`` is the run of ``rows[k]``; ``png`` the figure's bytes, or None."""
+    """The page's text: ``results[k]`` is the run of ``rows[k]`` and of ``runs.rows[k]``; ``png`` the figure's bytes, or None."""
     if len(results) != len(rows):
         raise ValueError(f"{len(results)} results for {len(rows)} rows")
     ends: dict[str, float] = {}  # per world of these runs, the latest end: the movers are sampled until then
@@ -59,8 +68,6 @@ def summary_html(results: Sequence[RunResult], rows: Sequence[dict], worlds: dic
             ends[r.world] = max(ends.get(r.world, 0.0), r.sim_time)
     data = {"colours": COLOURS, "runs": [run_data(r) for r in results],
             "worlds": {name: world_data(worlds[name], end) for name, end in sorted(ends.items())}}
-    planner_rows = [planner_cells(rows, p) for p in planners]
-    run_rows = [[csv_cells(row)[c] for c in CSV_COLUMNS] for row in rows]
     options = "".join(f'<option value="{k}">{_text(_run_label(row))}</option>' for k, row in enumerate(rows))
     figure = (f'<img alt="summary.png: outcomes, planning times, length and time ratios" '
               f'src="data:image/png;base64,{base64.b64encode(png).decode("ascii")}">' if png else "<p>No summary.png.</p>")
@@ -78,7 +85,7 @@ def summary_html(results: Sequence[RunResult], rows: Sequence[dict], worlds: dic
 <h1>Benchmark summary</h1>
 <p>{_text(overview)} Click a column's header to sort by it; click a run to replay it.</p>
 <h2>Planners</h2>
-{_table("planners", PLANNER_COLUMNS, planner_rows)}
+{_table("planners", planners.columns, planners.rows)}
 <h2 id="replay-title">Replay</h2>
 <section id="replay">
 <canvas id="canvas" width="{w}" height="{h}"></canvas>
@@ -96,7 +103,7 @@ def summary_html(results: Sequence[RunResult], rows: Sequence[dict], worlds: dic
 </section>
 <h2>Runs</h2>
 <p>results.csv's rows and columns (docs/results.md).</p>
-{_table("runs", CSV_COLUMNS, run_rows, clickable=True)}
+{_table("runs", runs.columns, runs.rows, clickable=True)}
 <h2>Figures</h2>
 {figure}
 <script type="application/json" id="bench-data">{json_for_script(data)}</script>

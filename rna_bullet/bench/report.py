@@ -24,6 +24,7 @@ from ..text import counted
 from ..world import World
 from .executors import _hms
 from .jobs import Job, barn_score, oracle_length, run_config
+from .page import Table, write_summary_html
 
 CSV_COLUMNS = (
     "world", "category", "planner", "seed", "mode", "range_sigma", "dropout", "status", "sim_time", "path_length", "optimal_length", "length_ratio",
@@ -171,8 +172,6 @@ def clean_twins(jobs: Sequence[Job], worlds: dict[str, World], out: Path) -> dic
 def write_reports(jobs: Sequence[Job], worlds: dict[str, World], out: str | Path) -> tuple[list[RunResult], list[dict]]:
     """results.csv, summary.md, summary.png and summary.html from the JSON files present for these jobs (atomic
     writes); returns those results and their rows (:func:`rows_for`)."""
-    from .page import write_summary_html  # the page reads this module's tables
-
     out = Path(out)
     results = [r for job in jobs if (r := _existing(result_path(out, job))) is not None]
     protocol = jobs[0].protocol if jobs else "standard"
@@ -186,7 +185,8 @@ def write_reports(jobs: Sequence[Job], worlds: dict[str, World], out: str | Path
     planners = list(dict.fromkeys(j.planner for j in jobs))
     atomic_write_text(out / "summary.md", summary_markdown(rows, planners, expected=len(jobs), protocol=protocol))
     write_summary_png(rows, planners, out / "summary.png")
-    write_summary_html(out / "summary.html", results, rows, worlds, planners, out / "summary.png",
+    write_summary_html(out / "summary.html", results, rows, worlds, Table(PLANNER_COLUMNS, [planner_cells(rows, p) for p in planners]),
+                       Table(CSV_COLUMNS, [[csv_cells(row)[c] for c in CSV_COLUMNS] for row in rows]), out / "summary.png",
                        overview(rows, len(jobs), protocol))
     return results, rows
 

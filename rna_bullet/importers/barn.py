@@ -36,7 +36,7 @@ import numpy as np
 
 from ..barn import GOAL, START, optimal_time, reference_length
 from ..world import BarnConfig, Box, Cylinder, RobotConfig, World, WorldError, read_input, static_occupancy
-from . import MAX_NPY_BYTES, check_cell, check_margin, finish
+from .common import MAX_NPY_BYTES, check_cell, check_margin, finish
 
 BARN_CELL = 0.15
 CYLINDER_RADIUS = 0.075

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..world import WorldError, read_input
-from . import MAX_MAP_BYTES, check_cell, check_map_shape, check_margin, check_resolution, grid_world
+from .common import MAX_MAP_BYTES, check_cell, check_map_shape, check_margin, check_resolution, grid_world
 
 PASSABLE = frozenset(".G")
 BLOCKED = frozenset("@OTSW")

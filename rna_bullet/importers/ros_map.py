@@ -41,8 +41,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..world import WorldError, _show, printable, read_input
-from . import (
+from ..text import printable
+from ..world import WorldError, _show, read_input
+from .common import (
     MAX_MAP_BYTES,
     MAX_MAP_PIXELS,
     MAX_P2_PIXELS,

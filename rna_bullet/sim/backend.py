@@ -1,9 +1,9 @@
 """The physics backend of the episode loop: PyBullet at 240 Hz, the lidar, pure pursuit on the wheels.
 
 A control period is ``240 / control_hz`` physics steps. Before them the
-command is turned into wheel speeds once: a :class:`~rna_bullet.episode.Route`
+command is turned into wheel speeds once: a :class:`~rna_bullet.contract.Route`
 through pure pursuit (held still within ``hold_tolerance`` of a hold point), a
-:class:`~rna_bullet.episode.Velocity` or :class:`~rna_bullet.episode.WheelSpeeds`
+:class:`~rna_bullet.contract.Velocity` or :class:`~rna_bullet.contract.WheelSpeeds`
 as given. Scans are taken at the lidar's rate, at the physics step they fall on
 (also between two control ticks when the rates do not divide), and handed to
 the loop at its next :meth:`observations`. The trajectory is sampled every
@@ -20,8 +20,8 @@ from dataclasses import replace
 import numpy as np
 
 from ..constants import PHYSICS_HZ
+from ..contract import CommandError, Judgement, Route, RunConfig, Velocity, Verdict, WheelSpeeds
 from ..control.pure_pursuit import ControllerState, PurePursuitConfig, face, pure_pursuit
-from ..episode import CommandError, Judgement, Route, RunConfig, Velocity, Verdict, WheelSpeeds
 from ..planning.base import PlannerConfig, TurnModel
 from ..robot_model import RobotModel
 from ..types import Scan
@@ -33,7 +33,7 @@ from .robot import ACCELERATION
 
 
 class PhysicsBackend:
-    """:class:`~rna_bullet.episode.Backend` of one PyBullet world (its own DIRECT client)."""
+    """:class:`~rna_bullet.contract.Backend` of one PyBullet world (its own DIRECT client)."""
 
     mode = "physics"
 
