@@ -521,7 +521,7 @@ class Episode:
             trajectory=tuple(b.trajectory), mode=b.mode, message=self.message, subgoals=tuple(self.subgoals),
             predicted_points=tuple(self.predicted_points), timing=dict(b.timing) | self.timing | dict(getattr(self.perception, "timing", {})),
             extras=dict(judged.extras) | self._planner_extras() | self._mover_extras()
-            | {"revisits": revisits(b.trajectory, self.world.cell)},
+            | {"revisits": revisits(b.trajectory, self.world.grid)},
         )
 
     def _mover_extras(self) -> dict:

@@ -10,8 +10,11 @@ import numpy as np
 
 from rna_bullet.bench.report import rows_for
 from rna_bullet.episode import RunConfig, run
+from rna_bullet.grid import GridSpec
 from rna_bullet.oscillation import REVISIT_LOOP, revisits
 from rna_bullet.world import load_world
+
+FIELD = GridSpec.for_field((12.0, 12.0), 0.5)  # cells of 0.5 m over the test paths
 
 
 def samples(points, step: float = 0.05):
@@ -27,9 +30,9 @@ def samples(points, step: float = 0.05):
 
 
 def test_a_straight_run_and_jitter_across_a_cells_edge_are_no_oscillation():
-    assert revisits(samples([(0.25, 0.25), (10.25, 0.25)]), 0.5) == 0
+    assert revisits(samples([(0.25, 0.25), (10.25, 0.25)]), FIELD) == 0
     edge = [(0.49, 0.25), (0.51, 0.25)] * 200  # 400 crossings of one edge, 0.02 m each
-    assert revisits(samples(edge, 0.01), 0.5) == 0
+    assert revisits(samples(edge, 0.01), FIELD) == 0
 
 
 def test_every_round_of_a_loop_driven_again_counts_each_of_its_cells():
@@ -37,13 +40,13 @@ def test_every_round_of_a_loop_driven_again_counts_each_of_its_cells():
     for rounds in (1, 2, 4):
         path = square + square[1:] * (rounds - 1)
         # the first round's return to its start cell, then each later round's 16 cells
-        assert revisits(samples(path), 0.5) == 1 + 16 * (rounds - 1)
+        assert revisits(samples(path), FIELD) == 1 + 16 * (rounds - 1)
 
 
 def test_out_and_back_counts_the_cells_left_more_than_the_loop_before():
     # out to x = 5.25 and back over cells of 0.5 m: cell k's edge x = 0.5 (k + 1) is passed on the way out and again
     # on the way back, 2 (5.25 − 0.5 (k + 1)) metres of driving later
-    back = revisits(samples([(0.25, 0.25), (5.25, 0.25), (0.25, 0.25)]), 0.5)
+    back = revisits(samples([(0.25, 0.25), (5.25, 0.25), (0.25, 0.25)]), FIELD)
     assert back == sum(1 for k in range(10) if 2 * (5.25 - 0.5 * (k + 1)) > REVISIT_LOOP) == 7
 
 
@@ -53,7 +56,7 @@ def test_every_result_carries_it_and_the_bench_sets_a_noisy_run_beside_its_clean
     assert clean.status == "arrived" and clean.extras["revisits"] == 0
     trapped = run(load_world("u_trap"), "rna", seed=0, mode="grid")
     assert trapped.status == "arrived" and trapped.extras["revisits"] >= 1  # into the U and out again
-    assert trapped.extras["revisits"] == revisits(trapped.trajectory, load_world("u_trap").cell)
+    assert trapped.extras["revisits"] == revisits(trapped.trajectory, load_world("u_trap").grid)
     physics = run(world, "rna", seed=0, config=RunConfig(time_limit=5.0))
     assert "revisits" in physics.extras
     longer = type(clean)(**{**clean.__dict__, "path_length": clean.path_length * 1.25})

@@ -126,7 +126,7 @@ def run_data(result: RunResult) -> dict:
     if len(traj) > MAX_FRAMES:
         traj = traj[np.unique(np.linspace(0, len(traj) - 1, MAX_FRAMES).round().astype(int))]
     return {"world": result.world, "t": _rounded(traj[:, 0]), "x": _rounded(traj[:, 1]), "y": _rounded(traj[:, 2]),
-            "yaw": _rounded(traj[:, 3], 1), "radius": _number(result.robot_radius) or 0.17,
+            "yaw": _rounded(traj[:, 3], 1), "radius": _number(result.robot_radius),
             "contacts": [[_number(c["position"][0]), _number(c["position"][1])] for c in result.collisions]}
 
 

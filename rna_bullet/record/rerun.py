@@ -26,7 +26,6 @@ from __future__ import annotations
 import math
 import sys
 from pathlib import Path
-from typing import Self
 
 import numpy as np
 
@@ -41,6 +40,7 @@ from ..planning.avoidance import PLAN_HORIZON
 from ..world import wall_boxes
 from . import panel
 from .decisions import NewDecisions, decision_line
+from .recorder import FileRecorder
 from .topview import HEADING_ARROW, HEADING_LENGTH, ROBOT_COLOUR, scene_rgb
 
 TIMELINE = "sim_time"
@@ -96,7 +96,7 @@ def _boxes(boxes, colour) -> rr.Boxes3D:
     )
 
 
-class RerunRecorder:
+class RerunRecorder(FileRecorder):
     """An :class:`~rna_bullet.episode.Observer` that writes the run to a Rerun ``.rrd`` file (module docstring).
 
     ``ticks`` counts its ``on_tick`` calls, ``new_decisions.count`` the decisions it logged.
@@ -301,20 +301,3 @@ class RerunRecorder:
                 rec.disconnect()
         finally:
             self._tmp.unlink(missing_ok=True)
-
-    def close(self) -> None:
-        """Abort unless :meth:`on_end` has finished the file."""
-        if self.finished is None:
-            self.abort()
-
-    def __enter__(self) -> Self:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # noqa: BLE001, S110 - nothing to report to from a finaliser
-            pass

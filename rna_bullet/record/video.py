@@ -44,7 +44,6 @@ import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Self
 
 import numpy as np
 
@@ -53,6 +52,7 @@ from ..io import interrupts_deferred, publish, temporary_sibling
 from . import draw
 from . import panel as planner_panel
 from .panel import BACKGROUND, PlannerPanel
+from .recorder import FileRecorder
 from .topview import (
     GOAL_MARKER,
     HEADING_ARROW,
@@ -412,7 +412,7 @@ def caption(view, camera: str = "") -> tuple[str, str]:
     return left, right
 
 
-class VideoRecorder:
+class VideoRecorder(FileRecorder):
     """An :class:`~rna_bullet.episode.Observer` that writes the run to an MP4 (module docstring).
 
     ``stats`` holds the seconds the loop spent rendering (``render``:
@@ -551,20 +551,3 @@ class VideoRecorder:
         self._held = None
         if self._stream is not None:
             self._stream.abort()
-
-    def close(self) -> None:
-        """Abort unless :meth:`on_end` has finished the file."""
-        if self.finished is None:
-            self.abort()
-
-    def __enter__(self) -> Self:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # noqa: BLE001, S110 - nothing to report to from a finaliser
-            pass
